@@ -25,65 +25,39 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def per_patch_costs(n_patches: int) -> dict:
+    from dataclasses import replace
+
     import numpy as np
 
-    from psng.config import (
-        cases_of,
-        channel_of,
-        counts_model_of,
-        foreground_model_of,
-        foregrounds_in,
-        load,
-        noise_of,
-        patch_counts,
-        patch_of,
-        validate,
-    )
+    from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, sky_inputs_of, validate
+    from psng.flatsky import FlatPatch
     from psng.foregrounds import ForegroundPool, region_maps
-    from psng.simulate import OUTPUTS, products_for, simulate_chunk
+    from psng.labels import SIM_SETS
+    from psng.simulate import SimJob, products_for, simulate_chunk
     from psng.spectra import camb_lensed_tt
-    from psng.wavelets import channel_optimal_scales, mixed_noise_variance
 
     config = validate(load(REPO / "config" / "config.yaml"))
-    patch = patch_of(config)
+    patch = FlatPatch.from_config(config["patch"])
     cl = camb_lensed_tt(config["cosmology"], math.ceil(patch.ell_max) + 10)
+    components, regions = foreground_model_of(config)
+    daubechies = config["daubechies"]
     results = {}
     for name in config["channels"]:
-        channel = channel_of(config, name)
-        inst = config["instrument"][name]
-        var = mixed_noise_variance(inst["noise_rms"], config["scales"]["noise_zone_weights"])
-        scales = channel_optimal_scales(patch, cl, channel.gamma_arcmin, var)
-        counts, _ = counts_model_of(config, config["source_counts"]["model"], name, root=REPO)
-        noise = noise_of({"model": "uniform"}, inst["noise_rms"], patch)  # a pool map costs the same
-        components, regions = foreground_model_of(config)
+        channel, sky = sky_inputs_of(config, name, cl, root=REPO)
         pool = ForegroundPool(region_maps(components, regions, channel.frequency_ghz, patch, 0), np.array([r.weight for r in regions]))
-        daubechies = config.get("daubechies", [])
-        for sim_set in OUTPUTS:
+        scales = sky.scales
+        for sim_set in SIM_SETS:
             flux = None if sim_set == "gaussian" else 0.5
             fg = pool if foregrounds_in(config, sim_set) else None
+            job_sky = replace(sky, foregrounds=fg)
+            case = "gaussian" if flux is None else "500mJy"
             timings: dict = {}
-            simulate_chunk(
-                sim_set=sim_set,
-                case="bench",
-                flux_limit_jy=flux,
-                zone="high",
-                patch_indices=range(2),
-                channel=channel,
-                patch=patch,
-                cl=cl,
-                scales=scales,
-                noise=noise,
-                counts=counts,
-                seed=0,
-                foregrounds=fg,
-                daubechies=daubechies,
-            )  # fmt: skip  (warm-up)
+            warm_up = SimJob(sim_set, case, "high", range(2))
+            simulate_chunk(warm_up, channel, patch, job_sky, 0, daubechies=daubechies)
             t0 = time.perf_counter()
             simulate_chunk(
-                sim_set=sim_set, case="bench", flux_limit_jy=flux, zone="high", patch_indices=range(n_patches), channel=channel,
-                patch=patch, cl=cl, scales=scales, noise=noise, counts=counts, seed=0, timings=timings, foregrounds=fg,
-                daubechies=daubechies,
-            )  # fmt: skip
+                SimJob(sim_set, case, "high", range(n_patches)), channel, patch, job_sky, 0, daubechies=daubechies, timings=timings
+            )
             total = time.perf_counter() - t0
             products = products_for(sim_set, flux is not None, scales, fg is not None, daubechies, patch.npix)
             n_filtered = sum(p.in_fourier for p in products)

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from psng.config import counts_model_of, load, noise_of, patch_of, validate
-from psng.simulate import Channel
+from psng.config import load, sky_inputs_of, validate
+from psng.flatsky import FlatPatch
+from psng.simulate import SimJob, simulate_chunk
 from psng.spectra import camb_lensed_tt
-from psng.wavelets import channel_optimal_scales, mixed_noise_variance
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -37,7 +37,7 @@ def paper_config():
 
 @pytest.fixture(scope="session")
 def patch(paper_config):
-    return patch_of(paper_config)
+    return FlatPatch.from_config(paper_config["patch"])
 
 
 @pytest.fixture(scope="session")
@@ -46,24 +46,26 @@ def cl(paper_config, patch):
     return camb_lensed_tt(paper_config["cosmology"], math.ceil(patch.ell_max) + 10)
 
 
-def channel_setup(config, patch, cl, name):
-    inst = config["instrument"][name]
-    channel = Channel(name, inst["frequency_ghz"], inst["fwhm_arcmin"])
-    var = mixed_noise_variance(inst["noise_rms"], config["scales"]["noise_zone_weights"])
-    scales = channel_optimal_scales(patch, cl, channel.gamma_arcmin, var, config["scales"]["fit_offsets_arcmin"])
-    counts, _ = counts_model_of(config, config["source_counts"]["model"], name, root=REPO)
-    noise = noise_of({"model": "uniform"}, inst["noise_rms"], patch)  # scanning pools: same cost per patch
-    return channel, scales, counts, noise
+def simulate(setup, patch, sim_set, case, patches, zone="high", seed=11, half_sky_size=None, **kw):
+    """:func:`psng.simulate.simulate_chunk` of a ``(channel, sky)`` setup, as a DataFrame;
+    ``kw``: fields of the SkyInputs to replace (``counts``, ``foregrounds``) and the keywords
+    of simulate_chunk (``daubechies``)."""
+    from dataclasses import replace
+
+    channel, sky = setup
+    fields = {k: kw.pop(k) for k in ("counts", "foregrounds", "noise") if k in kw}
+    job = SimJob(sim_set, case, zone, patches, half_sky_size)
+    return simulate_chunk(job, channel, patch, replace(sky, **fields), seed, **kw).to_pandas()
 
 
 @pytest.fixture(scope="session")
 def setup70(paper_config, patch, cl):
-    return channel_setup(paper_config, patch, cl, "70GHz")
+    return sky_inputs_of(paper_config, "70GHz", cl, root=REPO)  # (Channel, SkyInputs)
 
 
 @pytest.fixture(scope="session")
 def setup100(paper_config, patch, cl):
-    return channel_setup(paper_config, patch, cl, "100GHz")
+    return sky_inputs_of(paper_config, "100GHz", cl, root=REPO)
 
 
 def sem(values):

@@ -7,7 +7,8 @@ import sys
 
 import pytest
 
-from psng.config import ConfigError, case_flux_limit, case_label, cases_of, chunks, load, merge, patch_counts, validate
+from psng.config import ConfigError, cases_of, chunks, load, merge, patch_counts, validate
+from psng.labels import case_flux_limit, case_label
 
 from .conftest import REPO
 

@@ -12,6 +12,8 @@ from psng.cumulant_fit import fit_inputs, gls_estimate, half_sky_summary, powerl
 from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
 from psng.units import flux_to_temperature_factor
 
+from .conftest import simulate
+
 
 def test_gls_matches_the_closed_form():
     """K = g^T C^-1 c / g^T C^-1 g and sigma = (g^T C^-1 g)^-1/2 (minimum of eq. 24), against
@@ -56,7 +58,7 @@ def test_half_sky_aggregation_and_powerlaw_half_skies():
     """Half-sky means, mean and rms over half skies, and relative errors |K - K_ps| / K_ps in
     percent, on a hand-made table; eqs 32-34 per half sky give back the power law from
     exact cumulants (relative error 0)."""
-    from psng.simulate import Channel
+    from psng.instrument import Channel
 
     g = flux_to_temperature_factor(100.0)
     ap = (3.0 * np.pi / 180 / 60) ** 2
@@ -110,7 +112,7 @@ def test_half_skies_outside_eqs_32_34_are_counted_not_dropped():
     """Eqs 32-34 define a power law only for K3, K4 > 0 and c < 1 (eq. 34): a half sky with
     K4 < 0 (noise-dominated, as below 0.6 Jy at 70 GHz) and one with c >= 1 (K4 too large
     for its K3) give NaN, and both are listed with the reason, beside the n kept."""
-    from psng.simulate import Channel
+    from psng.instrument import Channel
 
     g = flux_to_temperature_factor(70.0)
     ap = (3.0 * np.pi / 180 / 60) ** 2
@@ -163,26 +165,7 @@ def test_recovery_judged_against_the_error_of_the_mean_fails_a_10_percent_bias()
 @pytest.fixture(scope="module")
 def small_null(setup100, patch, cl):
     """A gaussian (CMB + noise) set of 40 + 20 patches at 100 GHz: C and D for the fit."""
-    from psng.simulate import simulate_chunk
-
-    channel, scales, counts, noise = setup100
-    tables = [
-        simulate_chunk(
-            sim_set="gaussian",
-            case="gaussian",
-            flux_limit_jy=None,
-            zone=z,
-            patch_indices=range(n),
-            channel=channel,
-            patch=patch,
-            cl=cl,
-            scales=scales,
-            noise=noise,
-            counts=None,
-            seed=21,
-        ).to_pandas()  # fmt: skip
-        for z, n in (("high", 40), ("low", 20))
-    ]
+    tables = [simulate(setup100, patch, "gaussian", "gaussian", range(n), zone=z, seed=21) for z, n in (("high", 40), ("low", 20))]
     return pd.concat(tables, ignore_index=True)
 
 
@@ -192,16 +175,13 @@ def test_fit_is_unbiased_on_source_only_maps(setup100, patch, cl, small_null):
     up to the pixelisation of eq. 14 (the design's <= 1.5 % residual): the half-sky mean of
     the estimate over the half-sky mean of K_ps is 1 within 3 %."""
     from psng.cumulant_fit import estimate_patches
-    from psng.simulate import simulate_chunk
 
-    channel, scales, counts, noise = setup100
-    inputs = fit_inputs(small_null, scales, channel, patch.pixel_rad)
+    channel, sky = setup100
+    inputs = fit_inputs(small_null, sky.scales, channel, patch.pixel_rad)
     zero = {k: 0 * v for k, v in inputs.offset.items()}
     zero_cov = {k: 0 * v for k, v in inputs.offset_covariance.items()}
     inputs = type(inputs)(inputs.columns, zero, inputs.covariance, inputs.design, inputs.n_null, zero_cov)
-    common = dict(sim_set="fit", case="1000mJy", flux_limit_jy=1.0, channel=channel, patch=patch, cl=cl, scales=scales, noise=noise,
-                  counts=counts, seed=22)  # fmt: skip
-    parts = [simulate_chunk(zone=z, patch_indices=range(n), half_sky_size=n, **common).to_pandas() for z, n in (("high", 12), ("low", 6))]
+    parts = [simulate(setup100, patch, "fit", "1000mJy", range(n), zone=z, seed=22, half_sky_size=n) for z, n in (("high", 12), ("low", 6))]
     rows = pd.concat(parts, ignore_index=True)
     src = rows[rows.component == "sources"].copy()
     src["component"] = "total"  # fit the source maps alone
@@ -218,11 +198,11 @@ def test_known_power_law_is_recovered(setup100, patch, cl, small_null):
     for an unbiased estimate."""
     from psng.recovery import powerlaw_recovery
 
-    channel, scales, counts, noise = setup100
-    inputs = fit_inputs(small_null, scales, channel, patch.pixel_rad)
+    channel, sky = setup100
+    inputs = fit_inputs(small_null, sky.scales, channel, patch.pixel_rad)
     result = powerlaw_recovery(
         amplitude=20.0, alpha=2.3, flux_limits_jy=[1.0], half_skies=4, patches_per_zone={"high": 12, "low": 6}, fit_inputs=inputs,
-        channel=channel, patch=patch, cl=cl, scales=scales, noise=noise, foregrounds=None, seed=23, s_min_jy=1e-3, s_max_jy=10.0,
+        channel=channel, patch=patch, sky=sky, seed=23, s_min_jy=1e-3, s_max_jy=10.0, tolerance=2.0,
     )  # fmt: skip
     assert set(result.quantity) == {"k3", "k4", "alpha", "a"}
     print(result[["estimator", "quantity", "source", "bias_pct", "offset_in_errors"]].to_string())

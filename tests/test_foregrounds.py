@@ -2,6 +2,7 @@
 log-normal transform, and how the pool enters the simulated patches."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from psng.flatsky import FlatPatch
@@ -23,6 +24,7 @@ DUST = dict(
     amplitude={"units": "K_CMB", "f_sky": 0.66, "d_ell_uk2": 7.0, "ell_pivot": 200},
     sed={"kind": "modified_blackbody", "beta": 1.9, "t_dust_k": 18.0},
     contrast=0.5,
+    latitude_exponent=1.0,
 )
 
 
@@ -52,9 +54,10 @@ def test_amplitudes_reproduce_their_definitions():
         dict(
             frequency_ghz=53.0,
             alpha=3.0,
-            amplitude={"units": "K_RJ", "f_sky": 0.5, "rms_uk": 5.3, "fwhm_deg": 7.0},
+            amplitude={"units": "K_RJ", "f_sky": 0.5, "rms_uk": 5.3, "fwhm_deg": 7.0, "ell_min": 2},
             sed={"kind": "power_law", "beta": -2.15},
             contrast=0.5,
+            latitude_exponent=1.0,
         ),
     )
     ell = np.arange(2, 20001, dtype=float)
@@ -144,16 +147,18 @@ LITERATURE = {  # the components of config/config.yaml, model literature
     "synchrotron": dict(
         frequency_ghz=23.0,
         alpha=2.9,
-        amplitude={"units": "K_RJ", "f_sky": 0.5, "rms_uk": 20.0, "fwhm_deg": 1.0},
+        amplitude={"units": "K_RJ", "f_sky": 0.5, "rms_uk": 20.0, "fwhm_deg": 1.0, "ell_min": 2},
         sed={"kind": "power_law", "beta": -3.0},
         contrast=0.3,
+        latitude_exponent=1.0,
     ),
     "freefree": dict(
         frequency_ghz=53.0,
         alpha=3.0,
-        amplitude={"units": "K_RJ", "f_sky": 0.5, "rms_uk": 5.3, "fwhm_deg": 7.0},
+        amplitude={"units": "K_RJ", "f_sky": 0.5, "rms_uk": 5.3, "fwhm_deg": 7.0, "ell_min": 2},
         sed={"kind": "power_law", "beta": -2.15},
         contrast=0.5,
+        latitude_exponent=1.0,
     ),
     "dust": DUST,
 }
@@ -276,3 +281,53 @@ def test_table2_target_rows():
     assert read_table2_target(path, 100.0) == (-4.0e-17, 1.4e-21)
     with pytest.raises(ValueError, match="143 GHz"):
         read_table2_target(path, 143.0)
+
+
+def test_component_reads_every_key_it_needs():
+    """The schema fills the optional keys (latitude_exponent, ell_min) when the configuration
+    is validated; a block without a key the component reads is refused with its name, never
+    given a default here."""
+    with pytest.raises(KeyError, match="latitude_exponent"):
+        ForegroundComponent.from_config("dust", {k: v for k, v in DUST.items() if k != "latitude_exponent"})
+    no_units = {**DUST, "amplitude": {k: v for k, v in DUST["amplitude"].items() if k != "units"}}
+    with pytest.raises(ValueError, match="amplitude needs units"):
+        ForegroundComponent.from_config("dust", no_units)
+    with pytest.raises(ValueError, match="ell_min"):
+        ForegroundComponent.from_config("ff", {**DUST, "amplitude": {"units": "K_RJ", "f_sky": 0.5, "rms_uk": 5.3, "fwhm_deg": 7.0}})
+    with pytest.raises(ValueError, match="sed needs kind"):
+        ForegroundComponent.from_config("dust", {**DUST, "sed": {"beta": 1.9}})
+
+
+def test_pool_check_against_the_pool_the_patches_and_table2():
+    """The foreground check (rule foreground_check): with a transfer of 1 (no beam) the pool
+    expectation is the probability-weighted mean of each region map's K3, K4 (psng.statistics
+    cumulants, weights 0.25 and 0.75), the region range their min and max, the rms the square
+    root of the weighted K2 in uK, and the ratio to the paper that expectation over the paper's
+    Table 2 foreground mean at 70 GHz (-4.5e-17, 1.5e-21).  The patches' half-sky means of
+    K3 = 1, 3 (half sky 0) and 5 (half sky 1) are 2 and 5: mean 3.5, rms 3/sqrt(2).  All exact
+    to rounding (1e-12)."""
+    from psng.foreground_calibration import pool_check
+    from psng.statistics import cumulants
+
+    from .conftest import REPO
+
+    rng = np.random.default_rng(8)
+    maps = np.exp(rng.standard_normal((2, 16, 16)))  # skewed, K4 > 0
+    weights = np.array([0.25, 0.75])
+    patch = FlatPatch(16, 3.0)
+    sims = pd.DataFrame(dict(half_sky=[0, 0, 1], k3=[1.0, 3.0, 5.0], k4=[1.0, 1.0, 1.0]))
+    paper = pd.read_csv(REPO / "data" / "paper" / "table2_component_cumulants.csv", comment="#")
+    table = pool_check(ForegroundPool(maps, weights), np.ones(patch.ell.shape), sims, paper, 70.0).set_index("statistic")
+    per_map = cumulants(maps)
+    for j, stat, paper_mean in ((1, "k3", -4.5e-17), (2, "k4", 1.5e-21)):
+        r = table.loc[stat]
+        assert r.pool_expectation == pytest.approx(weights @ per_map[:, j], rel=1e-12)
+        assert (r.pool_region_min, r.pool_region_max) == pytest.approx((per_map[:, j].min(), per_map[:, j].max()), rel=1e-12)
+        assert r.paper_mean == paper_mean
+        assert r.ratio_to_paper == pytest.approx(r.pool_expectation / paper_mean, rel=1e-12)
+        assert r.pool_rms_uk == pytest.approx(np.sqrt(weights @ per_map[:, 0]) * T_CMB_K * 1e6, rel=1e-12)
+    assert table.loc["k3", "sim_half_sky_mean"] == pytest.approx(3.5, rel=1e-12)
+    assert table.loc["k3", "sim_half_sky_rms"] == pytest.approx(3 / np.sqrt(2), rel=1e-12)
+    assert (table.n_half_skies == 2).all()
+    with pytest.raises(ValueError, match="143 GHz"):
+        pool_check(ForegroundPool(maps, weights), np.ones(patch.ell.shape), sims, paper, 143.0)

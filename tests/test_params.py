@@ -59,7 +59,10 @@ def rules(files):
 
 def test_counts_model_switch_rebuilds_no_counts_model_and_no_gaussian_set(touched):
     files = rerun(touched, {"source_counts": {"model": "dezotti2005"}})
-    assert not {"counts_model", "counts_check", "powerlaw_check", "optimal_scales", "noise_check"} & rules(files)
+    # the checks draw from every counts model (simulate_source_counts) or from their own power law
+    checks = {"simulate_source_counts", "counts_check", "simulate_powerlaw", "powerlaw_check"}
+    assert not {"counts_model", "optimal_scales", "noise_check"} & rules(files)
+    assert not checks & rules(files)
     simulated = [f for f, rule in files.items() if rule == "simulate_chunk"]
     assert simulated and not [f for f in simulated if "/gaussian/" in f]
     assert all("/nosources/" not in f for f in simulated)  # the power set without sources does not change either
@@ -68,15 +71,20 @@ def test_counts_model_switch_rebuilds_no_counts_model_and_no_gaussian_set(touche
 
 def test_flux_range_reaches_counts_models_and_known_answer(touched):
     files = rerun(touched, {"source_counts": {"s_max_jy": 20.0}})
-    assert {"counts_model", "powerlaw_check", "simulate_chunk"} <= rules(files)
+    assert {"counts_model", "simulate_chunk", "simulate_source_counts", "counts_check", "table4"} <= rules(files)
+    # the power law of the known answer is cut at s_max too: every one of its jobs reruns
+    powerlaw = [f for f in plan(touched) if f.startswith("results/checks/powerlaw/")]
+    assert powerlaw and set(powerlaw) <= set(files)
+    assert "powerlaw_check" in rules(files)
     assert not [f for f in files if "/gaussian/" in f]
 
 
 def test_foreground_key_does_not_rerun_the_gaussian_set(touched):
     files = rerun(touched, {"foregrounds": {"components": {"dust": {"contrast": 0.6}}}})
-    assert {"foreground_calibration", "foreground_pool", "simulate_chunk", "powerlaw_check"} <= rules(files)
+    assert {"foreground_calibration", "foreground_pool", "simulate_chunk", "simulate_powerlaw", "powerlaw_check"} <= rules(files)
     assert not [f for f in files if "/gaussian/" in f]
     assert not {"counts_model", "optimal_scales", "noise_check", "rms_pool", "hit_map"} & rules(files)
+    assert not {"simulate_source_counts", "counts_check"} & rules(files)  # source-only maps
 
 
 def test_scan_of_one_channel_reruns_its_noise_not_the_scales(touched):
@@ -102,9 +110,37 @@ def test_tests_block_and_estimator_rerun_only_their_tables(touched):
 
 def test_noise_model_reruns_every_simulation(touched):
     files = rerun(touched, {"noise": {"model": "uniform"}})
-    patches = [f for f in plan(touched) if f.startswith("results/patches/")]
+    patches = [f for f in plan(touched) if f.startswith(("results/patches/", "results/checks/powerlaw/"))]
     assert set(patches) <= set(files)
-    assert not {"optimal_scales", "counts_model"} & rules(files)
+    assert not {"optimal_scales", "counts_model", "simulate_source_counts", "counts_check"} & rules(files)
+
+
+def test_known_answer_keys_rerun_only_what_uses_them(touched):
+    # the tolerance judges the simulated rows: no simulation reruns
+    assert rules(rerun(touched, {"powerlaw_check": {"tolerance_errors": 2.0}})) == {"powerlaw_check", "summary", "report_pages"}
+    # the amplitude changes the sky of every job of the check, and nothing else
+    assert rules(rerun(touched, {"powerlaw_check": {"amplitude": 25.0}})) == {
+        "simulate_powerlaw",
+        "powerlaw_check",
+        "summary",
+        "report_pages",
+    }
+    # one more flux limit: one more job per channel and zone; the jobs there are stay
+    files = rerun(touched, {"powerlaw_check": {"flux_limits_jy": [1.0, 0.7, 0.5]}})
+    assert {f for f, rule in files.items() if rule == "simulate_powerlaw"} == {
+        f"results/checks/powerlaw/{ch}/500mJy/{zone}.parquet" for ch in ("70GHz", "100GHz") for zone in ("high", "low")
+    }
+
+
+def test_reported_flux_limits_rerun_their_checks_and_tables(touched):
+    # counts_check's flux limits are also drawn by simulate_source_counts (the union with table4's)
+    files = rerun(touched, {"reporting": {"flux_limits_jy": [1.0, 0.5, 0.2]}})
+    assert {"simulate_source_counts", "counts_check", "table4"} <= rules(files)
+    assert not {"simulate_chunk", "simulate_powerlaw", "powerlaw_check", "counts_model"} & rules(files)
+    # the Markdown rows of Table 4's model separation: table4 alone, no simulation
+    files = rerun(touched, {"reporting": {"separation_flux_limits_jy": [1.0, 0.5]}})
+    assert "table4" in rules(files)
+    assert not {"simulate_source_counts", "counts_check", "simulate_chunk", "simulate_powerlaw"} & rules(files)
 
 
 def test_scripts_are_tracked_the_package_is_not(touched):

@@ -10,6 +10,7 @@ from scipy import stats as sps
 
 from psng import table1
 from psng.config import load as load_config
+from psng.instrument import Channel
 from psng.power import (
     PAPER_EXAMPLE_POWER,
     FisherDiscriminant,
@@ -158,8 +159,16 @@ def test_duplicated_patch_rows_are_refused():
 
 
 def test_paper_comparison_reads_the_paper_layout():
-    """The paper's wide layout (s_mhw1 ... k_mhw3) is matched to our tidy rows, in percent."""
-    paper = pd.DataFrame([dict(channel_ghz=70, flux_limit_jy=1.0, s_mhw1=33, s_mhw2=38, s_mhw3=36, k_mhw1=52, k_mhw2=55, k_mhw3=52)])
+    """The paper's wide layout (s_mhw1 ... k_mhw3) is matched to our tidy rows, in percent
+    (the published 70 GHz, 1 Jy row of Table 1: 55 % for the MHW2 kurtosis).  Its rows are
+    matched to our channels by frequency, whatever the channel's name; a paper row at a
+    frequency we do not simulate (100 GHz here) is left out."""
+    paper = pd.DataFrame(
+        [
+            dict(channel_ghz=70, flux_limit_jy=1.0, s_mhw1=33, s_mhw2=38, s_mhw3=36, k_mhw1=52, k_mhw2=55, k_mhw3=52),
+            dict(channel_ghz=100, flux_limit_jy=1.0, s_mhw1=67, s_mhw2=75, s_mhw3=74, k_mhw1=82, k_mhw2=88, k_mhw3=89),
+        ]
+    )
     ours = pd.DataFrame(
         [
             dict(
@@ -174,8 +183,10 @@ def test_paper_comparison_reads_the_paper_layout():
             )
         ]
     )
-    comp = paper_comparison(ours, paper)
+    comp = paper_comparison(ours, paper, [Channel("70GHz", 70.0, 14.0)])
     assert len(comp) == 1
     r = comp.iloc[0]
     assert (r.ours_pct, r.paper_pct, r.diff_pct) == (50.0, 55.0, -5.0)
     assert r.mc_halfwidth_pct == pytest.approx(2.0)
+    renamed = paper_comparison(ours.assign(channel="lfi70"), paper, [Channel("lfi70", 70.0, 14.0)])
+    assert list(renamed.channel) == ["lfi70"] and renamed.paper_pct.iloc[0] == 55.0

@@ -16,6 +16,7 @@ from psng.scanning import (
     patch_hits,
     patch_projection,
     pixel_index,
+    pool_k4,
     rms_from_hits,
     zone_masks,
 )
@@ -160,7 +161,8 @@ def test_pointing_period_is_whole_spins():
 def test_rms_pool_mean_and_noise_kurtosis(hits):
     # Each zone's pool has the paper's mean rms (exact by construction), and the unfiltered
     # noise K4 of maps drawn with a pool map equals 3 Var(sigma^2) over its pixels (a
-    # Gaussian field of varying rms) to the Monte Carlo error (4 sigma, 60 maps).
+    # Gaussian field of varying rms; psng.scanning.pool_k4, the noise rows of Table 2) to the
+    # Monte Carlo error (4 sigma, 60 maps).
     patch = FlatPatch(128, 3.0)
     zones = zone_masks(hits, 1 / 3)
     assert hits[zones["low"]].min() >= hits[zones["high"]].max()
@@ -172,6 +174,21 @@ def test_rms_pool_mean_and_noise_kurtosis(hits):
     rng = stream(1, "test", "70GHz", "noise", "high", 0)
     sigma = model.rms_map("high", rng)
     k4 = [cumulants(noise_map(stream(1, "test", "70GHz", "noise", "high", i), sigma))[2] for i in range(60)]
-    expected = 3 * (sigma**2).var()
+    expected, _ = pool_k4(sigma)
     assert expected > 0
     assert abs(np.mean(k4) - expected) < 4 * sem(k4)
+
+
+def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
+    """K4 of white noise sigma(x) g over a map is 3 Var(sigma^2) (psng.scanning.pool_k4): zero
+    for a uniform rms; for a map half at sigma_1 = 1, half at sigma_2 = 2 (sigma^2 = 1 and 4,
+    mean 5/2, variance 9/4) K4 = 27/4 and K4 / sigma^4 = (27/4) / (25/4) = 27/25.  Exact
+    values, so to rounding (1e-12); float32 pools (as saved) are computed in float64."""
+    uniform = np.full((3, 8, 8), 2.5e-5, dtype=np.float32)
+    k4, ratio = pool_k4(uniform)
+    assert k4.shape == (3,) and np.all(k4 == 0) and np.all(ratio == 0)
+    two = np.ones((8, 8))
+    two[:, 4:] = 2.0
+    k4, ratio = pool_k4(np.stack([two, 1e-5 * two]))
+    assert k4[0] == pytest.approx(27 / 4, rel=1e-12) and ratio[0] == pytest.approx(27 / 25, rel=1e-12)
+    assert k4[1] == pytest.approx(27 / 4 * 1e-20, rel=1e-12) and ratio[1] == pytest.approx(27 / 25, rel=1e-12)

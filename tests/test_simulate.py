@@ -1,16 +1,19 @@
 """The Monte Carlo engine: reproducibility, sharing of components, eq. 14 on simulations."""
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pytest
 
 from psng.io import PATCH_SCHEMA
-from psng.simulate import simulate_chunk
+from psng.labels import case_label, mhw_order
+from psng.simulate import SimJob, example_maps, simulate_chunk
 from psng.theory import mhw_cumulant_factor, source_pixel_cumulant
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
-from .conftest import sem
+from .conftest import sem, simulate
 
 CONTRACT = [
     "channel",
@@ -30,23 +33,8 @@ CONTRACT = [
 
 
 def run(setup, patch, cl, sim_set, flux, indices, zone="high", seed=11, half_sky_size=None):
-    channel, scales, counts, noise = setup
-    case = "gaussian" if flux is None else f"{round(flux * 1000)}mJy"
-    return simulate_chunk(
-        sim_set=sim_set,
-        case=case,
-        flux_limit_jy=flux,
-        zone=zone,
-        patch_indices=indices,
-        channel=channel,
-        patch=patch,
-        cl=cl,
-        scales=scales,
-        noise=noise,
-        counts=counts,
-        seed=seed,
-        half_sky_size=half_sky_size,
-    ).to_pandas()
+    case = "gaussian" if flux is None else case_label(flux)
+    return simulate(setup, patch, sim_set, case, indices, zone=zone, seed=seed, half_sky_size=half_sky_size)
 
 
 def test_two_chunkings_give_identical_rows(setup70, patch, cl):
@@ -59,10 +47,8 @@ def test_two_chunkings_give_identical_rows(setup70, patch, cl):
 
 
 def test_table_carries_the_contract_columns(setup100, patch, cl):
-    table = simulate_chunk(
-        sim_set="power", case="400mJy", flux_limit_jy=0.4, zone="low", patch_indices=range(2), channel=setup100[0], patch=patch, cl=cl,
-        scales=setup100[1], noise=setup100[3], counts=setup100[2], seed=1,
-    )  # fmt: skip
+    channel, sky = setup100
+    table = simulate_chunk(SimJob("power", "400mJy", "low", range(2)), channel, patch, sky, seed=1)
     assert isinstance(table, pa.Table)
     for name in CONTRACT:
         assert name in table.column_names
@@ -110,7 +96,8 @@ def test_eq14_on_simulated_source_maps(setup_name, flux, request, patch, cl):
     # each patch and is heavy-tailed), and the eq. 14 factor times the *measured* pixel
     # cumulant within 3 % (sampling cancels; what is left is pixelisation of the kernel).
     setup = request.getfixturevalue(setup_name)
-    channel, scales, counts, _ = setup
+    channel, sky = setup
+    counts = sky.counts
     df = run(setup, patch, cl, "fit", flux, range(150), seed=5)
     src = df[df.component == "sources"]
     pixel = src[src["filter"] == "pixel"]
@@ -119,7 +106,7 @@ def test_eq14_on_simulated_source_maps(setup_name, flux, request, patch, cl):
     for (filt, scale), grp in src[src["filter"].str.startswith("mhw")].groupby(["filter", "scale_arcmin"]):
         for m in (3, 4):
             col = f"k{m}"
-            factor = mhw_cumulant_factor(m, int(filt[3:]), float(arcmin_to_rad(scale)), patch.pixel_rad, gamma)
+            factor = mhw_cumulant_factor(m, mhw_order(filt), float(arcmin_to_rad(scale)), patch.pixel_rad, gamma)
             predicted = factor * source_pixel_cumulant(m, counts, flux, g, patch.pixel_area_sr)
             assert abs(grp[col].mean() - predicted) < 4 * sem(grp[col]), (filt, scale, m, grp[col].mean() / predicted)
             assert grp[col].mean() == pytest.approx(factor * pixel[col].mean(), rel=0.03), (filt, scale, m)
@@ -130,7 +117,8 @@ def _small_pool(patch, frequency_ghz):
 
     dust = ForegroundComponent.from_config(
         "dust",
-        dict(frequency_ghz=100.0, alpha=2.9, amplitude={"units": "K_CMB", "f_sky": 0.66, "d_ell_uk2": 7.0, "ell_pivot": 200},
+        dict(frequency_ghz=100.0, alpha=2.9, latitude_exponent=1.0,
+             amplitude={"units": "K_CMB", "f_sky": 0.66, "d_ell_uk2": 7.0, "ell_pivot": 200},
              sed={"kind": "modified_blackbody", "beta": 1.9, "t_dust_k": 18.0}, contrast=0.5),
     )  # fmt: skip
     regions = high_latitude_regions(30.0, 30.0)
@@ -143,30 +131,13 @@ def test_foregrounds_enter_the_total_and_leave_the_rest_unchanged(setup100, patc
     exactly (the maps of example_maps add up to rounding), the CMB, noise and source rows
     are those of the run without foregrounds bit for bit (their streams do not change), and
     the gaussian (CMB + noise) set refuses foregrounds."""
-    from psng.simulate import example_maps
-
-    channel, scales, counts, noise = setup100
+    channel, sky = setup100
     pool = _small_pool(patch, channel.frequency_ghz)
-    kw = dict(
-        sim_set="power",
-        zone="high",
-        patch_index=3,
-        channel=channel,
-        patch=patch,
-        cl=cl,
-        scales=scales,
-        noise=noise,
-        counts=counts,
-        seed=4,
-        flux_limit_jy=0.5,
-    )
-    maps = example_maps(**kw, foregrounds=pool)
+    maps = example_maps(SimJob("power", "500mJy", "high", range(3, 4)), channel, patch, replace(sky, foregrounds=pool), seed=4)
     summed = maps["cmb"] + maps["noise"] + maps["foregrounds"] + maps["sources"]
     np.testing.assert_allclose(maps["total"], summed, rtol=0, atol=1e-18)
-    common = dict(sim_set="power", case="500mJy", flux_limit_jy=0.5, zone="low", patch_indices=range(3), channel=channel, patch=patch,
-                  cl=cl, scales=scales, noise=noise, counts=counts, seed=4)  # fmt: skip
-    with_fg = simulate_chunk(**common, foregrounds=pool).to_pandas()
-    without = simulate_chunk(**common).to_pandas()
+    with_fg = simulate(setup100, patch, "power", "500mJy", range(3), zone="low", seed=4, foregrounds=pool)
+    without = simulate(setup100, patch, "power", "500mJy", range(3), zone="low", seed=4)
     assert "foregrounds" in set(with_fg.component) and "foregrounds" not in set(without.component)
     for comp in ("cmb", "noise", "sources"):
         a = with_fg[with_fg.component == comp].reset_index(drop=True)
@@ -174,7 +145,7 @@ def test_foregrounds_enter_the_total_and_leave_the_rest_unchanged(setup100, patc
         pd.testing.assert_frame_equal(a, b, check_exact=True)
     assert not np.allclose(with_fg[with_fg.component == "total"].k2, without[without.component == "total"].k2, rtol=1e-6, atol=0)
     with pytest.raises(ValueError, match="gaussian set"):
-        simulate_chunk(**{**common, "sim_set": "gaussian", "case": "gaussian", "flux_limit_jy": None}, foregrounds=pool)
+        simulate(setup100, patch, "gaussian", "gaussian", range(3), zone="low", seed=4, foregrounds=pool)
 
 
 def test_daubechies_rows(setup70, patch, cl):
@@ -184,32 +155,18 @@ def test_daubechies_rows(setup70, patch, cl):
     (same stream; statistics to rounding)."""
     import pywt
 
-    from psng.simulate import example_maps
     from psng.statistics import cumulants
 
-    channel, scales, counts, noise = setup70
-    common = dict(case="500mJy", flux_limit_jy=0.5, zone="high", patch_indices=range(2), channel=channel, patch=patch, cl=cl, scales=scales,
-                  noise=noise, counts=counts, seed=9, daubechies=["db2", "db4"])  # fmt: skip
-    df = simulate_chunk(sim_set="power", **common).to_pandas()
+    channel, sky = setup70
+    common = dict(case="500mJy", patches=range(2), zone="high", seed=9, daubechies=["db2", "db4"])
+    df = simulate(setup70, patch, "power", **common)
     dwt = df[df["filter"].isin(["db2", "db4"])]
     assert dwt.groupby("filter").dwt_level.max().to_dict() == {"db2": 6, "db4": 5}
     assert len(dwt) == 2 * 3 * (6 + 5) and set(dwt.dwt_band) == {"h", "v", "d"}
     assert df.loc[~df["filter"].isin(["db2", "db4"]), "dwt_level"].isna().all()
-    fit = simulate_chunk(sim_set="fit", **common).to_pandas()
+    fit = simulate(setup70, patch, "fit", **common)
     assert not fit["filter"].isin(["db2", "db4"]).any()
-    maps = example_maps(
-        sim_set="power",
-        zone="high",
-        patch_index=1,
-        channel=channel,
-        patch=patch,
-        cl=cl,
-        scales=scales,
-        noise=noise,
-        counts=counts,
-        seed=9,
-        flux_limit_jy=0.5,
-    )
+    maps = example_maps(SimJob("power", "500mJy", "high", range(1, 2)), channel, patch, sky, seed=9)
     c_d1 = pywt.wavedec2(maps["total"], "db4", mode="periodization", level=5)[-1][2]
     expected = cumulants(c_d1)
     row = dwt[(dwt.patch == 1) & (dwt["filter"] == "db4") & (dwt.dwt_level == 1) & (dwt.dwt_band == "d")]
@@ -224,12 +181,10 @@ def test_patches_draw_foreground_regions_by_weight(setup70, patch, cl):
     from psng.foregrounds import ForegroundPool
     from psng.statistics import cumulants
 
-    channel, scales, counts, noise = setup70
     rng = np.random.default_rng(5)
     maps = rng.standard_normal((3, patch.npix, patch.npix)) * np.array([1.0, 2.0, 3.0])[:, None, None] * 1e-6
     pool = ForegroundPool(maps, np.array([0.6, 0.3, 0.1]))
-    df = simulate_chunk(sim_set="power", case="nosources", flux_limit_jy=None, zone="high", patch_indices=range(400), channel=channel,
-                        patch=patch, cl=cl, scales=scales, noise=noise, counts=None, seed=6, foregrounds=pool).to_pandas()  # fmt: skip
+    df = simulate(setup70, patch, "power", "nosources", range(400), seed=6, counts=None, foregrounds=pool)
     k2 = df[(df.component == "foregrounds") & (df["filter"] == "pixel")].k2.to_numpy()
     region_k2 = cumulants(maps)[:, 0]
     drawn = np.array([np.argmin(np.abs(region_k2 - v)) for v in k2])

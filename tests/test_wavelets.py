@@ -19,7 +19,7 @@ def test_optimal_scales_maximise_the_amplification(setup_name, request):
     # R_opt is a maximum of lambda (eq. 6): the neighbours R +- 1' of the cumulant fit have
     # lower amplification; MHW2 and MHW3 amplify more than MHW1 at their optimal scales,
     # the result of Gonzalez-Nuevo et al. (2006) that the paper builds on.
-    scales = request.getfixturevalue(setup_name)[1]
+    scales = request.getfixturevalue(setup_name)[1].scales
     for n in MHW_ORDERS:
         entry = scales[f"mhw{n}"]
         lo, mid, hi = entry["fit_amplification"]

@@ -80,9 +80,15 @@ set-resources:
   eq14_check:             # 356 / 3.4, reads the fit set
     mem_mb: "max(1500, 25 * input.size_mb)"
     runtime: 10
-  counts_check:           # 169 / 8.4, simulates the fit set's sources
+  counts_check:           # aggregates rule simulate_source_counts
     mem_mb: 1000
     runtime: 10
+  simulate_source_counts: # the source-only patches of counts_check and table4 (8.4 s and 26 s before they were split out)
+    mem_mb: 1000
+    runtime: 10
+  simulate_powerlaw:      # one channel, case and zone of the known-answer sky (63 s for all of them before the split)
+    mem_mb: 1000
+    runtime: 20
   table1:                 # 905 / 7.4, reads every patch table
     mem_mb: "max(3000, 25 * input.size_mb)"
     runtime: 10
@@ -98,7 +104,7 @@ set-resources:
   table3:                 # 172 / 1.5
     mem_mb: 1000
     runtime: 10
-  table4:                 # 180 / 26, grows with the fit set
+  table4:                 # aggregates rule simulate_source_counts
     mem_mb: 1000
     runtime: 30
   table5:                 # 181 / 1.3

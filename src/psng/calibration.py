@@ -101,7 +101,6 @@ def fit_log_parabola(
 def build_model(
     spec: dict,
     name: str,
-    channel_ghz: float,
     frequency_ghz: float,
     pixel_area_sr: float,
     s_min_jy: float,
@@ -120,7 +119,7 @@ def build_model(
     from .units import flux_to_temperature_factor
 
     kind = spec["kind"]
-    info = {"name": name, "kind": kind, "channel_ghz": channel_ghz}
+    info = {"name": name, "kind": kind, "channel_ghz": frequency_ghz}
     if kind == "table":
         path = Path(root) / spec["table"].format(frequency=int(round(frequency_ghz)))
         info["table"] = str(spec["table"])
@@ -128,16 +127,16 @@ def build_model(
     if kind == "power_law":
         return power_law(spec["amplitude"], spec["alpha"], s_min_jy, s_max_jy, name=name), info
     if kind == "cumulant_fit":
-        data = read_paper_cumulants(Path(root) / spec["target"], channel_ghz, spec.get("columns", "k3_ps"))
+        data = read_paper_cumulants(Path(root) / spec["target"], frequency_ghz, spec["columns"])
         g = flux_to_temperature_factor(frequency_ghz)
         faint = None
-        if spec.get("faint_end_table"):
+        if spec["faint_end_table"]:
             faint = from_table(Path(root) / spec["faint_end_table"].format(frequency=int(round(frequency_ghz))), s_min_jy, s_max_jy)
             info["faint_end_table"] = spec["faint_end_table"]
         fit = fit_log_parabola(data, g, pixel_area_sr, spec["s_knee_jy"], s_min_jy, s_max_jy, name, faint_end=faint)
         info.update(
             target=str(spec["target"]),
-            columns=spec.get("columns", "k3_ps"),
+            columns=spec["columns"],
             s_knee_jy=spec["s_knee_jy"],
             params=fit["params"],
             chi2=fit["chi2"],

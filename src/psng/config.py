@@ -10,47 +10,38 @@ from __future__ import annotations
 import copy
 import difflib
 import math
-import re
 from pathlib import Path
 
 import yaml
 
 from .flatsky import FlatPatch
-from .simulate import SIM_SETS, Channel
-from .sky import NOISE_ZONES, UniformNoise
+from .labels import CASE_GAUSSIAN, CASE_NOSOURCES, NOISE_ZONES, SIM_SETS, ConfigError, case_label
 
 __all__ = [
     "ConfigError",
     "SCHEMA_PATH",
+    "PATCH_FILE",
     "load",
     "merge",
     "validate",
     "check",
     "optimal_scales_of",
-    "case_label",
-    "case_flux_limit",
     "cases_of",
     "patch_counts",
+    "half_sky_sizes",
+    "half_sky_patches",
     "half_sky_size",
     "chunks",
     "patch_plan",
-    "channel_of",
-    "patch_of",
-    "noise_of",
     "counts_model_of",
+    "sky_inputs_of",
     "foregrounds_in",
     "foreground_model_of",
 ]
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
-CASE_GAUSSIAN = "gaussian"
-#: The power set's case without point sources (the paper's "no sources" row of Table 1).
-CASE_NOSOURCES = "nosources"
-_CASE_RE = re.compile(r"^(\d+)mJy$")
-
-
-class ConfigError(ValueError):
-    """A configuration value that the workflow cannot run with."""
+#: One simulation job's Parquet file (the output of rule simulate_chunk; ``chunk`` is 3 digits).
+PATCH_FILE = "results/patches/{sim_set}/{channel}/{case}/{zone}/chunk{chunk}.parquet"
 
 
 def load(path: str | Path) -> dict:
@@ -206,7 +197,7 @@ def check(config: dict) -> None:
     if half_skies < 2:
         raise ConfigError(f"config key 'sets.fit.half_skies': {half_skies}: an rms over half skies (Tables 2, 3, 5) needs at least 2")
     npix, pixel = config["patch"]["npix"], config["patch"]["pixel_arcmin"]
-    border = config["patch"].get("border_pixels", 0)
+    border = config["patch"]["border_pixels"]
     if 2 * border >= npix:
         raise ConfigError(f"config key 'patch.border_pixels': {border}: leaves no pixels in a {npix}-pixel patch")
     _check_daubechies(config["daubechies"], npix)
@@ -266,24 +257,6 @@ def optimal_scales_of(patch: FlatPatch, cl, channel: str, fwhm_arcmin: float, no
         raise
 
 
-def case_label(flux_limit_jy: float) -> str:
-    """The case name of a flux limit, in whole mJy: 0.4 -> "400mJy"."""
-    mjy = flux_limit_jy * 1000.0
-    if not math.isclose(mjy, round(mjy), rel_tol=0, abs_tol=1e-6) or round(mjy) < 1:
-        raise ConfigError(f"config key 'flux_limits_jy': {flux_limit_jy}: not a whole number of mJy (the case names are whole mJy)")
-    return f"{round(mjy)}mJy"
-
-
-def case_flux_limit(case: str) -> float | None:
-    """Inverse of :func:`case_label`; None for the cases without sources."""
-    if case in (CASE_GAUSSIAN, CASE_NOSOURCES):
-        return None
-    m = _CASE_RE.match(case)
-    if not m:
-        raise ConfigError(f"unknown case {case!r}: expected 'gaussian', 'nosources' or '<N>mJy'")
-    return int(m.group(1)) / 1000.0
-
-
 def cases_of(config: dict, sim_set: str) -> list[str]:
     """The cases simulated in a set: the Gaussian set holds only ``gaussian``; the power set
     also holds ``nosources`` (the same sky as every flux-limit case of the set, less the
@@ -298,13 +271,23 @@ def patch_counts(config: dict, sim_set: str) -> dict:
     """Patches per zone of one case of ``sim_set``, and the half-sky size per zone (fit set)."""
     sets = config["sets"]
     if sim_set == "fit":
-        fit = sets["fit"]
-        return {z: fit["half_skies"] * fit[z] for z in NOISE_ZONES}
+        return {z: sets["fit"]["half_skies"] * n for z, n in half_sky_sizes(config).items()}
     return {z: sets[sim_set][z] for z in NOISE_ZONES}
 
 
+def half_sky_sizes(config: dict) -> dict:
+    """Patches per noise zone of one half sky of the fit set (the paper's 84 + 42)."""
+    return {zone: config["sets"]["fit"][zone] for zone in NOISE_ZONES}
+
+
+def half_sky_patches(config: dict) -> int:
+    """Patches of one half sky of the fit set, all zones (the paper's 126)."""
+    return sum(half_sky_sizes(config).values())
+
+
 def half_sky_size(config: dict, sim_set: str, zone: str) -> int | None:
-    return config["sets"]["fit"][zone] if sim_set == "fit" else None
+    """The half-sky size of a job's zone: its patches ``h * size ...`` are half sky h (fit set only)."""
+    return half_sky_sizes(config)[zone] if sim_set == "fit" else None
 
 
 def chunks(n_patches: int, chunk_size: int) -> list[range]:
@@ -325,17 +308,9 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
             for case in cases_of(config, sim_set):
                 for zone in NOISE_ZONES:
                     for i, r in enumerate(chunks(counts[zone], config["chunk_size"])):
-                        path = f"results/patches/{sim_set}/{channel}/{case}/{zone}/chunk{i:03d}.parquet"
+                        path = PATCH_FILE.format(sim_set=sim_set, channel=channel, case=case, zone=zone, chunk=f"{i:03d}")
                         plan[path] = {"sim_set": sim_set, "channel": channel, "case": case, "zone": zone, "patches": [r.start, r.stop]}
     return plan
-
-
-def channel_of(config: dict, name: str) -> Channel:
-    return Channel.from_instrument(name, config["instrument"][name])
-
-
-def patch_of(config: dict) -> FlatPatch:
-    return FlatPatch(int(config["patch"]["npix"]), float(config["patch"]["pixel_arcmin"]))
 
 
 def counts_model_of(config: dict, model: str, channel: str, root: str | Path = "."):
@@ -345,36 +320,35 @@ def counts_model_of(config: dict, model: str, channel: str, root: str | Path = "
 
     if model not in config["counts_models"]:
         raise ConfigError(f"unknown counts model {model!r} (defined in 'counts_models': {', '.join(config['counts_models'])})")
-    inst = config["instrument"][channel]
+    frequency_ghz = float(config["instrument"][channel]["frequency_ghz"])
     flux_range = config["source_counts"]
-    channel_ghz = float(re.match(r"^(\d+)GHz$", channel).group(1))
     return build_model(
         config["counts_models"][model],
         model,
-        channel_ghz,
-        float(inst["frequency_ghz"]),
-        patch_of(config).pixel_area_sr,
+        frequency_ghz,
+        FlatPatch.from_config(config["patch"]).pixel_area_sr,
         flux_range["s_min_jy"],
         flux_range["s_max_jy"],
         root,
     )
 
 
-def noise_of(noise_cfg: dict, noise_rms: dict, patch: FlatPatch, pool_file: str | Path | None = None):
-    """The noise model of a channel (``noise_cfg``: the ``noise`` block; ``pool_file``: the
-    channel's rms-map pool, for the ``scanning`` model)."""
-    if noise_cfg["model"] == "uniform":
-        return UniformNoise(patch, dict(noise_rms))
-    if noise_cfg["model"] == "scanning":
-        import numpy as np
+def sky_inputs_of(config: dict, channel: str, cl, root: str | Path = ".", foregrounds=None):
+    """A channel of ``config`` and what its patches are drawn from, built without the workflow
+    (tests, benchmarks): its :class:`psng.instrument.Channel` and a
+    :class:`psng.simulate.SkyInputs` of the C_l ``cl``, the optimal scales (eqs 6-7), the counts
+    model ``source_counts.model`` and uniform noise of the zone rms (a scanning pool map costs
+    the same per patch); ``foregrounds``: an optional region pool."""
+    from .instrument import Channel, noise_model
+    from .simulate import SkyInputs
+    from .wavelets import mixed_noise_variance
 
-        if pool_file is None:
-            raise ConfigError("config key 'noise.model': 'scanning' needs the channel's rms-map pool (rule rms_pool)")
-        from .scanning import RmsMapPool
-
-        with np.load(pool_file) as data:
-            return RmsMapPool({zone: data[zone].astype(np.float64) for zone in NOISE_ZONES})
-    raise ConfigError(f"config key 'noise.model': unknown model {noise_cfg['model']!r}")
+    patch = FlatPatch.from_config(config["patch"])
+    ch = Channel.from_config(channel, config["instrument"][channel])
+    variance = mixed_noise_variance(ch.noise_rms, config["scales"]["noise_zone_weights"])
+    scales = optimal_scales_of(patch, cl, channel, ch.fwhm_arcmin, variance, config["scales"]["fit_offsets_arcmin"])
+    counts, _ = counts_model_of(config, config["source_counts"]["model"], channel, root)
+    return ch, SkyInputs(cl=cl, scales=scales, noise=noise_model("uniform", ch, patch), counts=counts, foregrounds=foregrounds)
 
 
 def foregrounds_in(config: dict, sim_set: str) -> bool:

@@ -28,17 +28,18 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .instrument import Channel
 from .io import pivot_unique
-from .simulate import Channel
+from .labels import MHW_FILTERS, NOISE_ZONES, mhw_order
 from .theory import mhw_cumulant_factor, powerlaw_from_cumulants
 from .units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = [
     "mean_rms",
-    "FIT_FILTERS",
     "ESTIMATORS",
     "gls_estimate",
     "fit_design",
+    "design_against_sources",
     "FitInputs",
     "fit_inputs",
     "estimate_patches",
@@ -49,7 +50,6 @@ __all__ = [
     "powerlaw_half_skies",
 ]
 
-FIT_FILTERS = ("mhw1", "mhw2", "mhw3")
 _ORDER = {3: "k3", 4: "k4"}
 #: what each estimator subtracts from a patch's filtered K3, K4 before the fit: the gaussian
 #: set's mean of this component, per zone and fit column
@@ -75,7 +75,7 @@ def gls_estimate(values: np.ndarray, design: np.ndarray, covariance: np.ndarray)
 
 def _fit_columns(rows: pd.DataFrame) -> list[tuple[str, float]]:
     """The (filter, scale offset) columns of the fit, in a fixed order."""
-    sel = rows[rows["filter"].isin(FIT_FILTERS)]
+    sel = rows[rows["filter"].isin(MHW_FILTERS)]
     return sorted({(f, float(o)) for f, o in zip(sel["filter"], sel["scale_offset_arcmin"], strict=True)})
 
 
@@ -89,13 +89,13 @@ def fit_design(m: int, scales: dict, channel: Channel, pixel_rad: float, columns
         r = [s for s in entry["fit_scales_arcmin"] if np.isclose(s - entry["scale_arcmin"], offset)]
         if len(r) != 1:
             raise ValueError(f"{channel.name}: no fit scale of {filt} at offset {offset:+g}' in the scales file")
-        out.append(mhw_cumulant_factor(m, int(filt[3:]), float(arcmin_to_rad(r[0])), pixel_rad, gamma))
+        out.append(mhw_cumulant_factor(m, mhw_order(filt), float(arcmin_to_rad(r[0])), pixel_rad, gamma))
     return np.array(out)
 
 
 def _wide(rows: pd.DataFrame, component: str, stat: str, columns) -> pd.DataFrame:
     """One row per (zone, patch[, case, half_sky]), one column per fit (filter, offset)."""
-    sel = rows[(rows["component"] == component) & rows["filter"].isin(FIT_FILTERS)]
+    sel = rows[(rows["component"] == component) & rows["filter"].isin(MHW_FILTERS)]
     index = [c for c in ("case", "flux_limit_jy", "zone", "half_sky", "patch") if c in sel.columns and sel[c].notna().any()]
     wide = pivot_unique(sel, index, ["filter", "scale_offset_arcmin"], stat)
     return wide[list(columns)]
@@ -123,7 +123,7 @@ def fit_inputs(null_rows: pd.DataFrame, scales: dict, channel: Channel, pixel_ra
     for m, stat in _ORDER.items():
         wide = {comp: _wide(null_rows, comp, stat, columns) for comp in set(ESTIMATORS.values())}
         total = wide["total"]
-        for zone in ("high", "low"):
+        for zone in NOISE_ZONES:
             t = total.xs(zone, level="zone").to_numpy()
             if t.shape[0] <= len(columns) + 1:
                 raise ValueError(
@@ -140,6 +140,33 @@ def fit_inputs(null_rows: pd.DataFrame, scales: dict, channel: Channel, pixel_ra
     return FitInputs(columns, offset, covariance, design, n_null, offset_cov)
 
 
+def design_against_sources(fit_rows: pd.DataFrame, inputs: FitInputs) -> pd.DataFrame:
+    """Eq. 14 against the simulated source maps: per order m (3: g^i, 4: h^i), fit column
+    (filter, scale offset) and flux limit, the fit set's mean filtered source K_m over its mean
+    pixel source K_m (``simulated``), the design coefficient of eq. 14 (``design_eq14``) and
+    their ratio (1 where eq. 14 holds).  ``fit_rows``: the fit set's rows of one channel;
+    ``inputs``: its :func:`fit_inputs` (columns and designs)."""
+    src = fit_rows[fit_rows.component == "sources"]
+    rows = []
+    for m, stat in _ORDER.items():
+        for (filt, offset), g in zip(inputs.columns, inputs.design[m], strict=True):
+            for flux, block in src.groupby("flux_limit_jy"):
+                filtered = block[(block["filter"] == filt) & np.isclose(block.scale_offset_arcmin, offset)][stat].mean()
+                pixel = block[block["filter"] == "pixel"][stat].mean()
+                rows.append(
+                    dict(
+                        m=m,
+                        filter=filt,
+                        scale_offset_arcmin=offset,
+                        flux_limit_jy=flux,
+                        design_eq14=g,
+                        simulated=filtered / pixel,
+                        ratio=filtered / pixel / g,
+                    )
+                )
+    return pd.DataFrame(rows)
+
+
 def estimate_patches(fit_rows: pd.DataFrame, inputs: FitInputs) -> pd.DataFrame:
     """Per patch of the fit set and estimator (column ``estimator``, :data:`ESTIMATORS`): the
     GLS K3, K4 (eqs 24-25) with their standard errors, and the source-only pixel cumulants
@@ -152,7 +179,7 @@ def estimate_patches(fit_rows: pd.DataFrame, inputs: FitInputs) -> pd.DataFrame:
         for m, stat in _ORDER.items():
             wide = wides[m]
             parts = []
-            for zone in ("high", "low"):
+            for zone in NOISE_ZONES:
                 block = wide.xs(zone, level="zone", drop_level=False)
                 values = block.to_numpy() - inputs.offset[(estimator, zone, m)]
                 cov = inputs.covariance[(zone, m)]
@@ -227,15 +254,16 @@ def estimator_order(default: str):
     return key
 
 
-def component_cumulants(fit_rows: pd.DataFrame, flux_limits=(1.0, 0.5, 0.1)) -> pd.DataFrame:
+def component_cumulants(fit_rows: pd.DataFrame, flux_limits) -> pd.DataFrame:
     """Table 2: K3, K4 of each component (noise per zone unfiltered; CMB, foregrounds and
-    sources below 1, 0.5, 0.1 Jy after the beam), mean of each half sky, then mean and rms
-    over the half skies.  CMB, noise and foregrounds are shared by the flux-limit cases of a
-    patch, so they are taken from one case."""
+    sources below each of ``flux_limits`` that was simulated, after the beam), mean of each half
+    sky, then mean and rms over the half skies.  ``flux_limits``: the table's source rows
+    (``reporting.flux_limits_jy``; the paper's: 1, 0.5, 0.1 Jy).  CMB, noise and foregrounds
+    are shared by the flux-limit cases of a patch, so they are taken from one case."""
     first = fit_rows["case"].iloc[0]
     one_case = fit_rows[fit_rows["case"] == first]
     pieces = []
-    for zone in ("high", "low"):
+    for zone in NOISE_ZONES:
         sel = one_case[(one_case.component == "noise") & (one_case["filter"] == "pixel") & (one_case.zone == zone)]
         pieces.append((f"noise_{zone}", sel))
     for comp, label in (("cmb", "cmb"), ("foregrounds", "galactic_foregrounds")):

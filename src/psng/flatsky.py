@@ -49,6 +49,11 @@ class FlatPatch:
         if not self.pixel_arcmin > 0:
             raise ValueError(f"pixel_arcmin must be > 0, got {self.pixel_arcmin!r}")
 
+    @classmethod
+    def from_config(cls, block: dict) -> FlatPatch:
+        """From the ``patch`` block of the configuration (``npix``, ``pixel_arcmin``)."""
+        return cls(int(block["npix"]), float(block["pixel_arcmin"]))
+
     @property
     def pixel_rad(self) -> float:
         """Pixel side l in radians."""

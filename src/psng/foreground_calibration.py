@@ -32,11 +32,11 @@ import pandas as pd
 from scipy.optimize import brentq, minimize_scalar
 
 from .flatsky import forward, inverse
-from .foregrounds import RegionFields
+from .foregrounds import ForegroundPool, RegionFields
 from .statistics import cumulants
 from .units import T_CMB_K
 
-__all__ = ["TABLE2_ROW", "read_table2_target", "pool_cumulants", "ForegroundCalibration", "calibrate"]
+__all__ = ["TABLE2_ROW", "table2_row", "read_table2_target", "pool_cumulants", "ForegroundCalibration", "calibrate", "pool_check"]
 
 #: The component label of the foreground rows of ``data/paper/table2_component_cumulants.csv``.
 TABLE2_ROW = "galactic_foregrounds"
@@ -45,13 +45,19 @@ TABLE2_ROW = "galactic_foregrounds"
 N_GRID = 25
 
 
-def read_table2_target(path: str | Path, frequency_ghz: float) -> tuple[float, float]:
-    """The paper's foreground (K3, K4) at ``frequency_ghz`` from its Table 2 CSV."""
-    table = pd.read_csv(path, comment="#")
+def table2_row(table: pd.DataFrame, frequency_ghz: float, source: str | Path = "Table 2") -> pd.Series:
+    """The foreground row (:data:`TABLE2_ROW`) of the paper's Table 2 at ``frequency_ghz``
+    (``table``: the CSV as read; ``source``: its name, for the error)."""
     rows = table[(table.component == TABLE2_ROW) & np.isclose(table.channel_ghz, frequency_ghz)]
     if len(rows) != 1:
-        raise ValueError(f"{path}: expected one {TABLE2_ROW!r} row at {frequency_ghz:g} GHz, found {len(rows)}")
-    return float(rows.k3_mean.iloc[0]), float(rows.k4_mean.iloc[0])
+        raise ValueError(f"{source}: expected one {TABLE2_ROW!r} row at {frequency_ghz:g} GHz, found {len(rows)}")
+    return rows.iloc[0]
+
+
+def read_table2_target(path: str | Path, frequency_ghz: float) -> tuple[float, float]:
+    """The paper's foreground (K3, K4) at ``frequency_ghz`` from its Table 2 CSV."""
+    row = table2_row(pd.read_csv(path, comment="#"), frequency_ghz, path)
+    return float(row.k3_mean), float(row.k4_mean)
 
 
 def pool_cumulants(maps: np.ndarray, weights: np.ndarray, beam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -191,3 +197,35 @@ def calibrate(
         roots=roots,
         k3_sign=sign,
     )
+
+
+def pool_check(pool: ForegroundPool, beam: np.ndarray, sims: pd.DataFrame, paper: pd.DataFrame, frequency_ghz: float) -> pd.DataFrame:
+    """The foreground check of one channel (rule foreground_check): K3 and K4 after the beam,
+    one row each (``statistic``), from the pool itself (:func:`pool_cumulants`: its
+    expectation over patches and the range over its region maps), from the simulated patches
+    (``sims``: the fit set's ``foregrounds`` / ``beam`` rows of the channel; mean over the
+    patches of each half sky, then mean and rms over the half skies, as in Table 2) and from
+    the paper's Table 2 (``paper``, its foreground row at ``frequency_ghz``), with the pool's
+    expectation over the paper's mean and the pool's rms (uK, from its expectation of K2)."""
+    per_map, expectation = pool_cumulants(pool.maps, pool.weights, beam)
+    ref = table2_row(paper, frequency_ghz)
+    per_half = sims.groupby("half_sky")[["k3", "k4"]].mean()
+    rows = []
+    for j, stat in ((1, "k3"), (2, "k4")):
+        pool_mean = float(expectation[j])
+        rows.append(
+            dict(
+                statistic=stat,
+                pool_expectation=pool_mean,
+                pool_region_min=float(per_map[:, j].min()),
+                pool_region_max=float(per_map[:, j].max()),
+                sim_half_sky_mean=float(per_half[stat].mean()) if len(per_half) else np.nan,
+                sim_half_sky_rms=float(per_half[stat].std(ddof=1)) if len(per_half) > 1 else np.nan,
+                n_half_skies=len(per_half),
+                paper_mean=float(ref[f"{stat}_mean"]),
+                paper_rms=float(ref[f"{stat}_rms"]),
+                ratio_to_paper=pool_mean / float(ref[f"{stat}_mean"]),
+                pool_rms_uk=float(np.sqrt(expectation[0]) * T_CMB_K * 1e6),
+            )
+        )
+    return pd.DataFrame(rows)

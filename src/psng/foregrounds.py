@@ -71,7 +71,9 @@ class ForegroundComponent:
     "ell_min": l_0}`` (rms over l >= l_0 after a Gaussian beam of FWHM f), with ``"units":
     "K_CMB"`` or ``"K_RJ"`` and ``"f_sky"``, the sky fraction the amplitude describes.
     ``sed``: ``{"kind": "power_law", "beta": b}`` (T_A ∝ nu^b) or
-    ``{"kind": "modified_blackbody", "beta": b, "t_dust_k": T}``.
+    ``{"kind": "modified_blackbody", "beta": b, "t_dust_k": T}``.  Every key is read as given:
+    the optional ones (``ell_min``, ``latitude_exponent``) get their defaults from the schema
+    (``workflow/schemas/config.schema.yaml``) when the configuration is validated.
     """
 
     name: str
@@ -80,21 +82,27 @@ class ForegroundComponent:
     amplitude: dict
     sed: dict
     contrast: float
-    latitude_exponent: float = 1.0
+    latitude_exponent: float
 
     def __post_init__(self):
         if not self.frequency_ghz > 0:
             raise ValueError(f"foreground {self.name!r}: frequency_ghz must be > 0, got {self.frequency_ghz!r}")
         if self.contrast < 0:
             raise ValueError(f"foreground {self.name!r}: contrast must be >= 0, got {self.contrast!r}")
-        if self.amplitude.get("units", "K_CMB") not in ("K_CMB", "K_RJ"):
-            raise ValueError(f"foreground {self.name!r}: amplitude units must be K_CMB or K_RJ, got {self.amplitude.get('units')!r}")
-        if not ({"d_ell_uk2", "ell_pivot"} <= set(self.amplitude) or {"rms_uk", "fwhm_deg"} <= set(self.amplitude)):
+        missing = [k for k in ("units", "f_sky") if k not in self.amplitude]
+        if missing:
+            raise ValueError(f"foreground {self.name!r}: amplitude needs {' and '.join(missing)}; got {sorted(self.amplitude)}")
+        if self.amplitude["units"] not in ("K_CMB", "K_RJ"):
+            raise ValueError(f"foreground {self.name!r}: amplitude units must be K_CMB or K_RJ, got {self.amplitude['units']!r}")
+        if not ({"d_ell_uk2", "ell_pivot"} <= set(self.amplitude) or {"rms_uk", "fwhm_deg", "ell_min"} <= set(self.amplitude)):
             raise ValueError(
-                f"foreground {self.name!r}: amplitude needs d_ell_uk2 and ell_pivot, or rms_uk and fwhm_deg; got {sorted(self.amplitude)}"
+                f"foreground {self.name!r}: amplitude needs d_ell_uk2 and ell_pivot, or rms_uk, fwhm_deg and ell_min; "
+                f"got {sorted(self.amplitude)}"
             )
-        if self.sed.get("kind") not in ("power_law", "modified_blackbody"):
-            raise ValueError(f"foreground {self.name!r}: unknown sed kind {self.sed.get('kind')!r} (power_law or modified_blackbody)")
+        if "kind" not in self.sed:
+            raise ValueError(f"foreground {self.name!r}: sed needs kind (power_law or modified_blackbody); got {sorted(self.sed)}")
+        if self.sed["kind"] not in ("power_law", "modified_blackbody"):
+            raise ValueError(f"foreground {self.name!r}: unknown sed kind {self.sed['kind']!r} (power_law or modified_blackbody)")
 
     @classmethod
     def from_config(cls, name: str, spec: dict) -> ForegroundComponent:
@@ -105,12 +113,12 @@ class ForegroundComponent:
             amplitude=dict(spec["amplitude"]),
             sed=dict(spec["sed"]),
             contrast=float(spec["contrast"]),
-            latitude_exponent=float(spec.get("latitude_exponent", 1.0)),
+            latitude_exponent=float(spec["latitude_exponent"]),
         )
 
     @property
     def f_sky(self) -> float:
-        return float(self.amplitude.get("f_sky", 1.0))
+        return float(self.amplitude["f_sky"])
 
     def cl_uk2(self, ell) -> np.ndarray:
         """C_l at the reference frequency, in the amplitude's units squared (uK^2), for
@@ -128,7 +136,7 @@ class ForegroundComponent:
             return 2 * np.pi * float(a["d_ell_uk2"]) / (lp * (lp + 1)) * lp**self.alpha
         # rms in a Gaussian beam: sigma^2 = sum_l (2l+1)/(4 pi) C_l B_l^2, l >= ell_min
         sigma_b = np.radians(float(a["fwhm_deg"])) / np.sqrt(8 * np.log(2))
-        ell = np.arange(int(a.get("ell_min", 2)), 20001, dtype=float)
+        ell = np.arange(int(a["ell_min"]), 20001, dtype=float)
         per_unit = np.sum((2 * ell + 1) / (4 * np.pi) * ell ** (-self.alpha) * np.exp(-ell * (ell + 1) * sigma_b**2))
         return float(a["rms_uk"]) ** 2 / per_unit
 
@@ -149,7 +157,7 @@ class ForegroundComponent:
     def thermodynamic_ratio(self, frequency_ghz) -> float:
         """Delta T_CMB at the channel per unit of the amplitude's temperature at nu_c."""
         ratio = self.antenna_ratio(frequency_ghz) * rj_to_thermodynamic(frequency_ghz)
-        if self.amplitude.get("units", "K_CMB") == "K_CMB":
+        if self.amplitude["units"] == "K_CMB":
             ratio /= rj_to_thermodynamic(self.frequency_ghz)
         return float(ratio)
 

@@ -69,15 +69,16 @@ def config_hash(params: dict) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def write_table(table: pa.Table, path: str | Path, params: dict) -> None:
-    """Write ``table`` (cast to :data:`PATCH_SCHEMA`) with provenance in the file metadata:
-    ``psng.version``, ``psng.config_hash`` and ``psng.params`` (the job's configuration)."""
+def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Schema | None = PATCH_SCHEMA) -> None:
+    """Write ``table`` (cast to ``schema``, by default :data:`PATCH_SCHEMA`; None: as it is)
+    with provenance in the file metadata: ``psng.version``, ``psng.config_hash`` and
+    ``psng.params`` (the job's configuration)."""
     meta = {
         b"psng.version": __version__.encode(),
         b"psng.config_hash": config_hash(params).encode(),
         b"psng.params": json.dumps(params, sort_keys=True, default=str).encode(),
     }
-    table = table.cast(PATCH_SCHEMA).replace_schema_metadata(meta)
+    table = (table if schema is None else table.cast(schema)).replace_schema_metadata(meta)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")  # hidden from dataset readers until renamed

@@ -10,20 +10,88 @@ poor rms): the check passes when every mean lies within ``tolerance`` of those e
 the truth (:func:`judge_recovery`).  With ten half skies at 100 GHz and 1 Jy that error is
 a few per cent of alpha (0.06 for 2.3), so a 10 % bias (about 4 errors) fails the
 default tolerance of 3 errors.
+
+The workflow runs it in two steps: rule simulate_powerlaw, one job per channel, flux limit
+and noise zone (:func:`powerlaw_job`, :func:`simulate_powerlaw`), and rule powerlaw_check,
+which fits and judges a channel's jobs together (:func:`judge_powerlaw`);
+:func:`powerlaw_recovery` does both in memory.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 
-from .counts import power_law
+from .counts import SourceCounts, power_law
 from .cumulant_fit import estimate_patches, half_sky_summary, powerlaw_half_skies
-from .simulate import simulate_chunk
+from .labels import NOISE_ZONES, case_label
+from .simulate import SimJob, SkyInputs, simulate_chunk
 from .theory import powerlaw_k3, powerlaw_k4
 from .units import flux_to_temperature_factor
 
-__all__ = ["powerlaw_recovery", "judge_recovery"]
+__all__ = ["powerlaw_counts", "powerlaw_job", "simulate_powerlaw", "judge_powerlaw", "powerlaw_recovery", "judge_recovery"]
+
+#: The purpose of the check's random streams: a sky of its own, apart from the fit set's.
+STREAM_PURPOSE = "powerlaw_check"
+
+
+def powerlaw_counts(check: dict, s_min_jy: float, s_max_jy: float) -> SourceCounts:
+    """The check's counts dn/dS = A S^-alpha (eq. 26; ``check``: the ``powerlaw_check`` block,
+    ``amplitude`` A and ``alpha``) between ``s_min_jy`` and ``s_max_jy`` (``source_counts``)."""
+    return power_law(check["amplitude"], check["alpha"], s_min_jy, s_max_jy, name="powerlaw_check")
+
+
+def powerlaw_job(flux_limit_jy: float, zone: str, half_skies: int, patches_per_half_sky: int) -> SimJob:
+    """One job of the check: ``half_skies`` half skies of ``patches_per_half_sky`` patches of
+    one noise zone (those of the fit set, ``sets.fit.<zone>``) at one flux limit, drawn as the
+    fit set's but from the streams of purpose ``powerlaw_check``."""
+    return SimJob(
+        "fit",
+        case_label(flux_limit_jy),
+        zone,
+        range(half_skies * patches_per_half_sky),
+        half_sky_size=patches_per_half_sky,
+        stream_purpose=STREAM_PURPOSE,
+    )
+
+
+def simulate_powerlaw(job: SimJob, channel, patch, sky: SkyInputs, counts: SourceCounts, seed: int):
+    """The rows of one job of the check (:func:`powerlaw_job`): the fit set's products of its
+    patches, with the sources drawn from the power law ``counts`` (:func:`powerlaw_counts`)
+    instead of ``sky.counts``."""
+    return simulate_chunk(job, channel, patch, replace(sky, counts=counts), seed)
+
+
+def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude: float, alpha: float, tolerance: float) -> pd.DataFrame:
+    """Estimate K3, K4 (eqs 24-25), alpha and A (eqs 32-34) from the rows of the check's jobs
+    (:func:`simulate_powerlaw`, one channel, every flux limit and zone) and judge them against
+    the truth: K3, K4 of the power law from eqs 30-31, and (alpha, A) themselves
+    (:func:`judge_recovery`).  ``fit_inputs``: C, D and the noise means from the gaussian set
+    (:func:`psng.cumulant_fit.fit_inputs`)."""
+    g = flux_to_temperature_factor(channel.frequency_ghz)
+    patches = estimate_patches(rows, fit_inputs)
+    _, per_half = half_sky_summary(patches)
+    _, pl = powerlaw_half_skies(per_half, channel, patch.pixel_area_sr)
+    truth = {
+        flux: {
+            "k3": powerlaw_k3(amplitude, alpha, flux, g, patch.pixel_area_sr),
+            "k4": powerlaw_k4(amplitude, alpha, flux, g, patch.pixel_area_sr),
+            "alpha": alpha,
+            "a": amplitude,
+        }
+        for flux in rows["flux_limit_jy"].unique()
+    }
+    # the error of one half-sky mean of K3, K4 from the scatter of its patches
+    sizes = patches.groupby(["estimator", "flux_limit_jy", "half_sky"]).size().unique()
+    if sizes.size != 1:
+        raise ValueError(f"{channel.name}: the half skies of the power-law check hold different numbers of patches ({sorted(sizes)})")
+    per_half_sky = int(sizes[0])
+    floor = patches.groupby(["estimator", "flux_limit_jy"])[["k3", "k4", "k3_ps", "k4_ps"]].std() / np.sqrt(per_half_sky)
+    out = judge_recovery(pl, truth, tolerance, floor)
+    out.insert(0, "channel", channel.name)
+    return out
 
 
 def powerlaw_recovery(
@@ -36,51 +104,26 @@ def powerlaw_recovery(
     fit_inputs,
     channel,
     patch,
-    cl,
-    scales,
-    noise,
-    foregrounds,
+    sky: SkyInputs,
     seed: int,
     s_min_jy: float,
     s_max_jy: float,
-    tolerance: float = 2.0,
+    tolerance: float,
 ) -> pd.DataFrame:
-    """Estimate K3, K4, alpha and A from simulations of a power-law sky and compare with the
-    truth.  ``patches_per_zone``: patches per half sky and zone (e.g. 84 high, 42 low);
-    ``fit_inputs``: C, D and the noise means from the gaussian set
-    (:func:`psng.cumulant_fit.fit_inputs`).  The patches come from their own streams
-    (purpose ``powerlaw_check``)."""
-    counts = power_law(amplitude, alpha, s_min_jy, s_max_jy, name="powerlaw_check")
-    g = flux_to_temperature_factor(channel.frequency_ghz)
-    tables = []
-    for flux in sorted(flux_limits_jy, reverse=True):
-        for zone, n in patches_per_zone.items():
-            tables.append(
-                simulate_chunk(
-                    sim_set="fit", case=f"{round(flux * 1000)}mJy", flux_limit_jy=flux, zone=zone, patch_indices=range(half_skies * n),
-                    channel=channel, patch=patch, cl=cl, scales=scales, noise=noise, counts=counts, seed=seed, foregrounds=foregrounds,
-                    half_sky_size=n, stream_purpose="powerlaw_check",
-                ).to_pandas()
-            )  # fmt: skip
+    """The whole check in memory, as the workflow runs it in two steps (rules simulate_powerlaw
+    and powerlaw_check): every job of :func:`powerlaw_job` (flux limits descending, zones
+    high then low), then :func:`judge_powerlaw`.  ``patches_per_zone``: patches per half sky
+    and zone (e.g. 84 high, 42 low); ``sky``: the CMB, scales, noise and foregrounds (its
+    counts are replaced by the power law)."""
+    counts = powerlaw_counts({"amplitude": amplitude, "alpha": alpha}, s_min_jy, s_max_jy)
+    tables = [
+        simulate_powerlaw(powerlaw_job(flux, zone, half_skies, patches_per_zone[zone]), channel, patch, sky, counts, seed).to_pandas()
+        for flux in sorted(flux_limits_jy, reverse=True)
+        for zone in NOISE_ZONES
+        if zone in patches_per_zone
+    ]
     rows = pd.concat(tables, ignore_index=True)
-    patches = estimate_patches(rows, fit_inputs)
-    _, per_half = half_sky_summary(patches)
-    _, pl = powerlaw_half_skies(per_half, channel, patch.pixel_area_sr)
-    truth = {
-        flux: {
-            "k3": powerlaw_k3(amplitude, alpha, flux, g, patch.pixel_area_sr),
-            "k4": powerlaw_k4(amplitude, alpha, flux, g, patch.pixel_area_sr),
-            "alpha": alpha,
-            "a": amplitude,
-        }
-        for flux in flux_limits_jy
-    }
-    # the error of one half-sky mean of K3, K4 from the scatter of its patches
-    per_patch_size = sum(patches_per_zone.values())
-    floor = patches.groupby(["estimator", "flux_limit_jy"])[["k3", "k4", "k3_ps", "k4_ps"]].std() / np.sqrt(per_patch_size)
-    out = judge_recovery(pl, truth, tolerance, floor)
-    out.insert(0, "channel", channel.name)
-    return out
+    return judge_powerlaw(rows, fit_inputs, channel, patch, amplitude=amplitude, alpha=alpha, tolerance=tolerance)
 
 
 def judge_recovery(per_half: pd.DataFrame, truth: dict, tolerance: float, half_sky_floor: pd.DataFrame | None = None) -> pd.DataFrame:

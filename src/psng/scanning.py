@@ -46,6 +46,7 @@ __all__ = [
     "patch_hits",
     "hit_pool",
     "rms_from_hits",
+    "pool_k4",
     "RmsMapPool",
 ]
 
@@ -291,6 +292,20 @@ def rms_from_hits(hits: np.ndarray, mean_rms: float) -> np.ndarray:
         raise ValueError(f"{n_zero} pixels of the pool have no hit (unobserved); their noise rms is undefined")
     rms = 1.0 / np.sqrt(hits.astype(np.float64))
     return rms * (mean_rms / rms.mean())
+
+
+def pool_k4(rms_maps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The unfiltered noise K4 that each rms map of a pool gives its patch (the noise rows of
+    Table 2), and that K4 over sigma^4: white noise n = sigma(x) g, g unit Gaussian, has over
+    the pixels of a map <n^2> = <sigma^2> and <n^4> = 3 <sigma^4>, so
+
+        K4 = <n^4> - 3 <n^2>^2 = 3 Var(sigma^2),   sigma^4 = <sigma^2>^2
+
+    (averages and variance over the map's pixels; zero for a uniform rms).  ``rms_maps``:
+    shape (..., npix, npix); returns two arrays of shape (...)."""
+    var = np.asarray(rms_maps, dtype=np.float64) ** 2
+    k4 = 3 * var.var(axis=(-2, -1))
+    return k4, k4 / var.mean(axis=(-2, -1)) ** 2
 
 
 @dataclass(frozen=True)

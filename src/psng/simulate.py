@@ -33,6 +33,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -40,12 +41,14 @@ import pyarrow as pa
 from .counts import SourceCounts
 from .flatsky import FlatPatch, forward, inverse
 from .foregrounds import ForegroundPool
+from .instrument import Channel
+from .labels import COMPONENTS, DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from .seeds import stream
 from .sky import NoiseModel, draw_point_sources, noise_map
 from .spectra import cl_on_grid
 from .statistics import STATISTICS, cumulants
 from .units import arcmin_to_rad
-from .wavelets import MHW_ORDERS, beam_sigma_arcmin, beam_transfer, mhw_transfer
+from .wavelets import beam_transfer, mhw_transfer
 
 __all__ = [
     "SIM_SETS",
@@ -54,16 +57,14 @@ __all__ = [
     "DWT_SETS",
     "DWT_BANDS",
     "Channel",
+    "SkyInputs",
+    "SimJob",
     "Product",
     "products_for",
     "dwt_levels",
     "simulate_chunk",
     "example_maps",
 ]
-
-#: The independent sets of the Monte Carlo (also the ``purpose`` of their random streams).
-SIM_SETS = ("gaussian", "power", "fit")
-COMPONENTS = ("total", "cmb", "noise", "foregrounds", "sources")
 
 #: component -> wavelet scales recorded (None: only ``pixel`` and ``beam``), per set.
 OUTPUTS = {
@@ -76,8 +77,6 @@ OUTPUTS = {
 }
 
 
-#: Sets whose total maps also get the Daubechies rows (the tests of Table 1 and their null).
-DWT_SETS = ("gaussian", "power")
 #: Detail bands of a 2-D DWT level, in PyWavelets' order (cH, cV, cD).
 DWT_BANDS = ("h", "v", "d")
 
@@ -94,22 +93,83 @@ def dwt_levels(npix: int, wavelet: str) -> int:
 
 
 @dataclass(frozen=True)
-class Channel:
-    """An instrument channel: name (e.g. "70GHz"), frequency and beam FWHM."""
+class SkyInputs:
+    """What a channel's patches are drawn from, loaded once per job: the lensed C_l
+    (:func:`psng.spectra.read_cl`), the optimal and fit scales of MHW1-3 (rule
+    optimal_scales), the noise model, and, where the job has them, the counts model and the
+    Galactic-foreground region pool."""
 
-    name: str
-    frequency_ghz: float
-    fwhm_arcmin: float
-
-    @property
-    def gamma_arcmin(self) -> float:
-        """Beam dispersion (eq. 4)."""
-        return beam_sigma_arcmin(self.fwhm_arcmin)
+    cl: np.ndarray
+    scales: dict
+    noise: NoiseModel
+    counts: SourceCounts | None = None
+    foregrounds: ForegroundPool | None = None
 
     @classmethod
-    def from_instrument(cls, name: str, instrument: dict) -> Channel:
-        """From an ``instrument.<name>`` block of the configuration."""
-        return cls(name, float(instrument["frequency_ghz"]), float(instrument["fwhm_arcmin"]))
+    def from_files(
+        cls, *, cl, scales, channel: Channel, noise_model: str, patch: FlatPatch, counts=None, noise_pool=None, foregrounds=None
+    ) -> SkyInputs:
+        """From the workflow's files: ``cl`` (rule cmb_spectrum), ``scales`` (optimal_scales),
+        ``counts`` (counts_model), ``noise_pool`` (rms_pool; for ``noise_model`` scanning) and
+        ``foregrounds`` (foreground_pool); the last three may be None."""
+        import json
+
+        from .counts import from_json_dict
+        from .instrument import noise_model as make_noise
+        from .spectra import read_cl
+
+        with open(scales) as f:
+            scales = json.load(f)
+        if counts is not None:
+            with open(counts) as f:
+                counts = from_json_dict(json.load(f))
+        return cls(
+            cl=read_cl(cl),
+            scales=scales,
+            noise=make_noise(noise_model, channel, patch, noise_pool),
+            counts=counts,
+            foregrounds=None if foregrounds is None else ForegroundPool.load(foregrounds),
+        )
+
+    @classmethod
+    def load(cls, files, channel: Channel, noise_model: str, patch: FlatPatch) -> SkyInputs:
+        """From a rule's input files (``snakemake.input``: ``cl``, ``scales`` and, each a
+        file or a list of zero or one file, ``counts``, ``noise``, ``foregrounds``)."""
+
+        def one(name):
+            found = getattr(files, name, None) or []
+            found = [found] if isinstance(found, (str, Path)) else list(found)
+            return found[0] if found else None
+
+        return cls.from_files(
+            cl=files.cl,
+            scales=files.scales,
+            channel=channel,
+            noise_model=noise_model,
+            patch=patch,
+            counts=one("counts"),
+            noise_pool=one("noise"),
+            foregrounds=one("foregrounds"),
+        )
+
+
+@dataclass(frozen=True)
+class SimJob:
+    """One simulation job's share of the Monte Carlo: set, case (its flux limit, if any), noise
+    zone and patch indices; the patches of half sky h are ``h * half_sky_size ...`` (fit set);
+    ``stream_purpose`` replaces the set in the stream key (default: the set itself), for checks
+    that need a sky of their own."""
+
+    sim_set: str
+    case: str
+    zone: str
+    patches: range
+    half_sky_size: int | None = None
+    stream_purpose: str | None = None
+
+    @property
+    def flux_limit_jy(self) -> float | None:
+        return case_flux_limit(self.case)
 
 
 @dataclass(frozen=True)
@@ -136,7 +196,7 @@ class Product:
 
     @property
     def mhw_order(self) -> int | None:
-        return int(self.filter[3:]) if self.filter.startswith("mhw") else None
+        return mhw_order(self.filter) if self.filter.startswith("mhw") else None
 
 
 def products_for(
@@ -170,34 +230,27 @@ def products_for(
 
 
 def simulate_chunk(
-    *,
-    sim_set: str,
-    case: str,
-    flux_limit_jy: float | None,
-    zone: str,
-    patch_indices,
+    job: SimJob,
     channel: Channel,
     patch: FlatPatch,
-    cl: np.ndarray,
-    scales: dict,
-    noise: NoiseModel,
-    counts: SourceCounts | None,
+    sky: SkyInputs,
     seed: int,
-    foregrounds: ForegroundPool | None = None,
+    *,
     daubechies=(),
     border: int = 0,
-    half_sky_size: int | None = None,
     timings: dict | None = None,
-    stream_purpose: str | None = None,
 ) -> pa.Table:
-    """Simulate ``patch_indices`` of one (set, channel, case, zone) and return their rows.
+    """Simulate the patches of ``job`` for ``channel`` and return their rows.
 
     Components are drawn from the streams of :func:`psng.seeds.stream` keyed by
     (seed, sim_set, channel, component, zone, patch), so a patch is identical in every
-    case of its set and in every chunking.  ``timings``, if given, accumulates seconds
-    spent in "generation", "filtering" and "statistics".  ``stream_purpose`` replaces the set
-    in the stream key (default: the set itself), for checks that need a sky of their own.
+    case of its set and in every chunking.  ``daubechies``: the DWT wavelets of the
+    :data:`DWT_SETS`; ``border``: pixels left out at each edge of the statistics;
+    ``timings``, if given, accumulates seconds spent in "generation", "filtering" and
+    "statistics".
     """
+    sim_set, case, zone, flux_limit_jy = job.sim_set, job.case, job.zone, job.flux_limit_jy
+    counts, foregrounds, scales = sky.counts, sky.foregrounds, sky.scales
     has_sources = flux_limit_jy is not None
     if has_sources and counts is None:
         raise ValueError(f"case {case!r} has a flux limit but no counts model was given")
@@ -208,7 +261,7 @@ def simulate_chunk(
     products = products_for(sim_set, has_sources, scales, foregrounds is not None, daubechies, patch.npix)
 
     beam = beam_transfer(patch.ell, float(arcmin_to_rad(channel.gamma_arcmin)))
-    sky = _SkyInputs(beam, np.sqrt(cl_on_grid(cl, patch.ell)), noise, counts, flux_limit_jy, foregrounds)
+    drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, counts, flux_limit_jy, foregrounds)
     # Fourier rows: a transfer applied to the component's observed-level spectrum (None for
     # "beam", the MHW transfer for "mhwN")
     transfers = {
@@ -219,12 +272,12 @@ def simulate_chunk(
     work = _Workspace(patch)
     clock = _Clock(timings)
 
-    patch_indices = np.asarray(list(patch_indices), dtype=np.int64)
+    patch_indices = np.asarray(list(job.patches), dtype=np.int64)
     stats = np.empty((patch_indices.size, len(products), len(STATISTICS)))
     n_sources = np.zeros(patch_indices.size, dtype=np.int64)
     for row, index in enumerate(patch_indices):
-        key = dict(seed=seed, purpose=stream_purpose or sim_set, channel=channel.name, zone=zone, patch=int(index))
-        real, observed, n_sources[row] = _generate(key, patch, channel, sky, work)
+        key = dict(seed=seed, purpose=job.stream_purpose or sim_set, channel=channel.name, zone=zone, patch=int(index))
+        real, observed, n_sources[row] = _generate(key, patch, channel, drawn, work)
         clock.lap("generation")
 
         real_stats = {}
@@ -245,7 +298,7 @@ def simulate_chunk(
                 stats[row, i] = real_stats[p.component]
             clock.lap("statistics")
 
-    return _rows_table(products, stats, n_sources, sim_set, channel.name, case, flux_limit_jy, zone, patch_indices, half_sky_size)
+    return _rows_table(products, stats, n_sources, sim_set, channel.name, case, flux_limit_jy, zone, patch_indices, job.half_sky_size)
 
 
 def _dwt_details(sky_map: np.ndarray, wavelet: str) -> dict:
@@ -258,7 +311,7 @@ def _dwt_details(sky_map: np.ndarray, wavelet: str) -> dict:
 
 
 @dataclass(frozen=True)
-class _SkyInputs:
+class _Draws:
     """What a job's patches are drawn from: beam transfer, sqrt(C_l) on the grid, noise
     model, counts and flux limit, and the foreground pool with its beam-convolved spectra."""
 
@@ -274,7 +327,7 @@ class _SkyInputs:
         return self.beam * forward(self.foregrounds.maps)
 
 
-def _generate(key, patch, channel, sky: _SkyInputs, work):
+def _generate(key, patch, channel, sky: _Draws, work):
     """One patch's components: pixel-level maps and observed-level spectra (beam * sky, and
     noise as drawn), with the total; and the number of sources below the flux limit."""
     zone = key["zone"]
@@ -308,17 +361,17 @@ def _generate(key, patch, channel, sky: _SkyInputs, work):
     return real, observed, n_sources
 
 
-def example_maps(*, sim_set, zone, patch_index, channel, patch, cl, scales, noise, counts, seed, flux_limit_jy, foregrounds=None):
-    """The maps of one patch as the workflow simulates it: each component as observed
-    (sky beam-convolved, noise as drawn), the total and the total filtered with MHW2 at
-    its optimal scale; Delta T / T."""
+def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int) -> dict:
+    """The maps of the first patch of ``job`` as the workflow simulates it: each component as
+    observed (sky beam-convolved, noise as drawn), the total and the total filtered with MHW2
+    at its optimal scale; Delta T / T."""
     beam = beam_transfer(patch.ell, float(arcmin_to_rad(channel.gamma_arcmin)))
-    sky = _SkyInputs(beam, np.sqrt(cl_on_grid(cl, patch.ell)), noise, counts, flux_limit_jy, foregrounds)
+    drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, job.flux_limit_jy, sky.foregrounds)
     work = _Workspace(patch)
-    key = dict(seed=seed, purpose=sim_set, channel=channel.name, zone=zone, patch=int(patch_index))
-    _, observed, _ = _generate(key, patch, channel, sky, work)
+    key = dict(seed=seed, purpose=job.stream_purpose or job.sim_set, channel=channel.name, zone=job.zone, patch=int(job.patches[0]))
+    _, observed, _ = _generate(key, patch, channel, drawn, work)
     maps = {name: inverse(spec, patch.npix) for name, spec in observed.items()}
-    mhw2 = mhw_transfer(patch.ell, 2, float(arcmin_to_rad(scales["mhw2"]["scale_arcmin"])))
+    mhw2 = mhw_transfer(patch.ell, 2, float(arcmin_to_rad(sky.scales["mhw2"]["scale_arcmin"])))
     maps["total_mhw2"] = inverse(mhw2 * observed["total"], patch.npix)
     return maps
 

@@ -23,10 +23,7 @@ from .counts import SourceCounts
 from .flatsky import FlatPatch
 from .units import flux_to_temperature_factor
 
-__all__ = ["NOISE_ZONES", "NoiseModel", "UniformNoise", "noise_map", "PointSources", "draw_point_sources"]
-
-#: Noise zones of the scanning pattern (section 3): outside and inside the deep ring.
-NOISE_ZONES = ("high", "low")
+__all__ = ["NoiseModel", "UniformNoise", "noise_map", "PointSources", "draw_point_sources"]
 
 
 class NoiseModel(Protocol):

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .labels import CASE_NOSOURCES, MHW_FILTERS
 from .markdown import markdown_table
 from .table1 import detection_limits, paper_comparison
 
@@ -76,10 +77,11 @@ def run_cost(benchmarks: dict) -> str:
     return head + markdown_table(per_rule.round(1))
 
 
-def table1_section(power: pd.DataFrame, paper: pd.DataFrame) -> str:
+def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels) -> str:
     """Table 1: how far our MHW powers are from the paper's, the false-alarm rows, and the
-    lowest flux limit a half sky detects."""
-    comp = paper_comparison(power, paper)
+    lowest flux limit a half sky detects (``channels``: ours, :class:`psng.instrument.Channel`,
+    matched to the paper's rows by frequency)."""
+    comp = paper_comparison(power, paper, channels)
     d = comp.diff_pct.abs()
     sigma = comp.mc_halfwidth_pct * np.sqrt(2)  # ours and the paper's, each about 1000 simulations
     lines = []
@@ -100,7 +102,7 @@ def table1_section(power: pd.DataFrame, paper: pd.DataFrame) -> str:
         f"Largest difference: {worst.diff_pct:+.1f} points ({worst.channel}, {worst['filter']} {worst.statistic}, {worst.case}).",
         "",
     ]
-    fa = power[(power.case == "nosources") & power["filter"].isin(["mhw1", "mhw2", "mhw3"])]
+    fa = power[(power.case == CASE_NOSOURCES) & power["filter"].isin(MHW_FILTERS)]
     if len(fa):
         lines += [
             f"False alarm (`nosources`: CMB + noise + foregrounds, no sources), MHW tests: {100 * fa.power.min():.1f} - "
@@ -153,7 +155,7 @@ def scales_section(scales: dict) -> str:
     """The optimal scales (channel -> the scales file's dict)."""
     rows = []
     for channel, entry in scales.items():
-        for f in ("mhw1", "mhw2", "mhw3"):
+        for f in MHW_FILTERS:
             e = entry[f]
             rows.append(dict(channel=channel, filter=f, r_opt_arcmin=e["scale_arcmin"], amplification=e["amplification"]))
     return markdown_table(pd.DataFrame(rows))

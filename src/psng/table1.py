@@ -19,11 +19,11 @@ import numpy as np
 import pandas as pd
 
 from .io import pivot_unique
+from .labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, case_label
 from .power import FisherDiscriminant, binomial_interval, exceeds, half_sky_critical_count, half_sky_detection, thresholds
 
-__all__ = ["MHW_FILTERS", "TEST_STATISTICS", "test_statistics", "power_table", "headline", "paper_comparison", "detection_limits"]
+__all__ = ["TEST_STATISTICS", "test_statistics", "power_table", "headline", "paper_comparison", "detection_limits"]
 
-MHW_FILTERS = ("mhw1", "mhw2", "mhw3")
 TEST_STATISTICS = ("skewness", "kurtosis")
 COMBINED = "combined"
 #: the statistic name of the combined rows: a linear discriminant over the six MHW statistics
@@ -93,7 +93,7 @@ def power_table(
                 by_zone, n_null = limits[col]
                 out.append(_row(channel, case, col, block[col].to_numpy(), zones, by_zone, n_null, confidence, interval))
             if combined:
-                flux = _flux_of(case)
+                flux = case_flux_limit(case)
                 key = min(combined) if flux is None else flux
                 if key in combined:
                     fisher, calib, z_calib = combined[key]
@@ -136,7 +136,7 @@ def _fisher_tests(null_ch: pd.DataFrame, train_ch: pd.DataFrame | None) -> dict:
     z_calib = null_ch.index.get_level_values("zone").to_numpy()[calib_half]
     out = {}
     for case in train_ch.index.get_level_values("case").unique():
-        flux = _flux_of(case)
+        flux = case_flux_limit(case)
         if flux is None:
             continue
         alt = train_ch.xs(case, level="case")[cols].to_numpy()
@@ -153,13 +153,12 @@ def _row(channel, case, col, values, zones, by_zone, n_null, confidence, interva
     return dict(
         channel=channel,
         case=case,
-        flux_limit_jy=_flux_of(case),
+        flux_limit_jy=case_flux_limit(case),
         filter=filt,
         statistic=statistic,
         dwt_level=None if level < 0 else int(level),
         dwt_band=band or None,
-        threshold_high=float(by_zone.get("high", np.nan)),
-        threshold_low=float(by_zone.get("low", np.nan)),
+        **{f"threshold_{zone}": float(by_zone.get(zone, np.nan)) for zone in NOISE_ZONES},
         n_null=int(n_null),
         n_sims=n,
         n_exceed=k,
@@ -170,12 +169,9 @@ def _row(channel, case, col, values, zones, by_zone, n_null, confidence, interva
     )
 
 
-def _flux_of(case: str) -> float | None:
-    return None if case in ("nosources", "gaussian") else int(case[:-3]) / 1000.0
-
-
 def _case_order(cases) -> list:
-    return sorted(cases, key=lambda c: -1.0 if _flux_of(c) is None else _flux_of(c))
+    """The cases without sources first, then by flux limit."""
+    return sorted(cases, key=lambda c: -1.0 if case_flux_limit(c) is None else case_flux_limit(c))
 
 
 def headline(table: pd.DataFrame, daubechies: str | None = "db2") -> pd.DataFrame:
@@ -191,13 +187,19 @@ def headline(table: pd.DataFrame, daubechies: str | None = "db2") -> pd.DataFram
     return keep.reset_index(drop=True)
 
 
-def paper_comparison(table: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
+def paper_comparison(table: pd.DataFrame, paper: pd.DataFrame, channels) -> pd.DataFrame:
     """Our MHW powers (percent) next to the paper's Table 1: one row per channel, case, filter,
-    statistic, with the difference and our 68% half-width (Monte Carlo uncertainty)."""
+    statistic, with the difference and our 68% half-width (Monte Carlo uncertainty).
+    ``channels``: our channels (:class:`psng.instrument.Channel`), matched to the paper's rows
+    by frequency; the paper's rows of other frequencies are left out."""
+    channels = list(channels)
     rows = []
     for _, p in paper.iterrows():
-        channel = f"{int(p.channel_ghz)}GHz"
-        case = "nosources" if pd.isna(p.flux_limit_jy) else f"{round(p.flux_limit_jy * 1000)}mJy"
+        matched = [c.name for c in channels if np.isclose(c.frequency_ghz, p.channel_ghz)]
+        if not matched:
+            continue
+        channel = matched[0]
+        case = CASE_NOSOURCES if pd.isna(p.flux_limit_jy) else case_label(p.flux_limit_jy)
         for f in MHW_FILTERS:
             for s, prefix in (("skewness", "s"), ("kurtosis", "k")):
                 ours = table[(table.channel == channel) & (table.case == case) & (table["filter"] == f) & (table.statistic == s)]

@@ -8,6 +8,10 @@ source-only K3 and K4 is set beside
 - the same filter factor times the measured mean pixel cumulant (eq. 14 alone).
 
 ``pull`` is (measured - predicted) / standard error of the mean over patches.
+
+The counts models against eqs 27 and 29 and the paper (rule counts_check) and Table 4 (rule
+table4) share one set of source-only patches per model and channel
+(:func:`simulate_source_counts`, rule simulate_source_counts).
 """
 
 from __future__ import annotations
@@ -18,7 +22,16 @@ import pandas as pd
 from .theory import beam_cumulant_factor, mhw_cumulant_factor, source_pixel_cumulant
 from .units import arcmin_to_rad, flux_to_temperature_factor
 
-__all__ = ["filter_factor", "source_cumulant_check", "counts_model_check", "source_only_half_skies"]
+__all__ = [
+    "filter_factor",
+    "source_cumulant_check",
+    "simulate_source_counts",
+    "source_count_cumulants",
+    "counts_model_check",
+    "source_only_half_skies",
+    "table4_counts_models",
+    "model_separation",
+]
 
 
 def filter_factor(m: int, filter_name: str, scale_arcmin, pixel_rad: float, gamma_rad: float) -> float:
@@ -87,33 +100,78 @@ def source_cumulant_check(rows: pd.DataFrame, channel, counts, patch) -> pd.Data
     return pd.DataFrame(out)
 
 
-def counts_model_check(models: dict, channel, patch, seed: int, n_patches: int, flux_limits_jy, paper: dict) -> pd.DataFrame:
-    """K3_ps, K4_ps of each counts model: simulated source-only pixel maps and the
-    integrals of eqs 27 and 29, next to the paper's values.
-
-    ``models``: name -> :class:`psng.counts.SourceCounts`; ``paper``: label -> DataFrame
-    of that channel's K3/K4 (:func:`psng.calibration.read_paper_cumulants`), e.g. the
-    De Zotti counts of Table 3 and the Toffolatti counts of Table 4.  The simulated maps
-    are drawn from their own streams (purpose "counts_check").
-    """
+def simulate_source_counts(
+    counts, model: str, channel, patch, seed: int, half_skies: int, patches_per_half_sky: int, flux_limits_jy
+) -> pd.DataFrame:
+    """Source-only pixel maps of one counts model and channel (rules counts_check and table4):
+    ``half_skies`` x ``patches_per_half_sky`` patches (those of the fit set), each drawn from
+    its own stream (purpose "counts_check", the model's name in the zone's place) and cut at
+    every flux limit.  One row per patch and flux limit (patch-major, flux limits ascending):
+    ``model``, ``channel``, ``patch``, ``half_sky``, ``flux_limit_jy``, ``k3``, ``k4`` (the
+    pixel map's K3, K4; Delta T / T)."""
     from .seeds import stream
     from .sky import draw_point_sources
     from .statistics import cumulants
 
+    fluxes = sorted(flux_limits_jy)
+    n = half_skies * patches_per_half_sky
+    sims = np.empty((n, len(fluxes), 2))
+    for i in range(n):
+        sources = draw_point_sources(stream(seed, "counts_check", channel.name, "sources", model, i), counts, patch)
+        for j, s_lim in enumerate(fluxes):
+            sims[i, j] = cumulants(sources.below(s_lim).pixel_map(patch, channel.frequency_ghz))[[1, 2]]
+    index = np.arange(n).repeat(len(fluxes))
+    return pd.DataFrame(
+        {
+            "model": model,
+            "channel": channel.name,
+            "patch": index,
+            "half_sky": index // patches_per_half_sky,
+            "flux_limit_jy": np.tile(np.asarray(fluxes, dtype=float), n),
+            "k3": sims[:, :, 0].ravel(),
+            "k4": sims[:, :, 1].ravel(),
+        }
+    )
+
+
+def source_count_cumulants(rows: pd.DataFrame, flux_limits_jy) -> np.ndarray:
+    """K3, K4 of one model's source-only patches (:func:`simulate_source_counts`) as an array
+    (patch, flux limit in the order given, [K3, K4]), patches in order 0, 1, ...; a flux
+    limit or patch missing from ``rows`` raises."""
+    patches = np.sort(rows["patch"].unique())
+    n = patches.size
+    if not np.array_equal(patches, np.arange(n)):
+        raise ValueError(f"source-only patches of {sorted(rows['model'].unique())} are not 0..{n - 1}")
+    sims = np.empty((n, len(flux_limits_jy), 2))
+    for j, s_lim in enumerate(flux_limits_jy):
+        at = rows[np.isclose(rows["flux_limit_jy"], s_lim)].sort_values("patch", kind="stable")
+        if not np.array_equal(at["patch"].to_numpy(), patches):
+            raise ValueError(f"flux limit {s_lim} Jy: not simulated for every patch (rule simulate_source_counts, its flux_limits_jy)")
+        sims[:, j] = at[["k3", "k4"]].to_numpy()
+    return sims
+
+
+def counts_model_check(sims: pd.DataFrame, models: dict, channel, patch, flux_limits_jy, paper: dict) -> pd.DataFrame:
+    """K3_ps, K4_ps of each counts model: simulated source-only pixel maps and the
+    integrals of eqs 27 and 29, next to the paper's values.
+
+    ``sims``: the rows of :func:`simulate_source_counts` of this channel (every model);
+    ``models``: name -> :class:`psng.counts.SourceCounts`; ``paper``: label -> DataFrame
+    of that channel's K3/K4 (:func:`psng.calibration.read_paper_cumulants`), e.g. the
+    De Zotti counts of Table 3 and the Toffolatti counts of Table 4.  The simulated means
+    and their standard errors are over every patch.
+    """
     g = flux_to_temperature_factor(channel.frequency_ghz)
     out = []
     for name, counts in models.items():
-        sims = np.empty((n_patches, len(flux_limits_jy), 2))
-        for i in range(n_patches):
-            sources = draw_point_sources(stream(seed, "counts_check", channel.name, "sources", name, i), counts, patch)
-            for j, s_lim in enumerate(flux_limits_jy):
-                sims[i, j] = cumulants(sources.below(s_lim).pixel_map(patch, channel.frequency_ghz))[[1, 2]]
+        k = source_count_cumulants(sims[sims["model"] == name], flux_limits_jy)
+        n_patches = k.shape[0]
         for j, s_lim in enumerate(flux_limits_jy):
             row = dict(model=name, channel=channel.name, flux_limit_jy=s_lim, n_patches=n_patches)
             for m, col in ((3, 0), (4, 1)):
                 row[f"k{m}_integral"] = source_pixel_cumulant(m, counts, s_lim, g, patch.pixel_area_sr)
-                row[f"k{m}_sim_mean"] = sims[:, j, col].mean()
-                row[f"k{m}_sim_sem"] = sims[:, j, col].std(ddof=1) / np.sqrt(n_patches)
+                row[f"k{m}_sim_mean"] = k[:, j, col].mean()
+                row[f"k{m}_sim_sem"] = k[:, j, col].std(ddof=1) / np.sqrt(n_patches)
                 for label, table in paper.items():
                     hit = table[np.isclose(table.flux_limit_jy, s_lim)]
                     row[f"k{m}_{label}"] = float(hit[f"k{m}"].iloc[0]) if len(hit) else np.nan
@@ -121,35 +179,75 @@ def counts_model_check(models: dict, channel, patch, seed: int, n_patches: int, 
     return pd.DataFrame(out)
 
 
-def source_only_half_skies(
-    models: dict, channel, patch, seed: int, half_skies: int, patches_per_half_sky: int, flux_limits_jy
-) -> pd.DataFrame:
-    """K3_ps, K4_ps of source-only pixel maps per half sky (Table 4): for each counts model,
-    ``half_skies`` x ``patches_per_half_sky`` patches from the streams of
-    :func:`counts_model_check` (the same patches), each cut at every flux limit."""
-    from .seeds import stream
-    from .sky import draw_point_sources
-    from .statistics import cumulants
-
+def source_only_half_skies(sims: pd.DataFrame, models, flux_limits_jy) -> pd.DataFrame:
+    """K3_ps, K4_ps of source-only pixel maps per half sky (Table 4): for each counts model
+    (in the order of ``models``), the mean over the patches of each half sky (column
+    ``half_sky`` of :func:`simulate_source_counts`; contiguous patches) at every flux limit
+    (ascending)."""
     out = []
     fluxes = sorted(flux_limits_jy)
-    for name, counts in models.items():
-        for half in range(half_skies):
-            sims = np.empty((patches_per_half_sky, len(fluxes), 2))
-            for k in range(patches_per_half_sky):
-                i = half * patches_per_half_sky + k
-                sources = draw_point_sources(stream(seed, "counts_check", channel.name, "sources", name, i), counts, patch)
-                for j, s_lim in enumerate(fluxes):
-                    sims[k, j] = cumulants(sources.below(s_lim).pixel_map(patch, channel.frequency_ghz))[[1, 2]]
+    for name in models:
+        rows = sims[sims["model"] == name]
+        k = source_count_cumulants(rows, fluxes)
+        half = rows.drop_duplicates("patch").sort_values("patch")["half_sky"].to_numpy()
+        (channel,) = rows["channel"].unique()
+        for h in np.unique(half):
+            where = np.flatnonzero(half == h)
+            if where[-1] - where[0] + 1 != where.size:
+                raise ValueError(f"{name}, half sky {h}: its patches are not contiguous")
+            part = k[where[0] : where[-1] + 1]
             for j, s_lim in enumerate(fluxes):
                 out.append(
                     dict(
                         model=name,
-                        channel=channel.name,
+                        channel=channel,
                         flux_limit_jy=s_lim,
-                        half_sky=half,
-                        k3_ps=sims[:, j, 0].mean(),
-                        k4_ps=sims[:, j, 1].mean(),
+                        half_sky=int(h),
+                        k3_ps=part[:, j, 0].mean(),
+                        k4_ps=part[:, j, 1].mean(),
                     )
                 )
     return pd.DataFrame(out)
+
+
+def table4_counts_models(half_skies: pd.DataFrame, channel, paper_dezotti: pd.DataFrame, paper_toffolatti: pd.DataFrame) -> pd.DataFrame:
+    """Table 4 of one channel: mean and rms over half skies of K3_ps, K4_ps per counts model
+    and flux limit (``half_skies``: :func:`source_only_half_skies`), beside the paper's K_ps
+    of the De Zotti counts it simulated (Table 3, ``paper_dezotti``) and of the Toffolatti
+    et al. (1998) counts (Table 4, ``paper_toffolatti``; both whole paper tables, column
+    ``channel_ghz``)."""
+    from .cumulant_fit import mean_rms
+
+    agg = mean_rms(half_skies, ["model", "flux_limit_jy"], ["k3_ps", "k4_ps"]).reset_index()
+    agg.insert(1, "channel", channel.name)
+    ref3 = channel.paper_rows(paper_dezotti).set_index("flux_limit_jy")
+    ref4 = channel.paper_rows(paper_toffolatti).set_index("flux_limit_jy")
+    for m in ("k3", "k4"):
+        agg[f"{m}_paper_dezotti"] = agg.flux_limit_jy.map(ref3[f"{m}_ps_mean"])
+        agg[f"{m}_paper_toffolatti"] = agg.flux_limit_jy.map(ref4[f"{m}_ps_mean"])
+    return agg
+
+
+def model_separation(table: pd.DataFrame, estimates: pd.DataFrame, models, flux_limits_jy) -> pd.DataFrame:
+    """How far apart one half sky puts each pair of counts models (Table 4), for one channel:
+    |K_a - K_b| / sigma, K the models' mean K3_ps, K4_ps (``table``:
+    :func:`table4_counts_models`) and sigma the rms over half skies of one half sky's MHWF
+    estimate (``estimates``: the half-sky rows of one estimator of Table 3, columns
+    ``flux_limit_jy``, ``k3``, ``k4``; NaN at a flux limit it lacks).  One row per pair (in
+    the order of ``models``) and flux limit (ascending)."""
+    from itertools import combinations
+
+    (channel,) = table["channel"].unique()
+    sigma = estimates.groupby("flux_limit_jy")[["k3", "k4"]].std()
+    pairs = []
+    for a, b in combinations(models, 2):
+        for flux in sorted(flux_limits_jy):
+            ka = table[(table.model == a) & np.isclose(table.flux_limit_jy, flux)].iloc[0]
+            kb = table[(table.model == b) & np.isclose(table.flux_limit_jy, flux)].iloc[0]
+            row = dict(channel=channel, model_a=a, model_b=b, flux_limit_jy=flux)
+            for m in ("k3", "k4"):
+                s = float(sigma.loc[flux, m]) if flux in sigma.index else np.nan
+                row[f"{m}_sigma_half_sky"] = s
+                row[f"{m}_separation"] = abs(ka[f"{m}_ps_mean"] - kb[f"{m}_ps_mean"]) / s
+            pairs.append(row)
+    return pd.DataFrame(pairs)

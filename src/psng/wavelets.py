@@ -20,6 +20,7 @@ from math import factorial
 
 import numpy as np
 
+from .labels import MHW_ORDERS  # the members of the family used by the paper: MHW1, MHW2, MHW3
 from .units import arcmin_to_rad, rad_to_arcmin
 
 __all__ = [
@@ -34,9 +35,6 @@ __all__ = [
     "mixed_noise_variance",
     "channel_optimal_scales",
 ]
-
-#: The members of the family used by the paper: MHW1, MHW2, MHW3.
-MHW_ORDERS = (1, 2, 3)
 
 
 def beam_sigma_arcmin(fwhm_arcmin: float) -> float:

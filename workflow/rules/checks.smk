@@ -33,10 +33,44 @@ rule eq14_check:
         "../scripts/eq14_check.py"
 
 
+rule simulate_source_counts:
+    input:
+        counts="results/counts/{counts_model}/{channel}.json",
+    output:
+        "results/checks/source_counts/{counts_model}/{channel}.parquet",
+    log:
+        "results/logs/simulate_source_counts/{counts_model}/{channel}.log",
+    benchmark:
+        "results/benchmarks/simulate_source_counts/{counts_model}/{channel}.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        seed=config["seed"],
+        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
+        instrument=lambda w: {
+            k: config["instrument"][w.channel][k]
+            for k in ("frequency_ghz", "fwhm_arcmin")
+        },
+        half_skies=config["sets"]["fit"]["half_skies"],
+        patches_per_half_sky=config["sets"]["fit"]["high"]
+        + config["sets"]["fit"]["low"],
+        # those of counts_check and of table4
+        flux_limits_jy=sorted(
+            set(config["reporting"]["flux_limits_jy"]) | set(config["flux_limits_jy"])
+        ),
+    script:
+        "../scripts/simulate_source_counts.py"
+
+
 rule counts_check:
     input:
         models=expand(
             "results/counts/{counts_model}/{channel}.json",
+            counts_model=list(config["counts_models"]),
+            channel=config["channels"],
+        ),
+        source_counts=expand(
+            "results/checks/source_counts/{counts_model}/{channel}.parquet",
             counts_model=list(config["counts_models"]),
             channel=config["channels"],
         ),
@@ -67,13 +101,42 @@ rule counts_check:
             }
             for ch in config["channels"]
         },
-        patch=config["patch"],
-        seed=config["seed"],
-        n_patches=config["sets"]["fit"]["half_skies"]
-        * (config["sets"]["fit"]["high"] + config["sets"]["fit"]["low"]),
-        flux_limits_jy=[1.0, 0.5, 0.1],
+        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
+        flux_limits_jy=config["reporting"]["flux_limits_jy"],
     script:
         "../scripts/counts_check.py"
+
+
+rule simulate_powerlaw:
+    input:
+        cl="results/spectra/cmb_lensed_tt.txt",
+        scales="results/scales/{channel}.json",
+        noise=lambda w: noise_pool(w.channel),
+        foregrounds=lambda w: foreground_pool("fit", w.channel),
+    output:
+        "results/checks/powerlaw/{channel}/{case}/{zone}.parquet",
+    log:
+        "results/logs/simulate_powerlaw/{channel}/{case}/{zone}.log",
+    benchmark:
+        "results/benchmarks/simulate_powerlaw/{channel}/{case}/{zone}.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        seed=config["seed"],
+        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
+        instrument=lambda w: {
+            k: config["instrument"][w.channel][k]
+            for k in ("frequency_ghz", "fwhm_arcmin", "noise_rms")
+        },
+        noise_model=config["noise"]["model"],
+        flux_range={k: config["source_counts"][k] for k in ("s_min_jy", "s_max_jy")},
+        check={
+            k: config["powerlaw_check"][k]
+            for k in ("amplitude", "alpha", "half_skies")
+        },
+        patches_per_half_sky=lambda w: config["sets"]["fit"][w.zone],
+    script:
+        "../scripts/simulate_powerlaw.py"
 
 
 rule example_patches:

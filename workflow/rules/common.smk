@@ -1,6 +1,6 @@
 # Configuration checks, wildcard constraints and the plan of the Monte Carlo.
 import psng.config as pcfg
-from psng.simulate import SIM_SETS
+from psng.labels import NOISE_ZONES, SIM_SETS, case_flux_limit, case_label
 
 # The schema (defaults filled in) and the rules across keys: one line per error,
 # "config key 'a.b': <value>: <what is wrong>".
@@ -31,7 +31,7 @@ wildcard_constraints:
     sim_set="|".join(SIM_SETS),
     channel=r"\d+GHz",
     case=r"gaussian|nosources|\d+mJy",
-    zone="high|low",
+    zone="|".join(NOISE_ZONES),
     chunk=r"\d{3}",
     counts_model=r"[A-Za-z0-9_]+",
 
@@ -65,7 +65,7 @@ def counts_inputs(wildcards):
         return spec["table"].format(frequency=int(round(freq)))
     if spec["kind"] == "cumulant_fit":
         freq = config["instrument"][wildcards.channel]["frequency_ghz"]
-        faint = spec.get("faint_end_table")
+        faint = spec["faint_end_table"]
         return [spec["target"]] + (
             [faint.format(frequency=int(round(freq)))] if faint else []
         )

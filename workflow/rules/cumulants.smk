@@ -48,6 +48,14 @@ rule table2:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
+        instrument={
+            ch: {
+                k: config["instrument"][ch][k]
+                for k in ("frequency_ghz", "fwhm_arcmin")
+            }
+            for ch in config["channels"]
+        },
+        flux_limits_jy=config["reporting"]["flux_limits_jy"],
     script:
         "../scripts/table2.py"
 
@@ -76,6 +84,13 @@ rule table3:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
+        instrument={
+            ch: {
+                k: config["instrument"][ch][k]
+                for k in ("frequency_ghz", "fwhm_arcmin")
+            }
+            for ch in config["channels"]
+        },
         estimator=config["cumulant_fit"]["estimator"],
     script:
         "../scripts/table3.py"
@@ -83,8 +98,8 @@ rule table3:
 
 rule table4:
     input:
-        models=expand(
-            "results/counts/{counts_model}/{channel}.json",
+        source_counts=expand(
+            "results/checks/source_counts/{counts_model}/{channel}.parquet",
             counts_model=list(config["counts_models"]),
             channel=config["channels"],
         ),
@@ -127,12 +142,11 @@ rule table4:
             }
             for ch in config["channels"]
         },
-        patch=config["patch"],
-        seed=config["seed"],
         half_skies=config["sets"]["fit"]["half_skies"],
         patches_per_half_sky=config["sets"]["fit"]["high"]
         + config["sets"]["fit"]["low"],
         flux_limits_jy=config["flux_limits_jy"],
+        separation_flux_limits_jy=config["reporting"]["separation_flux_limits_jy"],
         estimator=config["cumulant_fit"]["estimator"],
     script:
         "../scripts/table4.py"
@@ -195,7 +209,7 @@ rule fig3:
     params:
         channels=config["channels"],
         model=config["source_counts"]["model"],
-        flux_limit_jy=1.0,
+        flux_limit_jy=config["reporting"]["fit_flux_limit_jy"],
         estimator=config["cumulant_fit"]["estimator"],
     script:
         "../scripts/fig3_counts.py"
@@ -204,10 +218,19 @@ rule fig3:
 rule powerlaw_check:
     input:
         null=lambda w: channel_patch_files("gaussian", w.channel),
-        cl="results/spectra/cmb_lensed_tt.txt",
         scales="results/scales/{channel}.json",
-        noise=lambda w: noise_pool(w.channel),
-        foregrounds=lambda w: foreground_pool("fit", w.channel),
+        # the rows of its simulate_powerlaw jobs: flux limits descending, zones high then low
+        rows=lambda w: expand(
+            "results/checks/powerlaw/{channel}/{case}/{zone}.parquet",
+            channel=w.channel,
+            case=[
+                case_label(flux)
+                for flux in sorted(
+                    config["powerlaw_check"]["flux_limits_jy"], reverse=True
+                )
+            ],
+            zone=NOISE_ZONES,
+        ),
     output:
         report(
             "results/checks/powerlaw_recovery_{channel}.csv",
@@ -222,15 +245,14 @@ rule powerlaw_check:
     conda:
         "../../envs/psng.yaml"
     params:
-        seed=config["seed"],
-        patch=config["patch"],
+        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
         instrument=lambda w: {
             k: config["instrument"][w.channel][k]
-            for k in ("frequency_ghz", "fwhm_arcmin", "noise_rms")
+            for k in ("frequency_ghz", "fwhm_arcmin")
         },
-        noise={"model": config["noise"]["model"]},
-        flux_range={k: config["source_counts"][k] for k in ("s_min_jy", "s_max_jy")},
-        check=config["powerlaw_check"],
-        patches_per_zone={z: config["sets"]["fit"][z] for z in ("high", "low")},
+        check={
+            k: config["powerlaw_check"][k]
+            for k in ("amplitude", "alpha", "tolerance_errors")
+        },
     script:
         "../scripts/powerlaw_check.py"

@@ -93,5 +93,12 @@ rule noise_check:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
+        instrument={
+            ch: {
+                k: config["instrument"][ch][k]
+                for k in ("frequency_ghz", "fwhm_arcmin")
+            }
+            for ch in config["channels"]
+        },
     script:
         "../scripts/noise_check.py"

@@ -31,6 +31,13 @@ rule table1:
     params:
         tests=config["tests"],
         half_sky_patches=config["sets"]["fit"]["high"] + config["sets"]["fit"]["low"],
+        instrument={
+            ch: {
+                k: config["instrument"][ch][k]
+                for k in ("frequency_ghz", "fwhm_arcmin")
+            }
+            for ch in config["channels"]
+        },
     script:
         "../scripts/table1.py"
 
@@ -54,5 +61,12 @@ rule fig2:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
+        instrument={
+            ch: {
+                k: config["instrument"][ch][k]
+                for k in ("frequency_ghz", "fwhm_arcmin")
+            }
+            for ch in config["channels"]
+        },
     script:
         "../scripts/fig2_power.py"

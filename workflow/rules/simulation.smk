@@ -6,12 +6,12 @@ rule simulate_chunk:
         cl="results/spectra/cmb_lensed_tt.txt",
         scales="results/scales/{channel}.json",
         counts=lambda w: (
-            [] if pcfg.case_flux_limit(w.case) is None else counts_file(w.channel)
+            [] if case_flux_limit(w.case) is None else counts_file(w.channel)
         ),
         noise=lambda w: noise_pool(w.channel),
         foregrounds=lambda w: foreground_pool(w.sim_set, w.channel),
     output:
-        "results/patches/{sim_set}/{channel}/{case}/{zone}/chunk{chunk}.parquet",
+        pcfg.PATCH_FILE,
     log:
         "results/logs/simulate/{sim_set}/{channel}/{case}/{zone}/chunk{chunk}.log",
     benchmark:
@@ -26,7 +26,7 @@ rule simulate_chunk:
             for k in ("frequency_ghz", "fwhm_arcmin", "noise_rms")
         },
         noise={"model": config["noise"]["model"]},
-        daubechies=config.get("daubechies", []),
+        daubechies=config["daubechies"],
         patches=lambda w: [
             chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].start,
             chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].stop,

@@ -44,5 +44,12 @@ rule summary:
         ),
         noise_model=config["noise"]["model"],
         estimator=config["cumulant_fit"]["estimator"],
+        instrument={
+            ch: {
+                k: config["instrument"][ch][k]
+                for k in ("frequency_ghz", "fwhm_arcmin")
+            }
+            for ch in config["channels"]
+        },
     script:
         "../scripts/summary.py"

@@ -196,7 +196,7 @@ properties:
         target: {type: string, description: "cumulant_fit: a paper table of K3, K4 against flux limit"}
         columns: {enum: [k3_ps, k3], default: k3_ps, description: "cumulant_fit: which K3 (and K4) columns"}
         s_knee_jy: {type: number, exclusiveMinimum: 0, description: "cumulant_fit: faint-end knee"}
-        faint_end_table: {type: string, description: "cumulant_fit: table whose shape the counts follow below the knee"}
+        faint_end_table: {type: ["string", "null"], default: null, description: "cumulant_fit: table whose shape the counts follow below the knee (null: none)"}
       allOf:
         - if: {properties: {kind: {const: table}}}
           then: {required: [table]}
@@ -268,6 +268,29 @@ properties:
         minItems: 1
         uniqueItems: true
         items: {type: number}
+  reporting:
+    description: the flux limits that tables, checks and figures report (defaults as the paper's tables)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      flux_limits_jy:
+        description: "Table 2's rows (those of them simulated) and the counts-model check (rule counts_check)"
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+        default: [1.0, 0.5, 0.1]
+      fit_flux_limit_jy:
+        description: "Figure 3: the power laws fitted at this flux limit"
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      separation_flux_limits_jy:
+        description: "Table 4's Markdown page: the flux limits of its model-separation rows"
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+        default: [1.0, 0.7, 0.5, 0.3]
   sets:
     type: object
     additionalProperties: false

@@ -3,13 +3,13 @@
 import math
 import time
 
-from psng.config import patch_of
+from psng.flatsky import FlatPatch
 from psng.io import log_to
 from psng.spectra import camb_lensed_tt, write_cl
 
 log_to(snakemake.log[0])  # noqa: F821
 params = snakemake.params  # noqa: F821
-patch = patch_of({"patch": params.patch})
+patch = FlatPatch.from_config(params.patch)
 lmax = math.ceil(patch.ell_max) + 10
 t0 = time.perf_counter()
 cl = camb_lensed_tt(params.cosmology, lmax)

@@ -2,20 +2,16 @@
 
 import json
 
-from psng.config import counts_model_of
+from psng.calibration import build_model
 from psng.counts import to_json_dict
+from psng.flatsky import FlatPatch
 from psng.io import log_to
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p, w = sm.params, sm.wildcards
-config = {
-    "counts_models": {w.counts_model: p.spec},
-    "source_counts": dict(p.flux_range),
-    "instrument": {w.channel: {"frequency_ghz": p.frequency_ghz}},
-    "patch": p.patch,
-}
-counts, info = counts_model_of(config, w.counts_model, w.channel)
+pixel_area_sr = FlatPatch.from_config(p.patch).pixel_area_sr
+counts, info = build_model(p.spec, w.counts_model, p.frequency_ghz, pixel_area_sr, p.flux_range["s_min_jy"], p.flux_range["s_max_jy"])
 if "chi2" in info:
     print(f"{w.counts_model} {w.channel}: log-parabola {info['params']}, chi2 = {info['chi2']:.1f} for {info['dof']} dof")
     for row in info["comparison"]:

@@ -1,21 +1,22 @@
-"""The GLS cumulant fit of one channel (eqs 24-25): per-patch K3, K4 and their half-sky means."""
+"""The GLS cumulant fit of one channel (eqs 24-25): per-patch K3, K4 and their half-sky means,
+and eq. 14's g^i, h^i against the simulated source maps."""
 
 import json
 
 import numpy as np
-import pandas as pd
 
-from psng.config import patch_of, patch_plan
-from psng.cumulant_fit import estimate_patches, fit_inputs, half_sky_summary
+from psng.config import patch_plan
+from psng.cumulant_fit import design_against_sources, estimate_patches, fit_inputs, half_sky_summary
+from psng.flatsky import FlatPatch
+from psng.instrument import Channel
 from psng.io import log_to, read_patches
-from psng.simulate import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p = sm.params
 w = sm.wildcards
-patch = patch_of({"patch": p.patch})
-channel = Channel.from_instrument(w.channel, p.instrument)
+patch = FlatPatch.from_config(p.patch)
+channel = Channel.from_config(w.channel, p.instrument)
 with open(sm.input.scales) as f:
     scales = json.load(f)
 plan = patch_plan(sm.config)
@@ -32,26 +33,7 @@ summary, per_half = half_sky_summary(patches)
 per_half.to_parquet(sm.output.half_skies, index=False)
 print(summary.to_string())
 
-# g^i, h^i (eq. 14) against the simulated source maps: mean filtered K_m over mean pixel K_m
-src = fit[fit.component == "sources"]
-rows = []
-for m, stat in ((3, "k3"), (4, "k4")):
-    for (filt, offset), g in zip(inputs.columns, inputs.design[m], strict=True):
-        for flux, block in src.groupby("flux_limit_jy"):
-            filtered = block[(block["filter"] == filt) & np.isclose(block.scale_offset_arcmin, offset)][stat].mean()
-            pixel = block[block["filter"] == "pixel"][stat].mean()
-            rows.append(
-                dict(
-                    channel=w.channel,
-                    m=m,
-                    filter=filt,
-                    scale_offset_arcmin=offset,
-                    flux_limit_jy=flux,
-                    design_eq14=g,
-                    simulated=filtered / pixel,
-                    ratio=filtered / pixel / g,
-                )
-            )
-design = pd.DataFrame(rows)
+design = design_against_sources(fit, inputs)
+design.insert(0, "channel", w.channel)
 design.to_csv(sm.output.design, index=False, float_format="%.6g")
 print(f"design vs simulation: ratio {design.ratio.min():.4f} - {design.ratio.max():.4f}")

@@ -5,19 +5,19 @@ import json
 import pandas as pd
 
 from psng import counts as counts_models
-from psng.config import patch_of, patch_plan
+from psng.config import patch_plan
+from psng.flatsky import FlatPatch
+from psng.instrument import Channel
 from psng.io import log_to, read_patches
-from psng.simulate import Channel
 from psng.validation import source_cumulant_check
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
-patch = patch_of({"patch": sm.params.patch})
+patch = FlatPatch.from_config(sm.params.patch)
 rows = read_patches(sm.input.patches, expected=patch_plan(sm.config), filters=[("component", "==", "sources")])
 tables = []
 for name, counts_file in zip(sm.params.channels, sm.input.counts, strict=True):
-    inst = sm.params.instrument[name]
-    channel = Channel.from_instrument(name, inst)
+    channel = Channel.from_config(name, sm.params.instrument[name])
     with open(counts_file) as f:
         counts = counts_models.from_json_dict(json.load(f))
     tables.append(source_cumulant_check(rows[rows.channel == name], channel, counts, patch))

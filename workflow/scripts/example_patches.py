@@ -1,16 +1,13 @@
 """One example patch per channel: each component as observed, the total, and the total after MHW2."""
 
-import json
-
 import matplotlib
 import numpy as np
 
-from psng import counts as counts_models
-from psng.config import noise_of, patch_of
-from psng.foregrounds import ForegroundPool
+from psng.flatsky import FlatPatch
+from psng.instrument import Channel
 from psng.io import log_to
-from psng.simulate import Channel, example_maps
-from psng.spectra import read_cl
+from psng.labels import case_label
+from psng.simulate import SimJob, SkyInputs, example_maps
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -18,8 +15,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p = sm.params
-patch = patch_of({"patch": p.patch})
-cl = read_cl(sm.input.cl)
+patch = FlatPatch.from_config(p.patch)
+job = SimJob("fit", case_label(p.flux_limit_jy), "high", range(1))
 panels = [
     ("cmb", "CMB * beam"),
     ("noise", "noise"),
@@ -30,27 +27,18 @@ panels = [
 ]
 fig, axes = plt.subplots(len(p.channels), len(panels), figsize=(3.2 * len(panels), 3.3 * len(p.channels)), squeeze=False)
 for row, name in enumerate(p.channels):
-    inst = p.instrument[name]
-    channel = Channel.from_instrument(name, inst)
-    with open(sm.input.scales[row]) as f:
-        scales = json.load(f)
-    with open(sm.input.counts[row]) as f:
-        counts = counts_models.from_json_dict(json.load(f))
-    noise = noise_of(p.noise, inst["noise_rms"], patch, sm.input.noise[row] if sm.input.noise else None)
-    maps = example_maps(
-        sim_set="fit",
-        zone="high",
-        patch_index=0,
+    channel = Channel.from_config(name, p.instrument[name])
+    sky = SkyInputs.from_files(
+        cl=sm.input.cl,
+        scales=sm.input.scales[row],
         channel=channel,
+        noise_model=p.noise["model"],
         patch=patch,
-        cl=cl,
-        scales=scales,
-        noise=noise,
-        counts=counts,
-        seed=p.seed,
-        flux_limit_jy=p.flux_limit_jy,
-        foregrounds=ForegroundPool.load(sm.input.foregrounds[row]) if sm.input.foregrounds else None,
+        counts=sm.input.counts[row],
+        noise_pool=sm.input.noise[row] if sm.input.noise else None,
+        foregrounds=sm.input.foregrounds[row] if sm.input.foregrounds else None,
     )
+    maps = example_maps(job, channel, patch, sky, p.seed)
     for col, (key, title) in enumerate(panels):
         if key not in maps:  # foregrounds disabled
             axes[row, col].set_axis_off()

@@ -5,6 +5,7 @@ import matplotlib
 import numpy as np
 import pandas as pd
 
+from psng.instrument import Channel
 from psng.io import log_to
 
 matplotlib.use("Agg")
@@ -18,6 +19,7 @@ channels = list(sm.params.channels)
 styles = {"mhw1": ("C0", "-"), "mhw2": ("C1", "-"), "mhw3": ("C2", "-"), "db2": ("C3", "--"), "db4": ("C4", ":"), "combined": ("k", "-.")}
 fig, axes = plt.subplots(len(channels), 2, figsize=(10, 4 * len(channels)), squeeze=False, sharex=True, sharey=True)
 for row, channel in enumerate(channels):
+    paper_rows = Channel.from_config(channel, sm.params.instrument[channel]).paper_rows(paper)
     for col, (statistic, prefix) in enumerate((("skewness", "s"), ("kurtosis", "k"))):
         ax = axes[row, col]
         for filt, (colour, ls) in styles.items():
@@ -32,7 +34,7 @@ for row, channel in enumerate(channels):
             ax.plot(x, 100 * sel.power, color=colour, ls=ls, label=filt.upper() if filt.startswith("mhw") else filt)
             ax.fill_between(x, 100 * sel.power_lo, 100 * sel.power_hi, color=colour, alpha=0.15, lw=0)
             if filt.startswith("mhw"):
-                ref = paper[(paper.channel_ghz == float(channel[:-3])) & paper.flux_limit_jy.notna()]
+                ref = paper_rows[paper_rows.flux_limit_jy.notna()]
                 ax.plot(ref.flux_limit_jy, ref[f"{prefix}_{filt}"], "o", color=colour, mfc="none", ms=5)
         ax.axhline(5, color="grey", lw=0.8, ls=":")
         ax.set_title(f"{channel}: {statistic}", fontsize=10)

@@ -1,5 +1,6 @@
-"""Figure 3: each channel's counts model against the power laws fitted at 1 Jy, from the MHWF
-estimates and from the source-only cumulants, 0.01-1 Jy."""
+"""Figure 3: each channel's counts model against the power laws fitted at one flux limit
+(reporting.fit_flux_limit_jy; the paper's: 1 Jy), from the MHWF estimates and from the
+source-only cumulants, 0.01-1 Jy."""
 
 import json
 

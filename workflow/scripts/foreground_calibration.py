@@ -3,20 +3,21 @@ contrast and amplitude factor fitted to the paper's Table 2 foreground K3, K4 af
 
 import json
 
-from psng.config import foreground_model_of, patch_of
+from psng.config import foreground_model_of
+from psng.flatsky import FlatPatch
 from psng.foreground_calibration import calibrate, read_table2_target
 from psng.foregrounds import RegionFields
+from psng.instrument import Channel
 from psng.io import log_to
-from psng.simulate import Channel
 from psng.units import arcmin_to_rad
 from psng.wavelets import beam_transfer
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p = sm.params
-patch = patch_of({"patch": p.patch})
+patch = FlatPatch.from_config(p.patch)
 components, regions = foreground_model_of({"foregrounds": p.sky})
-channel = Channel.from_instrument(sm.wildcards.channel, p.beam)
+channel = Channel.from_config(sm.wildcards.channel, p.beam)
 fields = RegionFields.draw(components, regions, patch, p.seed, p.sky["realisations_per_region"], p.sky["regions"]["box_factor"])
 beam = beam_transfer(patch.ell, float(arcmin_to_rad(channel.gamma_arcmin)))
 target_k3, target_k4 = read_table2_target(sm.input.target, channel.frequency_ghz)

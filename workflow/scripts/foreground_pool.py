@@ -5,7 +5,8 @@ import json
 
 import numpy as np
 
-from psng.config import foreground_model_of, patch_of
+from psng.config import foreground_model_of
+from psng.flatsky import FlatPatch
 from psng.foregrounds import ForegroundPool, RegionFields
 from psng.io import log_to
 from psng.statistics import cumulants
@@ -14,7 +15,7 @@ from psng.units import T_CMB_K
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p = sm.params
-patch = patch_of({"patch": p.patch})
+patch = FlatPatch.from_config(p.patch)
 components, regions = foreground_model_of({"foregrounds": p.sky})
 fields = RegionFields.draw(components, regions, patch, p.seed, p.sky["realisations_per_region"], p.sky["regions"]["box_factor"])
 if p.model == "paper_table2":

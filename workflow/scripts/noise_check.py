@@ -4,28 +4,34 @@ import numpy as np
 import pandas as pd
 
 from psng.config import patch_plan
+from psng.instrument import Channel
 from psng.io import log_to, read_patches
+from psng.labels import NOISE_ZONES
+from psng.scanning import pool_k4
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
+p = sm.params
 paper = pd.read_csv(sm.input.paper, comment="#")
 rows = read_patches(sm.input.patches, expected=patch_plan(sm.config), filters=[("component", "==", "noise"), ("filter", "==", "pixel")])
 out = []
-for name, pool_file in zip(sm.params.channels, sm.input.pools, strict=True):
+for name, pool_file in zip(p.channels, sm.input.pools, strict=True):
+    paper_rows = Channel.from_config(name, p.instrument[name]).paper_rows(paper)
     with np.load(pool_file) as pools:
-        for zone in ("high", "low"):
-            var = pools[zone].astype(np.float64) ** 2
+        for zone in NOISE_ZONES:
+            rms = pools[zone].astype(np.float64)
+            k4, k4_over_sigma4 = pool_k4(rms)
             quantiles = dict(zip(*pools[f"hit_quantiles_{zone}"], strict=True))  # hits per 3' pixel
             sims = rows[(rows.channel == name) & (rows.zone == zone)]
-            ref = paper[(paper.component == f"noise_{zone}") & (paper.channel_ghz == float(name[:-3]))]
+            ref = paper_rows[paper_rows.component == f"noise_{zone}"]
             k4_paper = float(ref.k4_mean.iloc[0])
             out.append(
                 dict(
                     channel=name,
                     zone=zone,
-                    mean_rms=float(np.sqrt(var.mean())),
-                    k4_pool=float(3 * var.var(axis=(1, 2)).mean()),
-                    k4_over_sigma4_pool=float((3 * var.var(axis=(1, 2)) / var.mean(axis=(1, 2)) ** 2).mean()),
+                    mean_rms=float(np.sqrt((rms**2).mean())),
+                    k4_pool=float(k4.mean()),
+                    k4_over_sigma4_pool=float(k4_over_sigma4.mean()),
                     hits_q05=float(quantiles[0.05]),
                     hits_q50=float(quantiles[0.5]),
                     hits_q95=float(quantiles[0.95]),

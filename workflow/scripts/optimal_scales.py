@@ -2,14 +2,15 @@
 
 import json
 
-from psng.config import optimal_scales_of, patch_of
+from psng.config import optimal_scales_of
+from psng.flatsky import FlatPatch
 from psng.io import log_to
 from psng.spectra import read_cl
 from psng.wavelets import beam_sigma_arcmin, mixed_noise_variance
 
 log_to(snakemake.log[0])  # noqa: F821
 params = snakemake.params  # noqa: F821
-patch = patch_of({"patch": params.patch})
+patch = FlatPatch.from_config(params.patch)
 inst = params.instrument
 weights = params.scales["noise_zone_weights"]
 noise_variance = mixed_noise_variance(inst["noise_rms"], weights)

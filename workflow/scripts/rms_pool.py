@@ -5,9 +5,9 @@ import time
 
 import numpy as np
 
-from psng.config import patch_of
+from psng.flatsky import FlatPatch
 from psng.io import log_to
-from psng.scanning import FocalPlane, ScanRings, ScanStrategy, hit_pool, rms_from_hits, zone_masks
+from psng.scanning import FocalPlane, ScanRings, ScanStrategy, hit_pool, pool_k4, rms_from_hits, zone_masks
 from psng.seeds import stream
 
 QUANTILES = (0.001, 0.05, 0.25, 0.5, 0.75, 0.95, 0.999)
@@ -21,7 +21,7 @@ if p.scan is None:
 t0 = time.perf_counter()
 coarse = np.load(sm.input[0])
 zones = zone_masks(coarse, p.low_zone_fraction)
-patch = patch_of({"patch": p.patch})
+patch = FlatPatch.from_config(p.patch)
 strategy = ScanStrategy(**p.scanning)
 focal_plane = FocalPlane.from_config(p.scan)
 rings = ScanRings.build(strategy, focal_plane, stream(p.seed, "scan", channel, "ring_phase", "all", 0))
@@ -43,10 +43,8 @@ for zone, mask in zones.items():
         f"zero-hit pixels {n_zero} of {hits.size} ({n_zero / hits.size:.2e})"
     )
     pool = rms_from_hits(hits, p.noise_rms[zone])
-    var = pool**2
-    k4 = 3 * var.var(axis=(1, 2))
-    ratio = (k4 / var.mean(axis=(1, 2)) ** 2).mean()
-    print(f"{zone}: {p.pool_size} maps, mean rms {pool.mean():.4g}, 3 Var(sigma^2) = {k4.mean():.3g}, K4 / sigma^4 = {ratio:.3f}")
+    k4, ratio = pool_k4(pool)
+    print(f"{zone}: {p.pool_size} maps, mean rms {pool.mean():.4g}, 3 Var(sigma^2) = {k4.mean():.3g}, K4 / sigma^4 = {ratio.mean():.3f}")
     out[zone] = pool.astype(np.float32)
     out[f"centres_{zone}"] = centres
     out[f"hit_quantiles_{zone}"] = np.stack([np.asarray(QUANTILES), q])

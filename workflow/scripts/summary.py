@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from psng import summary
+from psng.instrument import Channel
 from psng.io import log_to
 from psng.markdown import markdown_table
 
@@ -18,6 +19,7 @@ inp = sm.input
 benchmarks = {}
 for path in sorted(glob.glob(os.path.join(p.benchmark_dir, "**", "*.tsv"), recursive=True)):
     benchmarks[path] = pd.read_csv(path, sep="\t").assign(mtime=os.path.getmtime(path))
+channels = [Channel.from_config(name, block) for name, block in p.instrument.items()]
 scales = {}
 for path in inp.scales:
     with open(path) as f:
@@ -47,7 +49,7 @@ sections = [
     summary.scales_section(scales),
     "## Table 1: power of the tests (predicted)",
     "",
-    summary.table1_section(pd.read_csv(inp.table1), pd.read_csv(inp.paper_table1, comment="#")),
+    summary.table1_section(pd.read_csv(inp.table1), pd.read_csv(inp.paper_table1, comment="#"), channels),
     "## Table 2: cumulants of each component (noise, CMB predicted; sources, foregrounds calibrated)",
     "",
     summary.table2_section(pd.read_csv(inp.table2)),

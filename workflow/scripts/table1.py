@@ -4,7 +4,9 @@ paper-layout Markdown with the paper's values beside ours)."""
 import pandas as pd
 
 from psng.config import patch_plan
+from psng.instrument import Channel
 from psng.io import log_to, pivot_unique, read_patches
+from psng.labels import MHW_FILTERS, case_flux_limit
 from psng.markdown import fmt, markdown_table
 from psng.power import PAPER_EXAMPLE_POWER, half_sky_detection
 from psng.table1 import detection_limits, headline, paper_comparison, power_table
@@ -51,7 +53,8 @@ head.to_parquet(sm.output.parquet, index=False)
 table[table["dwt_level"].notna()].to_csv(sm.output.bands, index=False, float_format="%.6g")
 
 paper = pd.read_csv(sm.input.paper, comment="#")
-comp = paper_comparison(head, paper)
+channels = [Channel.from_config(name, block) for name, block in p.instrument.items()]
+comp = paper_comparison(head, paper, channels)
 limits = detection_limits(head)
 example = float(
     half_sky_detection(PAPER_EXAMPLE_POWER, p.half_sky_patches, tests["significance"], tests["significance"], tests["half_sky_rule"])
@@ -103,10 +106,10 @@ if len(dwt):
 lines += ["## Combined statistic (linear discriminant over the six MHW statistics, null covariance)", ""]
 comb = head[head["filter"] == "combined"]
 if len(comb):
-    mhw_best = head[head["filter"].isin(["mhw1", "mhw2", "mhw3"])].groupby(["channel", "case"]).power.max().rename("best_single")
+    mhw_best = head[head["filter"].isin(MHW_FILTERS)].groupby(["channel", "case"]).power.max().rename("best_single")
     comb = comb.join(mhw_best, on=["channel", "case"])
     view = comb[["channel", "case", "trained_at_jy", "power", "power_lo", "power_hi", "best_single", "half_sky_detection_prob"]].copy()
-    view["order"] = view.case.map(lambda c: -1 if c == "nosources" else int(c[:-3]))
+    view["order"] = view.case.map(lambda c: -1.0 if case_flux_limit(c) is None else case_flux_limit(c))
     view = view.sort_values(["channel", "order"]).drop(columns="order")
     for c in ("power", "power_lo", "power_hi", "best_single"):
         view[c] = (100 * view[c]).round(1) + 0.0  # percent (+ 0.0: no "-0")

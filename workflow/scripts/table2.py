@@ -4,19 +4,21 @@ import pandas as pd
 
 from psng.config import patch_plan
 from psng.cumulant_fit import component_cumulants
+from psng.instrument import Channel
 from psng.io import log_to, read_patches
 from psng.markdown import markdown_table
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
+p = sm.params
 cols = ["channel", "case", "flux_limit_jy", "zone", "patch", "half_sky", "component", "filter", "k3", "k4"]
 rows = read_patches(sm.input.fit, expected=patch_plan(sm.config), columns=cols, filters=[("filter", "in", ["pixel", "beam"])])
 paper = pd.read_csv(sm.input.paper, comment="#")
 tables = []
-for channel in sm.params.channels:
-    t = component_cumulants(rows[rows.channel == channel])
-    t.insert(0, "channel", channel)
-    ref = paper[paper.channel_ghz == float(channel[:-3])].set_index("component")
+for name in p.channels:
+    t = component_cumulants(rows[rows.channel == name], p.flux_limits_jy)
+    t.insert(0, "channel", name)
+    ref = Channel.from_config(name, p.instrument[name]).paper_rows(paper).set_index("component")
     for stat in ("k3", "k4"):
         t[f"{stat}_paper_mean"] = t.component.map(ref[f"{stat}_mean"])
         t[f"{stat}_paper_rms"] = t.component.map(ref[f"{stat}_rms"])

@@ -3,6 +3,7 @@
 import pandas as pd
 
 from psng.cumulant_fit import ESTIMATORS, estimator_order, fit_bias
+from psng.instrument import Channel
 from psng.io import log_to
 from psng.markdown import markdown_table
 from psng.markdown import plus_minus as pm
@@ -15,7 +16,7 @@ for channel, half_file, design_file in zip(sm.params.channels, sm.input.half_ski
     per_half = pd.read_parquet(half_file)
     agg = fit_bias(per_half).sort_values(["estimator", "flux_limit_jy"], ascending=[True, False], key=estimator_order(sm.params.estimator))
     agg.insert(0, "channel", channel)
-    ref = paper[paper.channel_ghz == float(channel[:-3])].set_index("flux_limit_jy")
+    ref = Channel.from_config(channel, sm.params.instrument[channel]).paper_rows(paper).set_index("flux_limit_jy")
     for c in ("k3_mean", "k3_ps_mean", "dk3_mean", "k4_mean", "k4_ps_mean", "dk4_mean", "k3_rms", "k4_rms"):
         agg[f"paper_{c}"] = agg.flux_limit_jy.map(ref[c])
     tables.append(agg)

@@ -1,59 +1,35 @@
-"""Table 4: K3_ps, K4_ps of every counts model (source-only pixel maps, mean +- rms over half
-skies), and how well one half sky's MHWF estimates tell each pair of models apart."""
+"""Table 4: K3_ps, K4_ps of every counts model (source-only pixel maps of rule
+simulate_source_counts, mean +- rms over half skies), and how well one half sky's MHWF
+estimates tell each pair of models apart (psng.validation)."""
 
-import json
-from itertools import combinations, product
+from itertools import product
 
-import numpy as np
 import pandas as pd
 
-from psng.config import patch_of
-from psng.counts import from_json_dict
-from psng.cumulant_fit import mean_rms
+from psng.instrument import Channel
 from psng.io import log_to
 from psng.markdown import markdown_table
-from psng.simulate import Channel
-from psng.validation import source_only_half_skies
+from psng.validation import model_separation, source_only_half_skies, table4_counts_models
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p = sm.params
-patch = patch_of({"patch": p.patch})
-files = dict(zip(product(p.models, p.channels), sm.input.models, strict=True))
+# the files, in the order of the rule's expand(): model-major, channel-minor
+files = dict(zip(product(p.models, p.channels), sm.input.source_counts, strict=True))
 paper3 = pd.read_csv(sm.input.paper[0], comment="#")
 paper4 = pd.read_csv(sm.input.paper[1], comment="#")
 tables, pairs = [], []
 for name, half_file in zip(p.channels, sm.input.half_skies, strict=True):
-    channel = Channel.from_instrument(name, p.instrument[name])
-    models = {}
-    for model in p.models:
-        with open(files[model, name]) as f:
-            models[model] = from_json_dict(json.load(f))
-    sims = source_only_half_skies(models, channel, patch, p.seed, p.half_skies, p.patches_per_half_sky, p.flux_limits_jy)
-    agg = mean_rms(sims, ["model", "flux_limit_jy"], ["k3_ps", "k4_ps"]).reset_index()
-    agg.insert(1, "channel", name)
-    ghz = float(name[:-3])
-    ref3 = paper3[paper3.channel_ghz == ghz].set_index("flux_limit_jy")
-    ref4 = paper4[paper4.channel_ghz == ghz].set_index("flux_limit_jy")
-    for m in ("k3", "k4"):
-        agg[f"{m}_paper_dezotti"] = agg.flux_limit_jy.map(ref3[f"{m}_ps_mean"])
-        agg[f"{m}_paper_toffolatti"] = agg.flux_limit_jy.map(ref4[f"{m}_ps_mean"])
+    channel = Channel.from_config(name, p.instrument[name])
+    sims = pd.concat([pd.read_parquet(files[model, name]) for model in p.models], ignore_index=True)
+    agg = table4_counts_models(source_only_half_skies(sims, p.models, p.flux_limits_jy), channel, paper3, paper4)
     tables.append(agg)
     # one half sky's MHWF estimate scatters by the rms over half skies of Table 3 (the
     # simulated counts, p.simulated); a pair of models is told apart by |K_a - K_b| / that rms
-    est = pd.read_parquet(half_file, filters=[("estimator", "==", p.estimator)]).groupby("flux_limit_jy")[["k3", "k4"]].std()
-    for a, b in combinations(p.models, 2):
-        for flux in sorted(p.flux_limits_jy):
-            ka = agg[(agg.model == a) & np.isclose(agg.flux_limit_jy, flux)].iloc[0]
-            kb = agg[(agg.model == b) & np.isclose(agg.flux_limit_jy, flux)].iloc[0]
-            row = dict(channel=name, model_a=a, model_b=b, flux_limit_jy=flux)
-            for m in ("k3", "k4"):
-                sigma = float(est.loc[flux, m]) if flux in est.index else np.nan
-                row[f"{m}_sigma_half_sky"] = sigma
-                row[f"{m}_separation"] = abs(ka[f"{m}_ps_mean"] - kb[f"{m}_ps_mean"]) / sigma
-            pairs.append(row)
+    estimates = pd.read_parquet(half_file, filters=[("estimator", "==", p.estimator)])
+    pairs.append(model_separation(agg, estimates, p.models, p.flux_limits_jy))
 table = pd.concat(tables, ignore_index=True)
-pair_table = pd.DataFrame(pairs)
+pair_table = pd.concat(pairs, ignore_index=True)
 table.to_csv(sm.output.csv, index=False, float_format="%.6g")
 table.to_parquet(sm.output.parquet, index=False)
 pair_table.to_csv(sm.output.separation, index=False, float_format="%.4g")
@@ -79,7 +55,7 @@ lines += [
     "",
     f"|K_a - K_b| in units of the rms over half skies of the MHWF estimate (Table 3, simulated counts, estimator `{p.estimator}`):",
     "",
-    markdown_table(pair_table[pair_table.flux_limit_jy.isin([1.0, 0.7, 0.5, 0.3])]),
+    markdown_table(pair_table[pair_table.flux_limit_jy.isin(p.separation_flux_limits_jy)]),
 ]
 with open(sm.output.md, "w") as f:
     f.write("\n".join(lines))

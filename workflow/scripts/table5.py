@@ -3,25 +3,25 @@ estimates and from the source-only cumulants."""
 
 import pandas as pd
 
-from psng.config import patch_of
 from psng.cumulant_fit import ESTIMATORS, estimator_order, powerlaw_half_skies
+from psng.flatsky import FlatPatch
+from psng.instrument import Channel
 from psng.io import log_to
 from psng.markdown import markdown_table
 from psng.markdown import plus_minus as pm
-from psng.simulate import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p = sm.params
-patch = patch_of({"patch": p.patch})
+patch = FlatPatch.from_config(p.patch)
 paper = pd.read_csv(sm.input.paper, comment="#")
 tables, halves = [], []
 for name, half_file in zip(p.channels, sm.input.half_skies, strict=True):
-    channel = Channel.from_instrument(name, p.instrument[name])
+    channel = Channel.from_config(name, p.instrument[name])
     agg, rows = powerlaw_half_skies(pd.read_parquet(half_file), channel, patch.pixel_area_sr)
     agg.insert(0, "channel", name)
     rows.insert(0, "channel", name)
-    ref = paper[paper.channel_ghz == float(name[:-3])].set_index("flux_limit_jy")
+    ref = channel.paper_rows(paper).set_index("flux_limit_jy")
     for c in (
         "alpha_mean",
         "alpha_rms",

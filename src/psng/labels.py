@@ -1,0 +1,77 @@
+"""The names the workflow, the Parquet files and the tables share: sets, cases, noise zones,
+components and filters.  Dependency-free (standard library only), so that every module, rule
+and test can import it.
+
+- A *case* names what a set's patches hold: ``gaussian`` (the gaussian set), ``nosources``
+  (the power set's sky less its sources) or a flux limit in whole mJy, ``400mJy`` <-> 0.4 Jy.
+- A *channel* is named by its instrument block (``70GHz``); its frequency is that block's
+  ``frequency_ghz`` (:class:`psng.instrument.Channel`), never parsed from the name.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+__all__ = [
+    "ConfigError",
+    "SIM_SETS",
+    "DWT_SETS",
+    "NOISE_ZONES",
+    "COMPONENTS",
+    "MHW_ORDERS",
+    "MHW_FILTERS",
+    "CASE_GAUSSIAN",
+    "CASE_NOSOURCES",
+    "case_label",
+    "case_flux_limit",
+    "mhw_order",
+]
+
+
+class ConfigError(ValueError):
+    """A configuration value that the workflow cannot run with."""
+
+
+#: The independent sets of the Monte Carlo (also the ``purpose`` of their random streams).
+SIM_SETS = ("gaussian", "power", "fit")
+#: Sets whose total maps also get the Daubechies rows (the tests of Table 1 and their null).
+DWT_SETS = ("gaussian", "power")
+#: Noise zones of the scanning pattern (section 3): outside and inside the deep ring.
+NOISE_ZONES = ("high", "low")
+#: The components of a simulated patch, as they enter the total map.
+COMPONENTS = ("total", "cmb", "noise", "foregrounds", "sources")
+#: The Mexican Hat Wavelet Family members used (eqs 3, 5), and their filter names.
+MHW_ORDERS = (1, 2, 3)
+MHW_FILTERS = tuple(f"mhw{n}" for n in MHW_ORDERS)
+
+#: The gaussian set's one case (CMB + noise).
+CASE_GAUSSIAN = "gaussian"
+#: The power set's case without point sources (the paper's "no sources" row of Table 1).
+CASE_NOSOURCES = "nosources"
+_CASE_RE = re.compile(r"^(\d+)mJy$")
+
+
+def case_label(flux_limit_jy: float) -> str:
+    """The case name of a flux limit, in whole mJy: 0.4 -> "400mJy"."""
+    mjy = flux_limit_jy * 1000.0
+    if not math.isclose(mjy, round(mjy), rel_tol=0, abs_tol=1e-6) or round(mjy) < 1:
+        raise ConfigError(f"config key 'flux_limits_jy': {flux_limit_jy}: not a whole number of mJy (the case names are whole mJy)")
+    return f"{round(mjy)}mJy"
+
+
+def case_flux_limit(case: str) -> float | None:
+    """Inverse of :func:`case_label`; None for the cases without sources."""
+    if case in (CASE_GAUSSIAN, CASE_NOSOURCES):
+        return None
+    m = _CASE_RE.match(case)
+    if not m:
+        raise ConfigError(f"unknown case {case!r}: expected 'gaussian', 'nosources' or '<N>mJy'")
+    return int(m.group(1)) / 1000.0
+
+
+def mhw_order(filter_name: str) -> int:
+    """The order n of an MHW filter name: "mhw2" -> 2."""
+    if filter_name not in MHW_FILTERS:
+        raise ValueError(f"not an MHW filter: {filter_name!r} (known: {', '.join(MHW_FILTERS)})")
+    return int(filter_name[3:])

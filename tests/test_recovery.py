@@ -1,0 +1,68 @@
+"""The known-answer check as the workflow runs it (psng.recovery): rule simulate_powerlaw's
+jobs, written and read back as Parquet, then rule powerlaw_check's fit and judgement."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from psng.cumulant_fit import fit_inputs
+from psng.io import read_metadata, read_patches, write_table
+from psng.recovery import judge_powerlaw, powerlaw_counts, powerlaw_job, powerlaw_recovery, simulate_powerlaw
+from psng.simulate import SimJob
+from psng.theory import source_pixel_cumulant
+from psng.units import flux_to_temperature_factor
+
+from .conftest import simulate
+
+CHECK = {"amplitude": 20.0, "alpha": 2.3}
+PER_ZONE = {"high": 6, "low": 3}
+
+
+@pytest.fixture(scope="module")
+def null_inputs(setup100, patch):
+    """C, D and the means of a gaussian set of 24 + 12 patches at 100 GHz."""
+    channel, sky = setup100
+    rows = pd.concat([simulate(setup100, patch, "gaussian", "gaussian", range(n), zone=z, seed=31) for z, n in (("high", 24), ("low", 12))])
+    return fit_inputs(rows, sky.scales, channel, patch.pixel_rad)
+
+
+def test_a_job_is_the_fit_sets_layout_on_streams_of_its_own():
+    # patches 0 .. half_skies x n - 1 of one zone, half sky = patch // n (n: the fit set's
+    # patches of that zone per half sky), case named by the flux limit in mJy
+    assert powerlaw_job(0.7, "low", 4, 42) == SimJob("fit", "700mJy", "low", range(168), 42, "powerlaw_check")
+
+
+def test_the_workflow_steps_give_the_in_memory_check(tmp_path, setup100, patch, null_inputs):
+    # Rule simulate_powerlaw writes one Parquet file per flux limit and zone (psng.io.write_table);
+    # rule powerlaw_check reads them (flux limits descending, zones high then low) and judges:
+    # the result is that of powerlaw_recovery, which does both in memory, to the last bit.
+    channel, sky = setup100
+    counts = powerlaw_counts(CHECK, 1e-3, 10.0)
+    files = []
+    for flux in (1.0, 0.7):
+        for zone, n in PER_ZONE.items():
+            job = powerlaw_job(flux, zone, 2, n)
+            path = tmp_path / job.case / f"{zone}.parquet"
+            record = dict(sim_set=job.sim_set, channel=channel.name, case=job.case, zone=zone, patches=[0, len(job.patches)])
+            write_table(simulate_powerlaw(job, channel, patch, sky, counts, 41), path, record)
+            files.append(path)
+    assert read_metadata(files[0])["psng.params"]["case"] == "1000mJy"
+    rows = read_patches(files)
+    assert list(rows.drop_duplicates(["case", "zone"]).zone) == ["high", "low", "high", "low"]
+    judged = judge_powerlaw(rows, null_inputs, channel, patch, tolerance=3.0, **CHECK)
+    in_memory = powerlaw_recovery(
+        **CHECK, flux_limits_jy=[0.7, 1.0], half_skies=2, patches_per_zone=PER_ZONE, fit_inputs=null_inputs, channel=channel,
+        patch=patch, sky=sky, seed=41, s_min_jy=1e-3, s_max_jy=10.0, tolerance=3.0,
+    )  # fmt: skip
+    pd.testing.assert_frame_equal(judged, in_memory, check_exact=True)
+    assert set(judged.flux_limit_jy) == {0.7, 1.0} and set(judged.n_half_skies) == {2}
+    # the truth of K3, K4 (eqs 30, 31: counts from 0) is the counts integral of eqs 27, 29 of
+    # the simulated counts (from s_min = 1 mJy) to (s_min / S_lim)^(4 - alpha) < 2e-5
+    g = flux_to_temperature_factor(channel.frequency_ghz)
+    truth = judged[(judged.estimator == "gaussian_total") & (judged.source == "mhwf")].set_index(["flux_limit_jy", "quantity"]).truth
+    for flux in (0.7, 1.0):
+        for m in (3, 4):
+            integral = source_pixel_cumulant(m, counts, flux, g, patch.pixel_area_sr)
+            assert truth[flux, f"k{m}"] == pytest.approx(integral, rel=2e-5)
+        assert (truth[flux, "alpha"], truth[flux, "a"]) == (2.3, 20.0)
+    assert np.isfinite(judged.offset_in_errors).all()
