@@ -24,26 +24,43 @@ include: "workflow/rules/summary.smk"
 include: "workflow/rules/report.smk"
 
 
+# Aggregate targets: `snakemake --cores 2 tables` (figures, checks) builds every table (figure,
+# check) and what it needs; `all` is these, the Monte Carlo, the summary and the report pages.
+
+
+rule tables:
+    input:
+        rules.table1.output,
+        rules.table2.output,
+        rules.table3.output,
+        rules.table4.output,
+        rules.table5.output,
+
+
+rule figures:
+    input:
+        [f for f in noise_outputs() if f.endswith(".png")],
+        rules.fig2.output,
+        rules.fig3.output,
+        rules.example_patches.output,
+
+
+rule checks:
+    input:
+        rules.eq14_check.output,
+        rules.counts_check.output,
+        [f for f in noise_outputs() + foreground_outputs() if f.endswith(".csv")],
+        expand(rules.powerlaw_check.output[0], channel=config["channels"]),
+        expand(rules.cumulant_fit.output.design, channel=config["channels"]),
+
+
 rule all:
     default_target: True
     input:
-        expand("results/scales/{channel}.json", channel=config["channels"]),
+        expand(rules.optimal_scales.output[0], channel=config["channels"]),
         patch_files(),
-        "results/checks/eq14_sources.csv",
-        "results/checks/counts_models.csv",
-        "results/figures/example_patches.png",
-        noise_outputs(),
-        foreground_outputs(),
-        "results/tables/table1_power.csv",
-        "results/figures/fig2_power.png",
-        "results/tables/table2_component_cumulants.csv",
-        "results/tables/table3_cumulant_fit.csv",
-        "results/tables/table4_counts_models.csv",
-        "results/tables/table5_powerlaw_fit.csv",
-        "results/figures/fig3_counts_powerlaw.png",
-        expand(
-            "results/checks/powerlaw_recovery_{channel}.csv",
-            channel=config["channels"],
-        ),
-        "results/summary.md",
+        rules.tables.input,
+        rules.figures.input,
+        rules.checks.input,
+        rules.summary.output,
         rules.report_pages.output,

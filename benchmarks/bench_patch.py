@@ -44,7 +44,8 @@ def per_patch_costs(n_patches: int) -> dict:
     results = {}
     for name in config["channels"]:
         channel, sky = sky_inputs_of(config, name, cl, root=REPO)
-        pool = ForegroundPool(region_maps(components, regions, channel.frequency_ghz, patch, 0), np.array([r.weight for r in regions]))
+        maps = region_maps(components, regions, channel.frequency_ghz, patch, 0, realisations=1, box_factor=1)
+        pool = ForegroundPool(maps, np.array([r.weight for r in regions]))
         scales = sky.scales
         for sim_set in SIM_SETS:
             flux = None if sim_set == "gaussian" else 0.5

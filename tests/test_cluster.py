@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from psng.config import cases_of, load, merge, patch_counts, validate
+from psng.labels import NOISE_ZONES
 
 from .conftest import REPO, copy_workflow
 
@@ -39,7 +40,7 @@ def test_cluster_config_is_ten_times_the_paper(cluster_config):
     validate(cluster_config)
     paper = load(REPO / "config" / "config.yaml")
     for sim_set in ("gaussian", "power", "fit"):
-        for zone in ("high", "low"):
+        for zone in NOISE_ZONES:
             assert patch_counts(cluster_config, sim_set)[zone] == 10 * patch_counts(paper, sim_set)[zone]
     assert cluster_config["sets"]["fit"]["high"] == paper["sets"]["fit"]["high"]  # a half sky's size stays
     for key in ("seed", "flux_limits_jy", "channels", "tests", "noise", "powerlaw_check"):
@@ -52,7 +53,7 @@ def expected_chunks(config):
         for sim_set in ("gaussian", "power", "fit")
         for _ in config["channels"]
         for _ in cases_of(config, sim_set)
-        for zone in ("high", "low")
+        for zone in NOISE_ZONES
     )
 
 
@@ -67,7 +68,8 @@ def test_dry_run_plans_the_chunks(cluster_config, workdir):
 
 
 def test_profile_sizes_every_rule(workdir):
-    rules = set(snakemake(workdir, "--list-rules", stdout_only=True).split()) - {"all"}
+    # every rule that runs something; the aggregate targets (Snakefile) only name files
+    rules = set(snakemake(workdir, "--list-rules", stdout_only=True).split()) - {"all", "tables", "figures", "checks"}
     profile = yaml.safe_load((REPO / "profiles" / "slurm" / "config.yaml").read_text())
     assert "slurm_partition" not in profile.get("default-resources", {})  # the cluster's default partition
     assert profile["slurm-status-command"] == "squeue"  # works without accounting (sacct exits 1 there)

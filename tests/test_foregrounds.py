@@ -121,8 +121,8 @@ def test_region_maps_are_one_sky_seen_at_two_frequencies():
     patch = FlatPatch(64, 3.0)
     dust = ForegroundComponent.from_config("dust", DUST)
     regions = high_latitude_regions(30.0, 30.0)
-    m100 = region_maps([dust], regions, 100.0, patch, seed=5)
-    m70 = region_maps([dust], regions, 70.0, patch, seed=5)
+    m100 = region_maps([dust], regions, 100.0, patch, seed=5, realisations=1, box_factor=1)
+    m70 = region_maps([dust], regions, 70.0, patch, seed=5, realisations=1, box_factor=1)
     np.testing.assert_allclose(m70, m100 * dust.thermodynamic_ratio(70.0), rtol=1e-12, atol=0)
     assert not np.allclose(m100[0] / m100[0].std(), m100[1] / m100[1].std())
     # skewed to positive values, as emission is
@@ -171,7 +171,7 @@ def _small_sky(seed=3):
 
     patch = FlatPatch(64, 3.0)
     comps = [ForegroundComponent.from_config(n, s) for n, s in LITERATURE.items()]
-    fields = RegionFields.draw(comps, high_latitude_regions(30.0, 10.0), patch, seed)
+    fields = RegionFields.draw(comps, high_latitude_regions(30.0, 10.0), patch, seed, 1, 1)
     beam = beam_transfer(patch.ell, np.radians(beam_sigma_arcmin(14.0) / 60))
     return patch, comps, fields, beam
 
@@ -199,7 +199,7 @@ def test_literature_model_is_unchanged():
             )
             expected[r] += to_map * sigma * lognormal_fluctuation(g, comp.contrast)
     assert np.array_equal(fields.maps(70.0), expected)
-    assert np.array_equal(region_maps(comps, regions, 70.0, patch, 3), expected)
+    assert np.array_equal(region_maps(comps, regions, 70.0, patch, 3, 1, 1), expected)
     assert np.array_equal(fields.maps(70.0, amplitude_factor=1.0), expected)
 
 

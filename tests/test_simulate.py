@@ -122,7 +122,7 @@ def _small_pool(patch, frequency_ghz):
              sed={"kind": "modified_blackbody", "beta": 1.9, "t_dust_k": 18.0}, contrast=0.5),
     )  # fmt: skip
     regions = high_latitude_regions(30.0, 30.0)
-    maps = region_maps([dust], regions, frequency_ghz, patch, seed=2)
+    maps = region_maps([dust], regions, frequency_ghz, patch, seed=2, realisations=1, box_factor=1)
     return ForegroundPool(maps, np.array([r.weight for r in regions]))
 
 

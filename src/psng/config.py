@@ -168,6 +168,10 @@ def check(config: dict) -> None:
         if ch not in config["instrument"]:
             defined = ", ".join(config["instrument"])
             raise ConfigError(f"config key 'channels.{i}': {ch!r}: not defined in 'instrument' (defined: {defined})")
+    if config["noise"]["model"] == "scanning":
+        for ch in config["channels"]:
+            if "scan" not in config["instrument"][ch]:
+                raise ConfigError(f"config key 'instrument.{ch}.scan': missing: noise.model 'scanning' needs each channel's horns")
     counts = config["source_counts"]
     if counts["model"] not in config["counts_models"]:
         defined = ", ".join(config["counts_models"])
@@ -193,6 +197,13 @@ def check(config: dict) -> None:
             raise ConfigError(
                 f"config key 'powerlaw_check.flux_limits_jy.{i}': {flux}: above source_counts.s_max_jy={s_max} (no source above it)"
             )
+    for key in ("flux_limits_jy", "separation_flux_limits_jy"):
+        for i, flux in enumerate(config["reporting"][key]):
+            if flux > s_max:
+                raise ConfigError(f"config key 'reporting.{key}.{i}': {flux}: above source_counts.s_max_jy={s_max} (no source above it)")
+    fit_flux = config["reporting"]["fit_flux_limit_jy"]
+    if fit_flux > s_max:
+        raise ConfigError(f"config key 'reporting.fit_flux_limit_jy': {fit_flux}: above source_counts.s_max_jy={s_max}")
     half_skies = config["sets"]["fit"]["half_skies"]
     if half_skies < 2:
         raise ConfigError(f"config key 'sets.fit.half_skies': {half_skies}: an rms over half skies (Tables 2, 3, 5) needs at least 2")

@@ -82,7 +82,7 @@ def _fit_columns(rows: pd.DataFrame) -> list[tuple[str, float]]:
 def fit_design(m: int, scales: dict, channel: Channel, pixel_rad: float, columns) -> np.ndarray:
     """g^i (m = 3) or h^i (m = 4): eq. 14 for MHWn at each fit scale (``scales``: the
     optimal-scale file; ``columns``: (filter, offset) pairs)."""
-    gamma = float(arcmin_to_rad(channel.gamma_arcmin))
+    gamma = channel.gamma_rad
     out = []
     for filt, offset in columns:
         entry = scales[filt]

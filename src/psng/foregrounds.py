@@ -172,7 +172,7 @@ class Region:
     weight: float
 
 
-def high_latitude_regions(b_min_deg: float = 30.0, band_deg: float = 10.0) -> list[Region]:
+def high_latitude_regions(b_min_deg: float, band_deg: float) -> list[Region]:
     """Latitude bands of ``band_deg`` from ``b_min_deg`` to the pole, north and south,
     weighted by area (the "representativeness" of each region)."""
     if not 0 <= b_min_deg < 90:
@@ -245,8 +245,8 @@ class RegionFields:
         regions: list[Region],
         patch: FlatPatch,
         seed: int,
-        realisations: int = 1,
-        box_factor: int = 1,
+        realisations: int,
+        box_factor: int,
     ) -> RegionFields:
         """Each field is drawn on a periodic box ``box_factor`` times the patch side (same
         pixels) and the patch is its central block: with ``box_factor`` > 1 the modes larger
@@ -305,8 +305,8 @@ def region_maps(
     frequency_ghz: float,
     patch: FlatPatch,
     seed: int,
-    realisations: int = 1,
-    box_factor: int = 1,
+    realisations: int,
+    box_factor: int,
 ) -> np.ndarray:
     """Foreground maps (Delta T / T, pixel level, before the beam) at ``frequency_ghz``:
     shape (len(regions) * realisations, npix, npix), region-major; the fields as in

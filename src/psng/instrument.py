@@ -7,7 +7,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .labels import NOISE_ZONES, ConfigError
-from .wavelets import beam_sigma_arcmin
+from .units import arcmin_to_rad
+from .wavelets import beam_sigma_arcmin, beam_transfer
 
 __all__ = ["Channel", "noise_model"]
 
@@ -26,6 +27,14 @@ class Channel:
     def gamma_arcmin(self) -> float:
         """Beam dispersion (eq. 4)."""
         return beam_sigma_arcmin(self.fwhm_arcmin)
+
+    @property
+    def gamma_rad(self) -> float:
+        return float(arcmin_to_rad(self.gamma_arcmin))
+
+    def beam_transfer(self, patch):
+        """The beam's Fourier transfer on the patch's grid (:func:`psng.wavelets.beam_transfer`)."""
+        return beam_transfer(patch.ell, self.gamma_rad)
 
     @classmethod
     def from_config(cls, name: str, block: dict) -> Channel:

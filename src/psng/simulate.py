@@ -48,7 +48,7 @@ from .sky import NoiseModel, draw_point_sources, noise_map
 from .spectra import cl_on_grid
 from .statistics import STATISTICS, cumulants
 from .units import arcmin_to_rad
-from .wavelets import beam_transfer, mhw_transfer
+from .wavelets import mhw_transfer
 
 __all__ = [
     "SIM_SETS",
@@ -260,7 +260,7 @@ def simulate_chunk(
         raise ValueError("the gaussian set is CMB + noise only: it takes no foregrounds")
     products = products_for(sim_set, has_sources, scales, foregrounds is not None, daubechies, patch.npix)
 
-    beam = beam_transfer(patch.ell, float(arcmin_to_rad(channel.gamma_arcmin)))
+    beam = channel.beam_transfer(patch)
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, counts, flux_limit_jy, foregrounds)
     # Fourier rows: a transfer applied to the component's observed-level spectrum (None for
     # "beam", the MHW transfer for "mhwN")
@@ -365,7 +365,7 @@ def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs
     """The maps of the first patch of ``job`` as the workflow simulates it: each component as
     observed (sky beam-convolved, noise as drawn), the total and the total filtered with MHW2
     at its optimal scale; Delta T / T."""
-    beam = beam_transfer(patch.ell, float(arcmin_to_rad(channel.gamma_arcmin)))
+    beam = channel.beam_transfer(patch)
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, job.flux_limit_jy, sky.foregrounds)
     work = _Workspace(patch)
     key = dict(seed=seed, purpose=job.stream_purpose or job.sim_set, channel=channel.name, zone=job.zone, patch=int(job.patches[0]))

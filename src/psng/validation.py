@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .labels import mhw_order
 from .theory import beam_cumulant_factor, mhw_cumulant_factor, source_pixel_cumulant
 from .units import arcmin_to_rad, flux_to_temperature_factor
 
@@ -41,7 +42,7 @@ def filter_factor(m: int, filter_name: str, scale_arcmin, pixel_rad: float, gamm
     if filter_name == "beam":
         return beam_cumulant_factor(m, pixel_rad, gamma_rad)
     if filter_name.startswith("mhw"):
-        return mhw_cumulant_factor(m, int(filter_name[3:]), float(arcmin_to_rad(scale_arcmin)), pixel_rad, gamma_rad)
+        return mhw_cumulant_factor(m, mhw_order(filter_name), float(arcmin_to_rad(scale_arcmin)), pixel_rad, gamma_rad)
     raise ValueError(f"unknown filter {filter_name!r}")
 
 
@@ -52,7 +53,7 @@ def source_cumulant_check(rows: pd.DataFrame, channel, counts, patch) -> pd.Data
     :class:`psng.simulate.Channel`; ``counts``: its counts model; ``patch``: the geometry.
     """
     g = flux_to_temperature_factor(channel.frequency_ghz)
-    gamma_rad = float(arcmin_to_rad(channel.gamma_arcmin))
+    gamma_rad = channel.gamma_rad
     out = []
     for (flux, filt, scale), grp in rows.groupby(["flux_limit_jy", "filter", "scale_arcmin"], dropna=False, sort=True):
         pixel_rows = rows[(rows.flux_limit_jy == flux) & (rows["filter"] == "pixel")]

@@ -114,9 +114,7 @@ def mixed_noise_variance(noise_rms: dict, zone_weights: dict) -> float:
     return sum(zone_weights[z] * noise_rms[z] ** 2 for z in zone_weights) / sum(zone_weights.values())
 
 
-def channel_optimal_scales(
-    patch, cl, gamma_arcmin: float, noise_variance: float, fit_offsets_arcmin=(-1.0, 0.0, 1.0), decimals: int = 2
-) -> dict:
+def channel_optimal_scales(patch, cl, gamma_arcmin: float, noise_variance: float, fit_offsets_arcmin, decimals: int = 2) -> dict:
     """Optimal scales of MHW1-3 for a channel, and the scales of the cumulant fit.
 
     The background is the observed map without sources: C_l b_l^2 + sigma_n^2 A_p (white

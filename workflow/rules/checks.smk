@@ -4,7 +4,7 @@
 rule eq14_check:
     input:
         patches=patch_files(["fit"]),
-        scales=expand("results/scales/{channel}.json", channel=config["channels"]),
+        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         counts=[counts_file(ch) for ch in config["channels"]],
     output:
         report(
@@ -21,13 +21,7 @@ rule eq14_check:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
         patch=config["patch"],
     script:
         "../scripts/eq14_check.py"
@@ -35,7 +29,7 @@ rule eq14_check:
 
 rule simulate_source_counts:
     input:
-        counts="results/counts/{counts_model}/{channel}.json",
+        counts=rules.counts_model.output[0],
     output:
         "results/checks/source_counts/{counts_model}/{channel}.parquet",
     log:
@@ -47,13 +41,9 @@ rule simulate_source_counts:
     params:
         seed=config["seed"],
         patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
-        instrument=lambda w: {
-            k: config["instrument"][w.channel][k]
-            for k in ("frequency_ghz", "fwhm_arcmin")
-        },
+        instrument=lambda w: instrument(w.channel, BEAM),
         half_skies=config["sets"]["fit"]["half_skies"],
-        patches_per_half_sky=config["sets"]["fit"]["high"]
-        + config["sets"]["fit"]["low"],
+        patches_per_half_sky=pcfg.half_sky_patches(config),
         # those of counts_check and of table4
         flux_limits_jy=sorted(
             set(config["reporting"]["flux_limits_jy"]) | set(config["flux_limits_jy"])
@@ -65,12 +55,12 @@ rule simulate_source_counts:
 rule counts_check:
     input:
         models=expand(
-            "results/counts/{counts_model}/{channel}.json",
+            rules.counts_model.output[0],
             counts_model=list(config["counts_models"]),
             channel=config["channels"],
         ),
         source_counts=expand(
-            "results/checks/source_counts/{counts_model}/{channel}.parquet",
+            rules.simulate_source_counts.output[0],
             counts_model=list(config["counts_models"]),
             channel=config["channels"],
         ),
@@ -94,13 +84,7 @@ rule counts_check:
     params:
         channels=config["channels"],
         models=list(config["counts_models"]),
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
         patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
         flux_limits_jy=config["reporting"]["flux_limits_jy"],
     script:
@@ -109,8 +93,8 @@ rule counts_check:
 
 rule simulate_powerlaw:
     input:
-        cl="results/spectra/cmb_lensed_tt.txt",
-        scales="results/scales/{channel}.json",
+        cl=rules.cmb_spectrum.output[0],
+        scales=rules.optimal_scales.output[0],
         noise=lambda w: noise_pool(w.channel),
         foregrounds=lambda w: foreground_pool("fit", w.channel),
     output:
@@ -124,25 +108,22 @@ rule simulate_powerlaw:
     params:
         seed=config["seed"],
         patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
-        instrument=lambda w: {
-            k: config["instrument"][w.channel][k]
-            for k in ("frequency_ghz", "fwhm_arcmin", "noise_rms")
-        },
+        instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
         noise_model=config["noise"]["model"],
         flux_range={k: config["source_counts"][k] for k in ("s_min_jy", "s_max_jy")},
         check={
             k: config["powerlaw_check"][k]
             for k in ("amplitude", "alpha", "half_skies")
         },
-        patches_per_half_sky=lambda w: config["sets"]["fit"][w.zone],
+        patches_per_half_sky=lambda w: pcfg.half_sky_sizes(config)[w.zone],
     script:
         "../scripts/simulate_powerlaw.py"
 
 
 rule example_patches:
     input:
-        cl="results/spectra/cmb_lensed_tt.txt",
-        scales=expand("results/scales/{channel}.json", channel=config["channels"]),
+        cl=rules.cmb_spectrum.output[0],
+        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         counts=[counts_file(ch) for ch in config["channels"]],
         noise=[f for ch in config["channels"] for f in noise_pool(ch)],
         foregrounds=[f for ch in config["channels"] for f in foreground_pool("fit", ch)],
@@ -160,13 +141,7 @@ rule example_patches:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin", "noise_rms")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM + ("noise_rms",)),
         patch=config["patch"],
         noise={"model": config["noise"]["model"]},
         seed=config["seed"],

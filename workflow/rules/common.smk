@@ -52,9 +52,28 @@ def channel_patch_files(sim_set, channel):
     return [f for f in patch_files([sim_set]) if f"/{channel}/" in f]
 
 
+#: The instrument keys of a channel that the beam-only scripts use.
+BEAM = ("frequency_ghz", "fwhm_arcmin")
+
+
+def instrument(channel, keys):
+    """The slice of ``instrument.<channel>`` that a script uses (a rule's params hold no more)."""
+    return {k: config["instrument"][channel][k] for k in keys}
+
+
+def instruments(keys):
+    """:func:`instrument` of every channel."""
+    return {ch: instrument(ch, keys) for ch in config["channels"]}
+
+
+# The functions below name other rules' outputs (rules.<name>.output); they are called when
+# the rules that use them are parsed, after the rules they name are defined.
+
+
 def counts_file(channel, model=None):
     """The built counts model a channel's simulations draw from."""
-    return f"results/counts/{model or config['source_counts']['model']}/{channel}.json"
+    model = model or config["source_counts"]["model"]
+    return expand(rules.counts_model.output[0], counts_model=model, channel=channel)[0]
 
 
 def counts_inputs(wildcards):
@@ -72,25 +91,30 @@ def counts_inputs(wildcards):
     return []
 
 
+def scanning_keys(exclude):
+    """The ``noise.scanning`` block less the keys ``exclude`` (noise.model scanning only)."""
+    return {k: v for k, v in config["noise"]["scanning"].items() if k not in exclude}
+
+
 def noise_pool(channel):
     """The rms-map pool a channel's noise draws from (scanning model), or nothing."""
     if config["noise"]["model"] != "scanning":
         return []
-    return [f"results/noise/{channel}_rms_pool.npz"]
+    return expand(rules.rms_pool.output[0], channel=channel)
 
 
 def noise_outputs():
     """The noise products of the default target: hit map figure (Figure 1) and noise check."""
     if config["noise"]["model"] != "scanning":
         return []
-    return ["results/figures/fig1_hits.png", "results/checks/noise_k4.csv"]
+    return [rules.fig1.output[0], rules.noise_check.output[0]]
 
 
 def foreground_pool(sim_set, channel):
     """The foreground region pool a set's patches draw from, or nothing."""
     if not pcfg.foregrounds_in(config, sim_set):
         return []
-    return [f"results/foregrounds/{channel}_pool.npz"]
+    return expand(rules.foreground_pool.output[0], channel=channel)
 
 
 def foreground_sky():
@@ -103,11 +127,11 @@ def foreground_calibration_file(wildcards):
     """The channel's calibration (model paper_table2), or nothing (model literature)."""
     if config["foregrounds"]["model"] != "paper_table2":
         return []
-    return [f"results/foregrounds/{wildcards.channel}_calibration.json"]
+    return expand(rules.foreground_calibration.output[0], channel=wildcards.channel)
 
 
 def foreground_outputs():
     """The foreground check of rule all (needs the fit set's patches)."""
     if not config["foregrounds"]["enabled"]:
         return []
-    return ["results/checks/foregrounds.csv"]
+    return [rules.foreground_check.output[0]]

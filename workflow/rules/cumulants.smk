@@ -6,7 +6,7 @@ rule cumulant_fit:
     input:
         null=lambda w: channel_patch_files("gaussian", w.channel),
         fit=lambda w: channel_patch_files("fit", w.channel),
-        scales="results/scales/{channel}.json",
+        scales=rules.optimal_scales.output[0],
     output:
         patches="results/fit/{channel}_patches.parquet",
         half_skies="results/fit/{channel}_half_skies.parquet",
@@ -18,10 +18,7 @@ rule cumulant_fit:
     conda:
         "../../envs/psng.yaml"
     params:
-        instrument=lambda w: {
-            k: config["instrument"][w.channel][k]
-            for k in ("frequency_ghz", "fwhm_arcmin")
-        },
+        instrument=lambda w: instrument(w.channel, BEAM),
         patch=config["patch"],
     script:
         "../scripts/cumulant_fit.py"
@@ -48,13 +45,7 @@ rule table2:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
         flux_limits_jy=config["reporting"]["flux_limits_jy"],
     script:
         "../scripts/table2.py"
@@ -63,9 +54,9 @@ rule table2:
 rule table3:
     input:
         half_skies=expand(
-            "results/fit/{channel}_half_skies.parquet", channel=config["channels"]
+            rules.cumulant_fit.output.half_skies, channel=config["channels"]
         ),
-        design=expand("results/fit/{channel}_design.csv", channel=config["channels"]),
+        design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
         paper="data/paper/table3_cumulant_fit.csv",
     output:
         csv=report(
@@ -84,13 +75,7 @@ rule table3:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
         estimator=config["cumulant_fit"]["estimator"],
     script:
         "../scripts/table3.py"
@@ -99,12 +84,12 @@ rule table3:
 rule table4:
     input:
         source_counts=expand(
-            "results/checks/source_counts/{counts_model}/{channel}.parquet",
+            rules.simulate_source_counts.output[0],
             counts_model=list(config["counts_models"]),
             channel=config["channels"],
         ),
         half_skies=expand(
-            "results/fit/{channel}_half_skies.parquet", channel=config["channels"]
+            rules.cumulant_fit.output.half_skies, channel=config["channels"]
         ),
         paper=[
             "data/paper/table3_cumulant_fit.csv",
@@ -135,16 +120,9 @@ rule table4:
         channels=config["channels"],
         models=list(config["counts_models"]),
         simulated=config["source_counts"]["model"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
         half_skies=config["sets"]["fit"]["half_skies"],
-        patches_per_half_sky=config["sets"]["fit"]["high"]
-        + config["sets"]["fit"]["low"],
+        patches_per_half_sky=pcfg.half_sky_patches(config),
         flux_limits_jy=config["flux_limits_jy"],
         separation_flux_limits_jy=config["reporting"]["separation_flux_limits_jy"],
         estimator=config["cumulant_fit"]["estimator"],
@@ -155,7 +133,7 @@ rule table4:
 rule table5:
     input:
         half_skies=expand(
-            "results/fit/{channel}_half_skies.parquet", channel=config["channels"]
+            rules.cumulant_fit.output.half_skies, channel=config["channels"]
         ),
         paper="data/paper/table5_powerlaw_fit.csv",
     output:
@@ -176,13 +154,7 @@ rule table5:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
         patch=config["patch"],
         estimator=config["cumulant_fit"]["estimator"],
     script:
@@ -191,7 +163,7 @@ rule table5:
 
 rule fig3:
     input:
-        table5="results/tables/table5_powerlaw_fit.parquet",
+        table5=rules.table5.output.parquet,
         counts=[counts_file(ch) for ch in config["channels"]],
     output:
         report(
@@ -218,10 +190,10 @@ rule fig3:
 rule powerlaw_check:
     input:
         null=lambda w: channel_patch_files("gaussian", w.channel),
-        scales="results/scales/{channel}.json",
+        scales=rules.optimal_scales.output[0],
         # the rows of its simulate_powerlaw jobs: flux limits descending, zones high then low
         rows=lambda w: expand(
-            "results/checks/powerlaw/{channel}/{case}/{zone}.parquet",
+            rules.simulate_powerlaw.output[0],
             channel=w.channel,
             case=[
                 case_label(flux)
@@ -246,10 +218,7 @@ rule powerlaw_check:
         "../../envs/psng.yaml"
     params:
         patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
-        instrument=lambda w: {
-            k: config["instrument"][w.channel][k]
-            for k in ("frequency_ghz", "fwhm_arcmin")
-        },
+        instrument=lambda w: instrument(w.channel, BEAM),
         check={
             k: config["powerlaw_check"][k]
             for k in ("amplitude", "alpha", "tolerance_errors")

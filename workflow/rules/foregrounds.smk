@@ -17,10 +17,7 @@ rule foreground_calibration:
     params:
         seed=config["seed"],
         patch=config["patch"],
-        beam=lambda w: {
-            k: config["instrument"][w.channel][k]
-            for k in ("frequency_ghz", "fwhm_arcmin")
-        },
+        beam=lambda w: instrument(w.channel, BEAM),
         sky=foreground_sky(),
         calibration=lambda w: config["foregrounds"]["calibration"],
     script:
@@ -50,9 +47,7 @@ rule foreground_pool:
 
 rule foreground_check:
     input:
-        pools=expand(
-            "results/foregrounds/{channel}_pool.npz", channel=config["channels"]
-        ),
+        pools=expand(rules.foreground_pool.output[0], channel=config["channels"]),
         patches=patch_files(["fit"]),
         paper="data/paper/table2_component_cumulants.csv",
     output:
@@ -70,13 +65,7 @@ rule foreground_check:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
         patch=config["patch"],
         model=config["foregrounds"]["model"],
     script:

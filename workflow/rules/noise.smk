@@ -11,25 +11,24 @@ rule hit_map:
     conda:
         "../../envs/psng.yaml"
     params:
-        scanning={
-            k: v
-            for k, v in config["noise"].get("scanning", {}).items()
-            if k
-            not in (
+        # functions of the wildcards: evaluated only for the jobs of noise.model scanning,
+        # whose block the schema then requires
+        scanning=lambda w: scanning_keys(
+            exclude=(
                 "low_zone_fraction",
                 "pool_size",
                 "repointing_hours",
                 "spin_rpm",
                 "ring_phase",
             )
-        },
+        ),
     script:
         "../scripts/hit_map.py"
 
 
 rule fig1:
     input:
-        "results/noise/hits.npy",
+        rules.hit_map.output[0],
     output:
         report(
             "results/figures/fig1_hits.png",
@@ -48,7 +47,7 @@ rule fig1:
 
 rule rms_pool:
     input:
-        "results/noise/hits.npy",
+        rules.hit_map.output[0],
     output:
         "results/noise/{channel}_rms_pool.npz",
     log:
@@ -61,21 +60,19 @@ rule rms_pool:
         seed=config["seed"],
         patch=config["patch"],
         noise_rms=lambda w: config["instrument"][w.channel]["noise_rms"],
-        low_zone_fraction=config["noise"].get("scanning", {}).get("low_zone_fraction"),
-        pool_size=config["noise"].get("scanning", {}).get("pool_size"),
-        scanning={
-            k: v
-            for k, v in config["noise"].get("scanning", {}).items()
-            if k not in ("nside", "low_zone_fraction", "pool_size")
-        },
-        scan=lambda w: config["instrument"][w.channel].get("scan"),
+        low_zone_fraction=lambda w: config["noise"]["scanning"]["low_zone_fraction"],
+        pool_size=lambda w: config["noise"]["scanning"]["pool_size"],
+        scanning=lambda w: scanning_keys(
+            exclude=("nside", "low_zone_fraction", "pool_size")
+        ),
+        scan=lambda w: config["instrument"][w.channel]["scan"],
     script:
         "../scripts/rms_pool.py"
 
 
 rule noise_check:
     input:
-        pools=expand("results/noise/{channel}_rms_pool.npz", channel=config["channels"]),
+        pools=expand(rules.rms_pool.output[0], channel=config["channels"]),
         patches=patch_files(["gaussian"]),
         paper="data/paper/table2_component_cumulants.csv",
     output:
@@ -93,12 +90,6 @@ rule noise_check:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
     script:
         "../scripts/noise_check.py"

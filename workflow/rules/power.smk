@@ -30,21 +30,15 @@ rule table1:
         "../../envs/psng.yaml"
     params:
         tests=config["tests"],
-        half_sky_patches=config["sets"]["fit"]["high"] + config["sets"]["fit"]["low"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        half_sky_patches=pcfg.half_sky_patches(config),
+        instrument=instruments(BEAM),
     script:
         "../scripts/table1.py"
 
 
 rule fig2:
     input:
-        table="results/tables/table1_power.parquet",
+        table=rules.table1.output.parquet,
         paper="data/paper/table1_power.csv",
     output:
         report(
@@ -61,12 +55,6 @@ rule fig2:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
     script:
         "../scripts/fig2_power.py"

@@ -5,23 +5,20 @@
 
 rule report_pages:
     input:
-        table1="results/tables/table1_power.md",
-        bands="results/tables/table1_daubechies_bands.csv",
-        table2="results/tables/table2_component_cumulants.md",
-        table3="results/tables/table3_cumulant_fit.md",
-        table4="results/tables/table4_counts_models.md",
-        separation="results/tables/table4_model_separation.csv",
-        table5="results/tables/table5_powerlaw_fit.md",
-        eq14="results/checks/eq14_sources.csv",
-        counts="results/checks/counts_models.csv",
+        table1=rules.table1.output.md,
+        bands=rules.table1.output.bands,
+        table2=rules.table2.output.md,
+        table3=rules.table3.output.md,
+        table4=rules.table4.output.md,
+        separation=rules.table4.output.separation,
+        table5=rules.table5.output.md,
+        eq14=rules.eq14_check.output[0],
+        counts=rules.counts_check.output[0],
         noise=[f for f in noise_outputs() if f.endswith(".csv")],
         foregrounds=foreground_outputs(),
-        recovery=expand(
-            "results/checks/powerlaw_recovery_{channel}.csv",
-            channel=config["channels"],
-        ),
-        scales=expand("results/scales/{channel}.json", channel=config["channels"]),
-        summary="results/summary.md",
+        recovery=expand(rules.powerlaw_check.output[0], channel=config["channels"]),
+        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
+        summary=rules.summary.output[0],
     output:
         table1=report(
             "results/report/table1_power.html",

@@ -3,8 +3,8 @@
 
 rule simulate_chunk:
     input:
-        cl="results/spectra/cmb_lensed_tt.txt",
-        scales="results/scales/{channel}.json",
+        cl=rules.cmb_spectrum.output[0],
+        scales=rules.optimal_scales.output[0],
         counts=lambda w: (
             [] if case_flux_limit(w.case) is None else counts_file(w.channel)
         ),
@@ -21,10 +21,7 @@ rule simulate_chunk:
     params:
         seed=config["seed"],
         patch=config["patch"],
-        instrument=lambda w: {
-            k: config["instrument"][w.channel][k]
-            for k in ("frequency_ghz", "fwhm_arcmin", "noise_rms")
-        },
+        instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
         noise={"model": config["noise"]["model"]},
         daubechies=config["daubechies"],
         patches=lambda w: [

@@ -19,7 +19,7 @@ rule cmb_spectrum:
 
 rule optimal_scales:
     input:
-        cl="results/spectra/cmb_lensed_tt.txt",
+        cl=rules.cmb_spectrum.output[0],
     output:
         report(
             "results/scales/{channel}.json",

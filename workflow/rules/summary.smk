@@ -3,27 +3,24 @@
 
 rule summary:
     input:
-        scales=expand("results/scales/{channel}.json", channel=config["channels"]),
-        table1="results/tables/table1_power.csv",
+        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
+        table1=rules.table1.output.csv,
         paper_table1="data/paper/table1_power.csv",
-        table2="results/tables/table2_component_cumulants.csv",
-        table3="results/tables/table3_cumulant_fit.csv",
-        table5="results/tables/table5_powerlaw_fit.csv",
-        recovery=expand(
-            "results/checks/powerlaw_recovery_{channel}.csv",
-            channel=config["channels"],
-        ),
+        table2=rules.table2.output.csv,
+        table3=rules.table3.output.csv,
+        table5=rules.table5.output.csv,
+        recovery=expand(rules.powerlaw_check.output[0], channel=config["channels"]),
         checks=[
             f for f in noise_outputs() + foreground_outputs() if f.endswith(".csv")
         ]
-        + ["results/checks/counts_models.csv"],
-        eq14="results/checks/eq14_sources.csv",
-        design=expand("results/fit/{channel}_design.csv", channel=config["channels"]),
+        + [rules.counts_check.output[0]],
+        eq14=rules.eq14_check.output[0],
+        design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
         products=[
-            "results/tables/table4_counts_models.csv",
-            "results/figures/fig2_power.png",
-            "results/figures/fig3_counts_powerlaw.png",
-            "results/figures/example_patches.png",
+            rules.table4.output.csv,
+            rules.fig2.output[0],
+            rules.fig3.output[0],
+            rules.example_patches.output[0],
         ],
     output:
         report(
@@ -44,12 +41,6 @@ rule summary:
         ),
         noise_model=config["noise"]["model"],
         estimator=config["cumulant_fit"]["estimator"],
-        instrument={
-            ch: {
-                k: config["instrument"][ch][k]
-                for k in ("frequency_ghz", "fwhm_arcmin")
-            }
-            for ch in config["channels"]
-        },
+        instrument=instruments(BEAM),
     script:
         "../scripts/summary.py"

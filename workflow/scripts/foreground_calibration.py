@@ -9,8 +9,6 @@ from psng.foreground_calibration import calibrate, read_table2_target
 from psng.foregrounds import RegionFields
 from psng.instrument import Channel
 from psng.io import log_to
-from psng.units import arcmin_to_rad
-from psng.wavelets import beam_transfer
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
@@ -19,7 +17,7 @@ patch = FlatPatch.from_config(p.patch)
 components, regions = foreground_model_of({"foregrounds": p.sky})
 channel = Channel.from_config(sm.wildcards.channel, p.beam)
 fields = RegionFields.draw(components, regions, patch, p.seed, p.sky["realisations_per_region"], p.sky["regions"]["box_factor"])
-beam = beam_transfer(patch.ell, float(arcmin_to_rad(channel.gamma_arcmin)))
+beam = channel.beam_transfer(patch)
 target_k3, target_k4 = read_table2_target(sm.input.target, channel.frequency_ghz)
 result = calibrate(
     fields,

@@ -15,8 +15,6 @@ from psng.foreground_calibration import pool_check
 from psng.foregrounds import ForegroundPool
 from psng.instrument import Channel
 from psng.io import log_to, read_patches
-from psng.units import arcmin_to_rad
-from psng.wavelets import beam_transfer
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
@@ -28,7 +26,7 @@ rows = read_patches(sm.input.patches, expected=patch_plan(sm.config), filters=be
 tables = []
 for name, pool_file in zip(p.channels, sm.input.pools, strict=True):
     channel = Channel.from_config(name, p.instrument[name])
-    beam = beam_transfer(patch.ell, float(arcmin_to_rad(channel.gamma_arcmin)))
+    beam = channel.beam_transfer(patch)
     table = pool_check(ForegroundPool.load(pool_file), beam, rows[rows.channel == name], paper, channel.frequency_ghz)
     table.insert(0, "channel", name)
     table.insert(0, "model", p.model)
