@@ -1,13 +1,16 @@
-"""Cost of the Monte Carlo per patch and case, and the wall time of the test workflow.
+"""Cost of the Monte Carlo per patch and case, against the FFT floor, and the wall time of the
+test workflow.
 
-    python benchmarks/bench_patch.py [--patches 60] [--no-workflow]
+    python benchmarks/bench_patch.py [--patches 60] [--no-workflow] [--dtype float64]
 
-Prints, for each set of the paper-scale configuration (70 GHz, one flux limit), the
+Prints, for each channel and set of the paper-scale configuration (one flux limit), the
 milliseconds per patch and case spent generating the sky, filtering and measuring
 statistics, the number of maps filtered per patch (Fourier filters, and Daubechies DWTs of
-the total map), and the projected core time of the
-paper-scale grid; then runs `snakemake --cores 2 --configfile config/test.yaml` in a
-scratch copy of the workflow and prints its wall time.  Single process, one core.
+the total map), and the FFT floor of that work: the real 2-D transforms the job does per
+patch (psng.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
+simulation's precision, and the ratio of the job's cost to it; then the projected core time
+of the paper-scale grid; then it runs `snakemake --cores 2 --configfile config/test.yaml` in
+a scratch copy of the workflow and prints its wall time.  Single process, one core.
 """
 
 from __future__ import annotations
@@ -24,16 +27,41 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
+def transform_ms(npix: int, dtype, repeat: int = 7, number: int = 50) -> dict:
+    """Milliseconds per real 2-D FFT of an npix x npix map with ducc0 (one thread, the best
+    of ``repeat`` loops of ``number``), forward (r2c) and inverse (c2r), as psng.flatsky does them."""
+    import ducc0
+    import numpy as np
+
+    x = np.random.default_rng(0).standard_normal((npix, npix)).astype(dtype)
+    k = ducc0.fft.r2c(x, axes=(-2, -1), forward=True)
+    out_k, out_x = np.empty_like(k), np.empty_like(x)
+    best = {}
+    for name, call in (
+        ("forward", lambda: ducc0.fft.r2c(x, axes=(-2, -1), forward=True, out=out_k)),
+        ("inverse", lambda: ducc0.fft.c2r(k, axes=(-2, -1), lastsize=npix, forward=False, inorm=2, out=out_x)),
+    ):
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            for _ in range(number):
+                call()
+            times.append((time.perf_counter() - t0) / number)
+        best[name] = 1e3 * min(times)
+    return best
+
+
 def per_patch_costs(n_patches: int) -> dict:
     from dataclasses import replace
 
     import numpy as np
 
+    import psng.simulate
     from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, sky_inputs_of, validate
     from psng.flatsky import FlatPatch
     from psng.foregrounds import ForegroundPool, region_maps
     from psng.labels import SIM_SETS
-    from psng.simulate import SimJob, products_for, simulate_chunk
+    from psng.simulate import SimJob, fft_count, products_for, simulate_chunk
     from psng.spectra import camb_lensed_tt
 
     config = validate(load(REPO / "config" / "config.yaml"))
@@ -55,6 +83,7 @@ def per_patch_costs(n_patches: int) -> dict:
             timings: dict = {}
             warm_up = SimJob(sim_set, case, "high", range(2))
             simulate_chunk(warm_up, channel, patch, job_sky, 0, daubechies=daubechies)
+            fft_ms = transform_ms(patch.npix, psng.simulate.MAP_DTYPE)  # the floor, just before (a noisy machine drifts)
             t0 = time.perf_counter()
             simulate_chunk(
                 SimJob(sim_set, case, "high", range(n_patches)), channel, patch, job_sky, 0, daubechies=daubechies, timings=timings
@@ -64,12 +93,18 @@ def per_patch_costs(n_patches: int) -> dict:
             n_filtered = sum(p.in_fourier for p in products)
             n_dwt = len({p.filter for p in products if p.is_dwt})
             n_cases = len(cases_of(config, sim_set)) * sum(patch_counts(config, sim_set).values())
+            ffts = fft_count(products)
+            floor = ffts["forward"] * fft_ms["forward"] + ffts["inverse"] * fft_ms["inverse"]
+            floor_case = ffts["forward_per_case"] * fft_ms["forward"] + ffts["inverse_per_case"] * fft_ms["inverse"]
             results[(name, sim_set)] = dict(
                 total_ms=1e3 * total / n_patches,
                 n_filtered=n_filtered,
                 n_dwt=n_dwt,
                 n_rows=len(products),
                 patch_cases=n_cases,
+                n_fft=ffts["forward"] + ffts["inverse"],
+                floor_ms=floor,
+                floor_case_ms=floor_case,
                 **{k + "_ms": 1e3 * v / n_patches for k, v in timings.items()},
             )
     return results
@@ -92,15 +127,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--patches", type=int, default=60)
     parser.add_argument("--no-workflow", action="store_true")
+    parser.add_argument("--dtype", choices=["float32", "float64"], help="the maps' precision (default: psng.simulate.MAP_DTYPE)")
     args = parser.parse_args()
+    if args.dtype:  # the same simulation in another precision, for comparison
+        import numpy as np
+
+        import psng.simulate
+
+        psng.simulate.MAP_DTYPE = getattr(np, args.dtype)
+    import psng.simulate
+
+    MAP_DTYPE = psng.simulate.MAP_DTYPE
     results = per_patch_costs(args.patches)
+    print(f"ms per patch and case; FFT floor: the job's real 2-D FFTs per patch (ffts) with ducc0 in {MAP_DTYPE.__name__}, one thread;")
+    print("floor/case: only those that depend on the case (sources and total), the rest being the same in every case of a set")
     head = f"{'channel':8} {'set':9} {'maps':>4} {'dwts':>4} {'rows':>4} {'generate':>9} {'filter':>8} {'stats':>8} {'total':>8}"
-    print(head + "  ms per patch and case")
+    print(head + f" {'ffts':>4} {'floor':>7} {'ratio':>6} {'floor/case':>10}")
     core_s = 0.0
     for (name, sim_set), r in results.items():
         print(
             f"{name:8} {sim_set:9} {r['n_filtered']:4d} {r['n_dwt']:4d} {r['n_rows']:4d} {r['generation_ms']:9.2f} "
-            f"{r['filtering_ms']:8.2f} {r['statistics_ms']:8.2f} {r['total_ms']:8.2f}"
+            f"{r['filtering_ms']:8.2f} {r['statistics_ms']:8.2f} {r['total_ms']:8.2f} {r['n_fft']:4d} {r['floor_ms']:7.2f} "
+            f"{r['total_ms'] / r['floor_ms']:6.2f} {r['floor_case_ms']:10.2f}"
         )
         core_s += r["total_ms"] * r["patch_cases"] / 1e3
     print(

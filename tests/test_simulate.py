@@ -135,7 +135,10 @@ def test_foregrounds_enter_the_total_and_leave_the_rest_unchanged(setup100, patc
     pool = _small_pool(patch, channel.frequency_ghz)
     maps = example_maps(SimJob("power", "500mJy", "high", range(3, 4)), channel, patch, replace(sky, foregrounds=pool), seed=4)
     summed = maps["cmb"] + maps["noise"] + maps["foregrounds"] + maps["sources"]
-    np.testing.assert_allclose(maps["total"], summed, rtol=0, atol=1e-18)
+    # to rounding: each map is an inverse FFT in psng.simulate.MAP_DTYPE, whose rounding error
+    # is a few units of that precision times the map's largest value (float32: 1.2e-7 each)
+    ulp = np.finfo(maps["total"].dtype).eps * np.abs(maps["total"]).max()
+    np.testing.assert_allclose(maps["total"], summed, rtol=0, atol=16 * ulp)
     with_fg = simulate(setup100, patch, "power", "500mJy", range(3), zone="low", seed=4, foregrounds=pool)
     without = simulate(setup100, patch, "power", "500mJy", range(3), zone="low", seed=4)
     assert "foregrounds" in set(with_fg.component) and "foregrounds" not in set(without.component)
@@ -191,3 +194,31 @@ def test_patches_draw_foreground_regions_by_weight(setup70, patch, cl):
     np.testing.assert_allclose(k2, region_k2[drawn], rtol=1e-12)
     for i, w in enumerate(pool.weights):
         assert abs(np.mean(drawn == i) - w) < 4 * np.sqrt(w * (1 - w) / drawn.size)
+
+
+def test_float32_maps_keep_the_statistics_to_far_below_the_monte_carlo_scatter(setup70, patch, monkeypatch):
+    """The maps and their transforms are float32 (psng.simulate.MAP_DTYPE, for speed) and the
+    moments are accumulated in float64.  On the same 30 gaussian-set patches (every row: pixel,
+    beam, MHW1-3 at the fit scales, the Daubechies bands) k2, k3, k4, skewness and kurtosis differ
+    from a float64 run by less than 1e-3 of their scatter over the patches (measured: 2.5e-5 at
+    most, in a db4 band's k2): float32 rounding (1.2e-7 relative per value) cannot move a
+    Monte Carlo mean by a visible fraction of its error.  The same measure between two
+    independent sets of patches is of order 1, so it sees a real difference."""
+    import psng.simulate
+
+    def run(dtype, seed=13):
+        monkeypatch.setattr(psng.simulate, "MAP_DTYPE", dtype)
+        return simulate(setup70, patch, "gaussian", "gaussian", range(30), seed=seed, daubechies=["db2", "db4"])
+
+    def largest_difference_in_scatter(a, b):
+        key = ["component", "filter", "scale_arcmin", "dwt_level", "dwt_band"]
+        out = 0.0
+        for stat in ("k2", "k3", "k4", "skewness", "kurtosis"):
+            scatter = a.groupby(key, dropna=False)[stat].transform("std")
+            out = max(out, float(((b[stat] - a[stat]).abs() / scatter).max()))
+        return out
+
+    f64, f32 = run(np.float64), run(np.float32)
+    assert len(f64) == len(f32) and (f64[["filter", "patch"]] == f32[["filter", "patch"]]).all().all()
+    assert largest_difference_in_scatter(f64, f32) < 1e-3
+    assert largest_difference_in_scatter(f64, run(np.float64, seed=14)) > 0.5

@@ -23,8 +23,11 @@ __all__ = ["FlatPatch", "forward", "inverse"]
 
 
 def forward(maps: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Real-to-complex DFT over the last two axes (unnormalised)."""
-    return ducc0.fft.r2c(np.ascontiguousarray(maps, dtype=np.float64), axes=(-2, -1), forward=True, out=out)
+    """Real-to-complex DFT over the last two axes (unnormalised), in the maps' precision
+    (float32 maps give complex64; anything but float32 is taken as float64)."""
+    maps = np.asarray(maps)
+    dtype = np.float32 if maps.dtype == np.float32 else np.float64
+    return ducc0.fft.r2c(np.ascontiguousarray(maps, dtype=dtype), axes=(-2, -1), forward=True, out=out)
 
 
 def inverse(spectra: np.ndarray, npix: int, out: np.ndarray | None = None) -> np.ndarray:
@@ -107,14 +110,17 @@ class FlatPatch:
         given on the half-plane grid."""
         return float(np.sum(self.hermitian_weight * power_sr) / self.area_sr)
 
-    def gaussian_field_spectrum(self, rng: np.random.Generator, sqrt_power: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    def gaussian_field_spectrum(
+        self, rng: np.random.Generator, sqrt_power: np.ndarray, out: np.ndarray | None = None, dtype=np.float64
+    ) -> np.ndarray:
         """Fourier coefficients of a Gaussian random field with amplitude sqrt(P(k)).
 
         White noise of unit variance per pixel is transformed and multiplied by
         sqrt(P(k) / A_p); ``sqrt_power`` is sqrt(P) on the half-plane grid (P(0) = 0 gives a
-        patch of zero mean).  ``out`` may receive the result.
+        patch of zero mean).  ``out`` may receive the result.  The white noise is drawn in
+        float64 (the same draws in any precision) and transformed in ``dtype``.
         """
-        white = rng.standard_normal((self.npix, self.npix))
+        white = rng.standard_normal((self.npix, self.npix)).astype(dtype, copy=False)
         spectrum = forward(white, out=out)
         spectrum *= sqrt_power / np.sqrt(self.pixel_area_sr)
         return spectrum

@@ -57,10 +57,12 @@ __all__ = [
     "DWT_SETS",
     "DWT_BANDS",
     "Channel",
+    "MAP_DTYPE",
     "SkyInputs",
     "SimJob",
     "Product",
     "products_for",
+    "fft_count",
     "dwt_levels",
     "simulate_chunk",
     "example_maps",
@@ -76,6 +78,9 @@ OUTPUTS = {
     "fit": {"total": "fit", "cmb": None, "noise": None, "foregrounds": None, "sources": "fit"},
 }
 
+
+#: The precision of the simulated maps and their transforms (the moments are accumulated in float64).
+MAP_DTYPE = np.float32
 
 #: Detail bands of a 2-D DWT level, in PyWavelets' order (cH, cV, cD).
 DWT_BANDS = ("h", "v", "d")
@@ -229,6 +234,22 @@ def products_for(
     return out
 
 
+def fft_count(products: list[Product]) -> dict:
+    """The real 2-D FFTs that one patch of a job with these rows costs (:func:`simulate_chunk`):
+    ``forward``, the CMB's white noise, the noise map and the sources' map; ``inverse``, the CMB
+    pixel map and one per Fourier row.  ``*_per_case``: those that depend on the case (the
+    sources and the total), the rest being the same in every case of a set."""
+    components = {p.component for p in products}
+    has_sources = "sources" in components
+    inverse_case = sum(p.in_fourier for p in products if p.component in ("total", "sources"))
+    return {
+        "forward": 2 + has_sources,
+        "inverse": 1 + sum(p.in_fourier for p in products),
+        "forward_per_case": int(has_sources),
+        "inverse_per_case": inverse_case,
+    }
+
+
 def simulate_chunk(
     job: SimJob,
     channel: Channel,
@@ -260,12 +281,12 @@ def simulate_chunk(
         raise ValueError("the gaussian set is CMB + noise only: it takes no foregrounds")
     products = products_for(sim_set, has_sources, scales, foregrounds is not None, daubechies, patch.npix)
 
-    beam = channel.beam_transfer(patch)
+    beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, counts, flux_limit_jy, foregrounds)
     # Fourier rows: a transfer applied to the component's observed-level spectrum (None for
     # "beam", the MHW transfer for "mhwN")
     transfers = {
-        i: None if p.filter == "beam" else mhw_transfer(patch.ell, p.mhw_order, float(arcmin_to_rad(p.scale_arcmin)))
+        i: None if p.filter == "beam" else mhw_transfer(patch.ell, p.mhw_order, float(arcmin_to_rad(p.scale_arcmin))).astype(MAP_DTYPE)
         for i, p in enumerate(products)
         if p.in_fourier
     }
@@ -285,16 +306,18 @@ def simulate_chunk(
         for i, p in enumerate(products):
             if p.is_dwt:
                 if p.filter not in dwt:
-                    dwt[p.filter] = _dwt_details(work.filter(observed["total"], None), p.filter)
+                    if "observed" not in dwt:  # the observed total map, once for every wavelet
+                        dwt["observed"] = work.filter(observed["total"], None).copy()
+                    dwt[p.filter] = _dwt_details(dwt["observed"], p.filter)
                     clock.lap("filtering")
                 stats[row, i] = cumulants(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
             elif p.in_fourier:
                 work.filter(observed[p.component], transfers[i])
                 clock.lap("filtering")
-                stats[row, i] = cumulants(work.map, border, work.vector)
+                stats[row, i] = cumulants(work.map, border, work.vector, work.staging)
             else:  # one real map may serve two rows (noise pixel and beam)
                 if p.component not in real_stats:
-                    real_stats[p.component] = cumulants(real[p.component], border, work.vector)
+                    real_stats[p.component] = cumulants(real[p.component], border, work.vector, work.staging)
                 stats[row, i] = real_stats[p.component]
             clock.lap("statistics")
 
@@ -324,7 +347,7 @@ class _Draws:
 
     @cached_property
     def foreground_spectra(self) -> np.ndarray:
-        return self.beam * forward(self.foregrounds.maps)
+        return self.beam * forward(self.foregrounds.maps.astype(self.beam.dtype))
 
 
 def _generate(key, patch, channel, sky: _Draws, work):
@@ -332,12 +355,12 @@ def _generate(key, patch, channel, sky: _Draws, work):
     noise as drawn), with the total; and the number of sources below the flux limit."""
     zone = key["zone"]
     # CMB: Gaussian field with the lensed C_l
-    cmb_k = patch.gaussian_field_spectrum(stream(component="cmb", **key), sky.amplitude, out=work.cmb_k)
+    cmb_k = patch.gaussian_field_spectrum(stream(component="cmb", **key), sky.amplitude, out=work.cmb_k, dtype=MAP_DTYPE)
     cmb_pix = inverse(cmb_k, patch.npix, out=work.cmb_pix)
-    # noise: white, per-pixel rms of the zone, added after the beam
+    # noise: white, per-pixel rms of the zone, added after the beam (drawn in float64)
     rng_noise = stream(component="noise", **key)
     noise_pix = noise_map(rng_noise, sky.noise.rms_map(zone, rng_noise))
-    noise_k = forward(noise_pix, out=work.noise_k)
+    noise_k = forward(work.staged(noise_pix), out=work.noise_k)
     real = {"cmb": cmb_pix, "noise": noise_pix}
     observed = {"cmb": np.multiply(sky.beam, cmb_k, out=work.cmb_obs), "noise": noise_k}
     real["total"] = np.add(cmb_pix, noise_pix, out=work.total_pix)
@@ -355,7 +378,7 @@ def _generate(key, patch, channel, sky: _Draws, work):
         sources = draw_point_sources(stream(component="sources", **key), sky.counts, patch).below(sky.flux_limit_jy)
         n_sources = sources.flux_jy.size
         real["sources"] = sources.pixel_map(patch, channel.frequency_ghz)
-        observed["sources"] = np.multiply(sky.beam, forward(real["sources"], out=work.src_k), out=work.src_obs)
+        observed["sources"] = np.multiply(sky.beam, forward(work.staged(real["sources"]), out=work.src_k), out=work.src_obs)
         real["total"] += real["sources"]
         observed["total"] += observed["sources"]
     return real, observed, n_sources
@@ -365,7 +388,7 @@ def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs
     """The maps of the first patch of ``job`` as the workflow simulates it: each component as
     observed (sky beam-convolved, noise as drawn), the total and the total filtered with MHW2
     at its optimal scale; Delta T / T."""
-    beam = channel.beam_transfer(patch)
+    beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, job.flux_limit_jy, sky.foregrounds)
     work = _Workspace(patch)
     key = dict(seed=seed, purpose=job.stream_purpose or job.sim_set, channel=channel.name, zone=job.zone, patch=int(job.patches[0]))
@@ -381,11 +404,21 @@ class _Workspace:
 
     def __init__(self, patch: FlatPatch):
         self.npix = patch.npix
+        complex_dtype = np.result_type(MAP_DTYPE, np.complex64)
         for name in ("spectrum", "cmb_k", "cmb_obs", "noise_k", "src_k", "src_obs", "total_obs"):
-            setattr(self, name, np.empty(patch.spectrum_shape, dtype=np.complex128))
-        for name in ("map", "cmb_pix", "total_pix"):
-            setattr(self, name, np.empty((patch.npix, patch.npix)))
+            setattr(self, name, np.empty(patch.spectrum_shape, dtype=complex_dtype))
+        for name in ("map", "cmb_pix", "stage"):
+            setattr(self, name, np.empty((patch.npix, patch.npix), dtype=MAP_DTYPE))
+        self.total_pix = np.empty((patch.npix, patch.npix))  # pixel-level sums in float64
         self.vector = np.empty(patch.n_pixels)
+        self.staging = np.empty(patch.n_pixels)  # a float32 map in float64, for the moments
+
+    def staged(self, pixel_map: np.ndarray) -> np.ndarray:
+        """A float64 map in the transforms' precision (itself when that is float64)."""
+        if pixel_map.dtype == MAP_DTYPE:
+            return pixel_map
+        np.copyto(self.stage, pixel_map, casting="same_kind")
+        return self.stage
 
     def filter(self, spectrum: np.ndarray, transfer: np.ndarray | None) -> np.ndarray:
         """The map whose spectrum is ``transfer * spectrum``, into ``self.map``."""

@@ -56,20 +56,27 @@ def _statistics_1d(x: np.ndarray, work: np.ndarray, out: np.ndarray) -> None:
         out[4] = m4 / (m2 * m2)
 
 
-def cumulants(maps: np.ndarray, border: int = 0, work: np.ndarray | None = None) -> np.ndarray:
+def cumulants(maps: np.ndarray, border: int = 0, work: np.ndarray | None = None, staging: np.ndarray | None = None) -> np.ndarray:
     """Statistics of each map over its last two axes, less ``border`` pixels per side.
 
     Returns an array of shape ``maps.shape[:-2] + (5,)`` holding k2, k3, k4, skewness and
-    kurtosis (see :data:`STATISTICS`).  ``work``, a float64 scratch vector of one map's
-    size, may be passed to save an allocation in hot loops.
+    kurtosis (see :data:`STATISTICS`).  The moments are accumulated in float64 whatever the
+    maps' precision.  ``work``, a float64 scratch vector of one map's size, may be passed to
+    save an allocation in hot loops; ``staging``, another, receives each float32 map in turn.
     """
-    x = crop_border(np.asarray(maps, dtype=np.float64), border)
+    x = crop_border(np.asarray(maps), border)
     lead = x.shape[:-2]
     npix = x.shape[-2] * x.shape[-1]
+    if x.dtype != np.float64 and (staging is None or staging.size != npix):
+        x = x.astype(np.float64)
     flat = np.ascontiguousarray(x).reshape(-1, npix)
     result = np.empty((flat.shape[0], len(STATISTICS)))
     if work is None or work.size != npix:
         work = np.empty(npix)
     for i in range(flat.shape[0]):
-        _statistics_1d(flat[i], work, result[i])
+        row = flat[i]
+        if row.dtype != np.float64:
+            np.copyto(staging, row)
+            row = staging
+        _statistics_1d(row, work, result[i])
     return result.reshape(lead + (len(STATISTICS),))
