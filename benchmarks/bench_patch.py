@@ -1,7 +1,7 @@
 """Cost of the Monte Carlo per patch and case, against the FFT floor, and the wall time of the
 test workflow.
 
-    python benchmarks/bench_patch.py [--patches 60] [--no-workflow] [--dtype float64]
+    python benchmarks/bench_patch.py [--patches 60] [--no-workflow] [--dtype float32]
 
 Prints, for each channel and set of the paper-scale configuration (one flux limit), the
 milliseconds per patch and case spent generating the sky, filtering and measuring

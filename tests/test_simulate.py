@@ -197,8 +197,8 @@ def test_patches_draw_foreground_regions_by_weight(setup70, patch, cl):
 
 
 def test_float32_maps_keep_the_statistics_to_far_below_the_monte_carlo_scatter(setup70, patch, monkeypatch):
-    """The maps and their transforms are float32 (psng.simulate.MAP_DTYPE, for speed) and the
-    moments are accumulated in float64.  On the same 30 gaussian-set patches (every row: pixel,
+    """The maps and their transforms may be float32 (psng.simulate.MAP_DTYPE; float64 by default)
+    while the draws and the moments stay float64.  On the same 30 gaussian-set patches (every row: pixel,
     beam, MHW1-3 at the fit scales, the Daubechies bands) k2, k3, k4, skewness and kurtosis differ
     from a float64 run by less than 1e-3 of their scatter over the patches (measured: 2.5e-5 at
     most, in a db4 band's k2): float32 rounding (1.2e-7 relative per value) cannot move a

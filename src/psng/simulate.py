@@ -79,8 +79,11 @@ OUTPUTS = {
 }
 
 
-#: The precision of the simulated maps and their transforms (the moments are accumulated in float64).
-MAP_DTYPE = np.float32
+#: The precision of the simulated maps and their transforms; the random draws and the moments
+#: are float64 in either.  float32 changes every statistic by under 1e-3 of its patch scatter
+#: (tests/test_simulate.py) but measured no reliable gain on 2-core machines (bench_patch.py
+#: --dtype, same sitting: -7 % to +1 %): the FFTs are not where the time goes.
+MAP_DTYPE = np.float64
 
 #: Detail bands of a 2-D DWT level, in PyWavelets' order (cH, cV, cD).
 DWT_BANDS = ("h", "v", "d")
