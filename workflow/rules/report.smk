@@ -104,6 +104,8 @@ rule report_pages:
         ),
     log:
         "results/logs/report_pages.log",
+    benchmark:
+        "results/benchmarks/report_pages.tsv"
     conda:
         "../../envs/psng.yaml"
     params:

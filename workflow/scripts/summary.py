@@ -18,6 +18,8 @@ p = sm.params
 inp = sm.input
 benchmarks = {}
 for path in sorted(glob.glob(os.path.join(p.benchmark_dir, "**", "*.tsv"), recursive=True)):
+    if os.path.basename(path) == "summary.tsv":  # this rule's own record, necessarily from an earlier run
+        continue
     benchmarks[path] = pd.read_csv(path, sep="\t").assign(mtime=os.path.getmtime(path))
 channels = [Channel.from_config(name, block) for name, block in p.instrument.items()]
 scales = {}
