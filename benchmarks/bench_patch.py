@@ -60,7 +60,7 @@ def per_patch_costs(n_patches: int) -> dict:
     from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, sky_inputs_of, validate
     from psng.flatsky import FlatPatch
     from psng.foregrounds import ForegroundPool, region_maps
-    from psng.labels import SIM_SETS
+    from psng.labels import CASE_GAUSSIAN, SIM_SETS, case_label
     from psng.simulate import SimJob, fft_count, products_for, simulate_chunk
     from psng.spectra import camb_lensed_tt
 
@@ -79,7 +79,7 @@ def per_patch_costs(n_patches: int) -> dict:
             flux = None if sim_set == "gaussian" else 0.5
             fg = pool if foregrounds_in(config, sim_set) else None
             job_sky = replace(sky, foregrounds=fg)
-            case = "gaussian" if flux is None else "500mJy"
+            case = CASE_GAUSSIAN if flux is None else case_label(flux)
             timings: dict = {}
             warm_up = SimJob(sim_set, case, "high", range(2))
             simulate_chunk(warm_up, channel, patch, job_sky, 0, daubechies=daubechies)

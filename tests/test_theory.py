@@ -7,7 +7,8 @@ import pytest
 from scipy import integrate, special
 
 from psng import theory
-from psng.wavelets import MHW_ORDERS, mhw_real, mhw_transfer, peak_ratio
+from psng.labels import MHW_ORDERS
+from psng.wavelets import mhw_real, mhw_transfer, peak_ratio
 
 SKEWNESS = {1: Fraction(4, 9), 2: Fraction(22, 81), 3: Fraction(1240, 6561)}
 KURTOSIS = {1: Fraction(15, 32), 2: Fraction(2547, 8192), 3: Fraction(61731, 262144)}

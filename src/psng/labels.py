@@ -1,5 +1,5 @@
-"""The names the workflow, the Parquet files and the tables share: sets, cases, noise zones,
-components and filters.  Dependency-free (standard library only), so that every module, rule
+"""The names the workflow, the Parquet files and the tables share: sets, cases, noise zones
+and filters.  Dependency-free (standard library only), so that every module, rule
 and test can import it.
 
 - A *case* names what a set's patches hold: ``gaussian`` (the gaussian set), ``nosources``
@@ -18,7 +18,6 @@ __all__ = [
     "SIM_SETS",
     "DWT_SETS",
     "NOISE_ZONES",
-    "COMPONENTS",
     "MHW_ORDERS",
     "MHW_FILTERS",
     "CASE_GAUSSIAN",
@@ -39,8 +38,6 @@ SIM_SETS = ("gaussian", "power", "fit")
 DWT_SETS = ("gaussian", "power")
 #: Noise zones of the scanning pattern (section 3): outside and inside the deep ring.
 NOISE_ZONES = ("high", "low")
-#: The components of a simulated patch, as they enter the total map.
-COMPONENTS = ("total", "cmb", "noise", "foregrounds", "sources")
 #: The Mexican Hat Wavelet Family members used (eqs 3, 5), and their filter names.
 MHW_ORDERS = (1, 2, 3)
 MHW_FILTERS = tuple(f"mhw{n}" for n in MHW_ORDERS)

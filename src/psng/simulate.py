@@ -42,7 +42,7 @@ from .counts import SourceCounts
 from .flatsky import FlatPatch, forward, inverse
 from .foregrounds import ForegroundPool
 from .instrument import Channel
-from .labels import COMPONENTS, DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
+from .labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from .seeds import stream
 from .sky import NoiseModel, draw_point_sources, noise_map
 from .spectra import cl_on_grid
@@ -51,12 +51,8 @@ from .units import arcmin_to_rad
 from .wavelets import mhw_transfer
 
 __all__ = [
-    "SIM_SETS",
-    "COMPONENTS",
     "OUTPUTS",
-    "DWT_SETS",
     "DWT_BANDS",
-    "Channel",
     "MAP_DTYPE",
     "SkyInputs",
     "SimJob",
@@ -147,6 +143,8 @@ class SkyInputs:
         def one(name):
             found = getattr(files, name, None) or []
             found = [found] if isinstance(found, (str, Path)) else list(found)
+            if len(found) > 1:
+                raise ValueError(f"input {name!r}: one file expected, got {len(found)}: {found}")
             return found[0] if found else None
 
         return cls.from_files(
@@ -295,6 +293,7 @@ def simulate_chunk(
     }
     work = _Workspace(patch)
     clock = _Clock(timings)
+    dwt_rows = any(p.is_dwt for p in products)
 
     patch_indices = np.asarray(list(job.patches), dtype=np.int64)
     stats = np.empty((patch_indices.size, len(products), len(STATISTICS)))
@@ -306,17 +305,22 @@ def simulate_chunk(
 
         real_stats = {}
         dwt = {}
+        have_total = False  # the observed total map (the total "beam" row) kept for the DWTs
         for i, p in enumerate(products):
             if p.is_dwt:
                 if p.filter not in dwt:
-                    if "observed" not in dwt:  # the observed total map, once for every wavelet
-                        dwt["observed"] = work.filter(observed["total"], None).copy()
-                    dwt[p.filter] = _dwt_details(dwt["observed"], p.filter)
+                    if not have_total:
+                        np.copyto(work.observed_total, work.filter(observed["total"], None))
+                        have_total = True
+                    dwt[p.filter] = _dwt_details(work.observed_total, p.filter)
                     clock.lap("filtering")
                 stats[row, i] = cumulants(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
             elif p.in_fourier:
                 work.filter(observed[p.component], transfers[i])
                 clock.lap("filtering")
+                if p.component == "total" and p.filter == "beam" and dwt_rows:
+                    np.copyto(work.observed_total, work.map)
+                    have_total = True
                 stats[row, i] = cumulants(work.map, border, work.vector, work.staging)
             else:  # one real map may serve two rows (noise pixel and beam)
                 if p.component not in real_stats:
@@ -350,7 +354,7 @@ class _Draws:
 
     @cached_property
     def foreground_spectra(self) -> np.ndarray:
-        return self.beam * forward(self.foregrounds.maps.astype(self.beam.dtype))
+        return self.beam * forward(self.foregrounds.maps.astype(self.beam.dtype, copy=False))
 
 
 def _generate(key, patch, channel, sky: _Draws, work):
@@ -410,11 +414,15 @@ class _Workspace:
         complex_dtype = np.result_type(MAP_DTYPE, np.complex64)
         for name in ("spectrum", "cmb_k", "cmb_obs", "noise_k", "src_k", "src_obs", "total_obs"):
             setattr(self, name, np.empty(patch.spectrum_shape, dtype=complex_dtype))
-        for name in ("map", "cmb_pix", "stage"):
+        for name in ("map", "cmb_pix", "observed_total"):
             setattr(self, name, np.empty((patch.npix, patch.npix), dtype=MAP_DTYPE))
         self.total_pix = np.empty((patch.npix, patch.npix))  # pixel-level sums in float64
         self.vector = np.empty(patch.n_pixels)
-        self.staging = np.empty(patch.n_pixels)  # a float32 map in float64, for the moments
+        # float32 maps only: the stage of a float64 map before a transform, and of a float32 map
+        # before its moments (accumulated in float64)
+        reduced = MAP_DTYPE != np.float64
+        self.stage = np.empty((patch.npix, patch.npix), dtype=MAP_DTYPE) if reduced else None
+        self.staging = np.empty(patch.n_pixels) if reduced else None
 
     def staged(self, pixel_map: np.ndarray) -> np.ndarray:
         """A float64 map in the transforms' precision (itself when that is float64)."""

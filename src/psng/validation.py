@@ -50,7 +50,7 @@ def source_cumulant_check(rows: pd.DataFrame, channel, counts, patch) -> pd.Data
     """Compare the source rows of one channel (all flux limits) with eqs 13, 14, 27, 29.
 
     ``rows``: the ``component == "sources"`` rows of that channel; ``channel``: a
-    :class:`psng.simulate.Channel`; ``counts``: its counts model; ``patch``: the geometry.
+    :class:`psng.instrument.Channel`; ``counts``: its counts model; ``patch``: the geometry.
     """
     g = flux_to_temperature_factor(channel.frequency_ghz)
     gamma_rad = channel.gamma_rad

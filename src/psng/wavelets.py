@@ -24,7 +24,6 @@ from .labels import MHW_ORDERS  # the members of the family used by the paper: M
 from .units import arcmin_to_rad, rad_to_arcmin
 
 __all__ = [
-    "MHW_ORDERS",
     "beam_sigma_arcmin",
     "beam_transfer",
     "mhw_transfer",

@@ -1,6 +1,13 @@
 # Configuration checks, wildcard constraints and the plan of the Monte Carlo.
 import psng.config as pcfg
-from psng.labels import NOISE_ZONES, SIM_SETS, case_flux_limit, case_label
+from psng.labels import (
+    CASE_GAUSSIAN,
+    CASE_NOSOURCES,
+    NOISE_ZONES,
+    SIM_SETS,
+    case_flux_limit,
+    case_label,
+)
 
 # The schema (defaults filled in) and the rules across keys: one line per error,
 # "config key 'a.b': <value>: <what is wrong>".
@@ -30,7 +37,7 @@ localrules:
 wildcard_constraints:
     sim_set="|".join(SIM_SETS),
     channel=r"\d+GHz",
-    case=r"gaussian|nosources|\d+mJy",
+    case=rf"{CASE_GAUSSIAN}|{CASE_NOSOURCES}|\d+mJy",
     zone="|".join(NOISE_ZONES),
     chunk=r"\d{3}",
     counts_model=r"[A-Za-z0-9_]+",
