@@ -39,7 +39,7 @@ rule tables:
 
 rule figures:
     input:
-        [f for f in noise_outputs() if f.endswith(".png")],
+        noise_figure(),
         rules.fig2.output,
         rules.fig3.output,
         rules.example_patches.output,
@@ -49,7 +49,8 @@ rule checks:
     input:
         rules.eq14_check.output,
         rules.counts_check.output,
-        [f for f in noise_outputs() + foreground_outputs() if f.endswith(".csv")],
+        noise_check_file(),
+        foreground_outputs(),
         expand(rules.powerlaw_check.output[0], channel=config["channels"]),
         expand(rules.cumulant_fit.output.design, channel=config["channels"]),
 

@@ -110,11 +110,16 @@ def noise_pool(channel):
     return expand(rules.rms_pool.output[0], channel=channel)
 
 
-def noise_outputs():
-    """The noise products of the default target: hit map figure (Figure 1) and noise check."""
-    if config["noise"]["model"] != "scanning":
-        return []
-    return [rules.fig1.output[0], rules.noise_check.output[0]]
+def noise_figure():
+    """Figure 1 (the hits of the scan), or nothing (noise.model uniform)."""
+    return [rules.fig1.output[0]] if config["noise"]["model"] == "scanning" else []
+
+
+def noise_check_file():
+    """The noise K4 check, or nothing (noise.model uniform)."""
+    return (
+        [rules.noise_check.output[0]] if config["noise"]["model"] == "scanning" else []
+    )
 
 
 def foreground_pool(sim_set, channel):

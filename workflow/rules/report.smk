@@ -14,7 +14,7 @@ rule report_pages:
         table5=rules.table5.output.md,
         eq14=rules.eq14_check.output[0],
         counts=rules.counts_check.output[0],
-        noise=[f for f in noise_outputs() if f.endswith(".csv")],
+        noise=noise_check_file(),
         foregrounds=foreground_outputs(),
         recovery=expand(rules.powerlaw_check.output[0], channel=config["channels"]),
         scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),

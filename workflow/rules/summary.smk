@@ -10,9 +10,8 @@ rule summary:
         table3=rules.table3.output.csv,
         table5=rules.table5.output.csv,
         recovery=expand(rules.powerlaw_check.output[0], channel=config["channels"]),
-        checks=[
-            f for f in noise_outputs() + foreground_outputs() if f.endswith(".csv")
-        ]
+        checks=noise_check_file()
+        + foreground_outputs()
         + [rules.counts_check.output[0]],
         eq14=rules.eq14_check.output[0],
         design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
