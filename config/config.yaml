@@ -196,4 +196,4 @@ sets:
   power: {high: 667, low: 333}            # per flux limit: power of the tests
   fit: {half_skies: 10, high: 84, low: 42}  # per flux limit: ten half skies of 126 patches
 
-chunk_size: 500     # patches per job; results do not depend on it
+chunk_size: 1000    # patches per job; results do not depend on it

@@ -196,19 +196,25 @@ def test_patches_draw_foreground_regions_by_weight(setup70, patch, cl):
         assert abs(np.mean(drawn == i) - w) < 4 * np.sqrt(w * (1 - w) / drawn.size)
 
 
-def test_float32_maps_keep_the_statistics_to_far_below_the_monte_carlo_scatter(setup70, patch, monkeypatch):
-    """The maps and their transforms may be float32 (psng.simulate.MAP_DTYPE; float64 by default)
-    while the draws and the moments stay float64.  On the same 30 gaussian-set patches (every row: pixel,
-    beam, MHW1-3 at the fit scales, the Daubechies bands) k2, k3, k4, skewness and kurtosis differ
-    from a float64 run by less than 1e-3 of their scatter over the patches (measured: 2.5e-5 at
-    most, in a db4 band's k2): float32 rounding (1.2e-7 relative per value) cannot move a
-    Monte Carlo mean by a visible fraction of its error.  The same measure between two
-    independent sets of patches is of order 1, so it sees a real difference."""
+@pytest.mark.parametrize("sim_set, flux", [("gaussian", None), ("fit", 1.0)])
+def test_float32_maps_keep_the_statistics_to_far_below_the_monte_carlo_scatter(setup70, patch, monkeypatch, sim_set, flux):
+    """The maps and their transforms are float32 (psng.simulate.MAP_DTYPE; float64 an option)
+    while the draws, the pixel-level sums and the moments stay float64.  On the same 30 patches
+    (gaussian set: every row, pixel, beam, MHW1-3 at the fit scales, the Daubechies bands; fit
+    set at 1 Jy, the brightest sources and so the largest dynamic range: every component and
+    the sources at the fit scales) k2, k3, k4, skewness and kurtosis differ from a float64 run
+    by less than 1e-3 of their scatter over the patches (measured: 2.7e-5 at most in the
+    gaussian set, 1.2e-5 in the fit set): float32 rounding (1.2e-7 relative per value) cannot move a Monte Carlo mean by
+    a visible fraction of its error.  The same measure between two independent sets of
+    patches is of order 1, so it sees a real difference."""
     import psng.simulate
+
+    case = "gaussian" if flux is None else case_label(flux)
+    daubechies = ["db2", "db4"] if sim_set == "gaussian" else []
 
     def run(dtype, seed=13):
         monkeypatch.setattr(psng.simulate, "MAP_DTYPE", dtype)
-        return simulate(setup70, patch, "gaussian", "gaussian", range(30), seed=seed, daubechies=["db2", "db4"])
+        return simulate(setup70, patch, sim_set, case, range(30), seed=seed, daubechies=daubechies)
 
     def largest_difference_in_scatter(a, b):
         key = ["component", "filter", "scale_arcmin", "dwt_level", "dwt_band"]

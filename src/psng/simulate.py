@@ -46,7 +46,7 @@ from .labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from .seeds import stream
 from .sky import NoiseModel, draw_point_sources, noise_map
 from .spectra import cl_on_grid
-from .statistics import STATISTICS, cumulants
+from .statistics import STATISTICS, from_moments, moments
 from .units import arcmin_to_rad
 from .wavelets import mhw_transfer
 
@@ -75,11 +75,12 @@ OUTPUTS = {
 }
 
 
-#: The precision of the simulated maps and their transforms; the random draws and the moments
-#: are float64 in either.  float32 changes every statistic by under 1e-3 of its patch scatter
-#: (tests/test_simulate.py) but measured no reliable gain on 2-core machines (bench_patch.py
-#: --dtype, same sitting: -7 % to +1 %): the FFTs are not where the time goes.
-MAP_DTYPE = np.float64
+#: The precision of the simulated maps and their transforms; the random draws, the pixel-level
+#: sums and the moments are float64 in either.  float32 changes every statistic by under 1e-3
+#: of its patch scatter (tests/test_simulate.py).  It became the default once the moments were
+#: cheap enough for the transforms to matter (bench_patch.py --dtype, interleaved in one
+#: sitting: the closing note of #12); float64 stays an option for comparison.
+MAP_DTYPE = np.float32
 
 #: Detail bands of a 2-D DWT level, in PyWavelets' order (cH, cV, cD).
 DWT_BANDS = ("h", "v", "d")
@@ -238,14 +239,15 @@ def products_for(
 def fft_count(products: list[Product]) -> dict:
     """The real 2-D FFTs that one patch of a job with these rows costs (:func:`simulate_chunk`):
     ``forward``, the CMB's white noise, the noise map and the sources' map; ``inverse``, the CMB
-    pixel map and one per Fourier row.  ``*_per_case``: those that depend on the case (the
-    sources and the total), the rest being the same in every case of a set."""
+    pixel map and one per Fourier row, less the foreground rows (the maps of the pool are
+    transformed once per job, not per patch).  ``*_per_case``: those that depend on the case
+    (the sources and the total), the rest being the same in every case of a set."""
     components = {p.component for p in products}
     has_sources = "sources" in components
     inverse_case = sum(p.in_fourier for p in products if p.component in ("total", "sources"))
     return {
         "forward": 2 + has_sources,
-        "inverse": 1 + sum(p.in_fourier for p in products),
+        "inverse": 1 + sum(p.in_fourier for p in products if p.component != "foregrounds"),
         "forward_per_case": int(has_sources),
         "inverse_per_case": inverse_case,
     }
@@ -295,15 +297,16 @@ def simulate_chunk(
     clock = _Clock(timings)
     dwt_rows = any(p.is_dwt for p in products)
 
+    foreground_moments = None if foregrounds is None else drawn.foreground_moments(border)
     patch_indices = np.asarray(list(job.patches), dtype=np.int64)
-    stats = np.empty((patch_indices.size, len(products), len(STATISTICS)))
+    central = np.empty((patch_indices.size, len(products), 3))  # mu2, mu3, mu4 of each row
     n_sources = np.zeros(patch_indices.size, dtype=np.int64)
     for row, index in enumerate(patch_indices):
         key = dict(seed=seed, purpose=job.stream_purpose or sim_set, channel=channel.name, zone=zone, patch=int(index))
-        real, observed, n_sources[row] = _generate(key, patch, channel, drawn, work)
+        real, observed, n_sources[row], region = _generate(key, patch, channel, drawn, work)
         clock.lap("generation")
 
-        real_stats = {}
+        real_moments = {}
         dwt = {}
         have_total = False  # the observed total map (the total "beam" row) kept for the DWTs
         for i, p in enumerate(products):
@@ -314,19 +317,23 @@ def simulate_chunk(
                         have_total = True
                     dwt[p.filter] = _dwt_details(work.observed_total, p.filter)
                     clock.lap("filtering")
-                stats[row, i] = cumulants(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
+                central[row, i] = moments(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
+            elif p.component == "foregrounds":  # a map of the pool: its moments are computed once per job
+                central[row, i] = foreground_moments[p.filter][region]
             elif p.in_fourier:
                 work.filter(observed[p.component], transfers[i])
                 clock.lap("filtering")
                 if p.component == "total" and p.filter == "beam" and dwt_rows:
                     np.copyto(work.observed_total, work.map)
                     have_total = True
-                stats[row, i] = cumulants(work.map, border, work.vector, work.staging)
+                central[row, i] = moments(work.map, border)
             else:  # one real map may serve two rows (noise pixel and beam)
-                if p.component not in real_stats:
-                    real_stats[p.component] = cumulants(real[p.component], border, work.vector, work.staging)
-                stats[row, i] = real_stats[p.component]
+                if p.component not in real_moments:
+                    real_moments[p.component] = moments(real[p.component], border)
+                central[row, i] = real_moments[p.component]
             clock.lap("statistics")
+    stats = from_moments(central)
+    clock.lap("statistics")
 
     return _rows_table(products, stats, n_sources, sim_set, channel.name, case, flux_limit_jy, zone, patch_indices, job.half_sky_size)
 
@@ -356,10 +363,20 @@ class _Draws:
     def foreground_spectra(self) -> np.ndarray:
         return self.beam * forward(self.foregrounds.maps.astype(self.beam.dtype, copy=False))
 
+    def foreground_moments(self, border: int) -> dict:
+        """filter ("pixel", "beam") -> mu2, mu3, mu4 of each map of the pool (n_maps x 3), as
+        the per-patch rows would compute them: the same numbers, once per job."""
+        npix = self.foregrounds.maps.shape[-1]
+        return {
+            "pixel": moments(self.foregrounds.maps, border),
+            "beam": moments(inverse(self.foreground_spectra, npix), border),
+        }
+
 
 def _generate(key, patch, channel, sky: _Draws, work):
     """One patch's components: pixel-level maps and observed-level spectra (beam * sky, and
-    noise as drawn), with the total; and the number of sources below the flux limit."""
+    noise as drawn), with the total; the number of sources below the flux limit; and the
+    index of its foreground map in the pool (None without foregrounds)."""
     zone = key["zone"]
     # CMB: Gaussian field with the lensed C_l
     cmb_k = patch.gaussian_field_spectrum(stream(component="cmb", **key), sky.amplitude, out=work.cmb_k, dtype=MAP_DTYPE)
@@ -373,6 +390,7 @@ def _generate(key, patch, channel, sky: _Draws, work):
     real["total"] = np.add(cmb_pix, noise_pix, out=work.total_pix)
     observed["total"] = np.add(observed["cmb"], noise_k, out=work.total_obs)
     # Galactic foregrounds: one region map of the pool, drawn by weight
+    region = None
     if sky.foregrounds is not None:
         region = sky.foregrounds.draw(stream(component="foregrounds", **key))
         real["foregrounds"] = sky.foregrounds.maps[region]
@@ -388,7 +406,7 @@ def _generate(key, patch, channel, sky: _Draws, work):
         observed["sources"] = np.multiply(sky.beam, forward(work.staged(real["sources"]), out=work.src_k), out=work.src_obs)
         real["total"] += real["sources"]
         observed["total"] += observed["sources"]
-    return real, observed, n_sources
+    return real, observed, n_sources, region
 
 
 def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int) -> dict:
@@ -399,7 +417,7 @@ def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, job.flux_limit_jy, sky.foregrounds)
     work = _Workspace(patch)
     key = dict(seed=seed, purpose=job.stream_purpose or job.sim_set, channel=channel.name, zone=job.zone, patch=int(job.patches[0]))
-    _, observed, _ = _generate(key, patch, channel, drawn, work)
+    _, observed, _, _ = _generate(key, patch, channel, drawn, work)
     maps = {name: inverse(spec, patch.npix) for name, spec in observed.items()}
     mhw2 = mhw_transfer(patch.ell, 2, float(arcmin_to_rad(sky.scales["mhw2"]["scale_arcmin"])))
     maps["total_mhw2"] = inverse(mhw2 * observed["total"], patch.npix)
@@ -417,12 +435,8 @@ class _Workspace:
         for name in ("map", "cmb_pix", "observed_total"):
             setattr(self, name, np.empty((patch.npix, patch.npix), dtype=MAP_DTYPE))
         self.total_pix = np.empty((patch.npix, patch.npix))  # pixel-level sums in float64
-        self.vector = np.empty(patch.n_pixels)
-        # float32 maps only: the stage of a float64 map before a transform, and of a float32 map
-        # before its moments (accumulated in float64)
-        reduced = MAP_DTYPE != np.float64
-        self.stage = np.empty((patch.npix, patch.npix), dtype=MAP_DTYPE) if reduced else None
-        self.staging = np.empty(patch.n_pixels) if reduced else None
+        # float32 maps only: the stage of a float64 map before a transform
+        self.stage = np.empty((patch.npix, patch.npix), dtype=MAP_DTYPE) if MAP_DTYPE != np.float64 else None
 
     def staged(self, pixel_map: np.ndarray) -> np.ndarray:
         """A float64 map in the transforms' precision (itself when that is float64)."""

@@ -5,15 +5,18 @@ convention of the paper's section 2), skewness s = mu3 / sigma^3, kurtosis k = m
 (3 for a Gaussian).
 
 The central moments are computed from the power sums sum x^p (BLAS dot products, one pass
-each) and the exact binomial conversion; a map whose mean is not small beside its rms is
-centred first, so the conversion never loses precision.
+each, into reused scratch vectors) and the exact binomial conversion; a map whose mean is not
+small beside its rms is centred first, so the conversion never loses precision.  Hot loops
+collect :func:`moments` per map and convert them all at once with :func:`from_moments`.
 """
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
-__all__ = ["STATISTICS", "cumulants", "crop_border"]
+__all__ = ["STATISTICS", "cumulants", "moments", "from_moments", "crop_border"]
 
 #: Names of the statistics returned by :func:`cumulants`, in order.
 STATISTICS = ("k2", "k3", "k4", "skewness", "kurtosis")
@@ -33,50 +36,68 @@ def crop_border(maps: np.ndarray, border: int) -> np.ndarray:
     return maps[..., border:-border, border:-border]
 
 
-def _statistics_1d(x: np.ndarray, work: np.ndarray, out: np.ndarray) -> None:
-    """Fill ``out`` with k2, k3, k4, skewness, kurtosis of the contiguous vector ``x``."""
+def _moments_1d(x: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out`` with the central moments mu2, mu3, mu4 of the contiguous float64 vector
+    ``x``: four BLAS dot products (with ones, x, x^2) and one square, in scratch vectors."""
     n = x.size
-    mean = x.sum() / n
-    e2 = (x @ x) / n
+    ones, square, centred, _ = _scratch(n)
+    mean = float(x @ ones) / n  # Python floats: numpy scalar arithmetic would cost more than the dots
+    e2 = float(x @ x) / n
     if mean * mean > _CENTRE_ABOVE * e2:
-        x = x - mean
-        mean = x.sum() / n
-        e2 = (x @ x) / n
-    np.multiply(x, x, out=work)
-    e3 = (work @ x) / n
-    e4 = (work @ work) / n
-    m2 = e2 - mean**2
-    m3 = e3 - 3.0 * mean * e2 + 2.0 * mean**3
-    m4 = e4 - 4.0 * mean * e3 + 6.0 * mean**2 * e2 - 3.0 * mean**4
-    out[0] = m2
-    out[1] = m3
-    out[2] = m4 - 3.0 * m2 * m2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out[3] = m3 / m2**1.5
-        out[4] = m4 / (m2 * m2)
+        x = np.subtract(x, mean, out=centred)
+        mean = float(x @ ones) / n
+        e2 = float(x @ x) / n
+    np.multiply(x, x, out=square)
+    e3 = float(square @ x) / n
+    e4 = float(square @ square) / n
+    out[0] = e2 - mean**2
+    out[1] = e3 - 3.0 * mean * e2 + 2.0 * mean**3
+    out[2] = e4 - 4.0 * mean * e3 + 6.0 * mean**2 * e2 - 3.0 * mean**4
 
 
-def cumulants(maps: np.ndarray, border: int = 0, work: np.ndarray | None = None, staging: np.ndarray | None = None) -> np.ndarray:
-    """Statistics of each map over its last two axes, less ``border`` pixels per side.
+@functools.lru_cache(maxsize=8)
+def _scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Ones, and three scratch float64 vectors of length ``n`` (the square, the centred map,
+    a float32 map in float64), reused: no allocation per map."""
+    return np.ones(n), np.empty(n), np.empty(n), np.empty(n)
 
-    Returns an array of shape ``maps.shape[:-2] + (5,)`` holding k2, k3, k4, skewness and
-    kurtosis (see :data:`STATISTICS`).  The moments are accumulated in float64 whatever the
-    maps' precision.  ``work``, a float64 scratch vector of one map's size, may be passed to
-    save an allocation in hot loops; ``staging``, another, receives each float32 map in turn.
-    """
+
+def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
+    """Central moments mu2, mu3, mu4 of each map over its last two axes, less ``border``
+    pixels per side: shape ``maps.shape[:-2] + (3,)``, accumulated in float64 whatever the
+    maps' precision (a float32 map is copied into float64 first)."""
     x = crop_border(np.asarray(maps), border)
     lead = x.shape[:-2]
     npix = x.shape[-2] * x.shape[-1]
-    if x.dtype != np.float64 and (staging is None or staging.size != npix):
-        x = x.astype(np.float64)
-    flat = np.ascontiguousarray(x).reshape(-1, npix)
-    result = np.empty((flat.shape[0], len(STATISTICS)))
-    if work is None or work.size != npix:
-        work = np.empty(npix)
+    flat = x.reshape(-1, npix) if x.flags.c_contiguous else np.ascontiguousarray(x).reshape(-1, npix)
+    result = np.empty((flat.shape[0], 3))
     for i in range(flat.shape[0]):
         row = flat[i]
         if row.dtype != np.float64:
-            np.copyto(staging, row)
-            row = staging
-        _statistics_1d(row, work, result[i])
-    return result.reshape(lead + (len(STATISTICS),))
+            row = np.copyto(_scratch(npix)[3], row) or _scratch(npix)[3]
+        _moments_1d(row, result[i])
+    return result.reshape(lead + (3,))
+
+
+def from_moments(central: np.ndarray) -> np.ndarray:
+    """k2, k3, k4, skewness (eq. 8) and kurtosis (eq. 9) from central moments mu2, mu3, mu4
+    on the last axis (shape ``(..., 3)`` to ``(..., 5)``, see :data:`STATISTICS`)."""
+    central = np.asarray(central, dtype=np.float64)
+    m2, m3, m4 = central[..., 0], central[..., 1], central[..., 2]
+    out = np.empty(central.shape[:-1] + (len(STATISTICS),))
+    out[..., 0] = m2
+    out[..., 1] = m3
+    out[..., 2] = m4 - 3.0 * m2 * m2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[..., 3] = m3 / m2**1.5
+        out[..., 4] = m4 / (m2 * m2)
+    return out
+
+
+def cumulants(maps: np.ndarray, border: int = 0) -> np.ndarray:
+    """Statistics of each map over its last two axes, less ``border`` pixels per side.
+
+    Returns an array of shape ``maps.shape[:-2] + (5,)`` holding k2, k3, k4, skewness and
+    kurtosis (see :data:`STATISTICS`): :func:`from_moments` of :func:`moments`.
+    """
+    return from_moments(moments(maps, border))

@@ -1,0 +1,69 @@
+"""psng.statistics: the one-pass moments (BLAS power sums and the binomial conversion) against
+a direct two-pass computation in extended precision.
+
+These are rounding-level checks: the reference centres each map on its exact mean in
+np.longdouble before taking powers, so any disagreement beyond a few 1e-12 (relative to the
+moment's natural scale, sigma^p) is an error of the fast path, not of sampling.  The large-mean
+case is the one the centring guards (a source map's positive mean): without it the binomial
+conversion cancels ~(mean/sigma)^4 = 1e8 and loses about half the digits of mu4, which the last
+test shows by disabling the centring.
+"""
+
+import numpy as np
+import pytest
+
+import psng.statistics
+from psng.statistics import STATISTICS, crop_border, cumulants, from_moments, moments
+
+#: Relative tolerance on mu_p / sigma^p: a few hundred units of float64 rounding over 65536 terms.
+TOL = 1e-11
+
+
+def reference(maps, border=0):
+    """mu2, mu3, mu4 by two passes in np.longdouble."""
+    x = crop_border(np.asarray(maps, dtype=np.longdouble), border)
+    x = x.reshape(x.shape[:-2] + (-1,))
+    d = x - x.mean(axis=-1, keepdims=True)
+    return np.stack([(d**p).mean(axis=-1) for p in (2, 3, 4)], axis=-1).astype(np.float64)
+
+
+def maps_of(mean, shape=(3, 128, 128), seed=5):
+    rng = np.random.default_rng(seed)
+    # skewed, heavy-tailed maps (k3, k4 far from zero) of rms ~ 1e-5, like the sky maps
+    g = rng.standard_normal(shape)
+    return mean + 1e-5 * (g + 0.3 * g**2 + 0.05 * g**3)
+
+
+def scaled_error(got, want):
+    sigma = np.sqrt(want[..., :1])
+    return np.abs(got - want) / sigma ** np.array([2, 3, 4])
+
+
+@pytest.mark.parametrize("mean", [0.0, 3e-6, 1e-2])  # none, below and far above the centring threshold
+@pytest.mark.parametrize("border", [0, 7])
+def test_moments_match_a_two_pass_extended_precision_reference(mean, border):
+    maps = maps_of(mean)
+    assert scaled_error(moments(maps, border), reference(maps, border)).max() < TOL
+
+
+def test_float32_maps_are_accumulated_in_float64():
+    """A float32 map gives the moments of its (exactly representable) float32 values."""
+    maps = maps_of(0.0).astype(np.float32)
+    assert scaled_error(moments(maps), reference(maps.astype(np.float64))).max() < TOL
+
+
+def test_cumulants_skewness_and_kurtosis_from_the_moments():
+    """k4 = mu4 - 3 mu2^2, skewness mu3 / mu2^1.5 (eq. 8), kurtosis mu4 / mu2^2 (eq. 9)."""
+    m = np.array([[2.0, 1.0, 13.0]])
+    k2, k3, k4, s, k = from_moments(m)[0]
+    assert (k2, k3, k4) == (2.0, 1.0, 1.0) and s == pytest.approx(2**-1.5) and k == pytest.approx(13 / 4)
+    maps = maps_of(1e-2)
+    assert cumulants(maps).shape == (3, len(STATISTICS))
+    np.testing.assert_array_equal(cumulants(maps), from_moments(moments(maps)))
+
+
+def test_without_centring_a_large_mean_loses_the_fourth_moment(monkeypatch):
+    """The deliberately wrong kernel: no centring on a map of mean 1e3 sigma fails the check."""
+    maps = maps_of(1e-2)
+    monkeypatch.setattr(psng.statistics, "_CENTRE_ABOVE", np.inf)
+    assert scaled_error(moments(maps), reference(maps)).max() > 1e3 * TOL
