@@ -57,11 +57,17 @@ def powerlaw_job(flux_limit_jy: float, zone: str, half_skies: int, patches_per_h
     )
 
 
+#: The rows of the check's patches: those its fit reads (the total at the fit scales, the sources'
+#: pixel cumulants K_ps), and the sources after the beam; the fit set's other components are
+#: drawn (the same sky) but not recorded.
+POWERLAW_OUTPUTS = {"total": "fit", "sources": None}
+
+
 def simulate_powerlaw(job: SimJob, channel, patch, sky: SkyInputs, counts: SourceCounts, seed: int):
-    """The rows of one job of the check (:func:`powerlaw_job`): the fit set's products of its
-    patches, with the sources drawn from the power law ``counts`` (:func:`powerlaw_counts`)
-    instead of ``sky.counts``."""
-    return simulate_chunk(job, channel, patch, replace(sky, counts=counts), seed)
+    """The rows of one job of the check (:func:`powerlaw_job`): :data:`POWERLAW_OUTPUTS` of its
+    fit-set patches, with the sources drawn from the power law ``counts``
+    (:func:`powerlaw_counts`) instead of ``sky.counts``."""
+    return simulate_chunk(job, channel, patch, replace(sky, counts=counts), seed, outputs=POWERLAW_OUTPUTS)
 
 
 def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude: float, alpha: float, tolerance: float) -> pd.DataFrame:

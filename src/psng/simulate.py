@@ -207,9 +207,16 @@ class Product:
 
 
 def products_for(
-    sim_set: str, has_sources: bool, scales: dict, has_foregrounds: bool = False, daubechies=(), npix: int | None = None
+    sim_set: str,
+    has_sources: bool,
+    scales: dict,
+    has_foregrounds: bool = False,
+    daubechies=(),
+    npix: int | None = None,
+    outputs: dict | None = None,
 ) -> list[Product]:
-    """The rows recorded per patch in ``sim_set``.
+    """The rows recorded per patch in ``sim_set`` (``outputs``: component -> scales, as in
+    :data:`OUTPUTS`, replaces the set's own, for a job that needs fewer rows).
 
     ``scales`` maps "mhw1".."mhw3" to ``{"scale_arcmin": R_opt, "fit_scales_arcmin": [...]}``
     as written by the optimal-scale rule; ``daubechies`` names the DWT wavelets of the
@@ -218,7 +225,7 @@ def products_for(
     if sim_set not in OUTPUTS:
         raise ValueError(f"unknown sim_set {sim_set!r} (known: {SIM_SETS})")
     out = []
-    for component, which in OUTPUTS[sim_set].items():
+    for component, which in (OUTPUTS[sim_set] if outputs is None else outputs).items():
         if (component == "sources" and not has_sources) or (component == "foregrounds" and not has_foregrounds):
             continue
         out += [Product(component, "pixel"), Product(component, "beam")]
@@ -263,6 +270,7 @@ def simulate_chunk(
     daubechies=(),
     border: int = 0,
     timings: dict | None = None,
+    outputs: dict | None = None,
 ) -> pa.Table:
     """Simulate the patches of ``job`` for ``channel`` and return their rows.
 
@@ -271,7 +279,7 @@ def simulate_chunk(
     case of its set and in every chunking.  ``daubechies``: the DWT wavelets of the
     :data:`DWT_SETS`; ``border``: pixels left out at each edge of the statistics;
     ``timings``, if given, accumulates seconds spent in "generation", "filtering" and
-    "statistics".
+    "statistics"; ``outputs`` (component -> scales) replaces the set's :data:`OUTPUTS`.
     """
     sim_set, case, zone, flux_limit_jy = job.sim_set, job.case, job.zone, job.flux_limit_jy
     counts, foregrounds, scales = sky.counts, sky.foregrounds, sky.scales
@@ -282,7 +290,7 @@ def simulate_chunk(
         raise ValueError(f"flux limit {flux_limit_jy} Jy above the counts model's s_max_jy={counts.s_max_jy}")
     if foregrounds is not None and sim_set == "gaussian":
         raise ValueError("the gaussian set is CMB + noise only: it takes no foregrounds")
-    products = products_for(sim_set, has_sources, scales, foregrounds is not None, daubechies, patch.npix)
+    products = products_for(sim_set, has_sources, scales, foregrounds is not None, daubechies, patch.npix, outputs)
 
     beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, counts, flux_limit_jy, foregrounds)
@@ -297,7 +305,8 @@ def simulate_chunk(
     clock = _Clock(timings)
     dwt_rows = any(p.is_dwt for p in products)
 
-    foreground_moments = None if foregrounds is None else drawn.foreground_moments(border)
+    foreground_rows = any(p.component == "foregrounds" for p in products)
+    foreground_moments = drawn.foreground_moments(border) if foreground_rows else None
     patch_indices = np.asarray(list(job.patches), dtype=np.int64)
     central = np.empty((patch_indices.size, len(products), 3))  # mu2, mu3, mu4 of each row
     n_sources = np.zeros(patch_indices.size, dtype=np.int64)

@@ -38,14 +38,16 @@ def crop_border(maps: np.ndarray, border: int) -> np.ndarray:
 
 def _moments_1d(x: np.ndarray, out: np.ndarray) -> None:
     """Fill ``out`` with the central moments mu2, mu3, mu4 of the contiguous float64 vector
-    ``x``: four BLAS dot products (with ones, x, x^2) and one square, in scratch vectors."""
+    ``x``: a (pairwise) sum, three BLAS dot products (x.x, x^2.x, x^2.x^2) and one square, into
+    scratch vectors.  Few passes over few arrays: these maps do not fit in a core's cache, and
+    memory traffic, not arithmetic, sets the cost."""
     n = x.size
-    ones, square, centred, _ = _scratch(n)
-    mean = float(x @ ones) / n  # Python floats: numpy scalar arithmetic would cost more than the dots
+    square, centred, _ = _scratch(n)
+    mean = float(x.sum()) / n  # Python floats: numpy scalar arithmetic would cost more than the dots
     e2 = float(x @ x) / n
     if mean * mean > _CENTRE_ABOVE * e2:
         x = np.subtract(x, mean, out=centred)
-        mean = float(x @ ones) / n
+        mean = float(x.sum()) / n
         e2 = float(x @ x) / n
     np.multiply(x, x, out=square)
     e3 = float(square @ x) / n
@@ -56,10 +58,10 @@ def _moments_1d(x: np.ndarray, out: np.ndarray) -> None:
 
 
 @functools.lru_cache(maxsize=8)
-def _scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Ones, and three scratch float64 vectors of length ``n`` (the square, the centred map,
-    a float32 map in float64), reused: no allocation per map."""
-    return np.ones(n), np.empty(n), np.empty(n), np.empty(n)
+def _scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Three scratch float64 vectors of length ``n`` (the square, the centred map, a float32
+    map in float64), reused: no allocation per map."""
+    return np.empty(n), np.empty(n), np.empty(n)
 
 
 def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
@@ -74,7 +76,9 @@ def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
     for i in range(flat.shape[0]):
         row = flat[i]
         if row.dtype != np.float64:
-            row = np.copyto(_scratch(npix)[3], row) or _scratch(npix)[3]
+            staged = _scratch(npix)[2]
+            np.copyto(staged, row)
+            row = staged
         _moments_1d(row, result[i])
     return result.reshape(lead + (3,))
 
