@@ -4,8 +4,8 @@ k2 = mu2, k3 = mu3, k4 = mu4 - 3 mu2^2 (sample central moments over the pixels, 
 convention of the paper's section 2), skewness s = mu3 / sigma^3, kurtosis k = mu4 / sigma^4
 (3 for a Gaussian).
 
-The central moments are computed from the power sums sum x^p (BLAS dot products, one pass
-each, into reused scratch vectors) and the exact binomial conversion; a map whose mean is not
+The central moments are computed from the power sums sum x^p (a sum and BLAS dot products
+over cache-sized float64 blocks) and the exact binomial conversion; a map whose mean is not
 small beside its rms is centred first, so the conversion never loses precision.  Hot loops
 collect :func:`moments` per map and convert them all at once with :func:`from_moments`.
 """
@@ -36,50 +36,71 @@ def crop_border(maps: np.ndarray, border: int) -> np.ndarray:
     return maps[..., border:-border, border:-border]
 
 
-def _moments_1d(x: np.ndarray, out: np.ndarray) -> None:
-    """Fill ``out`` with the central moments mu2, mu3, mu4 of the contiguous float64 vector
-    ``x``: a (pairwise) sum, three BLAS dot products (x.x, x^2.x, x^2.x^2) and one square, into
-    scratch vectors.  Few passes over few arrays: these maps do not fit in a core's cache, and
-    memory traffic, not arithmetic, sets the cost."""
+#: Elements per block of the power sums: a block and its square in float64 (2 x 128 KiB) stay
+#: in a core's cache while the four sums read them.
+_BLOCK = 16384
+
+
+def _power_sums(x: np.ndarray, shift: float = 0.0) -> tuple[float, float, float, float]:
+    """sum y, sum y^2, sum y^3, sum y^4 of y = x - shift over the contiguous vector ``x`` (any
+    float precision), block by block in float64: each block is staged (cast, shifted) into a
+    float64 scratch, then one (pairwise) sum, one square and three BLAS dot products."""
     n = x.size
-    square, centred, _ = _scratch(n)
-    mean = float(x.sum()) / n  # Python floats: numpy scalar arithmetic would cost more than the dots
-    e2 = float(x @ x) / n
+    block, square = _scratch(min(n, _BLOCK))
+    s1 = s2 = s3 = s4 = 0.0
+    for start in range(0, n, _BLOCK):
+        chunk = x[start : start + _BLOCK]
+        y, sq = block[: chunk.size], square[: chunk.size]
+        np.copyto(y, chunk)
+        if shift:
+            y -= shift  # in float64 (subtracting from a float32 block would round to float32)
+        np.multiply(y, y, out=sq)
+        s1 += float(y.sum())  # Python floats: numpy scalar arithmetic would cost more than the sums
+        s2 += float(y @ y)
+        s3 += float(sq @ y)
+        s4 += float(sq @ sq)
+    return s1, s2, s3, s4
+
+
+def _moments_1d(x: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out`` with the central moments mu2, mu3, mu4 of the contiguous vector ``x`` from
+    its power sums, accumulated in float64 (:func:`_power_sums`); a map whose mean is not small
+    beside its rms is summed again about that mean.  These maps do not fit in a core's cache:
+    memory traffic, not arithmetic, sets the cost, hence one read of the map per pass and
+    cache-sized float64 blocks."""
+    n = x.size
+    s1, s2, s3, s4 = _power_sums(x)
+    mean, e2 = s1 / n, s2 / n
     if mean * mean > _CENTRE_ABOVE * e2:
-        x = np.subtract(x, mean, out=centred)
-        mean = float(x.sum()) / n
-        e2 = float(x @ x) / n
-    np.multiply(x, x, out=square)
-    e3 = float(square @ x) / n
-    e4 = float(square @ square) / n
+        shift = mean
+        s1, s2, s3, s4 = _power_sums(x, shift)
+        mean, e2 = s1 / n, s2 / n
+    e3, e4 = s3 / n, s4 / n
     out[0] = e2 - mean**2
     out[1] = e3 - 3.0 * mean * e2 + 2.0 * mean**3
     out[2] = e4 - 4.0 * mean * e3 + 6.0 * mean**2 * e2 - 3.0 * mean**4
 
 
 @functools.lru_cache(maxsize=8)
-def _scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Three scratch float64 vectors of length ``n`` (the square, the centred map, a float32
-    map in float64), reused: no allocation per map."""
-    return np.empty(n), np.empty(n), np.empty(n)
+def _scratch(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Two float64 scratch vectors of length ``n`` (a staged block and its square), reused: no
+    allocation per map."""
+    return np.empty(n), np.empty(n)
 
 
 def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
     """Central moments mu2, mu3, mu4 of each map over its last two axes, less ``border``
     pixels per side: shape ``maps.shape[:-2] + (3,)``, accumulated in float64 whatever the
-    maps' precision (a float32 map is copied into float64 first)."""
+    maps' precision (:func:`_moments_1d`)."""
     x = crop_border(np.asarray(maps), border)
     lead = x.shape[:-2]
     npix = x.shape[-2] * x.shape[-1]
     flat = x.reshape(-1, npix) if x.flags.c_contiguous else np.ascontiguousarray(x).reshape(-1, npix)
+    if flat.dtype not in (np.float32, np.float64):
+        flat = flat.astype(np.float64)
     result = np.empty((flat.shape[0], 3))
     for i in range(flat.shape[0]):
-        row = flat[i]
-        if row.dtype != np.float64:
-            staged = _scratch(npix)[2]
-            np.copyto(staged, row)
-            row = staged
-        _moments_1d(row, result[i])
+        _moments_1d(flat[i], result[i])
     return result.reshape(lead + (3,))
 
 
