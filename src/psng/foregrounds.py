@@ -339,4 +339,4 @@ class ForegroundPool:
             return cls(data["maps"].astype(np.float64), data["weights"].astype(np.float64), tuple(str(n) for n in data["names"]))
 
     def save(self, path) -> None:
-        np.savez_compressed(path, maps=self.maps, weights=self.weights, names=np.array(self.names))
+        np.savez(path, maps=self.maps, weights=self.weights, names=np.array(self.names))  # uncompressed: read by every job

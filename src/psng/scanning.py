@@ -225,15 +225,20 @@ def pixel_index(proj, vec: np.ndarray, patch: FlatPatch) -> np.ndarray:
     return np.where(inside, row * patch.npix + col, -1).astype(np.int64)
 
 
-def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float) -> np.ndarray:
+#: Samples projected at a time: their (n, 3) temporaries stay in a core's cache.
+_SAMPLE_BLOCK = 65536
+
+
+def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float):
     """Unit vectors of the horn's samples within angle ``radius`` of ``centre``, over all
-    pointing periods (each sample stands for the spins of its period), shape (n, 3)."""
+    pointing periods (each sample stands for the spins of its period): an iterator over
+    blocks of at most :data:`_SAMPLE_BLOCK` of them, each of shape (n, 3), in sample order."""
     rho = np.radians(horn.ring_radius_deg)
     sc = rings.axes @ centre
     dist = np.arccos(np.clip(sc, -1.0, 1.0))
     sel = np.flatnonzero(np.abs(dist - rho) < radius)
     if sel.size == 0:
-        return np.empty((0, 3))
+        return
     uc, vc = rings.u[sel] @ centre, rings.v[sel] @ centre
     a = np.cos(rho) * sc[sel]
     b = np.sin(rho) * np.hypot(uc, vc)
@@ -251,8 +256,10 @@ def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float
     k = k_lo[ring] + (np.arange(ring.size) - first)
     psi = (k + delta[ring]) * step + offset
     idx = sel[ring]
-    cos_p, sin_p = np.cos(psi)[:, None], np.sin(psi)[:, None]
-    return np.cos(rho) * rings.axes[idx] + np.sin(rho) * (cos_p * rings.u[idx] + sin_p * rings.v[idx])
+    for start in range(0, psi.size, _SAMPLE_BLOCK):
+        part, at = psi[start : start + _SAMPLE_BLOCK], idx[start : start + _SAMPLE_BLOCK]
+        cos_p, sin_p = np.cos(part)[:, None], np.sin(part)[:, None]
+        yield np.cos(rho) * rings.axes[at] + np.sin(rho) * (cos_p * rings.u[at] + sin_p * rings.v[at])
 
 
 def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatch) -> np.ndarray:
@@ -266,9 +273,10 @@ def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatc
     radius = np.arctan(np.sqrt(2.0) * half) + 2 * patch.pixel_rad  # the patch's corners, with margin
     hits = np.zeros(patch.n_pixels, dtype=np.int64)
     for horn in rings.focal_plane.horns:
-        pix = pixel_index(proj, _arc_samples(rings, horn, centre, radius), patch)
-        pix = pix[pix >= 0]
-        hits += np.bincount(pix, minlength=patch.n_pixels) * (rings.strategy.spins_per_pointing * horn.detectors)
+        weight = rings.strategy.spins_per_pointing * horn.detectors
+        for block in _arc_samples(rings, horn, centre, radius):
+            pix = pixel_index(proj, block, patch)
+            hits += np.bincount(pix[pix >= 0], minlength=patch.n_pixels) * weight
     return hits.reshape(patch.npix, patch.npix)
 
 

@@ -49,5 +49,5 @@ for zone, mask in zones.items():
     out[f"centres_{zone}"] = centres
     out[f"hit_quantiles_{zone}"] = np.stack([np.asarray(QUANTILES), q])
     out[f"zero_hits_{zone}"] = np.int64(n_zero)
-np.savez_compressed(sm.output[0], **out)
+np.savez(sm.output[0], **out)  # uncompressed (random values barely compress): read by every simulation job
 print(f"{time.perf_counter() - t0:.1f} s")
