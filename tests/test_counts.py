@@ -9,7 +9,7 @@ from psng.counts import from_table, power_law
 from psng.flatsky import FlatPatch
 from psng.seeds import stream
 from psng.sky import draw_point_sources
-from psng.statistics import cumulants
+from psng.statistics import cumulants, from_moments
 from psng.theory import source_pixel_cumulant
 from psng.units import flux_to_temperature_factor
 
@@ -107,9 +107,11 @@ def test_source_counts_rows_are_the_counts_check_streams(source_setup):
     assert len(one) == 12 * 3 and list(one.flux_limit_jy[:3]) == [0.1, 0.5, 1.0]
     assert (one.half_sky == one.patch // 4).all() and one.patch.max() == 11
     src = draw_point_sources(stream(3, "counts_check", "70GHz", "sources", "steep", 7), models["steep"], patch)
-    expect = cumulants(src.below(0.5).pixel_map(patch, 70.0))[[1, 2]]
+    expect = from_moments(src.below(0.5).pixel_moments(patch, 70.0))[[1, 2]]
     got = one[(one.patch == 7) & (one.flux_limit_jy == 0.5)][["k3", "k4"]].to_numpy()[0]
     assert np.array_equal(got, expect)  # bit for bit
+    # and, to rounding, the cumulants of the dense pixel map
+    np.testing.assert_allclose(got, cumulants(src.below(0.5).pixel_map(patch, 70.0))[[1, 2]], rtol=1e-12)
 
 
 def test_counts_model_check_is_the_mean_over_patches_beside_eqs_27_29_and_the_paper(source_setup):

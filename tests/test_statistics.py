@@ -67,3 +67,24 @@ def test_without_centring_a_large_mean_loses_the_fourth_moment(monkeypatch):
     maps = maps_of(1e-2)
     monkeypatch.setattr(psng.statistics, "_CENTRE_ABOVE", np.inf)
     assert scaled_error(moments(maps), reference(maps)).max() > 1e3 * TOL
+
+
+def test_source_map_moments_from_the_occupied_pixels_alone():
+    """psng.sky.PointSources.pixel_moments (the empty pixels added analytically) equals the
+    moments of the dense pixel map to rounding, with sources sharing pixels and pixels left
+    empty; the moments of the occupied pixels alone (the deliberately wrong variant, empty
+    pixels forgotten) are far off."""
+    from psng.counts import power_law
+    from psng.flatsky import FlatPatch
+    from psng.sky import draw_point_sources
+
+    patch = FlatPatch(64, 3.0)  # 4096 pixels for ~3500 sources: many shared, many empty
+    sources = draw_point_sources(np.random.default_rng(3), power_law(200.0, 2.3, 1e-3, 10.0), patch)
+    per_pixel = np.bincount(sources.pixel, minlength=patch.n_pixels)
+    assert sources.flux_jy.size > 1000 and per_pixel.max() >= 3 and (per_pixel == 0).sum() > 1000
+    for limit in (0.01, 0.1, 1.0, 10.0):
+        cut = sources.below(limit)
+        dense = cut.pixel_map(patch, 70.0)
+        np.testing.assert_allclose(cut.pixel_moments(patch, 70.0), moments(dense), rtol=1e-12)
+    occupied = dense[dense != 0].reshape(1, -1)
+    assert not np.allclose(moments(occupied), moments(dense), rtol=1e-3)

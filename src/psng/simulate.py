@@ -312,7 +312,8 @@ def simulate_chunk(
     n_sources = np.zeros(patch_indices.size, dtype=np.int64)
     for row, index in enumerate(patch_indices):
         key = dict(seed=seed, purpose=job.stream_purpose or sim_set, channel=channel.name, zone=zone, patch=int(index))
-        real, observed, n_sources[row], region = _generate(key, patch, channel, drawn, work)
+        real, observed, sources, region = _generate(key, patch, channel, drawn, work)
+        n_sources[row] = 0 if sources is None else sources.flux_jy.size
         clock.lap("generation")
 
         real_moments = {}
@@ -338,7 +339,10 @@ def simulate_chunk(
                 central[row, i] = moments(work.map, border)
             else:  # one real map may serve two rows (noise pixel and beam)
                 if p.component not in real_moments:
-                    real_moments[p.component] = moments(real[p.component], border)
+                    if p.component == "sources" and border == 0:  # from the occupied pixels alone: the same moments
+                        real_moments[p.component] = sources.pixel_moments(patch, channel.frequency_ghz)
+                    else:
+                        real_moments[p.component] = moments(real[p.component], border)
                 central[row, i] = real_moments[p.component]
             clock.lap("statistics")
     stats = from_moments(central)
@@ -384,8 +388,8 @@ class _Draws:
 
 def _generate(key, patch, channel, sky: _Draws, work):
     """One patch's components: pixel-level maps and observed-level spectra (beam * sky, and
-    noise as drawn), with the total; the number of sources below the flux limit; and the
-    index of its foreground map in the pool (None without foregrounds)."""
+    noise as drawn), with the total; the sources below the flux limit (None without a flux
+    limit); and the index of its foreground map in the pool (None without foregrounds)."""
     zone = key["zone"]
     # CMB: Gaussian field with the lensed C_l
     cmb_k = patch.gaussian_field_spectrum(stream(component="cmb", **key), sky.amplitude, out=work.cmb_k, dtype=MAP_DTYPE)
@@ -407,15 +411,14 @@ def _generate(key, patch, channel, sky: _Draws, work):
         real["total"] += real["foregrounds"]
         observed["total"] += observed["foregrounds"]
     # point sources: drawn once per patch, cut at the flux limit
-    n_sources = 0
+    sources = None
     if sky.flux_limit_jy is not None:
         sources = draw_point_sources(stream(component="sources", **key), sky.counts, patch).below(sky.flux_limit_jy)
-        n_sources = sources.flux_jy.size
         real["sources"] = sources.pixel_map(patch, channel.frequency_ghz)
         observed["sources"] = np.multiply(sky.beam, forward(work.staged(real["sources"]), out=work.src_k), out=work.src_obs)
         real["total"] += real["sources"]
         observed["total"] += observed["sources"]
-    return real, observed, n_sources, region
+    return real, observed, sources, region
 
 
 def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int) -> dict:

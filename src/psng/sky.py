@@ -81,6 +81,21 @@ class PointSources:
         summed = np.bincount(self.pixel, weights=self.flux_jy, minlength=patch.n_pixels)
         return (scale * summed).reshape(patch.npix, patch.npix)
 
+    def pixel_moments(self, patch: FlatPatch, frequency_ghz: float) -> np.ndarray:
+        """Central moments mu2, mu3, mu4 of :meth:`pixel_map` (as psng.statistics.moments
+        gives them), from its occupied pixels alone: each of the n - k empty pixels adds
+        (0 - mean)^p, so this is the exact two-pass computation at O(k) cost, k the number
+        of sources (a few thousand against 65536 pixels)."""
+        scale = flux_to_temperature_factor(frequency_ghz) / patch.pixel_area_sr
+        _, pixel_of = np.unique(self.pixel, return_inverse=True)
+        values = scale * np.bincount(pixel_of, weights=self.flux_jy)  # the map's occupied pixels
+        n = patch.n_pixels
+        mean = float(values.sum()) / n
+        d = values - mean
+        d2 = d * d
+        empty = n - values.size
+        return np.array([(d2.sum() + empty * mean**2) / n, (d2 @ d - empty * mean**3) / n, (d2 @ d2 + empty * mean**4) / n])
+
 
 def draw_point_sources(rng: np.random.Generator, counts: SourceCounts, patch: FlatPatch) -> PointSources:
     """Poisson sources from ``counts`` over the patch, uniformly placed, binned to pixels."""

@@ -112,7 +112,7 @@ def simulate_source_counts(
     pixel map's K3, K4; Delta T / T)."""
     from .seeds import stream
     from .sky import draw_point_sources
-    from .statistics import cumulants
+    from .statistics import from_moments
 
     fluxes = sorted(flux_limits_jy)
     n = half_skies * patches_per_half_sky
@@ -120,7 +120,7 @@ def simulate_source_counts(
     for i in range(n):
         sources = draw_point_sources(stream(seed, "counts_check", channel.name, "sources", model, i), counts, patch)
         for j, s_lim in enumerate(fluxes):
-            sims[i, j] = cumulants(sources.below(s_lim).pixel_map(patch, channel.frequency_ghz))[[1, 2]]
+            sims[i, j] = from_moments(sources.below(s_lim).pixel_moments(patch, channel.frequency_ghz))[[1, 2]]
     index = np.arange(n).repeat(len(fluxes))
     return pd.DataFrame(
         {
