@@ -1,7 +1,7 @@
 """Cost of the Monte Carlo per patch and case, against the FFT floor, and the wall time of the
 test workflow.
 
-    python benchmarks/bench_patch.py [--patches 60] [--no-workflow] [--dtype float32]
+    python benchmarks/bench_patch.py [--patches 60] [--jobs 2] [--no-workflow] [--dtype float64]
 
 Prints, for each channel and set of the paper-scale configuration (one flux limit), the
 milliseconds per patch and case spent generating the sky, filtering and measuring
@@ -10,13 +10,17 @@ the total map), and the FFT floor of that work: the real 2-D transforms the job 
 patch (psng.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
 simulation's precision, and the ratio of the job's cost to it; then the projected core time
 of the paper-scale grid; then it runs `snakemake --cores 2 --configfile config/test.yaml` in
-a scratch copy of the workflow and prints its wall time.  Single process, one core.
+a scratch copy of the workflow and prints its wall time.  Each process is single-threaded (the
+BLAS too, as Snakemake runs a one-thread job); ``--jobs 2`` times two processes side by side,
+as ``snakemake --cores 2`` runs two jobs, and prints their mean: the maps do not fit in a core's
+cache, so two jobs that share the memory bus cost more per patch than one alone.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -25,6 +29,8 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):  # one thread, as in a workflow job
+    os.environ.setdefault(_var, "1")
 
 
 def transform_ms(npix: int, dtype, repeat: int = 7, number: int = 50) -> dict:
@@ -51,12 +57,15 @@ def transform_ms(npix: int, dtype, repeat: int = 7, number: int = 50) -> dict:
     return best
 
 
-def per_patch_costs(n_patches: int) -> dict:
+def per_patch_costs(n_patches: int, dtype: str | None = None) -> dict:
     from dataclasses import replace
 
     import numpy as np
 
     import psng.simulate
+
+    if dtype:  # the same simulation in another precision, for comparison
+        psng.simulate.MAP_DTYPE = getattr(np, dtype)
     from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, sky_inputs_of, validate
     from psng.flatsky import FlatPatch
     from psng.foregrounds import ForegroundPool, region_maps
@@ -128,17 +137,24 @@ def main() -> None:
     parser.add_argument("--patches", type=int, default=60)
     parser.add_argument("--no-workflow", action="store_true")
     parser.add_argument("--dtype", choices=["float32", "float64"], help="the maps' precision (default: psng.simulate.MAP_DTYPE)")
+    parser.add_argument("--jobs", type=int, default=1, help="processes timed side by side (their mean is printed)")
     args = parser.parse_args()
-    if args.dtype:  # the same simulation in another precision, for comparison
-        import numpy as np
-
-        import psng.simulate
-
-        psng.simulate.MAP_DTYPE = getattr(np, args.dtype)
     import psng.simulate
 
-    MAP_DTYPE = psng.simulate.MAP_DTYPE
-    results = per_patch_costs(args.patches)
+    MAP_DTYPE = getattr(psng.simulate.np, args.dtype) if args.dtype else psng.simulate.MAP_DTYPE
+    if args.jobs > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            runs = list(pool.map(per_patch_costs, [args.patches] * args.jobs, [args.dtype] * args.jobs))
+        results = {
+            key: {k: v if isinstance(v, int) else sum(r[key][k] for r in runs) / len(runs) for k, v in runs[0][key].items()}
+            for key in runs[0]
+        }
+    else:
+        results = per_patch_costs(args.patches, args.dtype)
+    print(f"{args.jobs} process(es) side by side, each single-threaded; their mean:")
     print(f"ms per patch and case; FFT floor: the job's real 2-D FFTs per patch (ffts) with ducc0 in {MAP_DTYPE.__name__}, one thread;")
     print("floor/case: only those that depend on the case (sources and total), the rest being the same in every case of a set")
     head = f"{'channel':8} {'set':9} {'maps':>4} {'dwts':>4} {'rows':>4} {'generate':>9} {'filter':>8} {'stats':>8} {'total':>8}"
