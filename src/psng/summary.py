@@ -54,18 +54,21 @@ def published_numbers_table() -> str:
     return markdown_table(frame)
 
 
-def run_cost(benchmarks: dict) -> str:
+def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
     """The run's cost from its ``benchmark:`` records (path -> one-row DataFrame of Snakemake's
     benchmark TSV with its file time ``mtime``): jobs, summed wall and CPU seconds, peak
     resident memory, and the span from the first job's start (file time less its wall time)
-    to the last job's end."""
+    to the last job's end; per rule; and, with the Monte Carlo's ``plan``
+    (:func:`psng.config.patch_plan`), per set the cost of one patch and case of
+    ``simulate_chunk`` (job time, start-up and writing included)."""
     if not benchmarks:
         return "No benchmark records found.\n"
     rows = []
     for path, frame in benchmarks.items():
         r = frame.iloc[0]
-        rule = path.split("results/benchmarks/")[-1].split("/")[0].removesuffix(".tsv")
-        rows.append(dict(rule=rule, s=float(r.s), cpu=float(r.cpu_time), rss=float(r.max_rss), end=float(r.mtime)))
+        rel = path.split("results/benchmarks/")[-1]
+        rule = rel.split("/")[0].removesuffix(".tsv")
+        rows.append(dict(rule=rule, rel=rel, s=float(r.s), cpu=float(r.cpu_time), rss=float(r.max_rss), end=float(r.mtime)))
     jobs = pd.DataFrame(rows)
     span = jobs.end.max() - (jobs.end - jobs.s).min()
     per_rule = jobs.groupby("rule").agg(jobs=("s", "size"), wall_s=("s", "sum"), cpu_s=("cpu", "sum"), max_rss_mib=("rss", "max"))
@@ -75,7 +78,31 @@ def run_cost(benchmarks: dict) -> str:
         f"largest resident memory {jobs.rss.max():.0f} MiB; first start to last end {span:.0f} s "
         "(from the records' file times: the run's wall time if it ran in one go).\n\n"
     )
-    return head + markdown_table(per_rule.round(1))
+    out = head + markdown_table(per_rule.round(1))
+    if plan:
+        sizes = {k.removeprefix("results/patches/").removesuffix(".parquet"): v for k, v in plan.items()}
+        sim = jobs[jobs.rule == "simulate"].assign(key=lambda f: f.rel.str.removeprefix("simulate/").str.removesuffix(".tsv"))
+        sim = sim[sim.key.isin(sizes)]
+        if len(sim):
+            sim = sim.assign(
+                sim_set=sim.key.map(lambda k: sizes[k]["sim_set"]),
+                patch_cases=sim.key.map(lambda k: sizes[k]["patches"][1] - sizes[k]["patches"][0]),
+            )
+            per_set = sim.groupby("sim_set", sort=False).agg(
+                jobs=("s", "size"),
+                patch_cases=("patch_cases", "sum"),
+                wall_s=("s", "sum"),
+                cpu_s=("cpu", "sum"),
+                max_rss_mib=("rss", "max"),
+            )
+            per_set["wall_ms_per_patch_case"] = 1e3 * per_set.wall_s / per_set.patch_cases
+            per_set["cpu_ms_per_patch_case"] = 1e3 * per_set.cpu_s / per_set.patch_cases
+            out += (
+                "\nThe Monte Carlo (`simulate_chunk`) per set: each job's wall and CPU time over its patches and case "
+                "(start-up and writing included; two jobs share the machine at `--cores 2`).\n\n"
+                + markdown_table(per_set.reset_index().round(2))
+            )
+    return out
 
 
 def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels) -> str:

@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from psng import summary
+from psng.config import patch_plan
 from psng.instrument import Channel
 from psng.io import log_to
 from psng.markdown import markdown_table
@@ -48,7 +49,7 @@ sections = [
     summary.models_section(p.models),
     "## Run cost",
     "",
-    summary.run_cost(benchmarks),
+    summary.run_cost(benchmarks, patch_plan(sm.config)),
     "## Optimal scales (eqs 6-7)",
     "",
     summary.scales_section(scales),
