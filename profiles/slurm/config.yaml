@@ -68,7 +68,7 @@ set-resources:
   example_patches:        # 197 / 2.7
     mem_mb: 1000
     runtime: 10
-  simulate_chunk:         # 200 / 14 (500 patches)
+  simulate_chunk:         # 214 / 17 (1000 patches)
     mem_mb: 1000
     runtime: 20
   noise_check:            # 235 / 1.3, reads the gaussian set
