@@ -139,9 +139,11 @@ def main() -> None:
     parser.add_argument("--dtype", choices=["float32", "float64"], help="the maps' precision (default: psng.simulate.MAP_DTYPE)")
     parser.add_argument("--jobs", type=int, default=1, help="processes timed side by side (their mean is printed)")
     args = parser.parse_args()
+    import numpy as np
+
     import psng.simulate
 
-    MAP_DTYPE = getattr(psng.simulate.np, args.dtype) if args.dtype else psng.simulate.MAP_DTYPE
+    MAP_DTYPE = getattr(np, args.dtype) if args.dtype else psng.simulate.MAP_DTYPE
     if args.jobs > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
