@@ -156,7 +156,9 @@ def main() -> None:
         }
     else:
         results = per_patch_costs(args.patches, args.dtype)
-    print(f"{args.jobs} process(es) side by side, each single-threaded; their mean:")
+    import psng.statistics
+
+    print(f"{args.jobs} process(es) side by side, each single-threaded; their mean; moments kernel: {psng.statistics.KERNEL}")
     print(f"ms per patch and case; FFT floor: the job's real 2-D FFTs per patch (ffts) with ducc0 in {MAP_DTYPE.__name__}, one thread;")
     print("floor/case: only those that depend on the case (sources and total), the rest being the same in every case of a set")
     head = f"{'channel':8} {'set':9} {'maps':>4} {'dwts':>4} {'rows':>4} {'generate':>9} {'filter':>8} {'stats':>8} {'total':>8}"

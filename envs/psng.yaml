@@ -14,6 +14,7 @@ dependencies:
   - python>=3.10
   - pip
   - setuptools>=68   # to build psng (pyproject.toml [build-system])
+  - c-compiler       # to build psng's moments kernel (setup.py; optional: without it, the numpy kernel)
   - numpy>=1.26
   - scipy>=1.11
   - pandas>=2.1

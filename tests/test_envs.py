@@ -29,7 +29,7 @@ LOCK = REPO / "envs" / "requirements.lock.txt"
 # PyPI name -> conda-forge name, where they differ (compared after PEP 503 normalisation)
 CONDA_NAMES = {"duckdb": "python-duckdb", "pywavelets": "pywavelets", "pyyaml": "pyyaml"}
 # in the conda env only: the interpreter, and what installs psng into it
-CONDA_TOOLING = {"python", "pip", "setuptools"}
+CONDA_TOOLING = {"python", "pip", "setuptools", "c-compiler"}
 DEV_TOOLS = {"pytest", "duckdb", "python-duckdb", "ruff", "snakefmt", "pytest-benchmark"}
 
 

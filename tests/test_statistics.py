@@ -1,5 +1,6 @@
-"""psng.statistics: the one-pass moments (BLAS power sums and the binomial conversion) against
-a direct two-pass computation in extended precision.
+"""psng.statistics: the moments (float64 power sums and the binomial conversion), by the compiled
+kernel (psng._moments) and by its numpy version, against a direct two-pass computation in
+extended precision, and the two kernels against each other.
 
 These are rounding-level checks: the reference centres each map on its exact mean in
 np.longdouble before taking powers, so any disagreement beyond a few 1e-12 (relative to the
@@ -17,6 +18,16 @@ from psng.statistics import STATISTICS, crop_border, cumulants, from_moments, mo
 
 #: Relative tolerance on mu_p / sigma^p: a few hundred units of float64 rounding over 65536 terms.
 TOL = 1e-11
+
+
+@pytest.fixture(params=["compiled", "numpy"])
+def kernel(request, monkeypatch):
+    """Each test that takes it runs with either kernel of psng.statistics.moments."""
+    if request.param == "compiled" and psng.statistics._compiled is None:
+        pytest.skip("psng._moments was not built (no C compiler at install): only the numpy kernel runs")
+    if request.param == "numpy":
+        monkeypatch.setattr(psng.statistics, "_compiled", None)
+    return request.param
 
 
 def reference(maps, border=0):
@@ -41,12 +52,12 @@ def scaled_error(got, want):
 
 @pytest.mark.parametrize("mean", [0.0, 3e-6, 1e-2])  # none, below and far above the centring threshold
 @pytest.mark.parametrize("border", [0, 7])
-def test_moments_match_a_two_pass_extended_precision_reference(mean, border):
+def test_moments_match_a_two_pass_extended_precision_reference(mean, border, kernel):
     maps = maps_of(mean)
     assert scaled_error(moments(maps, border), reference(maps, border)).max() < TOL
 
 
-def test_float32_maps_are_accumulated_in_float64():
+def test_float32_maps_are_accumulated_in_float64(kernel):
     """A float32 map gives the moments of its (exactly representable) float32 values."""
     maps = maps_of(0.0).astype(np.float32)
     assert scaled_error(moments(maps), reference(maps.astype(np.float64))).max() < TOL
@@ -62,11 +73,59 @@ def test_cumulants_skewness_and_kurtosis_from_the_moments():
     np.testing.assert_array_equal(cumulants(maps), from_moments(moments(maps)))
 
 
-def test_without_centring_a_large_mean_loses_the_fourth_moment(monkeypatch):
+def test_without_centring_a_large_mean_loses_the_fourth_moment(monkeypatch, kernel):
     """The deliberately wrong kernel: no centring on a map of mean 1e3 sigma fails the check."""
     maps = maps_of(1e-2)
     monkeypatch.setattr(psng.statistics, "_CENTRE_ABOVE", np.inf)
     assert scaled_error(moments(maps), reference(maps)).max() > 1e3 * TOL
+
+
+def test_the_two_kernels_agree_and_the_compiled_one_does_not_depend_on_memory_layout():
+    """The compiled and the numpy kernels sum in different orders: they agree to rounding (TOL).
+    The compiled kernel's order is fixed by each row's elements (lanes j mod 16, then the lanes
+    in order), not by where the map lies in memory: a cropped view, its contiguous copy and a
+    copy 8 bytes off the allocation's alignment give the same bits."""
+    if psng.statistics._compiled is None:
+        pytest.skip("psng._moments was not built")
+    maps = maps_of(1e-2, shape=(4, 96, 90))  # 90 columns: rows end in a partial lane block
+    compiled = moments(maps, border=3)
+    np.testing.assert_array_equal(moments(np.ascontiguousarray(maps[..., 3:-3, 3:-3])), compiled)
+    buffer = np.empty(maps.size + 1)
+    shifted = buffer[1:].reshape(maps.shape)  # 8 bytes off the allocation's alignment
+    shifted[...] = maps
+    np.testing.assert_array_equal(moments(shifted, border=3), compiled)
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(psng.statistics, "_compiled", None)
+        numpy_kernel = moments(maps, border=3)
+    assert scaled_error(compiled, numpy_kernel).max() < TOL
+    assert not np.array_equal(compiled, numpy_kernel)  # two kernels indeed (different orders)
+
+
+def test_the_compiled_kernel_refuses_what_it_cannot_read():
+    """psng._moments.central_moments names the bad input rather than reading memory wrongly."""
+    if psng.statistics._compiled is None:
+        pytest.skip("psng._moments was not built")
+    central = psng.statistics._compiled.central_moments
+    out = np.empty((2, 3))
+    with pytest.raises(ValueError, match="3-D"):
+        central(np.zeros((2, 8)), out, 1e-4)
+    with pytest.raises(TypeError, match="float32 or float64"):
+        central(np.zeros((2, 1, 8), dtype=np.int64), out, 1e-4)
+    with pytest.raises(ValueError, match="rows must be contiguous"):
+        central(np.zeros((2, 8, 8))[:, :, ::2], out, 1e-4)
+    with pytest.raises(ValueError, match="2 x 3"):
+        central(np.zeros((2, 1, 8)), np.empty((3, 3)), 1e-4)
+    with pytest.raises(ValueError, match="no pixels"):
+        central(np.zeros((2, 1, 0)), out, 1e-4)
+
+
+def test_moments_of_any_strides_and_integer_maps():
+    """Maps whose rows are not contiguous (a transposed view) and integer maps give the moments
+    of the same values (they are copied, or converted to float64, first)."""
+    maps = maps_of(0.0, shape=(2, 40, 40))
+    np.testing.assert_array_equal(moments(maps.transpose(0, 2, 1)), moments(np.ascontiguousarray(maps.transpose(0, 2, 1))))
+    counts = np.random.default_rng(1).poisson(3.0, size=(40, 40))
+    assert scaled_error(moments(counts), reference(counts.astype(np.float64))).max() < TOL
 
 
 def test_source_map_moments_from_the_occupied_pixels_alone():

@@ -11,6 +11,7 @@ import time
 import pandas as pd
 import pytest
 
+import psng.statistics
 from psng.io import PATCH_SCHEMA, read_metadata
 
 from .conftest import copy_workflow
@@ -66,6 +67,7 @@ def test_metadata_and_products(test_run):
     meta = read_metadata(next((test_run / "results" / "patches" / "fit").rglob("*.parquet")))
     assert len(meta["psng.config_hash"]) == 64
     assert meta["psng.version"]
+    assert meta["psng.moments_kernel"] == psng.statistics.KERNEL  # the jobs' kernel, as this interpreter's
     assert "seed" in meta["psng.params"]
     assert (test_run / "results" / "spectra" / "cmb_lensed_tt.txt").exists()
     assert (test_run / "results" / "scales" / "70GHz.json").exists()

@@ -71,10 +71,14 @@ def config_hash(params: dict) -> str:
 
 def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Schema | None = PATCH_SCHEMA) -> None:
     """Write ``table`` (cast to ``schema``, by default :data:`PATCH_SCHEMA`; None: as it is)
-    with provenance in the file metadata: ``psng.version``, ``psng.config_hash`` and
-    ``psng.params`` (the job's configuration)."""
+    with provenance in the file metadata: ``psng.version``, ``psng.config_hash``,
+    ``psng.params`` (the job's configuration) and ``psng.moments_kernel`` (the kernel of the
+    moments, :data:`psng.statistics.KERNEL`: the two round differently)."""
+    from .statistics import KERNEL
+
     meta = {
         b"psng.version": __version__.encode(),
+        b"psng.moments_kernel": KERNEL.encode(),
         b"psng.config_hash": config_hash(params).encode(),
         b"psng.params": json.dumps(params, sort_keys=True, default=str).encode(),
     }

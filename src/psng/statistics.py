@@ -4,10 +4,12 @@ k2 = mu2, k3 = mu3, k4 = mu4 - 3 mu2^2 (sample central moments over the pixels, 
 convention of the paper's section 2), skewness s = mu3 / sigma^3, kurtosis k = mu4 / sigma^4
 (3 for a Gaussian).
 
-The central moments are computed from the power sums sum x^p (a sum and BLAS dot products
-over cache-sized float64 blocks) and the exact binomial conversion; a map whose mean is not
-small beside its rms is centred first, so the conversion never loses precision.  Hot loops
-collect :func:`moments` per map and convert them all at once with :func:`from_moments`.
+The central moments are computed from the power sums sum x^p, accumulated in float64, and the
+exact binomial conversion; a map whose mean is not small beside its rms is summed again about
+its mean, so the conversion never loses precision.  The sums are taken by a compiled kernel
+(``psng._moments``, src/psng/_moments.c: one read of each map) where it was built, else by the
+same computation in numpy (:func:`_moments_numpy`, slower; :data:`KERNEL` says which).  Hot
+loops collect :func:`moments` per map and convert them all at once with :func:`from_moments`.
 """
 
 from __future__ import annotations
@@ -16,7 +18,15 @@ import functools
 
 import numpy as np
 
-__all__ = ["STATISTICS", "cumulants", "moments", "from_moments", "crop_border"]
+try:
+    from . import _moments as _compiled
+except ImportError:  # built without a C compiler (setup.py: the extension is optional)
+    _compiled = None
+
+__all__ = ["STATISTICS", "KERNEL", "cumulants", "moments", "from_moments", "crop_border"]
+
+#: Which kernel computes the power sums: "compiled" (psng._moments) or "numpy".
+KERNEL = "numpy" if _compiled is None else "compiled"
 
 #: Names of the statistics returned by :func:`cumulants`, in order.
 STATISTICS = ("k2", "k3", "k4", "skewness", "kurtosis")
@@ -36,8 +46,8 @@ def crop_border(maps: np.ndarray, border: int) -> np.ndarray:
     return maps[..., border:-border, border:-border]
 
 
-#: Elements per block of the power sums: a block and its square in float64 (2 x 128 KiB) stay
-#: in a core's cache while the four sums read them.
+#: Elements per block of the numpy power sums: a block and its square in float64 (2 x 128 KiB)
+#: stay in a core's cache while the four sums read them.
 _BLOCK = 16384
 
 
@@ -62,12 +72,12 @@ def _power_sums(x: np.ndarray, shift: float = 0.0) -> tuple[float, float, float,
     return s1, s2, s3, s4
 
 
-def _moments_1d(x: np.ndarray, out: np.ndarray) -> None:
+def _moments_numpy(x: np.ndarray, out: np.ndarray) -> None:
     """Fill ``out`` with the central moments mu2, mu3, mu4 of the contiguous vector ``x`` from
     its power sums, accumulated in float64 (:func:`_power_sums`); a map whose mean is not small
-    beside its rms is summed again about that mean.  These maps do not fit in a core's cache:
-    memory traffic, not arithmetic, sets the cost, hence one read of the map per pass and
-    cache-sized float64 blocks."""
+    beside its rms is summed again about that mean: the computation of psng._moments, in numpy.
+    These maps do not fit in a core's cache: memory traffic, not arithmetic, sets the cost,
+    hence one read of the map per pass and cache-sized float64 blocks."""
     n = x.size
     s1, s2, s3, s4 = _power_sums(x)
     mean, e2 = s1 / n, s2 / n
@@ -91,16 +101,21 @@ def _scratch(n: int) -> tuple[np.ndarray, np.ndarray]:
 def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
     """Central moments mu2, mu3, mu4 of each map over its last two axes, less ``border``
     pixels per side: shape ``maps.shape[:-2] + (3,)``, accumulated in float64 whatever the
-    maps' precision (:func:`_moments_1d`)."""
+    maps' precision (float32 or float64 maps are read as they are; other types are converted
+    to float64)."""
     x = crop_border(np.asarray(maps), border)
-    lead = x.shape[:-2]
-    npix = x.shape[-2] * x.shape[-1]
-    flat = x.reshape(-1, npix) if x.flags.c_contiguous else np.ascontiguousarray(x).reshape(-1, npix)
-    if flat.dtype not in (np.float32, np.float64):
-        flat = flat.astype(np.float64)
-    result = np.empty((flat.shape[0], 3))
-    for i in range(flat.shape[0]):
-        _moments_1d(flat[i], result[i])
+    lead, (rows, cols) = x.shape[:-2], x.shape[-2:]
+    if x.dtype != np.float32 and x.dtype != np.float64:
+        x = x.astype(np.float64)
+    if x.strides[-1] != x.itemsize:  # rows must be contiguous
+        x = np.ascontiguousarray(x)
+    stack = x.reshape(-1, rows, cols)
+    result = np.empty((stack.shape[0], 3))
+    if _compiled is not None:
+        _compiled.central_moments(stack, result, _CENTRE_ABOVE)
+    else:
+        for i in range(stack.shape[0]):
+            _moments_numpy(np.ascontiguousarray(stack[i]).reshape(-1), result[i])
     return result.reshape(lead + (3,))
 
 
