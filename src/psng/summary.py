@@ -76,7 +76,9 @@ def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
     head = (
         f"{len(jobs)} jobs with benchmark records: {jobs.s.sum():.0f} s of job wall time, {jobs.cpu.sum():.0f} s of CPU, "
         f"largest resident memory {jobs.rss.max():.0f} MiB; first start to last end {span:.0f} s "
-        "(from the records' file times: the run's wall time if it ran in one go).\n\n"
+        "(from the records' file times: the run's wall time if it ran in one go). The wall times are exact; the CPU "
+        "times are Snakemake's samples of the job's processes (every 0.5 s for its first 15 s, then every 30 s), so "
+        "the CPU a job spends after its last sample is missing: a lower bound for jobs longer than 15 s.\n\n"
     )
     out = head + markdown_table(per_rule.round(1))
     if plan:
