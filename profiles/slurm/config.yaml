@@ -37,7 +37,7 @@ default-resources:
 # rules' benchmark: files in a paper-scale run (config/config.yaml), rounded up (memory to
 # 500 MB, at least 1000 MB; run time at least 10 min).  Rules whose work grows with the Monte
 # Carlo (config/cluster.yaml is 10 x) are sized for that: simulate_chunk for chunks of
-# 10,000 patches (<= 29 ms per patch measured: <= 5 min), and the rules that read the patch
+# 10,000 patches (<= 33 ms per patch measured: <= 6 min), and the rules that read the patch
 # tables get 25 MB per MB of input (their memory grew by 4-12 MB per MB of Parquet input between
 # the test and the paper scale).  Measured: max_rss MiB / s.
 set-resources:
@@ -68,7 +68,7 @@ set-resources:
   example_patches:        # 197 / 2.7
     mem_mb: 1000
     runtime: 10
-  simulate_chunk:         # 214 / 17 (1000 patches)
+  simulate_chunk:         # 214 / 21 (1000 patches)
     mem_mb: 1000
     runtime: 20
   noise_check:            # 235 / 1.3, reads the gaussian set
