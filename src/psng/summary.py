@@ -101,7 +101,7 @@ def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
             per_set["cpu_ms_per_patch_case"] = 1e3 * per_set.cpu_s / per_set.patch_cases
             out += (
                 "\nThe Monte Carlo (`simulate_chunk`) per set: each job's wall and CPU time over its patches and case "
-                "(start-up and writing included; two jobs share the machine at `--cores 2`).\n\n"
+                "(start-up and writing included; two jobs share the machine at `--cores 2`; the CPU a lower bound, as above).\n\n"
                 + markdown_table(per_set.reset_index().round(2))
             )
     return out
