@@ -1,7 +1,7 @@
 """Cost of the Monte Carlo per patch and case, against the FFT floor, and the wall time of the
 test workflow.
 
-    python benchmarks/bench_patch.py [--patches 60] [--jobs 2] [--no-workflow] [--dtype float64]
+    python benchmarks/bench_patch.py [--patches 60] [--jobs 2] [--no-workflow] [--dtype float64] [--kernel numpy]
 
 Prints, for each channel and set of the paper-scale configuration (one flux limit), the
 milliseconds per patch and case spent generating the sky, filtering and measuring
@@ -57,15 +57,20 @@ def transform_ms(npix: int, dtype, repeat: int = 7, number: int = 50) -> dict:
     return best
 
 
-def per_patch_costs(n_patches: int, dtype: str | None = None) -> dict:
+def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None = None) -> dict:
     from dataclasses import replace
 
     import numpy as np
 
     import psng.simulate
+    import psng.statistics
 
     if dtype:  # the same simulation in another precision, for comparison
         psng.simulate.MAP_DTYPE = getattr(np, dtype)
+    if kernel == "numpy":  # the moments by the numpy kernel, for comparison
+        psng.statistics._compiled = None
+    elif kernel == "compiled" and psng.statistics._compiled is None:
+        raise SystemExit("--kernel compiled: psng._moments was not built (no C compiler at install)")
     from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, sky_inputs_of, validate
     from psng.flatsky import FlatPatch
     from psng.foregrounds import ForegroundPool, region_maps
@@ -138,6 +143,7 @@ def main() -> None:
     parser.add_argument("--no-workflow", action="store_true")
     parser.add_argument("--dtype", choices=["float32", "float64"], help="the maps' precision (default: psng.simulate.MAP_DTYPE)")
     parser.add_argument("--jobs", type=int, default=1, help="processes timed side by side (their mean is printed)")
+    parser.add_argument("--kernel", choices=["compiled", "numpy"], help="the moments' kernel (default: psng.statistics.KERNEL)")
     args = parser.parse_args()
     import numpy as np
 
@@ -149,16 +155,17 @@ def main() -> None:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            runs = list(pool.map(per_patch_costs, [args.patches] * args.jobs, [args.dtype] * args.jobs))
+            runs = list(pool.map(per_patch_costs, [args.patches] * args.jobs, [args.dtype] * args.jobs, [args.kernel] * args.jobs))
         results = {
             key: {k: v if isinstance(v, int) else sum(r[key][k] for r in runs) / len(runs) for k, v in runs[0][key].items()}
             for key in runs[0]
         }
     else:
-        results = per_patch_costs(args.patches, args.dtype)
+        results = per_patch_costs(args.patches, args.dtype, args.kernel)
     import psng.statistics
 
-    print(f"{args.jobs} process(es) side by side, each single-threaded; their mean; moments kernel: {psng.statistics.KERNEL}")
+    kernel = args.kernel or psng.statistics.KERNEL
+    print(f"{args.jobs} process(es) side by side, each single-threaded; their mean; moments kernel: {kernel}")
     print(f"ms per patch and case; FFT floor: the job's real 2-D FFTs per patch (ffts) with ducc0 in {MAP_DTYPE.__name__}, one thread;")
     print("floor/case: only those that depend on the case (sources and total), the rest being the same in every case of a set")
     head = f"{'channel':8} {'set':9} {'maps':>4} {'dwts':>4} {'rows':>4} {'generate':>9} {'filter':>8} {'stats':>8} {'total':>8}"
