@@ -119,11 +119,14 @@ def test_the_compiled_kernel_refuses_what_it_cannot_read():
         central(np.zeros((2, 1, 0)), out, 1e-4)
 
 
-def test_moments_of_any_strides_and_integer_maps():
-    """Maps whose rows are not contiguous (a transposed view) and integer maps give the moments
-    of the same values (they are copied, or converted to float64, first)."""
+def test_moments_of_any_strides_and_integer_maps(kernel):
+    """Maps whose rows are not contiguous (a transposed or reversed view), views with negative
+    strides and integer maps give the moments of the same values (copied, or converted to
+    float64, where the kernel cannot read them as they are)."""
     maps = maps_of(0.0, shape=(2, 40, 40))
     np.testing.assert_array_equal(moments(maps.transpose(0, 2, 1)), moments(np.ascontiguousarray(maps.transpose(0, 2, 1))))
+    for view in (maps[:, ::-1], maps[::-1, ::-2], maps[:, :, ::-1]):  # negative and non-unit strides
+        assert scaled_error(moments(view), reference(view)).max() < TOL
     counts = np.random.default_rng(1).poisson(3.0, size=(40, 40))
     assert scaled_error(moments(counts), reference(counts.astype(np.float64))).max() < TOL
 
