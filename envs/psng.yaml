@@ -13,7 +13,7 @@ channels:
 dependencies:
   - python>=3.10
   - pip
-  - setuptools>=68   # to build psng (pyproject.toml [build-system])
+  - setuptools>=77   # to build psng (pyproject.toml [build-system]; 77: the license expression)
   - c-compiler       # to build psng's moments kernel (setup.py; optional: without it, the numpy kernel)
   - numpy>=1.26
   - scipy>=1.11
