@@ -25,6 +25,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import __version__
+from .statistics import KERNEL
 
 __all__ = [
     "PATCH_SCHEMA",
@@ -74,8 +75,6 @@ def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Sche
     with provenance in the file metadata: ``psng.version``, ``psng.config_hash``,
     ``psng.params`` (the job's configuration) and ``psng.moments_kernel`` (the kernel of the
     moments, :data:`psng.statistics.KERNEL`: the two round differently)."""
-    from .statistics import KERNEL
-
     meta = {
         b"psng.version": __version__.encode(),
         b"psng.moments_kernel": KERNEL.encode(),
