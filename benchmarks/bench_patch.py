@@ -5,7 +5,9 @@ test workflow.
 
 Prints, for each channel and set of the paper-scale configuration (one flux limit), the
 milliseconds per patch and case spent generating the sky, filtering and measuring
-statistics, the number of maps filtered per patch (Fourier filters, and Daubechies DWTs of
+statistics, for a job that draws its whole sky and, in the sets whose flux limits share their
+CMB, noise and foregrounds (config share_background), for a flux limit's job that reads them
+from the set's background job plus its share of that job, the number of maps filtered per patch (Fourier filters, and Daubechies DWTs of
 the total map), and the FFT floor of that work: the real 2-D transforms the job does per
 patch (psng.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
 simulation's precision, and the ratio of the job's cost to it; then the projected core time
@@ -71,11 +73,11 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
         psng.statistics._compiled = None
     elif kernel == "compiled" and psng.statistics._compiled is None:
         raise SystemExit("--kernel compiled: psng._moments was not built (no C compiler at install)")
-    from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, sky_inputs_of, validate
+    from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, shares_background, sky_inputs_of, validate
     from psng.flatsky import FlatPatch
     from psng.foregrounds import ForegroundPool, region_maps
     from psng.labels import CASE_GAUSSIAN, SIM_SETS, case_label
-    from psng.simulate import SimJob, fft_count, products_for, simulate_chunk
+    from psng.simulate import BackgroundFiles, SimJob, fft_count, products_for, simulate_background, simulate_chunk
     from psng.spectra import camb_lensed_tt
 
     config = validate(load(REPO / "config" / "config.yaml"))
@@ -83,44 +85,68 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
     cl = camb_lensed_tt(config["cosmology"], math.ceil(patch.ell_max) + 10)
     components, regions = foreground_model_of(config)
     daubechies = config["daubechies"]
+    n_patch_of = {s: sum(patch_counts(config, s).values()) for s in SIM_SETS}
     results = {}
+    scratch = tempfile.TemporaryDirectory()
     for name in config["channels"]:
         channel, sky = sky_inputs_of(config, name, cl, root=REPO)
         maps = region_maps(components, regions, channel.frequency_ghz, patch, 0, realisations=1, box_factor=1)
         pool = ForegroundPool(maps, np.array([r.weight for r in regions]))
-        scales = sky.scales
         for sim_set in SIM_SETS:
             flux = None if sim_set == "gaussian" else 0.5
             fg = pool if foregrounds_in(config, sim_set) else None
             job_sky = replace(sky, foregrounds=fg)
             case = CASE_GAUSSIAN if flux is None else case_label(flux)
-            timings: dict = {}
+            cases = cases_of(config, sim_set)
+            n_shared = sum(shares_background(config, sim_set, c) for c in cases)
+            products = products_for(sim_set, flux is not None, sky.scales, fg is not None, daubechies, patch.npix)
+            ffts = fft_count(products)
             warm_up = SimJob(sim_set, case, "high", range(2))
             simulate_chunk(warm_up, channel, patch, job_sky, 0, daubechies=daubechies)
             fft_ms = transform_ms(patch.npix, psng.simulate.MAP_DTYPE)  # the floor, just before (a noisy machine drifts)
-            t0 = time.perf_counter()
-            simulate_chunk(
-                SimJob(sim_set, case, "high", range(n_patches)), channel, patch, job_sky, 0, daubechies=daubechies, timings=timings
-            )
-            total = time.perf_counter() - t0
-            products = products_for(sim_set, flux is not None, scales, fg is not None, daubechies, patch.npix)
-            n_filtered = sum(p.in_fourier for p in products)
-            n_dwt = len({p.filter for p in products if p.is_dwt})
-            n_cases = len(cases_of(config, sim_set)) * sum(patch_counts(config, sim_set).values())
-            ffts = fft_count(products)
             floor = ffts["forward"] * fft_ms["forward"] + ffts["inverse"] * fft_ms["inverse"]
             floor_case = ffts["forward_per_case"] * fft_ms["forward"] + ffts["inverse_per_case"] * fft_ms["inverse"]
-            results[(name, sim_set)] = dict(
+            common = dict(
+                n_filtered=sum(p.in_fourier for p in products), n_dwt=len({p.filter for p in products if p.is_dwt}), n_rows=len(products)
+            )
+            job = SimJob(sim_set, case, "high", range(n_patches))
+            # a job that draws its whole sky (the gaussian set, nosources, share_background false)
+            timings: dict = {}
+            t0 = time.perf_counter()
+            simulate_chunk(job, channel, patch, job_sky, 0, daubechies=daubechies, timings=timings)
+            total = time.perf_counter() - t0
+            drawn_cases = (len(cases) - n_shared) * n_patch_of[sim_set]
+            results[(name, sim_set, "drawn")] = dict(
+                common,
                 total_ms=1e3 * total / n_patches,
-                n_filtered=n_filtered,
-                n_dwt=n_dwt,
-                n_rows=len(products),
-                patch_cases=n_cases,
+                patch_cases=drawn_cases,
                 n_fft=ffts["forward"] + ffts["inverse"],
                 floor_ms=floor,
-                floor_case_ms=floor_case,
                 **{k + "_ms": 1e3 * v / n_patches for k, v in timings.items()},
             )
+            if not n_shared:
+                continue
+            # a flux limit's job that reads the set's background, and that background's share
+            files = [Path(scratch.name) / f"{name}_{sim_set}.{ext}" for ext in ("spectra.npy", "rows.npz")]
+            bg_timings: dict = {}
+            t0 = time.perf_counter()
+            simulate_background(SimJob(sim_set, None, "high", range(n_patches)), channel, patch, job_sky, 0, *files, timings=bg_timings)
+            bg = time.perf_counter() - t0
+            timings = {}
+            t0 = time.perf_counter()
+            simulate_chunk(job, channel, patch, job_sky, 0, daubechies=daubechies, timings=timings, background=BackgroundFiles(*files))
+            case_s = time.perf_counter() - t0
+            stages = {k: timings.get(k, 0.0) + bg_timings.get(k, 0.0) / n_shared for k in set(timings) | set(bg_timings)}
+            results[(name, sim_set, "shared")] = dict(
+                common,
+                total_ms=1e3 * (case_s + bg / n_shared) / n_patches,
+                background_ms=1e3 * bg / n_patches,
+                patch_cases=n_shared * n_patch_of[sim_set],
+                n_fft=ffts["forward_per_case"] + ffts["inverse_per_case"],
+                floor_ms=floor_case + (floor - floor_case) / n_shared,
+                **{k + "_ms": 1e3 * v / n_patches for k, v in stages.items()},
+            )
+    scratch.cleanup()
     return results
 
 
@@ -166,16 +192,19 @@ def main() -> None:
 
     kernel = args.kernel or psng.statistics.KERNEL
     print(f"{args.jobs} process(es) side by side, each single-threaded; their mean; moments kernel: {kernel}")
-    print(f"ms per patch and case; FFT floor: the job's real 2-D FFTs per patch (ffts) with ducc0 in {MAP_DTYPE.__name__}, one thread;")
-    print("floor/case: only those that depend on the case (sources and total), the rest being the same in every case of a set")
-    head = f"{'channel':8} {'set':9} {'maps':>4} {'dwts':>4} {'rows':>4} {'generate':>9} {'filter':>8} {'stats':>8} {'total':>8}"
-    print(head + f" {'ffts':>4} {'floor':>7} {'ratio':>6} {'floor/case':>10}")
+    print(f"ms per patch and case; FFT floor: the job's real 2-D FFTs per patch (ffts) with ducc0 in {MAP_DTYPE.__name__}, one thread.")
+    print("sky 'drawn': the job draws the whole sky (gaussian set, nosources, share_background false); 'shared': a flux")
+    print("limit's job reads the CMB, noise and foregrounds from the set's background job (its ffts), and is charged its")
+    print("share of that job (background: ms per patch of it, over the set's flux limits; the floor likewise)")
+    head = f"{'channel':8} {'set':9} {'sky':6} {'maps':>4} {'dwts':>4} {'rows':>4} {'generate':>9} {'filter':>8} {'stats':>8} {'total':>8}"
+    print(head + f" {'ffts':>4} {'floor':>7} {'ratio':>6} {'background':>10}")
     core_s = 0.0
-    for (name, sim_set), r in results.items():
+    for (name, sim_set, sky), r in results.items():
+        background = f"{r['background_ms']:10.2f}" if "background_ms" in r else f"{'':10}"
+        stages = " ".join(f"{r.get(k + '_ms', 0.0):{w}.2f}" for k, w in (("generation", 9), ("filtering", 8), ("statistics", 8)))
         print(
-            f"{name:8} {sim_set:9} {r['n_filtered']:4d} {r['n_dwt']:4d} {r['n_rows']:4d} {r['generation_ms']:9.2f} "
-            f"{r['filtering_ms']:8.2f} {r['statistics_ms']:8.2f} {r['total_ms']:8.2f} {r['n_fft']:4d} {r['floor_ms']:7.2f} "
-            f"{r['total_ms'] / r['floor_ms']:6.2f} {r['floor_case_ms']:10.2f}"
+            f"{name:8} {sim_set:9} {sky:6} {r['n_filtered']:4d} {r['n_dwt']:4d} {r['n_rows']:4d} {stages} {r['total_ms']:8.2f} "
+            f"{r['n_fft']:4d} {r['floor_ms']:7.2f} {r['total_ms'] / r['floor_ms']:6.2f} {background}"
         )
         core_s += r["total_ms"] * r["patch_cases"] / 1e3
     print(

@@ -197,3 +197,4 @@ sets:
   fit: {half_skies: 10, high: 84, low: 42}  # per flux limit: ten half skies of 126 patches
 
 chunk_size: 1000    # patches per job; results do not depend on it
+share_background: true  # CMB, noise, foregrounds drawn once for all flux limits; results do not depend on it

@@ -64,6 +64,8 @@ def test_dry_run_plans_the_chunks(cluster_config, workdir):
     # 2 channels x (gaussian 1 + power 11 + fit 10 cases) x 2 zones, one chunk each (<= 8400 patches)
     assert n == 2 * (1 + 11 + 10) * 2 == 88
     assert int(counts["simulate_chunk"]) == n
+    # the power and fit sets' backgrounds: 2 sets x 2 channels x 2 zones, one chunk each
+    assert int(counts["simulate_background"]) == 2 * 2 * 2
     assert int(counts["total"]) > n
 
 

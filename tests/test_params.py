@@ -69,6 +69,16 @@ def test_counts_model_switch_rebuilds_no_counts_model_and_no_gaussian_set(touche
     assert {"table1", "table3", "table4", "table5", "fig3", "summary"} <= rules(files)
 
 
+def test_one_more_flux_limit_runs_only_its_own_jobs(touched):
+    # the fan-out: a new flux limit's jobs read the backgrounds the others read (rule
+    # simulate_background, kept files), so no other flux limit's job and no background reruns
+    files = rerun(touched, {"flux_limits_jy": [0.5, 1.0, 0.3]})
+    simulated = {f for f, rule in files.items() if rule in ("simulate_chunk", "simulate_background")}
+    assert simulated and all(f.startswith(("results/patches/power/", "results/patches/fit/")) and "/300mJy/" in f for f in simulated)
+    assert len(simulated) == 2 * (3 + 3)  # per channel: power 2 + 1 chunks, fit 2 + 1 (test.yaml, chunks of 5)
+    assert {"table1", "table3", "table5"} <= rules(files)
+
+
 def test_flux_range_reaches_counts_models_and_known_answer(touched):
     files = rerun(touched, {"source_counts": {"s_max_jy": 20.0}})
     assert {"counts_model", "simulate_chunk", "simulate_source_counts", "counts_check", "table4"} <= rules(files)

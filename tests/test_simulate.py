@@ -228,3 +228,86 @@ def test_float32_maps_keep_the_statistics_to_far_below_the_monte_carlo_scatter(s
     assert len(f64) == len(f32) and (f64[["filter", "patch"]] == f32[["filter", "patch"]]).all().all()
     assert largest_difference_in_scatter(f64, f32) < 1e-3
     assert largest_difference_in_scatter(f64, run(np.float64, seed=14)) > 0.5
+
+
+def _long_double_moments(x):
+    """mu2, mu3, mu4 of x by the two-pass sum in long double: the reference of test_statistics."""
+    y = np.asarray(x, dtype=np.longdouble).ravel()
+    d = y - y.mean()
+    return np.array([(d**2).mean(), (d**3).mean(), (d**4).mean()], dtype=np.float64)
+
+
+@pytest.mark.parametrize("border", [0, 7])
+def test_total_pixel_moments_from_the_background_and_the_sparse_sources(border):
+    """total_pixel_moments (the total "pixel" row): mu2..4 of b + s from b's mean and central
+    moments and b, s at the sources' pixels alone, against the two-pass long-double sum of the
+    dense map.  b is a CMB-like field (rms 1e-4 about a mean of 3e-5), s 1500 sources of up to
+    2e-3 (a 1 Jy source at 70 GHz in a 3' pixel) on distinct pixels, some cut (s = 0), some
+    in the border.  Tolerance 1e-11 of sigma^p, that of the moments kernel's tests: the
+    formula is exact, so only float64 rounding is left; dropping the mean shift d (the binomial
+    terms) is shown to fail it.  Without sources the background's moments come back unchanged."""
+    from psng.simulate import total_pixel_moments
+    from psng.statistics import crop_border, moments
+
+    rng = np.random.default_rng(3)
+    npix = 128
+    b = 3e-5 + 1e-4 * rng.standard_normal((npix, npix))
+    pixels = np.sort(rng.choice(npix * npix, 1500, replace=False))
+    s_values = 2e-3 * rng.random(pixels.size) ** 3
+    s_values[::7] = 0.0  # pixels whose sources are all above the flux limit
+    total = b.copy().reshape(-1)
+    total[pixels] += s_values
+    total = total.reshape(npix, npix)
+    r, c = np.divmod(pixels, npix)
+    inside = (r >= border) & (r < npix - border) & (c >= border) & (c < npix - border)
+    n = crop_border(b, border).size
+    summary = np.concatenate([[crop_border(b, border).mean()], moments(b, border)])
+    got = total_pixel_moments(summary, b.reshape(-1)[pixels], s_values, inside, n)
+    expected = _long_double_moments(crop_border(total, border))
+    sigma = np.sqrt(expected[0])
+    tolerance = 1e-11 * sigma ** np.array([2, 3, 4])
+    assert np.all(np.abs(got - expected) < tolerance), (got - expected) / tolerance
+    assert got[2] > 10 * moments(b, border)[2]  # the sources dominate mu4: the corrections are tested
+    # a deliberately wrong version, the same sums without the mean shift d (about the
+    # background's mean instead of the total's), fails the same tolerance
+    s, y = s_values[inside], b.reshape(-1)[pixels][inside] - summary[0]
+    wrong = (
+        summary[1:]
+        + np.array([s @ (2 * y + s), s @ (3 * y * y + 3 * y * s + s * s), s @ (4 * y**3 + 6 * y * y * s + 4 * y * s * s + s**3)]) / n
+    )
+    assert not np.all(np.abs(wrong - expected) < tolerance)
+    none = total_pixel_moments(summary, np.empty(0), np.empty(0), np.empty(0, dtype=bool), n)
+    assert (none == summary[1:]).all()
+
+
+@pytest.mark.parametrize("sim_set, case, border", [("power", "500mJy", 0), ("fit", "1000mJy", 5)])
+def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patch, tmp_path, sim_set, case, border):
+    """A flux limit's job that reads its patches' CMB, noise and foregrounds from the files of
+    simulate_background (rule simulate_background; config share_background) gives the rows of
+    the job that draws them itself, bit for bit: the same streams, the same arithmetic in the
+    same order (power set: with foregrounds and Daubechies rows; fit set: with a border)."""
+    from psng.simulate import BackgroundFiles, simulate_background
+
+    channel, sky = setup100
+    sky = replace(sky, foregrounds=_small_pool(patch, channel.frequency_ghz))
+    patches = range(2, 5)
+    spectra, rows = tmp_path / "bg.spectra.npy", tmp_path / "bg.rows.npz"
+    simulate_background(SimJob(sim_set, None, "low", patches), channel, patch, sky, 8, spectra, rows, border=border)
+    kw = dict(daubechies=["db4"], border=border)
+    job = SimJob(sim_set, case, "low", patches, 2 if sim_set == "fit" else None)
+    drawn = simulate_chunk(job, channel, patch, sky, 8, **kw).to_pandas()
+    read = simulate_chunk(job, channel, patch, sky, 8, background=BackgroundFiles(spectra, rows), **kw).to_pandas()
+    pd.testing.assert_frame_equal(drawn, read, check_exact=True)
+    assert {"cmb", "noise", "foregrounds", "sources"} <= set(read.component)
+    # the files are of the background, not of a case: another seed's job is refused, naming both
+    with pytest.raises(ValueError, match="seed is 8, this job needs 9"):
+        simulate_chunk(job, channel, patch, sky, 9, background=BackgroundFiles(spectra, rows), **kw)
+    other = SimJob(sim_set, case, "low", range(2, 4), job.half_sky_size)
+    with pytest.raises(ValueError, match="patches is"):
+        simulate_chunk(other, channel, patch, sky, 8, background=BackgroundFiles(spectra, rows), **kw)
+    with open(spectra, "r+b") as f:  # a truncated spectra file (a full disk)
+        f.truncate(spectra.stat().st_size - 100)
+    with pytest.raises(ValueError, match="truncated at patch 4"):
+        simulate_chunk(job, channel, patch, sky, 8, background=BackgroundFiles(spectra, rows), **kw)
+    with pytest.raises(ValueError, match="gaussian set has one case"):
+        simulate_background(SimJob("gaussian", None, "low", patches), channel, patch, sky, 8, spectra, rows)

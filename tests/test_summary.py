@@ -54,3 +54,9 @@ def test_run_cost_per_patch_and_case_of_each_set():
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[1:3] == ["2", "750"] and cells[-2:] == ["20", "16"]
     assert "per set" in text and "per set" not in run_cost(records)
+    # the set's background job (rule simulate_background) is added in: 3 s of wall and 2 s of
+    # CPU more, (15 + 3) s / 750 = 24 ms and (12 + 2) s / 750 = 18.7 ms per patch and case (3 significant digits)
+    records["results/benchmarks/background/fit/70GHz/high/chunk000.tsv"] = record(3.0, 2.0)
+    row = next(line for line in run_cost(records, plan).splitlines() if line.startswith("| fit |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1:3] == ["2", "750"] and cells[-4:] == ["1", "3", "24", "18.7"]

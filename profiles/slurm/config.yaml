@@ -68,6 +68,9 @@ set-resources:
   example_patches:        # 197 / 2.7
     mem_mb: 1000
     runtime: 10
+  simulate_background:    # MEASURE (1000 patches)
+    mem_mb: 1000
+    runtime: 20
   simulate_chunk:         # 214 / 21 (1000 patches)
     mem_mb: 1000
     runtime: 20

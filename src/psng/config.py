@@ -16,12 +16,14 @@ from pathlib import Path
 import yaml
 
 from .flatsky import FlatPatch
-from .labels import CASE_GAUSSIAN, CASE_NOSOURCES, NOISE_ZONES, SIM_SETS, ConfigError, case_label
+from .labels import CASE_GAUSSIAN, CASE_NOSOURCES, NOISE_ZONES, SIM_SETS, ConfigError, case_flux_limit, case_label
 
 __all__ = [
     "ConfigError",
     "SCHEMA_PATH",
     "PATCH_FILE",
+    "BACKGROUND_FILES",
+    "shares_background",
     "load",
     "merge",
     "validate",
@@ -48,6 +50,12 @@ __all__ = [
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
 #: One simulation job's Parquet file (the output of rule simulate_chunk; ``chunk`` is 3 digits).
 PATCH_FILE = "results/patches/{sim_set}/{channel}/{case}/{zone}/chunk{chunk}.parquet"
+#: The two files of one background job (rule simulate_background; psng.simulate.simulate_background):
+#: the patches' spectra, and their rows and pixel sums.
+BACKGROUND_FILES = (
+    "results/background/{sim_set}/{channel}/{zone}/chunk{chunk}.spectra.npy",
+    "results/background/{sim_set}/{channel}/{zone}/chunk{chunk}.rows.npz",
+)
 
 
 def load(path: str | Path) -> dict:
@@ -346,6 +354,14 @@ def cases_of(config: dict, sim_set: str) -> list[str]:
         return [CASE_GAUSSIAN]
     flux_cases = [case_label(f) for f in sorted(config["flux_limits_jy"])]
     return [CASE_NOSOURCES] + flux_cases if sim_set == "power" else flux_cases
+
+
+def shares_background(config: dict, sim_set: str, case: str) -> bool:
+    """Whether the job of ``case`` reads its patches' CMB, noise and foregrounds from the set's
+    background job (``share_background``): the cases with a flux limit, whose skies differ
+    only in their sources.  The gaussian set has one case, and ``nosources`` draws its own (it
+    would otherwise depend on the counts model, through the sources' pixels of the files)."""
+    return bool(config.get("share_background", True)) and sim_set != "gaussian" and case_flux_limit(case) is not None
 
 
 def patch_counts(config: dict, sim_set: str) -> dict:

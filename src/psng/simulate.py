@@ -30,6 +30,7 @@ coefficients (section 3, last paragraphs).
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass
 from functools import cached_property
@@ -44,10 +45,10 @@ from .foregrounds import ForegroundPool
 from .instrument import Channel
 from .labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from .seeds import stream
-from .sky import NoiseModel, draw_point_sources, noise_map
+from .sky import NoiseModel, PointSources, draw_point_sources, noise_map
 from .spectra import cl_on_grid
-from .statistics import STATISTICS, from_moments, moments
-from .units import arcmin_to_rad
+from .statistics import KERNEL, STATISTICS, crop_border, from_moments, moments
+from .units import arcmin_to_rad, flux_to_temperature_factor
 from .wavelets import mhw_transfer
 
 __all__ = [
@@ -60,7 +61,11 @@ __all__ = [
     "products_for",
     "fft_count",
     "dwt_levels",
+    "BACKGROUND_COMPONENTS",
     "simulate_chunk",
+    "simulate_background",
+    "BackgroundFiles",
+    "total_pixel_moments",
     "example_maps",
 ]
 
@@ -165,10 +170,11 @@ class SimJob:
     """One simulation job's share of the Monte Carlo: set, case (its flux limit, if any), noise
     zone and patch indices; the patches of half sky h are ``h * half_sky_size ...`` (fit set);
     ``stream_purpose`` replaces the set in the stream key (default: the set itself), for checks
-    that need a sky of their own."""
+    that need a sky of their own; ``case`` None: the set's background, shared by its cases
+    (:func:`simulate_background`)."""
 
     sim_set: str
-    case: str
+    case: str | None
     zone: str
     patches: range
     half_sky_size: int | None = None
@@ -176,7 +182,7 @@ class SimJob:
 
     @property
     def flux_limit_jy(self) -> float | None:
-        return case_flux_limit(self.case)
+        return None if self.case is None else case_flux_limit(self.case)
 
 
 @dataclass(frozen=True)
@@ -260,6 +266,11 @@ def fft_count(products: list[Product]) -> dict:
     }
 
 
+#: The components that do not depend on the case (the flux limit): in a set of several cases,
+#: :func:`simulate_background` draws them once per patch for every case's job.
+BACKGROUND_COMPONENTS = ("cmb", "noise", "foregrounds")
+
+
 def simulate_chunk(
     job: SimJob,
     channel: Channel,
@@ -271,6 +282,7 @@ def simulate_chunk(
     border: int = 0,
     timings: dict | None = None,
     outputs: dict | None = None,
+    background: BackgroundFiles | None = None,
 ) -> pa.Table:
     """Simulate the patches of ``job`` for ``channel`` and return their rows.
 
@@ -280,9 +292,12 @@ def simulate_chunk(
     :data:`DWT_SETS`; ``border``: pixels left out at each edge of the statistics;
     ``timings``, if given, accumulates seconds spent in "generation", "filtering" and
     "statistics"; ``outputs`` (component -> scales) replaces the set's :data:`OUTPUTS`.
+    ``background``: the case-independent part of the same patches (set, channel, zone), as
+    :func:`simulate_background` wrote it; without it, each patch's is drawn here.  Either way
+    the rows are the same numbers (tests/test_simulate.py).
     """
-    sim_set, case, zone, flux_limit_jy = job.sim_set, job.case, job.zone, job.flux_limit_jy
-    counts, foregrounds, scales = sky.counts, sky.foregrounds, sky.scales
+    sim_set, case, flux_limit_jy = job.sim_set, job.case, job.flux_limit_jy
+    counts, foregrounds = sky.counts, sky.foregrounds
     has_sources = flux_limit_jy is not None
     if has_sources and counts is None:
         raise ValueError(f"case {case!r} has a flux limit but no counts model was given")
@@ -290,65 +305,319 @@ def simulate_chunk(
         raise ValueError(f"flux limit {flux_limit_jy} Jy above the counts model's s_max_jy={counts.s_max_jy}")
     if foregrounds is not None and sim_set == "gaussian":
         raise ValueError("the gaussian set is CMB + noise only: it takes no foregrounds")
-    products = products_for(sim_set, has_sources, scales, foregrounds is not None, daubechies, patch.npix, outputs)
+    products = products_for(sim_set, has_sources, sky.scales, foregrounds is not None, daubechies, patch.npix, outputs)
+    sim = _Simulator(channel, patch, sky, flux_limit_jy, products, border, timings)
+    if background is not None:
+        background.check(sim_set, channel.name, job.zone, seed, job.patches, sim.background_labels, border)
 
-    beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
-    drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, counts, flux_limit_jy, foregrounds)
-    # Fourier rows: a transfer applied to the component's observed-level spectrum (None for
-    # "beam", the MHW transfer for "mhwN")
-    transfers = {
-        i: None if p.filter == "beam" else mhw_transfer(patch.ell, p.mhw_order, float(arcmin_to_rad(p.scale_arcmin))).astype(MAP_DTYPE)
-        for i, p in enumerate(products)
-        if p.in_fourier
-    }
-    work = _Workspace(patch)
-    clock = _Clock(timings)
-    dwt_rows = any(p.is_dwt for p in products)
-
-    foreground_rows = any(p.component == "foregrounds" for p in products)
-    foreground_moments = drawn.foreground_moments(border) if foreground_rows else None
     patch_indices = np.asarray(list(job.patches), dtype=np.int64)
     central = np.empty((patch_indices.size, len(products), 3))  # mu2, mu3, mu4 of each row
     n_sources = np.zeros(patch_indices.size, dtype=np.int64)
     for row, index in enumerate(patch_indices):
-        key = dict(seed=seed, purpose=job.stream_purpose or sim_set, channel=channel.name, zone=zone, patch=int(index))
-        real, observed, sources, region = _generate(key, patch, channel, drawn, work)
-        n_sources[row] = 0 if sources is None else sources.flux_jy.size
-        clock.lap("generation")
+        key = _stream_key(job, seed, channel, index)
+        all_sources = sim.all_sources(key) if has_sources else None
+        if background is None:
+            bg = sim.background(key, all_sources)
+        else:
+            bg = background.read(row, sim.work.total_obs)
+            sim.clock.lap("generation")
+        n_sources[row] = sim.patch_moments(bg, all_sources, central[row])
+    stats = from_moments(central)
+    sim.clock.lap("statistics")
 
+    return _rows_table(products, stats, n_sources, sim_set, channel.name, case, flux_limit_jy, job.zone, patch_indices, job.half_sky_size)
+
+
+def simulate_background(
+    job: SimJob,
+    channel: Channel,
+    patch: FlatPatch,
+    sky: SkyInputs,
+    seed: int,
+    spectra_path,
+    summary_path,
+    *,
+    border: int = 0,
+    timings: dict | None = None,
+) -> None:
+    """Write the case-independent part of the patches of ``job`` (its set, zone and patches;
+    its case is not used) for :func:`simulate_chunk` of every case of the set: per patch, the
+    observed spectrum of CMB + noise + foregrounds, the rows of those components
+    (:data:`BACKGROUND_COMPONENTS`), and what the total ``pixel`` row needs of their pixel-level
+    sum (its mean and central moments, and its values at the pixels of the patch's sources:
+    :func:`total_pixel_moments`).  ``sky.counts`` is the set's counts model (the sources are
+    drawn, uncut, only for their pixels; None: no sources in the set)."""
+    if job.sim_set == "gaussian":
+        raise ValueError("the gaussian set has one case: its jobs draw their own background")
+    products = products_for(job.sim_set, sky.counts is not None, sky.scales, sky.foregrounds is not None, (), patch.npix)
+    sim = _Simulator(channel, patch, sky, None, products, border, timings)
+    patch_indices = list(job.patches)
+    summaries = np.empty((len(patch_indices), 4))
+    rows = np.empty((len(patch_indices), len(sim.background_labels), 3))
+    regions = np.full(len(patch_indices), -1, dtype=np.int64)
+    at_sources, offsets = [], [0]
+    with open(spectra_path, "wb") as out:
+        np.lib.format.write_array_header_2_0(
+            out,
+            {
+                "descr": np.lib.format.dtype_to_descr(sim.work.total_obs.dtype),
+                "fortran_order": False,
+                "shape": (len(patch_indices),) + patch.spectrum_shape,
+            },
+        )
+        for row, index in enumerate(patch_indices):
+            key = _stream_key(job, seed, channel, index)
+            bg = sim.background(key, sim.all_sources(key) if sky.counts is not None else None)
+            out.write(memoryview(np.ascontiguousarray(bg.observed)).cast("B"))
+            summaries[row], rows[row], regions[row] = bg.summary, bg.rows, bg.region
+            at_sources.append(bg.at_sources)
+            offsets.append(offsets[-1] + bg.at_sources.size)
+    meta = dict(
+        sim_set=job.sim_set,
+        channel=channel.name,
+        zone=job.zone,
+        seed=int(seed),
+        patches=[int(i) for i in patch_indices],
+        rows=sim.background_labels,
+        border=int(border),
+        map_dtype=np.dtype(MAP_DTYPE).name,
+        moments_kernel=KERNEL,
+    )
+    np.savez(
+        summary_path,
+        meta=np.array(json.dumps(meta)),
+        summary=summaries,
+        rows=rows,
+        region=regions,
+        at_sources=np.concatenate(at_sources) if at_sources else np.empty(0),
+        offsets=np.asarray(offsets, dtype=np.int64),
+    )
+
+
+class BackgroundFiles:
+    """The files of one :func:`simulate_background` job, read patch by patch (one spectrum in
+    memory at a time)."""
+
+    def __init__(self, spectra_path, summary_path):
+        self.spectra_path, self.summary_path = Path(spectra_path), Path(summary_path)
+        with np.load(self.summary_path) as data:
+            self.meta = json.loads(str(data["meta"]))
+            self.summary, self.rows, self.region = data["summary"], data["rows"], data["region"]
+            self.at_sources, self.offsets = data["at_sources"], data["offsets"]
+        self._file = open(self.spectra_path, "rb")
+        if np.lib.format.read_magic(self._file) != (2, 0):
+            raise ValueError(f"{self.spectra_path}: not a background spectra file (.npy version 2.0)")
+        shape, _, dtype = np.lib.format.read_array_header_2_0(self._file)
+        if shape[0] != len(self.meta["patches"]):
+            raise ValueError(f"{self.spectra_path}: {shape[0]} spectra for {len(self.meta['patches'])} patches in {self.summary_path}")
+        self.shape, self.dtype = shape, dtype
+        self._data_start = self._file.tell()
+        self._spectrum_bytes = int(np.prod(shape[1:])) * dtype.itemsize
+
+    def check(self, sim_set, channel, zone, seed, patches, rows, border) -> None:
+        """Refuse files that are not those of this job's patches, rows and precision."""
+        expected = dict(
+            sim_set=sim_set, channel=channel, zone=zone, seed=int(seed), patches=[int(i) for i in patches], rows=rows, border=int(border)
+        )
+        expected.update(map_dtype=np.dtype(MAP_DTYPE).name)
+        for name, value in expected.items():
+            if self.meta.get(name) != value:
+                shown = self.meta.get(name)
+                raise ValueError(f"background {self.summary_path}: {name} is {_short(shown)}, this job needs {_short(value)}")
+
+    def read(self, row: int, out: np.ndarray) -> _Background:
+        """Patch ``row`` (in order) of the files, its spectrum read into ``out``."""
+        if out.shape != self.shape[1:] or out.dtype != self.dtype:
+            raise ValueError(f"background spectra are {self.dtype} {self.shape[1:]}, the job's are {out.dtype} {out.shape}")
+        self._file.seek(self._data_start + row * self._spectrum_bytes)
+        if self._file.readinto(memoryview(out).cast("B")) != out.nbytes:
+            raise ValueError(f"{self.spectra_path}: truncated at patch {self.meta['patches'][row]}")
+        region = int(self.region[row])
+        at = self.at_sources[self.offsets[row] : self.offsets[row + 1]]
+        return _Background(out, self.summary[row], at, self.rows[row], None if region < 0 else region)
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def _short(value, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _stream_key(job: SimJob, seed: int, channel: Channel, index) -> dict:
+    return dict(seed=seed, purpose=job.stream_purpose or job.sim_set, channel=channel.name, zone=job.zone, patch=int(index))
+
+
+@dataclass(frozen=True)
+class _Background:
+    """The case-independent part of one patch: ``observed``, the spectrum of beam * (CMB +
+    foregrounds) + noise; ``summary``, mean, mu2, mu3, mu4 of their pixel-level sum over the
+    statistics' pixels; ``at_sources``, that sum at the distinct pixels of the patch's sources
+    (sorted; all of them, before any flux cut); ``rows``, mu2, mu3, mu4 of the background
+    components' rows; ``region``, the foreground map of the pool (None without foregrounds)."""
+
+    observed: np.ndarray
+    summary: np.ndarray
+    at_sources: np.ndarray
+    rows: np.ndarray
+    region: int | None
+
+
+def total_pixel_moments(summary, at_sources, source_values, inside, n: int) -> np.ndarray:
+    """mu2, mu3, mu4 of the pixel-level total b + s over ``n`` pixels, from the background b
+    alone (``summary``: its mean m and central moments M2, M3, M4 over those pixels) and the
+    sparse sources s: ``at_sources`` and ``source_values`` are b and s at the pixels that hold
+    sources, ``inside`` which of them are among the n.  With d = sum(s) / n and y = b - m - d,
+
+        n mu_p = sum over all pixels of (b - m - d)^p + sum over the sources' pixels of ((y + s)^p - y^p),
+
+    the first sum from M2..M4 by the binomial theorem (sum (b - m) = 0), the second written so
+    that nothing cancels: s (2y + s), s (3y^2 + 3ys + s^2), s (4y^3 + 6y^2 s + 4y s^2 + s^3).
+    Exact to rounding (tests/test_simulate.py against a two-pass sum in long double); without
+    sources, M2..M4 as they are."""
+    mean, m2, m3, m4 = (float(v) for v in summary)
+    s = np.asarray(source_values, dtype=np.float64)[inside]
+    if s.size == 0:
+        return np.array([m2, m3, m4])
+    d = float(s.sum()) / n
+    y = np.asarray(at_sources, dtype=np.float64)[inside] - mean - d
+    c2 = float(s @ (2.0 * y + s))
+    c3 = float(s @ (y * (3.0 * y + 3.0 * s) + s * s))
+    c4 = float(s @ (y * (y * (4.0 * y + 6.0 * s) + 4.0 * s * s) + s * s * s))
+    return np.array(
+        [
+            m2 + d * d + c2 / n,
+            m3 - 3.0 * d * m2 - d**3 + c3 / n,
+            m4 - 4.0 * d * m3 + 6.0 * d * d * m2 + d**4 + c4 / n,
+        ]
+    )
+
+
+class _Simulator:
+    """What one job draws its patches with: the channel's beam and sqrt(C_l), the rows and their
+    transfers, the scratch arrays and the clock; :meth:`background` and :meth:`patch_moments`
+    are the two halves of a patch (the case-independent components, then the sources and the
+    total)."""
+
+    def __init__(self, channel: Channel, patch: FlatPatch, sky: SkyInputs, flux_limit_jy, products, border: int, timings):
+        self.channel, self.patch, self.products, self.border = channel, patch, products, border
+        beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
+        self.drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, flux_limit_jy, sky.foregrounds)
+        # Fourier rows: a transfer applied to the component's observed-level spectrum (None for
+        # "beam", the MHW transfer for "mhwN")
+        self.transfers = {
+            i: None if p.filter == "beam" else mhw_transfer(patch.ell, p.mhw_order, float(arcmin_to_rad(p.scale_arcmin))).astype(MAP_DTYPE)
+            for i, p in enumerate(products)
+            if p.in_fourier
+        }
+        self.work = _Workspace(patch)
+        self.clock = _Clock(timings)
+        self.background_index = [i for i, p in enumerate(products) if p.component in BACKGROUND_COMPONENTS]
+        self.background_labels = [_label(products[i]) for i in self.background_index]
+        has_fg_rows = any(p.component == "foregrounds" for p in products)
+        self.foreground_moments = self.drawn.foreground_moments(border) if has_fg_rows else None
+        inner = crop_border(np.arange(patch.n_pixels).reshape(patch.npix, patch.npix), border)
+        self.n_inside = inner.size
+
+    def all_sources(self, key) -> PointSources:
+        """The patch's sources before any flux cut (one draw, shared by every case)."""
+        return draw_point_sources(stream(component="sources", **key), self.drawn.counts, self.patch)
+
+    def _inside(self, pixels: np.ndarray) -> np.ndarray:
+        """Which flat pixel indices are among the statistics' pixels (all, without a border)."""
+        if self.border == 0:
+            return np.ones(pixels.size, dtype=bool)
+        npix, b = self.patch.npix, self.border
+        r, c = np.divmod(pixels, npix)
+        return (r >= b) & (r < npix - b) & (c >= b) & (c < npix - b)
+
+    def background(self, key, all_sources: PointSources | None) -> _Background:
+        """Draw a patch's CMB, noise and foregrounds and measure their rows."""
+        work, clock = self.work, self.clock
+        real, observed, region = _draw_background(key, self.patch, self.drawn, work)
+        clock.lap("generation")
+        rows = np.empty((len(self.background_index), 3))
         real_moments = {}
-        dwt = {}
+        for j, i in enumerate(self.background_index):
+            p = self.products[i]
+            if p.component == "foregrounds":  # a map of the pool: its moments are computed once per job
+                rows[j] = self.foreground_moments[p.filter][region]
+            elif p.in_fourier:
+                work.filter(observed[p.component], self.transfers[i])
+                clock.lap("filtering")
+                rows[j] = moments(work.map, self.border)
+            else:  # one real map may serve two rows (noise pixel and beam)
+                if p.component not in real_moments:
+                    real_moments[p.component] = moments(real[p.component], self.border)
+                rows[j] = real_moments[p.component]
+            clock.lap("statistics")
+        pixel_sum = real["total"]
+        summary = np.concatenate([[crop_border(pixel_sum, self.border).mean()], moments(pixel_sum, self.border)])
+        at = np.empty(0) if all_sources is None else pixel_sum.reshape(-1)[np.unique(all_sources.pixel)]
+        clock.lap("statistics")
+        return _Background(observed["total"], summary, at, rows, region)
+
+    def patch_moments(self, bg: _Background, all_sources: PointSources | None, out: np.ndarray) -> int:
+        """Add the sources below the job's flux limit to the background ``bg`` (whose spectrum is
+        the workspace's ``total_obs``) and fill ``out`` (rows x 3) with every row's mu2, mu3,
+        mu4; returns the number of sources."""
+        work, clock, patch, border = self.work, self.clock, self.patch, self.border
+        if bg.observed is not work.total_obs:
+            np.copyto(work.total_obs, bg.observed)
+        observed = {"total": work.total_obs}
+        sources = source_values = None
+        if all_sources is not None:
+            sources = all_sources.below(self.drawn.flux_limit_jy)
+            src_pix = sources.pixel_map(patch, self.channel.frequency_ghz)
+            observed["sources"] = np.multiply(self.drawn.beam, forward(work.staged(src_pix), out=work.src_k), out=work.src_obs)
+            work.total_obs += observed["sources"]
+            distinct, which = np.unique(all_sources.pixel, return_inverse=True)
+            kept = all_sources.flux_jy <= self.drawn.flux_limit_jy
+            scale = flux_to_temperature_factor(self.channel.frequency_ghz) / patch.pixel_area_sr
+            source_values = scale * np.bincount(which[kept], weights=all_sources.flux_jy[kept], minlength=distinct.size)
+        clock.lap("generation")
+        inside = np.empty(0, dtype=bool) if sources is None else self._inside(distinct)
+        src_moments = None
         have_total = False  # the observed total map (the total "beam" row) kept for the DWTs
-        for i, p in enumerate(products):
-            if p.is_dwt:
+        dwt = {}
+        dwt_rows = any(p.is_dwt for p in self.products)
+        background_row = dict(zip(self.background_index, bg.rows, strict=True))
+        for i, p in enumerate(self.products):
+            if i in background_row:
+                out[i] = background_row[i]
+            elif p.is_dwt:
                 if p.filter not in dwt:
                     if not have_total:
                         np.copyto(work.observed_total, work.filter(observed["total"], None))
                         have_total = True
                     dwt[p.filter] = _dwt_details(work.observed_total, p.filter)
                     clock.lap("filtering")
-                central[row, i] = moments(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
-            elif p.component == "foregrounds":  # a map of the pool: its moments are computed once per job
-                central[row, i] = foreground_moments[p.filter][region]
+                out[i] = moments(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
             elif p.in_fourier:
-                work.filter(observed[p.component], transfers[i])
+                work.filter(observed[p.component], self.transfers[i])
                 clock.lap("filtering")
                 if p.component == "total" and p.filter == "beam" and dwt_rows:
                     np.copyto(work.observed_total, work.map)
                     have_total = True
-                central[row, i] = moments(work.map, border)
-            else:  # one real map may serve two rows (noise pixel and beam)
-                if p.component not in real_moments:
-                    if p.component == "sources" and border == 0:  # from the occupied pixels alone: the same moments
-                        real_moments[p.component] = sources.pixel_moments(patch, channel.frequency_ghz)
+                out[i] = moments(work.map, border)
+            elif p.component == "total":  # the pixel-level total, from the background's summary and the sparse sources
+                out[i] = total_pixel_moments(bg.summary, bg.at_sources, [] if sources is None else source_values, inside, self.n_inside)
+            else:  # the sources' pixel row
+                if src_moments is None:
+                    if border == 0:  # from the occupied pixels alone: the same moments
+                        src_moments = sources.pixel_moments(patch, self.channel.frequency_ghz)
                     else:
-                        real_moments[p.component] = moments(real[p.component], border)
-                central[row, i] = real_moments[p.component]
+                        src_moments = moments(src_pix, border)
+                out[i] = src_moments
             clock.lap("statistics")
-    stats = from_moments(central)
-    clock.lap("statistics")
+        return 0 if sources is None else sources.flux_jy.size
 
-    return _rows_table(products, stats, n_sources, sim_set, channel.name, case, flux_limit_jy, zone, patch_indices, job.half_sky_size)
+
+def _label(p: Product) -> str:
+    """A background row's name in the files of :func:`simulate_background`."""
+    scale = "" if p.scale_arcmin is None else f"@{p.scale_arcmin:g}"
+    return f"{p.component}/{p.filter}{scale}"
 
 
 def _dwt_details(sky_map: np.ndarray, wavelet: str) -> dict:
@@ -386,10 +655,10 @@ class _Draws:
         }
 
 
-def _generate(key, patch, channel, sky: _Draws, work):
-    """One patch's components: pixel-level maps and observed-level spectra (beam * sky, and
-    noise as drawn), with the total; the sources below the flux limit (None without a flux
-    limit); and the index of its foreground map in the pool (None without foregrounds)."""
+def _draw_background(key, patch, sky: _Draws, work):
+    """One patch's case-independent components: pixel-level maps and observed-level spectra
+    (beam * sky, and noise as drawn), each with their sum ("total": float64 at pixel level);
+    and the index of its foreground map in the pool (None without foregrounds)."""
     zone = key["zone"]
     # CMB: Gaussian field with the lensed C_l
     cmb_k = patch.gaussian_field_spectrum(stream(component="cmb", **key), sky.amplitude, out=work.cmb_k, dtype=MAP_DTYPE)
@@ -410,15 +679,7 @@ def _generate(key, patch, channel, sky: _Draws, work):
         observed["foregrounds"] = sky.foreground_spectra[region]
         real["total"] += real["foregrounds"]
         observed["total"] += observed["foregrounds"]
-    # point sources: drawn once per patch, cut at the flux limit
-    sources = None
-    if sky.flux_limit_jy is not None:
-        sources = draw_point_sources(stream(component="sources", **key), sky.counts, patch).below(sky.flux_limit_jy)
-        real["sources"] = sources.pixel_map(patch, channel.frequency_ghz)
-        observed["sources"] = np.multiply(sky.beam, forward(work.staged(real["sources"]), out=work.src_k), out=work.src_obs)
-        real["total"] += real["sources"]
-        observed["total"] += observed["sources"]
-    return real, observed, sources, region
+    return real, observed, region
 
 
 def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int) -> dict:
@@ -428,8 +689,12 @@ def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs
     beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, job.flux_limit_jy, sky.foregrounds)
     work = _Workspace(patch)
-    key = dict(seed=seed, purpose=job.stream_purpose or job.sim_set, channel=channel.name, zone=job.zone, patch=int(job.patches[0]))
-    _, observed, _, _ = _generate(key, patch, channel, drawn, work)
+    key = _stream_key(job, seed, channel, job.patches[0])
+    _, observed, _ = _draw_background(key, patch, drawn, work)
+    if job.flux_limit_jy is not None:
+        sources = draw_point_sources(stream(component="sources", **key), sky.counts, patch).below(job.flux_limit_jy)
+        observed["sources"] = beam * forward(work.staged(sources.pixel_map(patch, channel.frequency_ghz)))
+        observed["total"] = observed["total"] + observed["sources"]
     maps = {name: inverse(spec, patch.npix) for name, spec in observed.items()}
     mhw2 = mhw_transfer(patch.ell, 2, float(arcmin_to_rad(sky.scales["mhw2"]["scale_arcmin"])))
     maps["total_mhw2"] = inverse(mhw2 * observed["total"], patch.npix)

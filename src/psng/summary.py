@@ -97,12 +97,21 @@ def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
                 cpu_s=("cpu", "sum"),
                 max_rss_mib=("rss", "max"),
             )
-            per_set["wall_ms_per_patch_case"] = 1e3 * per_set.wall_s / per_set.patch_cases
-            per_set["cpu_ms_per_patch_case"] = 1e3 * per_set.cpu_s / per_set.patch_cases
+            # the background jobs (rule simulate_background) of a set, shared by its flux limits
+            background = jobs[jobs.rule == "background"].assign(sim_set=lambda f: f.rel.str.split("/").str[1])
+            shared = background.groupby("sim_set").agg(
+                background_jobs=("s", "size"), background_wall_s=("s", "sum"), background_cpu_s=("cpu", "sum")
+            )
+            per_set = per_set.join(shared).fillna({"background_jobs": 0, "background_wall_s": 0.0, "background_cpu_s": 0.0})
+            per_set["background_jobs"] = per_set.background_jobs.astype(int)
+            per_set["wall_ms_per_patch_case"] = 1e3 * (per_set.wall_s + per_set.background_wall_s) / per_set.patch_cases
+            per_set["cpu_ms_per_patch_case"] = 1e3 * (per_set.cpu_s + per_set.background_cpu_s) / per_set.patch_cases
             out += (
                 "\nThe Monte Carlo (`simulate_chunk`) per set: each job's wall and CPU time over its patches and case "
-                "(start-up and writing included; two jobs share the machine at `--cores 2`; the CPU a lower bound, as above).\n\n"
-                + markdown_table(per_set.reset_index().round(2))
+                "(start-up and writing included; two jobs share the machine at `--cores 2`; the CPU a lower bound, as above); "
+                "the background jobs (`simulate_background`: the CMB, noise and foregrounds that the set's flux limits share) "
+                "apart, and added into the cost per patch and case.\n\n"
+                + markdown_table(per_set.drop(columns="background_cpu_s").reset_index().round(2))
             )
     return out
 

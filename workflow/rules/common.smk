@@ -51,6 +51,16 @@ def chunk_ranges(sim_set, zone):
     return pcfg.chunks(n, config["chunk_size"])
 
 
+def background_files(sim_set, channel, case, zone, chunk):
+    """The background job's files that a simulate_chunk job reads, or nothing
+    (psng.config.shares_background)."""
+    if not pcfg.shares_background(config, sim_set, case):
+        return []
+    return expand(
+        pcfg.BACKGROUND_FILES, sim_set=sim_set, channel=channel, zone=zone, chunk=chunk
+    )
+
+
 def patch_files(sim_sets=SIM_SETS):
     """Every per-job Parquet file of the Monte Carlo (the plan the readers check them against)."""
     return list(pcfg.patch_plan(config, sim_sets))

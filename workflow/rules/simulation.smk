@@ -1,4 +1,39 @@
-# The Monte Carlo: one job per set x channel x case x noise zone x chunk of patches.
+# The Monte Carlo: one job per set x channel x case x noise zone x chunk of patches.  The jobs of
+# a set's flux limits read the patches' CMB, noise and foregrounds from one background job per
+# set x channel x zone x chunk (config share_background).  Its files are kept (264 KiB per
+# patch): were they temporary, a new flux limit would draw them again and Snakemake would then
+# rerun every other flux limit's jobs, whose input they are.
+
+
+rule simulate_background:
+    input:
+        cl=rules.cmb_spectrum.output[0],
+        scales=rules.optimal_scales.output[0],
+        counts=lambda w: counts_file(w.channel),
+        noise=lambda w: noise_pool(w.channel),
+        foregrounds=lambda w: foreground_pool(w.sim_set, w.channel),
+    output:
+        spectra=pcfg.BACKGROUND_FILES[0],
+        rows=pcfg.BACKGROUND_FILES[1],
+    log:
+        "results/logs/background/{sim_set}/{channel}/{zone}/chunk{chunk}.log",
+    benchmark:
+        "results/benchmarks/background/{sim_set}/{channel}/{zone}/chunk{chunk}.tsv"
+    wildcard_constraints:
+        sim_set="power|fit",
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        seed=config["seed"],
+        patch=config["patch"],
+        instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
+        noise=lambda w: {"model": pcfg.noise_model_for(config, w.channel)},
+        patches=lambda w: [
+            chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].start,
+            chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].stop,
+        ],
+    script:
+        "../scripts/simulate_background.py"
 
 
 rule simulate_chunk:
@@ -10,6 +45,9 @@ rule simulate_chunk:
         ),
         noise=lambda w: noise_pool(w.channel),
         foregrounds=lambda w: foreground_pool(w.sim_set, w.channel),
+        background=lambda w: background_files(
+            w.sim_set, w.channel, w.case, w.zone, w.chunk
+        ),
     output:
         pcfg.PATCH_FILE,
     log:

@@ -341,3 +341,10 @@ properties:
     type: integer
     minimum: 1
     description: patches per job (machinery; results do not depend on it)
+  share_background:
+    type: boolean
+    default: true
+    description: >-
+      draw each patch's CMB, noise and foregrounds once per set, for all its flux limits (rule
+      simulate_background, files kept under results/background); false: every case's job draws its own (machinery;
+      results do not depend on it)

@@ -6,7 +6,7 @@ import time
 from psng.flatsky import FlatPatch
 from psng.instrument import Channel
 from psng.io import log_to, write_table
-from psng.simulate import SimJob, SkyInputs, simulate_chunk
+from psng.simulate import BackgroundFiles, SimJob, SkyInputs, simulate_chunk
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
@@ -15,13 +15,17 @@ channel = Channel.from_config(w.channel, p.instrument)
 patch = FlatPatch.from_config(p.patch)
 sky = SkyInputs.load(sm.input, channel, p.noise["model"], patch)
 job = SimJob(w.sim_set, w.case, w.zone, range(*p.patches), p.half_sky_size)
+# the CMB, noise and foregrounds of the patches, from the set's background job (or none: drawn here)
+background = BackgroundFiles(*sm.input.background) if sm.input.background else None
 
 t0 = time.perf_counter()
-table = simulate_chunk(job, channel, patch, sky, p.seed, daubechies=p.daubechies, border=p.patch["border_pixels"])
+table = simulate_chunk(job, channel, patch, sky, p.seed, daubechies=p.daubechies, border=p.patch["border_pixels"], background=background)
 elapsed = time.perf_counter() - t0
 n = len(job.patches)
 threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
-print(f"{n} patches, {table.num_rows} rows in {elapsed:.2f} s ({1e3 * elapsed / n:.2f} ms per patch; OPENBLAS_NUM_THREADS={threads})")
+how = "background read" if background else "background drawn"
+ms = 1e3 * elapsed / n
+print(f"{n} patches, {table.num_rows} rows in {elapsed:.2f} s ({ms:.2f} ms per patch, {how}; OPENBLAS_NUM_THREADS={threads})")
 record = dict(sm.params.items())
 record.update(sim_set=w.sim_set, channel=w.channel, case=w.case, zone=w.zone)
 record["scales"] = {k: v for k, v in sky.scales.items() if k.startswith("mhw")}
