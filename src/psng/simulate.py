@@ -142,6 +142,15 @@ class SkyInputs:
         )
 
     @classmethod
+    def for_rule(cls, sm, noise_model: str) -> tuple[Channel, FlatPatch, SkyInputs]:
+        """The channel, patch and sky of a simulation rule's job, from its ``snakemake`` object:
+        ``wildcards.channel``, ``params.instrument`` and ``params.patch``, and the input files of
+        :meth:`load`."""
+        channel = Channel.from_config(sm.wildcards.channel, sm.params.instrument)
+        patch = FlatPatch.from_config(sm.params.patch)
+        return channel, patch, cls.load(sm.input, channel, noise_model, patch)
+
+    @classmethod
     def load(cls, files, channel: Channel, noise_model: str, patch: FlatPatch) -> SkyInputs:
         """From a rule's input files (``snakemake.input``: ``cl``, ``scales`` and, each a
         file or a list of zero or one file, ``counts``, ``noise``, ``foregrounds``)."""

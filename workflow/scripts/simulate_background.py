@@ -3,17 +3,13 @@ and noise zone, for the jobs of every flux limit of the set (psng.simulate.simul
 
 import time
 
-from psng.flatsky import FlatPatch
-from psng.instrument import Channel
 from psng.io import log_to
 from psng.simulate import SimJob, SkyInputs, simulate_background
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 w, p = sm.wildcards, sm.params
-channel = Channel.from_config(w.channel, p.instrument)
-patch = FlatPatch.from_config(p.patch)
-sky = SkyInputs.load(sm.input, channel, p.noise["model"], patch)
+channel, patch, sky = SkyInputs.for_rule(sm, p.noise["model"])
 job = SimJob(w.sim_set, None, w.zone, range(*p.patches))
 
 t0 = time.perf_counter()

@@ -3,17 +3,13 @@
 import os
 import time
 
-from psng.flatsky import FlatPatch
-from psng.instrument import Channel
 from psng.io import log_to, write_table
 from psng.simulate import BackgroundFiles, SimJob, SkyInputs, simulate_chunk
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 w, p = sm.wildcards, sm.params
-channel = Channel.from_config(w.channel, p.instrument)
-patch = FlatPatch.from_config(p.patch)
-sky = SkyInputs.load(sm.input, channel, p.noise["model"], patch)
+channel, patch, sky = SkyInputs.for_rule(sm, p.noise["model"])
 job = SimJob(w.sim_set, w.case, w.zone, range(*p.patches), p.half_sky_size)
 # the CMB, noise and foregrounds of the patches, from the set's background job (or none: drawn here)
 background = BackgroundFiles(*sm.input.background) if sm.input.background else None

@@ -1,8 +1,6 @@
 """One job of the known-answer check: the fit set's patches of one channel, flux limit and noise
 zone, with sources from the exact power law dn/dS = A S^-alpha (psng.recovery)."""
 
-from psng.flatsky import FlatPatch
-from psng.instrument import Channel
 from psng.io import log_to, write_table
 from psng.labels import case_flux_limit
 from psng.recovery import powerlaw_counts, powerlaw_job, simulate_powerlaw
@@ -11,9 +9,7 @@ from psng.simulate import SkyInputs
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 w, p = sm.wildcards, sm.params
-channel = Channel.from_config(w.channel, p.instrument)
-patch = FlatPatch.from_config(p.patch)
-sky = SkyInputs.load(sm.input, channel, p.noise_model, patch)
+channel, patch, sky = SkyInputs.for_rule(sm, p.noise_model)
 job = powerlaw_job(case_flux_limit(w.case), w.zone, p.check["half_skies"], p.patches_per_half_sky)
 counts = powerlaw_counts(p.check, p.flux_range["s_min_jy"], p.flux_range["s_max_jy"])
 table = simulate_powerlaw(job, channel, patch, sky, counts, p.seed)
