@@ -179,6 +179,25 @@ def test_rms_pool_mean_and_noise_kurtosis(hits):
     assert abs(np.mean(k4) - expected) < 4 * sem(k4)
 
 
+def test_an_rms_pool_file_is_read_zone_by_zone(tmp_path):
+    """RmsMapPool.load (noise.model scanning): a zone's maps are read, as float64, when a patch
+    first draws from them, so a job reads only its zone; the draws are those of the pool held
+    in memory (same stream, same map); a file without one of the zones is refused, naming it."""
+    rng = np.random.default_rng(4)
+    high, low = (rng.uniform(1e-5, 4e-5, (3, 8, 8)).astype(np.float32) for _ in range(2))
+    np.savez(tmp_path / "pool.npz", high=high, low=low)
+    lazy = RmsMapPool.load(tmp_path / "pool.npz", ("high", "low"))
+    assert lazy.pools._read == {}
+    drawn = lazy.rms_map("high", np.random.default_rng(8))
+    assert set(lazy.pools._read) == {"high"} and drawn.dtype == np.float64
+    held = RmsMapPool({"high": high.astype(np.float64), "low": low.astype(np.float64)})
+    assert (drawn == held.rms_map("high", np.random.default_rng(8))).all()
+    assert lazy.mean_rms("low") == held.mean_rms("low")
+    np.savez(tmp_path / "half.npz", high=high)
+    with pytest.raises(ValueError, match=r"half.npz: no rms maps for zone\(s\) \['low'\]"):
+        RmsMapPool.load(tmp_path / "half.npz", ("high", "low"))
+
+
 def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
     """K4 of white noise sigma(x) g over a map is 3 Var(sigma^2) (psng.scanning.pool_k4): zero
     for a uniform rms; for a map half at sigma_1 = 1, half at sigma_2 = 2 (sigma^2 = 1 and 4,

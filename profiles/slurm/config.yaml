@@ -68,9 +68,9 @@ set-resources:
   example_patches:        # 197 / 2.7
     mem_mb: 1000
     runtime: 10
-  simulate_background:    # MEASURE (1000 patches)
+  simulate_background:    # 146 / 5.5 (840 patches); ~6.5 ms and 10 kB more per patch: 10,000 in ~1.1 min, < 300 MB
     mem_mb: 1000
-    runtime: 20
+    runtime: 10
   simulate_chunk:         # 214 / 21 (1000 patches)
     mem_mb: 1000
     runtime: 20

@@ -60,12 +60,9 @@ def noise_model(model: str, channel: Channel, patch, pool_file: str | Path | Non
             raise ConfigError(f"config key 'instrument.{channel.name}.noise_rms': missing: the uniform noise model needs it")
         return UniformNoise(patch, dict(channel.noise_rms))
     if model == "scanning":
-        import numpy as np
-
         from .scanning import RmsMapPool
 
         if pool_file is None:
             raise ConfigError("config key 'noise.model': 'scanning' needs the channel's rms-map pool (rule rms_pool)")
-        with np.load(pool_file) as data:
-            return RmsMapPool({zone: data[zone].astype(np.float64) for zone in NOISE_ZONES})
+        return RmsMapPool.load(pool_file, NOISE_ZONES)
     raise ConfigError(f"config key 'noise.model': unknown model {model!r}")

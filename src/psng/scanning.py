@@ -28,7 +28,9 @@ normalised so that its mean rms per pixel is the paper's.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -331,3 +333,35 @@ class RmsMapPool:
 
     def mean_rms(self, zone: str) -> float:
         return float(self.pools[zone].mean())
+
+    @classmethod
+    def load(cls, path, zones) -> RmsMapPool:
+        """The pool of the file of rule rms_pool, each of ``zones`` read (and widened to float64)
+        when first drawn from: a job reads only its own zone's maps, and a job whose noise comes
+        from elsewhere (the background files of psng.simulate) none of them."""
+        return cls(_PoolZones(Path(path), tuple(zones)))
+
+
+class _PoolZones(Mapping):
+    """zone -> rms maps (float64) of a pool file, read on first use."""
+
+    def __init__(self, path: Path, zones: tuple):
+        with np.load(path) as data:
+            missing = [z for z in zones if z not in data.files]
+        if missing:
+            raise ValueError(f"{path}: no rms maps for zone(s) {missing} (an rms_pool file has {list(zones)})")
+        self.path, self.zones, self._read = path, zones, {}
+
+    def __getitem__(self, zone: str) -> np.ndarray:
+        if zone not in self.zones:
+            raise KeyError(zone)
+        if zone not in self._read:
+            with np.load(self.path) as data:
+                self._read[zone] = data[zone].astype(np.float64)
+        return self._read[zone]
+
+    def __iter__(self):
+        return iter(self.zones)
+
+    def __len__(self) -> int:
+        return len(self.zones)

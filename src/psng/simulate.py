@@ -524,10 +524,14 @@ class _Simulator:
         self.clock = _Clock(timings)
         self.background_index = [i for i, p in enumerate(products) if p.component in BACKGROUND_COMPONENTS]
         self.background_labels = [_label(products[i]) for i in self.background_index]
-        has_fg_rows = any(p.component == "foregrounds" for p in products)
-        self.foreground_moments = self.drawn.foreground_moments(border) if has_fg_rows else None
         inner = crop_border(np.arange(patch.n_pixels).reshape(patch.npix, patch.npix), border)
         self.n_inside = inner.size
+
+    @cached_property
+    def foreground_moments(self) -> dict:
+        """The moments of the pool's maps (:meth:`_Draws.foreground_moments`), once per job and
+        only in a job that draws its foregrounds."""
+        return self.drawn.foreground_moments(self.border)
 
     def all_sources(self, key) -> PointSources:
         """The patch's sources before any flux cut (one draw, shared by every case)."""
