@@ -257,11 +257,17 @@ def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float
     first = np.repeat(np.cumsum(count) - count, count)
     k = k_lo[ring] + (np.arange(ring.size) - first)
     psi = (k + delta[ring]) * step + offset
-    idx = sel[ring]
+    # cos(rho) axis + sin(rho) (cos(psi) u + sin(psi) v), from the selected rings' vectors (a small
+    # table) and in place: the same operations, so the same bits, with fewer temporaries
+    axis_part = np.cos(rho) * rings.axes[sel]
+    u, v, sin_rho = rings.u[sel], rings.v[sel], np.sin(rho)
     for start in range(0, psi.size, _SAMPLE_BLOCK):
-        part, at = psi[start : start + _SAMPLE_BLOCK], idx[start : start + _SAMPLE_BLOCK]
-        cos_p, sin_p = np.cos(part)[:, None], np.sin(part)[:, None]
-        yield np.cos(rho) * rings.axes[at] + np.sin(rho) * (cos_p * rings.u[at] + sin_p * rings.v[at])
+        part, at = psi[start : start + _SAMPLE_BLOCK], ring[start : start + _SAMPLE_BLOCK]
+        vec = np.cos(part)[:, None] * u[at]
+        vec += np.sin(part)[:, None] * v[at]
+        vec *= sin_rho
+        vec += axis_part[at]
+        yield vec
 
 
 def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatch) -> np.ndarray:
