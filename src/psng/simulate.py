@@ -567,7 +567,7 @@ class _Simulator:
             clock.lap("statistics")
         pixel_sum = real["total"]
         summary = np.concatenate([[crop_border(pixel_sum, self.border).mean()], moments(pixel_sum, self.border)])
-        at = np.empty(0) if all_sources is None else pixel_sum.reshape(-1)[np.unique(all_sources.pixel)]
+        at = np.empty(0) if all_sources is None else pixel_sum.reshape(-1)[all_sources.distinct_pixels[0]]
         clock.lap("statistics")
         return _Background(observed["total"], summary, at, rows, region)
 
@@ -585,7 +585,7 @@ class _Simulator:
             src_pix = sources.pixel_map(patch, self.channel.frequency_ghz)
             observed["sources"] = np.multiply(self.drawn.beam, forward(work.staged(src_pix), out=work.src_k), out=work.src_obs)
             work.total_obs += observed["sources"]
-            distinct, which = np.unique(all_sources.pixel, return_inverse=True)
+            distinct, which = all_sources.distinct_pixels
             kept = all_sources.flux_jy <= self.drawn.flux_limit_jy
             scale = flux_to_temperature_factor(self.channel.frequency_ghz) / patch.pixel_area_sr
             source_values = scale * np.bincount(which[kept], weights=all_sources.flux_jy[kept], minlength=distinct.size)

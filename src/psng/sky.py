@@ -70,6 +70,12 @@ class PointSources:
     flux_jy: np.ndarray
     pixel: np.ndarray
 
+    @functools.cached_property
+    def distinct_pixels(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sorted distinct pixels that hold sources, and each source's index among them
+        (``np.unique`` with ``return_inverse``), computed once per draw."""
+        return np.unique(self.pixel, return_inverse=True)
+
     def below(self, flux_limit_jy: float) -> PointSources:
         """The sources left after removing all sources above ``flux_limit_jy``."""
         keep = self.flux_jy <= flux_limit_jy
