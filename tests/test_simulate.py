@@ -300,7 +300,7 @@ def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patc
     pd.testing.assert_frame_equal(drawn, read, check_exact=True)
     assert {"cmb", "noise", "foregrounds", "sources"} <= set(read.component)
     # the files are of the background, not of a case: another seed's job is refused, naming both
-    with pytest.raises(ValueError, match="seed is 8, this job needs 9"):
+    with pytest.raises(ValueError, match=r"seed is 8, this job needs 9 \(rm .*bg.spectra.npy .*bg.rows.npz and rerun"):
         simulate_chunk(job, channel, patch, sky, 9, background=BackgroundFiles(spectra, rows), **kw)
     other = SimJob(sim_set, case, "low", range(2, 4), job.half_sky_size)
     with pytest.raises(ValueError, match="patches is"):

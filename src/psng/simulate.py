@@ -428,11 +428,11 @@ class BackgroundFiles:
         expected = dict(
             sim_set=sim_set, channel=channel, zone=zone, seed=int(seed), patches=[int(i) for i in patches], rows=rows, border=int(border)
         )
-        expected.update(map_dtype=np.dtype(MAP_DTYPE).name)
+        expected.update(map_dtype=np.dtype(MAP_DTYPE).name, moments_kernel=KERNEL)
         for name, value in expected.items():
             if self.meta.get(name) != value:
-                shown = self.meta.get(name)
-                raise ValueError(f"background {self.summary_path}: {name} is {_short(shown)}, this job needs {_short(value)}")
+                shown, fix = self.meta.get(name), f"rm {self.spectra_path} {self.summary_path} and rerun the same snakemake command"
+                raise ValueError(f"background {self.summary_path}: {name} is {_short(shown)}, this job needs {_short(value)} ({fix})")
 
     def read(self, row: int, out: np.ndarray) -> _Background:
         """Patch ``row`` (in order) of the files, its spectrum read into ``out``."""

@@ -17,6 +17,8 @@ background = BackgroundFiles(*sm.input.background) if sm.input.background else N
 t0 = time.perf_counter()
 table = simulate_chunk(job, channel, patch, sky, p.seed, daubechies=p.daubechies, border=p.patch["border_pixels"], background=background)
 elapsed = time.perf_counter() - t0
+if background is not None:
+    background.close()
 n = len(job.patches)
 threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
 how = "background read" if background else "background drawn"
