@@ -48,7 +48,7 @@ from .seeds import stream
 from .sky import NoiseModel, PointSources, draw_point_sources, noise_map
 from .spectra import cl_on_grid
 from .statistics import KERNEL, STATISTICS, crop_border, from_moments, moments
-from .units import arcmin_to_rad, flux_to_temperature_factor
+from .units import arcmin_to_rad
 from .wavelets import mhw_transfer
 
 __all__ = [
@@ -524,8 +524,9 @@ class _Simulator:
         self.clock = _Clock(timings)
         self.background_index = [i for i, p in enumerate(products) if p.component in BACKGROUND_COMPONENTS]
         self.background_labels = [_label(products[i]) for i in self.background_index]
-        inner = crop_border(np.arange(patch.n_pixels).reshape(patch.npix, patch.npix), border)
-        self.n_inside = inner.size
+        self.background_slot = {i: j for j, i in enumerate(self.background_index)}  # row -> its place in _Background.rows
+        self.dwt_rows = any(p.is_dwt for p in products)
+        self.n_inside = crop_border(self.work.map, border).size  # the statistics' pixels (the border checked)
 
     @cached_property
     def foreground_moments(self) -> dict:
@@ -585,20 +586,15 @@ class _Simulator:
             src_pix = sources.pixel_map(patch, self.channel.frequency_ghz)
             observed["sources"] = np.multiply(self.drawn.beam, forward(work.staged(src_pix), out=work.src_k), out=work.src_obs)
             work.total_obs += observed["sources"]
-            distinct, which = all_sources.distinct_pixels
-            kept = all_sources.flux_jy <= self.drawn.flux_limit_jy
-            scale = flux_to_temperature_factor(self.channel.frequency_ghz) / patch.pixel_area_sr
-            source_values = scale * np.bincount(which[kept], weights=all_sources.flux_jy[kept], minlength=distinct.size)
+            source_values = all_sources.values_at_distinct_pixels(self.drawn.flux_limit_jy, patch, self.channel.frequency_ghz)
         clock.lap("generation")
-        inside = np.empty(0, dtype=bool) if sources is None else self._inside(distinct)
+        inside = np.empty(0, dtype=bool) if sources is None else self._inside(all_sources.distinct_pixels[0])
         src_moments = None
         have_total = False  # the observed total map (the total "beam" row) kept for the DWTs
         dwt = {}
-        dwt_rows = any(p.is_dwt for p in self.products)
-        background_row = dict(zip(self.background_index, bg.rows, strict=True))
         for i, p in enumerate(self.products):
-            if i in background_row:
-                out[i] = background_row[i]
+            if i in self.background_slot:
+                out[i] = bg.rows[self.background_slot[i]]
             elif p.is_dwt:
                 if p.filter not in dwt:
                     if not have_total:
@@ -610,7 +606,7 @@ class _Simulator:
             elif p.in_fourier:
                 work.filter(observed[p.component], self.transfers[i])
                 clock.lap("filtering")
-                if p.component == "total" and p.filter == "beam" and dwt_rows:
+                if p.component == "total" and p.filter == "beam" and self.dwt_rows:
                     np.copyto(work.observed_total, work.map)
                     have_total = True
                 out[i] = moments(work.map, border)

@@ -76,6 +76,14 @@ class PointSources:
         (``np.unique`` with ``return_inverse``), computed once per draw."""
         return np.unique(self.pixel, return_inverse=True)
 
+    def values_at_distinct_pixels(self, flux_limit_jy: float, patch: FlatPatch, frequency_ghz: float) -> np.ndarray:
+        """The :meth:`pixel_map` of the sources below ``flux_limit_jy`` at each of
+        :attr:`distinct_pixels` (0 where all of a pixel's sources are above it)."""
+        distinct, which = self.distinct_pixels
+        kept = self.flux_jy <= flux_limit_jy
+        scale = flux_to_temperature_factor(frequency_ghz) / patch.pixel_area_sr
+        return scale * np.bincount(which[kept], weights=self.flux_jy[kept], minlength=distinct.size)
+
     def below(self, flux_limit_jy: float) -> PointSources:
         """The sources left after removing all sources above ``flux_limit_jy``."""
         keep = self.flux_jy <= flux_limit_jy
