@@ -190,11 +190,13 @@ def hit_map(strategy: ScanStrategy, nside: int, batch: int = 64) -> np.ndarray:
     psi = np.linspace(0.0, 2 * np.pi, strategy.samples_per_ring, endpoint=False)
     cos_o, sin_o = np.cos(np.radians(strategy.opening_angle_deg)), np.sin(np.radians(strategy.opening_angle_deg))
     hits = np.zeros(hp.nside2npix(nside))
+    cos_psi, sin_psi = np.cos(psi)[None, :], np.sin(psi)[None, :]
     for start in range(0, len(axes), batch):
         s = axes[start : start + batch]
         u, v = _ring_bases(s)
-        ring = cos_o * s[:, None, :] + sin_o * (np.cos(psi)[None, :, None] * u[:, None, :] + np.sin(psi)[None, :, None] * v[:, None, :])
-        pix = hp.vec2pix(nside, ring[..., 0].ravel(), ring[..., 1].ravel(), ring[..., 2].ravel())
+        # cos(o) s + sin(o) (cos(psi) u + sin(psi) v), component by component
+        x, y, z = (cos_o * s[:, c, None] + sin_o * (cos_psi * u[:, c, None] + sin_psi * v[:, c, None]) for c in range(3))
+        pix = hp.vec2pix(nside, x.ravel(), y.ravel(), z.ravel())
         hits += np.bincount(pix, minlength=hits.size)
     return hits
 
@@ -218,11 +220,16 @@ def patch_projection(lon_deg: float, lat_deg: float, patch: FlatPatch):
 def pixel_index(proj, vec: np.ndarray, patch: FlatPatch) -> np.ndarray:
     """Flat pixel index (row * npix + col) of unit vectors ``vec`` (n, 3) in the patch, -1
     outside it."""
-    x, y = proj.vec2xy(vec[:, 0], vec[:, 1], vec[:, 2])
+    return _pixel_index_xyz(proj, vec[:, 0], vec[:, 1], vec[:, 2], patch)
+
+
+def _pixel_index_xyz(proj, vx: np.ndarray, vy: np.ndarray, vz: np.ndarray, patch: FlatPatch) -> np.ndarray:
+    """:func:`pixel_index` of unit vectors given by their components (each of shape (n,))."""
+    x, y = proj.vec2xy(vx, vy, vz)  # NaN behind the tangent plane: outside below
     scale = 1.0 / patch.pixel_rad
     half = patch.npix / 2.0
-    col = np.floor(np.nan_to_num(x, nan=1e9) * scale + half)
-    row = np.floor(np.nan_to_num(y, nan=1e9) * scale + half)
+    col = np.floor(x * scale + half)
+    row = np.floor(y * scale + half)
     inside = (col >= 0) & (col < patch.npix) & (row >= 0) & (row < patch.npix)
     return np.where(inside, row * patch.npix + col, -1).astype(np.int64)
 
@@ -234,7 +241,8 @@ _SAMPLE_BLOCK = 65536
 def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float):
     """Unit vectors of the horn's samples within angle ``radius`` of ``centre``, over all
     pointing periods (each sample stands for the spins of its period): an iterator over
-    blocks of at most :data:`_SAMPLE_BLOCK` of them, each of shape (n, 3), in sample order."""
+    blocks of at most :data:`_SAMPLE_BLOCK` of them, each as its three components (x, y, z),
+    each of shape (n,), in sample order."""
     rho = np.radians(horn.ring_radius_deg)
     sc = rings.axes @ centre
     dist = np.arccos(np.clip(sc, -1.0, 1.0))
@@ -253,20 +261,25 @@ def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float
     k_lo = np.ceil((psi0 - half_arc - offset) / step - delta).astype(np.int64)
     k_hi = np.floor((psi0 + half_arc - offset) / step - delta).astype(np.int64)
     count = np.maximum(k_hi - k_lo + 1, 0)
-    ring = np.repeat(np.arange(sel.size), count)
-    first = np.repeat(np.cumsum(count) - count, count)
-    k = k_lo[ring] + (np.arange(ring.size) - first)
-    psi = (k + delta[ring]) * step + offset
-    # cos(rho) axis + sin(rho) (cos(psi) u + sin(psi) v), from the selected rings' vectors (a small
-    # table) and in place: the same operations, so the same bits, with fewer temporaries
-    axis_part = np.cos(rho) * rings.axes[sel]
-    u, v, sin_rho = rings.u[sel], rings.v[sel], np.sin(rho)
-    for start in range(0, psi.size, _SAMPLE_BLOCK):
-        part, at = psi[start : start + _SAMPLE_BLOCK], ring[start : start + _SAMPLE_BLOCK]
-        vec = np.cos(part)[:, None] * u[at]
-        vec += np.sin(part)[:, None] * v[at]
-        vec *= sin_rho
-        vec += axis_part[at]
+    ring = np.repeat(np.arange(sel.size), count)  # each sample's ring, among the selected
+    # the samples k_lo, k_lo + 1, ... of each ring: k = (place in the list) + k_lo - (the ring's first place)
+    k_shift = k_lo - (np.cumsum(count) - count)
+    # cos(rho) axis + sin(rho) (cos(psi) u + sin(psi) v), component by component from the
+    # selected rings' vectors (small tables) and in place
+    axis_part = (np.cos(rho) * rings.axes[sel]).T.copy()
+    u, v, sin_rho = rings.u[sel].T.copy(), rings.v[sel].T.copy(), np.sin(rho)
+    for start in range(0, ring.size, _SAMPLE_BLOCK):
+        at = ring[start : start + _SAMPLE_BLOCK]
+        k = np.arange(start, start + at.size) + k_shift.take(at)
+        part = (k + delta.take(at)) * step + offset  # psi
+        cos_psi, sin_psi = np.cos(part), np.sin(part)
+        vec = np.empty((3, part.size))
+        scratch = np.empty(part.size)
+        for c in range(3):
+            np.multiply(cos_psi, u[c].take(at), out=vec[c])
+            vec[c] += np.multiply(sin_psi, v[c].take(at), out=scratch)
+            vec[c] *= sin_rho
+            vec[c] += axis_part[c].take(at)
         yield vec
 
 
@@ -283,7 +296,7 @@ def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatc
     for horn in rings.focal_plane.horns:
         weight = rings.strategy.spins_per_pointing * horn.detectors
         for block in _arc_samples(rings, horn, centre, radius):
-            pix = pixel_index(proj, block, patch)
+            pix = _pixel_index_xyz(proj, block[0], block[1], block[2], patch)
             hits += np.bincount(pix[pix >= 0], minlength=patch.n_pixels) * weight
     return hits.reshape(patch.npix, patch.npix)
 
