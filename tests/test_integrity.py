@@ -177,3 +177,28 @@ def test_every_chunk_reader_of_the_workflow_verifies_its_inputs():
     assert not unverified, f"chunk files read without verification in {sorted(unverified)}"
     verified = {name for name, text in scripts.items() if "read_patches(" in text}
     assert verified == PATCH_READERS
+
+
+def test_a_figure_saved_at_another_time_is_the_same_bytes(tmp_path, monkeypatch):
+    """psng.io.save_figure: a PDF drawn from the same numbers at another time is the same
+    file (results reproducible bit for bit).  matplotlib's default, the deliberately wrong
+    variant, stamps the time in it (SOURCE_DATE_EPOCH stands in for the clock)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from psng.io import save_figure
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    saved, plain = {}, {}
+    for epoch in ("1000000000", "1700000000"):
+        monkeypatch.setenv("SOURCE_DATE_EPOCH", epoch)
+        save_figure(fig, [tmp_path / f"a{epoch}.pdf", tmp_path / f"a{epoch}.png"])
+        saved[epoch] = [(tmp_path / f"a{epoch}.{ext}").read_bytes() for ext in ("pdf", "png")]
+        fig.savefig(tmp_path / f"b{epoch}.pdf")
+        plain[epoch] = (tmp_path / f"b{epoch}.pdf").read_bytes()
+    plt.close(fig)
+    assert saved["1000000000"] == saved["1700000000"]
+    assert plain["1000000000"] != plain["1700000000"]

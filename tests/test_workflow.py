@@ -175,6 +175,11 @@ def test_a_run_killed_mid_way_resumes_to_the_same_tables(test_run, tmp_path):
     for name in tables:
         a, b = (pd.read_csv(run / "results" / "tables" / name) for run in (test_run, work))
         pd.testing.assert_frame_equal(a, b, check_exact=True, obj=name)
+    # the figures too, byte for byte, though drawn minutes apart (PDFs carry no creation date)
+    figures = sorted(p.name for p in (test_run / "results" / "figures").iterdir())
+    assert any(name.endswith(".pdf") for name in figures) and figures == sorted(p.name for p in (work / "results" / "figures").iterdir())
+    for name in figures:
+        assert (test_run / "results" / "figures" / name).read_bytes() == (work / "results" / "figures" / name).read_bytes(), name
 
 
 def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_run, tmp_path):

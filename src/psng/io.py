@@ -37,6 +37,7 @@ __all__ = [
     "read_patches",
     "pivot_unique",
     "log_to",
+    "save_figure",
 ]
 
 PATCH_SCHEMA = pa.schema(
@@ -244,3 +245,12 @@ def log_to(path: str | Path):
     handle = open(path, "w", buffering=1)  # noqa: SIM115 - open for the life of the job
     sys.stdout = sys.stderr = handle
     return handle
+
+
+def save_figure(fig, paths, dpi: int = 120) -> None:
+    """Save a matplotlib figure to each of ``paths`` (format from the suffix).  A PDF is written
+    without the creation date matplotlib stamps in it by default, so that a rerun of the same
+    configuration gives the same bytes (PNG carries no date)."""
+    for path in [paths] if isinstance(paths, str | Path) else paths:
+        pdf = str(path).endswith(".pdf")
+        fig.savefig(path, dpi=dpi, metadata={"CreationDate": None} if pdf else None)

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from psng.instrument import Channel
-from psng.io import log_to
+from psng.io import log_to, save_figure
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -46,6 +46,5 @@ axes[0, 1].plot([], [], "o", color="grey", mfc="none", label="paper (Table 1)")
 axes[0, 1].legend(fontsize=8, loc="upper left")
 fig.suptitle("Power of the one-sided tests at 5% significance (bands: 68% intervals)", fontsize=11)
 fig.tight_layout()
-for path in sm.output:
-    fig.savefig(path, dpi=120)
+save_figure(fig, sm.output)
 print(f"wrote {list(sm.output)}; {np.sum(table.flux_limit_jy.notna())} rows plotted from")

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from psng.counts import from_json_dict
-from psng.io import log_to
+from psng.io import log_to, save_figure
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -47,5 +47,4 @@ for ax, name, counts_file in zip(axes.flat, p.channels, sm.input.counts, strict=
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, which="both")
 fig.tight_layout()
-for path in sm.output:
-    fig.savefig(path, dpi=120)
+save_figure(fig, sm.output)
