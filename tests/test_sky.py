@@ -56,3 +56,31 @@ def test_fft_round_trip_and_beam_preserves_flux(patch):
     assert np.allclose(inverse(forward(x), patch.npix), x, atol=1e-15)
     b = beam_transfer(patch.ell, float(arcmin_to_rad(9.5 / np.sqrt(8 * np.log(2)))))
     assert inverse(b * forward(x), patch.npix).sum() == pytest.approx(1.0, rel=1e-12)
+
+
+def test_a_cut_carries_the_draws_distinct_pixels_bit_for_bit():
+    """PointSources.below on a draw whose distinct pixels are known (as read from the
+    background files of psng.simulate) renumbers them instead of calling np.unique again: the
+    cut's distinct pixels, each source's place, pixel map and pixel moments are those of the
+    same cut computed afresh, bit for bit (the simulation's rows may not change).  The draw's
+    own distinct pixels, the deliberately wrong carry-over (pixels emptied by the cut kept), are
+    not the cut's."""
+    from psng.counts import power_law
+    from psng.flatsky import FlatPatch
+    from psng.sky import PointSources, draw_point_sources
+
+    patch = FlatPatch(64, 3.0)
+    draw = draw_point_sources(np.random.default_rng(5), power_law(200.0, 2.3, 1e-3, 10.0), patch)
+    known = PointSources.with_distinct_pixels(draw.flux_jy, draw.pixel, *np.unique(draw.pixel, return_inverse=True))
+    for limit in (0.003, 0.1, 10.0):
+        carried, fresh = known.below(limit), PointSources(draw.flux_jy, draw.pixel).below(limit)
+        assert "distinct_pixels" in carried.__dict__ and "distinct_pixels" not in fresh.__dict__
+        for got, want in zip(carried.distinct_pixels, fresh.distinct_pixels, strict=True):
+            assert got.dtype == want.dtype and np.array_equal(got, want)
+        assert np.array_equal(carried.pixel_map(patch, 70.0), fresh.pixel_map(patch, 70.0))
+        assert np.array_equal(carried.pixel_moments(patch, 70.0), fresh.pixel_moments(patch, 70.0))
+        assert np.array_equal(
+            known.values_at_distinct_pixels(limit, patch, 70.0)[np.isin(known.distinct_pixels[0], carried.distinct_pixels[0])],
+            carried.pixel_map(patch, 70.0).reshape(-1)[carried.distinct_pixels[0]],
+        )
+    assert known.distinct_pixels[0].size > known.below(0.003).distinct_pixels[0].size  # the cut empties pixels

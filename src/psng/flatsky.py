@@ -30,13 +30,14 @@ def forward(maps: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     return ducc0.fft.r2c(np.ascontiguousarray(maps, dtype=dtype), axes=(-2, -1), forward=True, out=out)
 
 
-def inverse(spectra: np.ndarray, npix: int, out: np.ndarray | None = None) -> np.ndarray:
+def inverse(spectra: np.ndarray, npix: int, out: np.ndarray | None = None, *, scratch_input: bool = False) -> np.ndarray:
     """Complex-to-real inverse DFT over the last two axes, normalised by 1/N_pix.
 
     ``inverse(forward(x), npix) == x`` to rounding.  Only the Hermitian part of the
-    half-plane spectrum enters, as for any real field.
+    half-plane spectrum enters, as for any real field.  ``scratch_input``: ``spectra`` is
+    scratch, which the transform may overwrite (no temporary copy: the same numbers, faster).
     """
-    return ducc0.fft.c2r(spectra, axes=(-2, -1), lastsize=npix, forward=False, inorm=2, out=out)
+    return ducc0.fft.c2r(spectra, axes=(-2, -1), lastsize=npix, forward=False, inorm=2, out=out, allow_overwriting_input=scratch_input)
 
 
 @dataclass(frozen=True)

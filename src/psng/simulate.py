@@ -30,6 +30,7 @@ coefficients (section 3, last paragraphs).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from dataclasses import dataclass
@@ -317,18 +318,19 @@ def simulate_chunk(
     products = products_for(sim_set, has_sources, sky.scales, foregrounds is not None, daubechies, patch.npix, outputs)
     sim = _Simulator(channel, patch, sky, flux_limit_jy, products, border, timings)
     if background is not None:
-        background.check(sim_set, channel.name, job.zone, seed, job.patches, sim.background_labels, border)
+        background.check(sim_set, channel.name, job.zone, seed, job.patches, sim.background_labels, border, counts if has_sources else None)
 
     patch_indices = np.asarray(list(job.patches), dtype=np.int64)
     central = np.empty((patch_indices.size, len(products), 3))  # mu2, mu3, mu4 of each row
     n_sources = np.zeros(patch_indices.size, dtype=np.int64)
     for row, index in enumerate(patch_indices):
         key = _stream_key(job, seed, channel, index)
-        all_sources = sim.all_sources(key) if has_sources else None
         if background is None:
+            all_sources = sim.all_sources(key) if has_sources else None
             bg = sim.background(key, all_sources)
-        else:
+        else:  # the sources as the background job drew them (from the same stream)
             bg = background.read(row, sim.work.total_obs)
+            all_sources = bg.sources
             sim.clock.lap("generation")
         n_sources[row] = sim.patch_moments(bg, all_sources, central[row])
     stats = from_moments(central)
@@ -365,6 +367,7 @@ def simulate_background(
     rows = np.empty((len(patch_indices), len(sim.background_labels), 3))
     regions = np.full(len(patch_indices), -1, dtype=np.int64)
     at_sources, offsets = [], [0]
+    drawn = []  # each patch's sources (uncut), for the flux limits' jobs
     with open(spectra_path, "wb") as out:
         np.lib.format.write_array_header_2_0(
             out,
@@ -376,8 +379,11 @@ def simulate_background(
         )
         for row, index in enumerate(patch_indices):
             key = _stream_key(job, seed, channel, index)
-            bg = sim.background(key, sim.all_sources(key) if sky.counts is not None else None)
+            all_sources = sim.all_sources(key) if sky.counts is not None else None
+            bg = sim.background(key, all_sources)
             out.write(memoryview(np.ascontiguousarray(bg.observed)).cast("B"))
+            if all_sources is not None:
+                drawn.append(all_sources)
             summaries[row], rows[row], regions[row] = bg.summary, bg.rows, bg.region
             at_sources.append(bg.at_sources)
             offsets.append(offsets[-1] + bg.at_sources.size)
@@ -391,6 +397,7 @@ def simulate_background(
         border=int(border),
         map_dtype=np.dtype(MAP_DTYPE).name,
         moments_kernel=KERNEL,
+        counts=counts_identity(sky.counts),
     )
     np.savez(
         summary_path,
@@ -400,6 +407,36 @@ def simulate_background(
         region=regions,
         at_sources=np.concatenate(at_sources) if at_sources else np.empty(0),
         offsets=np.asarray(offsets, dtype=np.int64),
+        **_sources_arrays(drawn),
+    )
+
+
+def counts_identity(counts: SourceCounts | None) -> str | None:
+    """A counts model's name and a digest of its nodes: what a flux limit's job checks of the
+    sources that the background files hold (None: no sources)."""
+    if counts is None:
+        return None
+    nodes = np.concatenate([counts.s_nodes_jy, counts.dnds_nodes]).astype("<f8")
+    return f"{counts.name}:{hashlib.sha256(nodes.tobytes()).hexdigest()[:16]}"
+
+
+#: The arrays of the background files that hold the patches' sources: fluxes and pixels of every
+#: source, the distinct pixels and each source's place among them (PointSources.distinct_pixels).
+_SOURCE_ARRAYS = ("source_flux", "source_pixel", "source_which", "source_offsets", "distinct_pixels")
+
+
+def _sources_arrays(drawn: list[PointSources]) -> dict:
+    """The patches' sources (uncut) as the arrays :data:`_SOURCE_ARRAYS`, concatenated over
+    patches: ``source_offsets`` delimit each patch's sources; its distinct pixels are delimited
+    by the ``offsets`` of ``at_sources``, which are the background at them."""
+    if not drawn:
+        return {}
+    return dict(
+        source_flux=np.concatenate([d.flux_jy for d in drawn]),
+        source_pixel=np.concatenate([d.pixel for d in drawn]),
+        source_which=np.concatenate([d.distinct_pixels[1] for d in drawn]),
+        source_offsets=np.cumsum([0] + [d.flux_jy.size for d in drawn], dtype=np.int64),
+        distinct_pixels=np.concatenate([d.distinct_pixels[0] for d in drawn]),
     )
 
 
@@ -413,6 +450,7 @@ class BackgroundFiles:
             self.meta = json.loads(str(data["meta"]))
             self.summary, self.rows, self.region = data["summary"], data["rows"], data["region"]
             self.at_sources, self.offsets = data["at_sources"], data["offsets"]
+            self.sources = {name: data[name] for name in _SOURCE_ARRAYS if name in data}
         self._file = open(self.spectra_path, "rb")
         if np.lib.format.read_magic(self._file) != (2, 0):
             raise ValueError(f"{self.spectra_path}: not a background spectra file (.npy version 2.0)")
@@ -423,12 +461,12 @@ class BackgroundFiles:
         self._data_start = self._file.tell()
         self._spectrum_bytes = int(np.prod(shape[1:])) * dtype.itemsize
 
-    def check(self, sim_set, channel, zone, seed, patches, rows, border) -> None:
-        """Refuse files that are not those of this job's patches, rows and precision."""
+    def check(self, sim_set, channel, zone, seed, patches, rows, border, counts: SourceCounts | None) -> None:
+        """Refuse files that are not those of this job's patches, rows, precision and counts model."""
         expected = dict(
             sim_set=sim_set, channel=channel, zone=zone, seed=int(seed), patches=[int(i) for i in patches], rows=rows, border=int(border)
         )
-        expected.update(map_dtype=np.dtype(MAP_DTYPE).name, moments_kernel=KERNEL)
+        expected.update(map_dtype=np.dtype(MAP_DTYPE).name, moments_kernel=KERNEL, counts=counts_identity(counts))
         for name, value in expected.items():
             if self.meta.get(name) != value:
                 shown, fix = self.meta.get(name), f"rm {self.spectra_path} {self.summary_path} and rerun the same snakemake command"
@@ -442,8 +480,13 @@ class BackgroundFiles:
         if self._file.readinto(memoryview(out).cast("B")) != out.nbytes:
             raise ValueError(f"{self.spectra_path}: truncated at patch {self.meta['patches'][row]}")
         region = int(self.region[row])
-        at = self.at_sources[self.offsets[row] : self.offsets[row + 1]]
-        return _Background(out, self.summary[row], at, self.rows[row], None if region < 0 else region)
+        pixels = slice(self.offsets[row], self.offsets[row + 1])
+        sources = None
+        if self.sources:
+            src, each = self.sources, slice(self.sources["source_offsets"][row], self.sources["source_offsets"][row + 1])
+            flux, pixel, which = (src[name][each] for name in ("source_flux", "source_pixel", "source_which"))
+            sources = PointSources.with_distinct_pixels(flux, pixel, src["distinct_pixels"][pixels], which)
+        return _Background(out, self.summary[row], self.at_sources[pixels], self.rows[row], None if region < 0 else region, sources)
 
     def close(self) -> None:
         self._file.close()
@@ -464,13 +507,15 @@ class _Background:
     foregrounds) + noise; ``summary``, mean, mu2, mu3, mu4 of their pixel-level sum over the
     statistics' pixels; ``at_sources``, that sum at the distinct pixels of the patch's sources
     (sorted; all of them, before any flux cut); ``rows``, mu2, mu3, mu4 of the background
-    components' rows; ``region``, the foreground map of the pool (None without foregrounds)."""
+    components' rows; ``region``, the foreground map of the pool (None without foregrounds);
+    ``sources``, read from background files: the patch's sources (uncut), as drawn there."""
 
     observed: np.ndarray
     summary: np.ndarray
     at_sources: np.ndarray
     rows: np.ndarray
     region: int | None
+    sources: PointSources | None = None
 
 
 def total_pixel_moments(summary, at_sources, source_values, inside, n: int) -> np.ndarray:
@@ -630,12 +675,24 @@ def _label(p: Product) -> str:
 
 
 def _dwt_details(sky_map: np.ndarray, wavelet: str) -> dict:
-    """Detail coefficients of a periodic 2-D DWT: level (1 = finest) -> (cH, cV, cD)."""
+    """Detail coefficients of a periodic 2-D DWT: level (1 = finest) -> (cH, cV, cD).
+
+    ``pywt.wavedec2(sky_map, wavelet, mode="periodization")`` level by level as ``pywt.dwt2``
+    composes it (1-D passes along axis 0, then along axis 1), each 1-D pass by ``pywt.dwt``
+    along the contiguous last axis of a transposed copy: the same numbers, bit for bit
+    (tests/test_simulate.py), without PyWavelets' slower strided passes."""
     import pywt
 
-    coeffs = pywt.wavedec2(sky_map, wavelet, mode="periodization", level=dwt_levels(sky_map.shape[0], wavelet))
-    n = len(coeffs) - 1
-    return {n - k: coeffs[1 + k] for k in range(n)}
+    def along_axis_0(x):  # pywt.dwt of x along axis 0, each half transposed ([axis 1, axis 0])
+        return pywt.dwt(np.ascontiguousarray(x.T), wavelet, mode="periodization", axis=-1)
+
+    details, approx = {}, sky_map
+    for level in range(1, dwt_levels(sky_map.shape[0], wavelet) + 1):
+        lo, hi = along_axis_0(approx)  # approximation and detail along axis 0
+        approx, c_v = along_axis_0(lo)  # then along axis 1 (axis 0 of the transposed halves)
+        c_h, c_d = along_axis_0(hi)
+        details[level] = (c_h, c_v, c_d)
+    return details
 
 
 @dataclass(frozen=True)
@@ -737,7 +794,7 @@ class _Workspace:
             self.spectrum[...] = spectrum
         else:
             np.multiply(transfer, spectrum, out=self.spectrum)
-        return inverse(self.spectrum, self.npix, out=self.map)
+        return inverse(self.spectrum, self.npix, out=self.map, scratch_input=True)
 
 
 class _Clock:

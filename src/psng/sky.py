@@ -70,39 +70,63 @@ class PointSources:
     flux_jy: np.ndarray
     pixel: np.ndarray
 
+    @classmethod
+    def with_distinct_pixels(cls, flux_jy: np.ndarray, pixel: np.ndarray, distinct: np.ndarray, which: np.ndarray) -> PointSources:
+        """Sources whose :attr:`distinct_pixels` are known already (``distinct``, ``which``: as
+        ``np.unique(pixel, return_inverse=True)`` gives them, e.g. stored with the draw)."""
+        sources = cls(flux_jy, pixel)
+        sources.__dict__["distinct_pixels"] = (distinct, which)  # the cached_property's slot
+        return sources
+
     @functools.cached_property
     def distinct_pixels(self) -> tuple[np.ndarray, np.ndarray]:
         """The sorted distinct pixels that hold sources, and each source's index among them
         (``np.unique`` with ``return_inverse``), computed once per draw."""
         return np.unique(self.pixel, return_inverse=True)
 
+    def _values(self, which: np.ndarray, n_bins: int, patch: FlatPatch, frequency_ghz: float, kept=None) -> np.ndarray:
+        """Delta T / T summed per bin (``which``: each source's bin), of the sources ``kept``
+        (all if None): each bin's fluxes added in the sources' order, so any binning of the
+        same sources gives the same sums."""
+        scale = flux_to_temperature_factor(frequency_ghz) / patch.pixel_area_sr
+        if kept is None:
+            return scale * np.bincount(which, weights=self.flux_jy, minlength=n_bins)
+        return scale * np.bincount(which[kept], weights=self.flux_jy[kept], minlength=n_bins)
+
     def values_at_distinct_pixels(self, flux_limit_jy: float, patch: FlatPatch, frequency_ghz: float) -> np.ndarray:
         """The :meth:`pixel_map` of the sources below ``flux_limit_jy`` at each of
         :attr:`distinct_pixels` (0 where all of a pixel's sources are above it)."""
         distinct, which = self.distinct_pixels
-        kept = self.flux_jy <= flux_limit_jy
-        scale = flux_to_temperature_factor(frequency_ghz) / patch.pixel_area_sr
-        return scale * np.bincount(which[kept], weights=self.flux_jy[kept], minlength=distinct.size)
+        return self._values(which, distinct.size, patch, frequency_ghz, kept=self.flux_jy <= flux_limit_jy)
 
     def below(self, flux_limit_jy: float) -> PointSources:
-        """The sources left after removing all sources above ``flux_limit_jy``."""
+        """The sources left after removing all sources above ``flux_limit_jy`` (their distinct
+        pixels carried over, not recomputed, where this draw's are known)."""
         keep = self.flux_jy <= flux_limit_jy
-        return PointSources(self.flux_jy[keep], self.pixel[keep])
+        if "distinct_pixels" not in self.__dict__:
+            return PointSources(self.flux_jy[keep], self.pixel[keep])
+        distinct, which = self.distinct_pixels
+        occupied = np.zeros(distinct.size, dtype=bool)
+        occupied[which[keep]] = True
+        renumber = np.cumsum(occupied) - 1  # a kept pixel's place among the occupied ones (sorted, as np.unique)
+        return PointSources.with_distinct_pixels(self.flux_jy[keep], self.pixel[keep], distinct[occupied], renumber[which[keep]])
 
     def pixel_map(self, patch: FlatPatch, frequency_ghz: float) -> np.ndarray:
         """The unconvolved pixel map in Delta T / T (eq. 28 divided by A_p)."""
-        scale = flux_to_temperature_factor(frequency_ghz) / patch.pixel_area_sr
-        summed = np.bincount(self.pixel, weights=self.flux_jy, minlength=patch.n_pixels)
-        return (scale * summed).reshape(patch.npix, patch.npix)
+        if "distinct_pixels" not in self.__dict__:  # one bin per pixel
+            return self._values(self.pixel, patch.n_pixels, patch, frequency_ghz).reshape(patch.npix, patch.npix)
+        distinct, which = self.distinct_pixels  # the occupied pixels alone: the same sums
+        out = np.zeros(patch.n_pixels)
+        out[distinct] = self._values(which, distinct.size, patch, frequency_ghz)
+        return out.reshape(patch.npix, patch.npix)
 
     def pixel_moments(self, patch: FlatPatch, frequency_ghz: float) -> np.ndarray:
         """Central moments mu2, mu3, mu4 of :meth:`pixel_map` (as psng.statistics.moments
         gives them), from its occupied pixels alone: each of the n - k empty pixels adds
         (0 - mean)^p, so this is the exact two-pass computation at O(k) cost, k the number
         of sources (a few thousand against 65536 pixels)."""
-        scale = flux_to_temperature_factor(frequency_ghz) / patch.pixel_area_sr
-        _, pixel_of = np.unique(self.pixel, return_inverse=True)
-        values = scale * np.bincount(pixel_of, weights=self.flux_jy)  # the map's occupied pixels
+        distinct, which = self.distinct_pixels
+        values = self._values(which, distinct.size, patch, frequency_ghz)  # the map's occupied pixels
         n = patch.n_pixels
         mean = float(values.sum()) / n
         d = values - mean
