@@ -315,26 +315,3 @@ def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patc
         simulate_chunk(job, channel, patch, sky, 8, background=BackgroundFiles(spectra, rows), **kw)
     with pytest.raises(ValueError, match="gaussian set has one case"):
         simulate_background(SimJob("gaussian", None, "low", patches), channel, patch, sky, 8, spectra, rows)
-
-
-@pytest.mark.parametrize("dtype", [np.float32, np.float64])
-def test_the_dwt_details_are_pywavelets_wavedec2_bit_for_bit(dtype):
-    """psng.simulate._dwt_details (each 1-D pass of the 2-D DWT run along contiguous rows) gives
-    pywt.wavedec2's periodic detail coefficients, every level and band, bit for bit, for both
-    wavelets of the config; the bands are told apart (cH and cV swapped, the deliberately wrong
-    orientation, would differ)."""
-    import pywt
-
-    from psng.simulate import _dwt_details, dwt_levels
-
-    x = np.random.default_rng(11).standard_normal((256, 256)).astype(dtype)
-    x += np.linspace(0, 1, 256, dtype=dtype)[:, None]  # not symmetric between the axes
-    for wavelet in ("db2", "db4"):
-        ref = pywt.wavedec2(x, wavelet, mode="periodization", level=dwt_levels(256, wavelet))
-        got = _dwt_details(x, wavelet)
-        n = len(ref) - 1
-        assert sorted(got) == list(range(1, n + 1))
-        for k in range(n):
-            for want, have in zip(ref[1 + k], got[n - k], strict=True):
-                assert have.dtype == want.dtype and have.shape == want.shape and np.array_equal(have, want)
-        assert not np.array_equal(got[1][0], got[1][1])

@@ -675,24 +675,12 @@ def _label(p: Product) -> str:
 
 
 def _dwt_details(sky_map: np.ndarray, wavelet: str) -> dict:
-    """Detail coefficients of a periodic 2-D DWT: level (1 = finest) -> (cH, cV, cD).
-
-    ``pywt.wavedec2(sky_map, wavelet, mode="periodization")`` level by level as ``pywt.dwt2``
-    composes it (1-D passes along axis 0, then along axis 1), each 1-D pass by ``pywt.dwt``
-    along the contiguous last axis of a transposed copy: the same numbers, bit for bit
-    (tests/test_simulate.py), without PyWavelets' slower strided passes."""
+    """Detail coefficients of a periodic 2-D DWT: level (1 = finest) -> (cH, cV, cD)."""
     import pywt
 
-    def along_axis_0(x):  # pywt.dwt of x along axis 0, each half transposed ([axis 1, axis 0])
-        return pywt.dwt(np.ascontiguousarray(x.T), wavelet, mode="periodization", axis=-1)
-
-    details, approx = {}, sky_map
-    for level in range(1, dwt_levels(sky_map.shape[0], wavelet) + 1):
-        lo, hi = along_axis_0(approx)  # approximation and detail along axis 0
-        approx, c_v = along_axis_0(lo)  # then along axis 1 (axis 0 of the transposed halves)
-        c_h, c_d = along_axis_0(hi)
-        details[level] = (c_h, c_v, c_d)
-    return details
+    coeffs = pywt.wavedec2(sky_map, wavelet, mode="periodization", level=dwt_levels(sky_map.shape[0], wavelet))
+    n = len(coeffs) - 1
+    return {n - k: coeffs[1 + k] for k in range(n)}
 
 
 @dataclass(frozen=True)
