@@ -10,7 +10,8 @@ CMB, noise and foregrounds (config share_background), for a flux limit's job tha
 from the set's background job plus its share of that job, the number of maps filtered per patch (Fourier filters, and Daubechies DWTs of
 the total map), and the FFT floor of that work: the real 2-D transforms the job does per
 patch (psng.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
-simulation's precision, and the ratio of the job's cost to it; then the projected core time
+simulation's precision, and the ratio of the job's cost to it; that floor plus the Daubechies
+DWTs of the case (PyWavelets' wavedec2 alone, timed likewise), and the ratio to it; then the projected core time
 of the paper-scale grid; then it runs `snakemake --cores 2 --configfile config/test.yaml` in
 a scratch copy of the workflow and prints its wall time.  Each process is single-threaded (the
 BLAS too, as Snakemake runs a one-thread job); ``--jobs 2`` times two processes side by side,
@@ -56,6 +57,29 @@ def transform_ms(npix: int, dtype, repeat: int = 7, number: int = 50) -> dict:
                 call()
             times.append((time.perf_counter() - t0) / number)
         best[name] = 1e3 * min(times)
+    return best
+
+
+def dwt_ms(npix: int, dtype, wavelets, repeat: int = 7, number: int = 50) -> dict:
+    """Milliseconds per periodic 2-D DWT of an npix x npix map with PyWavelets (``wavedec2`` to
+    the levels psng.simulate.dwt_levels takes, one thread, the best of ``repeat`` loops of
+    ``number``), per wavelet: the Daubechies rows' transforms, as the FFT floor is the Fourier rows'."""
+    import numpy as np
+    import pywt
+
+    from psng.simulate import dwt_levels
+
+    x = np.random.default_rng(0).standard_normal((npix, npix)).astype(dtype)
+    best = {}
+    for wavelet in wavelets:
+        level = dwt_levels(npix, wavelet)
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            for _ in range(number):
+                pywt.wavedec2(x, wavelet, mode="periodization", level=level)
+            times.append((time.perf_counter() - t0) / number)
+        best[wavelet] = 1e3 * min(times)
     return best
 
 
@@ -106,6 +130,7 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
             fft_ms = transform_ms(patch.npix, psng.simulate.MAP_DTYPE)  # the floor, just before (a noisy machine drifts)
             floor = ffts["forward"] * fft_ms["forward"] + ffts["inverse"] * fft_ms["inverse"]
             floor_case = ffts["forward_per_case"] * fft_ms["forward"] + ffts["inverse_per_case"] * fft_ms["inverse"]
+            dwt_floor = sum(dwt_ms(patch.npix, psng.simulate.MAP_DTYPE, sorted({p.filter for p in products if p.is_dwt})).values())
             common = dict(
                 n_filtered=sum(p.in_fourier for p in products), n_dwt=len({p.filter for p in products if p.is_dwt}), n_rows=len(products)
             )
@@ -122,6 +147,7 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
                 patch_cases=drawn_cases,
                 n_fft=ffts["forward"] + ffts["inverse"],
                 floor_ms=floor,
+                dwt_floor_ms=dwt_floor,
                 **{k + "_ms": 1e3 * v / n_patches for k, v in timings.items()},
             )
             if not n_shared:
@@ -144,6 +170,7 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
                 patch_cases=n_shared * n_patch_of[sim_set],
                 n_fft=ffts["forward_per_case"] + ffts["inverse_per_case"],
                 floor_ms=floor_case + (floor - floor_case) / n_shared,
+                dwt_floor_ms=dwt_floor,  # the DWTs are of the total: every case does its own
                 **{k + "_ms": 1e3 * v / n_patches for k, v in stages.items()},
             )
     scratch.cleanup()
@@ -197,14 +224,16 @@ def main() -> None:
     print("limit's job reads the CMB, noise and foregrounds from the set's background job (its ffts), and is charged its")
     print("share of that job (background: ms per patch of it, over the set's flux limits; the floor likewise)")
     head = f"{'channel':8} {'set':9} {'sky':6} {'maps':>4} {'dwts':>4} {'rows':>4} {'generate':>9} {'filter':>8} {'stats':>8} {'total':>8}"
-    print(head + f" {'ffts':>4} {'floor':>7} {'ratio':>6} {'background':>10}")
+    print("floor+dwt: the FFT floor plus the case's Daubechies DWTs by PyWavelets alone (wavedec2, hot loop), and the ratio to it")
+    print(head + f" {'ffts':>4} {'floor':>7} {'ratio':>6} {'floor+dwt':>9} {'ratio':>6} {'background':>10}")
     core_s = 0.0
     for (name, sim_set, sky), r in results.items():
         background = f"{r['background_ms']:10.2f}" if "background_ms" in r else f"{'':10}"
         stages = " ".join(f"{r.get(k + '_ms', 0.0):{w}.2f}" for k, w in (("generation", 9), ("filtering", 8), ("statistics", 8)))
         print(
             f"{name:8} {sim_set:9} {sky:6} {r['n_filtered']:4d} {r['n_dwt']:4d} {r['n_rows']:4d} {stages} {r['total_ms']:8.2f} "
-            f"{r['n_fft']:4d} {r['floor_ms']:7.2f} {r['total_ms'] / r['floor_ms']:6.2f} {background}"
+            f"{r['n_fft']:4d} {r['floor_ms']:7.2f} {r['total_ms'] / r['floor_ms']:6.2f} "
+            f"{r['floor_ms'] + r['dwt_floor_ms']:9.2f} {r['total_ms'] / (r['floor_ms'] + r['dwt_floor_ms']):6.2f} {background}"
         )
         core_s += r["total_ms"] * r["patch_cases"] / 1e3
     print(

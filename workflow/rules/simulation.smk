@@ -1,6 +1,6 @@
 # The Monte Carlo: one job per set x channel x case x noise zone x chunk of patches.  The jobs of
 # a set's flux limits read the patches' CMB, noise and foregrounds from one background job per
-# set x channel x zone x chunk (config share_background).  Its files are kept (258 KiB per
+# set x channel x zone x chunk (config share_background).  Its files are kept (300 KiB per
 # patch): were they temporary, a new flux limit would draw them again and Snakemake would then
 # rerun every other flux limit's jobs, whose input they are.
 
