@@ -10,7 +10,7 @@ import pytest
 from psng.config import ConfigError, cases_of, chunks, load, merge, patch_counts, validate
 from psng.labels import case_flux_limit, case_label
 
-from .conftest import REPO
+from .conftest import REPO, copy_workflow
 
 
 @pytest.fixture()
@@ -243,3 +243,21 @@ def test_rule_optimal_scales_names_the_key_when_the_search_fails(cl):
     with pytest.raises(ConfigError, match=r"^config key 'patch\.npix': 16: 100GHz: .*try npix >= 20"):
         optimal_scales_of(FlatPatch(16, 3.0), cl, "100GHz", 9.5, 1e-4**2, [0.0])
     assert optimal_scales_of(FlatPatch(256, 3.0), cl, "100GHz", 9.5, noise, [-1.0, 0.0, 1.0])["mhw1"]["scale_arcmin"] > 3
+
+
+def test_a_boolean_on_the_command_line_names_the_spelling_snakemake_reads(tmp_path):
+    # Snakemake's --config reads only True and False as booleans: `share_background=false`
+    # reached the schema as the string 'false' with no hint.  The message now gives the
+    # spelling, and that spelling passes.
+    work = copy_workflow(tmp_path)
+
+    def dry_run(value):
+        cmd = [sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--configfile", "config/test.yaml"]
+        proc = subprocess.run(cmd + ["--config", f"share_background={value}"], capture_output=True, text=True, cwd=work)
+        return proc.returncode, proc.stdout + proc.stderr
+
+    rc, text = dry_run("false")
+    assert rc != 0 and "config key 'share_background': 'false': not of type 'boolean'" in text, text[-2000:]
+    assert "(on the command line: --config share_background=False)" in text, text[-2000:]
+    rc, text = dry_run("False")
+    assert rc == 0 and "simulate_background" not in text, text[-2000:]

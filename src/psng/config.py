@@ -140,6 +140,9 @@ def _schema_messages(err) -> list[str]:
 
             return _schema_messages(best_match(err.context))
     what = err.message.removeprefix(repr(instance)).strip().removeprefix("is ")
+    if err.validator == "type" and err.validator_value == "boolean" and str(instance).lower() in ("true", "false"):
+        # Snakemake's --config reads only True and False, capitalised, as booleans
+        what += f" (on the command line: --config {_key(path)}={str(instance).capitalize()})"
     return [f"config key '{_key(path)}': {_short(instance)}: {what}"]
 
 
