@@ -84,6 +84,11 @@ class PointSources:
         (``np.unique`` with ``return_inverse``), computed once per draw."""
         return np.unique(self.pixel, return_inverse=True)
 
+    @property
+    def _known_distinct_pixels(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """:attr:`distinct_pixels` where already computed or given, else None (not computed here)."""
+        return self.__dict__.get("distinct_pixels")
+
     def _values(self, which: np.ndarray, n_bins: int, patch: FlatPatch, frequency_ghz: float, kept=None) -> np.ndarray:
         """Delta T / T summed per bin (``which``: each source's bin), of the sources ``kept``
         (all if None): each bin's fluxes added in the sources' order, so any binning of the
@@ -103,9 +108,9 @@ class PointSources:
         """The sources left after removing all sources above ``flux_limit_jy`` (their distinct
         pixels carried over, not recomputed, where this draw's are known)."""
         keep = self.flux_jy <= flux_limit_jy
-        if "distinct_pixels" not in self.__dict__:
+        if self._known_distinct_pixels is None:
             return PointSources(self.flux_jy[keep], self.pixel[keep])
-        distinct, which = self.distinct_pixels
+        distinct, which = self._known_distinct_pixels
         occupied = np.zeros(distinct.size, dtype=bool)
         occupied[which[keep]] = True
         renumber = np.cumsum(occupied) - 1  # a kept pixel's place among the occupied ones (sorted, as np.unique)
@@ -113,9 +118,9 @@ class PointSources:
 
     def pixel_map(self, patch: FlatPatch, frequency_ghz: float) -> np.ndarray:
         """The unconvolved pixel map in Delta T / T (eq. 28 divided by A_p)."""
-        if "distinct_pixels" not in self.__dict__:  # one bin per pixel
+        if self._known_distinct_pixels is None:  # one bin per pixel
             return self._values(self.pixel, patch.n_pixels, patch, frequency_ghz).reshape(patch.npix, patch.npix)
-        distinct, which = self.distinct_pixels  # the occupied pixels alone: the same sums
+        distinct, which = self._known_distinct_pixels  # the occupied pixels alone: the same sums
         out = np.zeros(patch.n_pixels)
         out[distinct] = self._values(which, distinct.size, patch, frequency_ghz)
         return out.reshape(patch.npix, patch.npix)
