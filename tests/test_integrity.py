@@ -202,3 +202,44 @@ def test_a_figure_saved_at_another_time_is_the_same_bytes(tmp_path, monkeypatch)
     plt.close(fig)
     assert saved["1000000000"] == saved["1700000000"]
     assert plain["1000000000"] != plain["1700000000"]
+
+
+def test_columns_from_buffers_equal_pyarrows_own_conversion():
+    """psng.io.column and string_column (the per-patch tables' columns, built from numpy
+    buffers) hold the same values and nulls as pa.array of the same values; a wrong mask, the
+    deliberately wrong variant, does not."""
+    import numpy as np
+
+    from psng.io import column, string_column
+
+    values = np.array([0.5, -1.25, 3.0, 7.0, 1e-300, 2.0, 4.0, 8.0, 9.0])
+    valid = np.array([True, False, True, True, False, True, True, True, False])
+    assert column(values, valid).equals(pa.array(values, mask=~valid))
+    assert column(values.astype(np.int32)).equals(pa.array(values.astype(np.int32)))
+    assert not column(values, ~valid).equals(pa.array(values, mask=~valid))
+    labels, codes = ["total", None, "mhw2", "db4"], np.array([0, 2, 1, 3, 3, 0, 1, 2, 0])
+    assert string_column(labels, codes).equals(pa.array([labels[c] for c in codes], type=pa.string()))
+    with pytest.raises(TypeError, match="bool"):
+        column(valid)
+
+
+def test_a_simulation_job_never_imports_pandas(tmp_path):
+    """pa.array imports pandas on its first call (0.3-0.6 s here, more than a small job's whole
+    simulation): a simulation job builds and writes its table without it."""
+    import subprocess
+    import sys
+
+    code = f"""
+import sys
+from psng.io import write_table
+from psng.simulate import _rows_table, products_for
+import numpy as np
+scales = {{f"mhw{{n}}": {{"scale_arcmin": 5.0, "fit_scales_arcmin": [4.0, 5.0, 6.0]}} for n in (1, 2, 3)}}
+products = products_for("fit", True, scales)
+table = _rows_table(products, np.ones((2, len(products), 5)), np.array([3, 4]), "fit", "70GHz", "400mJy", 0.4, "low", np.arange(2), 1)
+write_table(table, {str(tmp_path / "x.parquet")!r}, {{}})
+assert "pandas" not in sys.modules, "pandas was imported"
+"""
+    subprocess.run([sys.executable, "-c", code], check=True)
+    rows = pd.read_parquet(tmp_path / "x.parquet")
+    assert rows.n_sources.notna().sum() == 2 * 11 and set(rows.half_sky) == {0, 1}  # 11 sources rows per patch

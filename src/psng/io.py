@@ -21,6 +21,7 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -31,6 +32,8 @@ __all__ = [
     "PATCH_SCHEMA",
     "PatchFileError",
     "config_hash",
+    "column",
+    "string_column",
     "write_table",
     "read_metadata",
     "verify_patches",
@@ -63,6 +66,52 @@ PATCH_SCHEMA = pa.schema(
         pa.field("kurtosis", pa.float64(), nullable=False),
     ]
 )
+
+
+def column(values, valid=None) -> pa.Array:
+    """A pyarrow array of the numpy array ``values`` (1-D; its dtype gives the arrow type), null
+    where the boolean ``valid`` is False, built on the array's own buffer.
+
+    ``pa.array`` of any numpy array or list imports pandas on its first call (pyarrow asks
+    whether the values are a pandas categorical), 0.3-0.6 s on these machines: more than the
+    whole simulation of a small job.  :func:`column` and :func:`string_column` build the same
+    arrays from buffers, so a simulation job never imports pandas."""
+    values = np.ascontiguousarray(values)
+    if values.ndim != 1:
+        raise ValueError(f"column: values must be 1-D, got shape {values.shape}")
+    if values.dtype.kind not in "iuf":  # arrow booleans are bits, strings have offsets
+        raise TypeError(f"column: numeric values expected, got dtype {values.dtype} (strings: string_column)")
+    return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), values.size, [*_validity(valid, values.size), pa.py_buffer(values)])
+
+
+def string_column(labels, codes) -> pa.Array:
+    """A pyarrow string array whose row i is ``labels[codes[i]]`` (a label None: null), built
+    from buffers like :func:`column`: the tidy layout's repeated names (set, channel,
+    component, filter ...) as ``codes`` into a few ``labels``."""
+    codes = np.asarray(codes, dtype=np.intp)
+    encoded = [b"" if label is None else str(label).encode() for label in labels]
+    lengths = np.array([len(e) for e in encoded], dtype=np.int64)[codes]
+    offsets = np.zeros(codes.size + 1, dtype=np.int64)
+    np.cumsum(lengths, out=offsets[1:])
+    if offsets[-1] > np.iinfo(np.int32).max:
+        raise ValueError(f"string_column: {offsets[-1]} bytes of strings do not fit one arrow string array")
+    data = b"".join(encoded[c] for c in codes.tolist())
+    valid = np.array([label is not None for label in labels], dtype=bool)[codes]
+    buffers = [*_validity(valid, codes.size), pa.py_buffer(offsets.astype(np.int32)), pa.py_buffer(data)]
+    return pa.Array.from_buffers(pa.string(), codes.size, buffers)
+
+
+def _validity(valid, n: int) -> tuple:
+    """The first buffer of an arrow array of n rows: its validity bitmap (one bit per row,
+    least significant first), or None where every row is valid."""
+    if valid is None:
+        return (None,)
+    valid = np.asarray(valid, dtype=bool)
+    if valid.shape != (n,):
+        raise ValueError(f"validity mask of shape {valid.shape} for {n} rows")
+    if valid.all():
+        return (None,)
+    return (pa.py_buffer(np.packbits(valid, bitorder="little")),)
 
 
 def config_hash(params: dict) -> str:

@@ -44,6 +44,7 @@ from .counts import SourceCounts
 from .flatsky import FlatPatch, forward, inverse
 from .foregrounds import ForegroundPool
 from .instrument import Channel
+from .io import column, string_column
 from .labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from .seeds import stream
 from .sky import NoiseModel, PointSources, draw_point_sources, noise_map
@@ -800,32 +801,45 @@ class _Clock:
 
 
 def _rows_table(products, stats, n_sources, sim_set, channel, case, flux_limit_jy, zone, patch_indices, half_sky_size) -> pa.Table:
+    """The rows of :data:`psng.io.PATCH_SCHEMA`, patch by patch and, within a patch, product by
+    product; built from numpy buffers (:func:`psng.io.column`: no pandas import in the job)."""
     n_patch, n_prod = stats.shape[:2]
     n = n_patch * n_prod
+    product = np.tile(np.arange(n_prod), n_patch)  # each row's product
 
-    def const(value, typ):
-        return pa.array([value] * n, type=typ)
+    def const(value):
+        return string_column([value], np.zeros(n, dtype=np.intp))
 
-    patches = np.repeat(patch_indices, n_prod)
-    half_sky = pa.array(patches // half_sky_size, type=pa.int32()) if half_sky_size else pa.nulls(n, pa.int32())
-    is_src = np.tile([p.component == "sources" for p in products], n_patch)
+    def per_product(attribute, dtype):  # a numeric attribute of the products, null where None
+        values = [getattr(p, attribute) for p in products]
+        valid = np.array([v is not None for v in values])
+        return column(np.array([0 if v is None else v for v in values], dtype=dtype)[product], valid[product])
+
+    def per_product_label(attribute):
+        labels = list(dict.fromkeys(getattr(p, attribute) for p in products))
+        return string_column(labels, np.array([labels.index(getattr(p, attribute)) for p in products])[product])
+
+    patches = np.repeat(patch_indices, n_prod).astype(np.int32)
+    all_null = np.zeros(n, dtype=bool)
     columns = {
-        "sim_set": const(sim_set, pa.string()),
-        "channel": const(channel, pa.string()),
-        "case": const(case, pa.string()),
-        "flux_limit_jy": const(flux_limit_jy, pa.float64()),
-        "zone": const(zone, pa.string()),
-        "patch": pa.array(patches, type=pa.int32()),
-        "half_sky": half_sky,
-        "component": pa.array(np.tile([p.component for p in products], n_patch), type=pa.string()),
-        "filter": pa.array(np.tile([p.filter for p in products], n_patch), type=pa.string()),
-        "scale_arcmin": pa.array(np.tile([p.scale_arcmin for p in products], n_patch).tolist(), type=pa.float64()),
-        "scale_offset_arcmin": pa.array(np.tile([p.scale_offset_arcmin for p in products], n_patch).tolist(), type=pa.float64()),
-        "dwt_level": pa.array(np.tile(np.array([p.dwt_level for p in products], dtype=object), n_patch).tolist(), type=pa.int32()),
-        "dwt_band": pa.array(np.tile(np.array([p.dwt_band for p in products], dtype=object), n_patch).tolist(), type=pa.string()),
-        "n_sources": pa.array(np.repeat(n_sources, n_prod), type=pa.int32(), mask=~is_src),
+        "sim_set": const(sim_set),
+        "channel": const(channel),
+        "case": const(case),
+        "flux_limit_jy": column(
+            np.full(n, np.nan if flux_limit_jy is None else flux_limit_jy), all_null if flux_limit_jy is None else None
+        ),
+        "zone": const(zone),
+        "patch": column(patches),
+        "half_sky": column(patches // half_sky_size if half_sky_size else np.zeros(n, dtype=np.int32), None if half_sky_size else all_null),
+        "component": per_product_label("component"),
+        "filter": per_product_label("filter"),
+        "scale_arcmin": per_product("scale_arcmin", np.float64),
+        "scale_offset_arcmin": per_product("scale_offset_arcmin", np.float64),
+        "dwt_level": per_product("dwt_level", np.int32),
+        "dwt_band": per_product_label("dwt_band"),
+        "n_sources": column(np.repeat(n_sources, n_prod).astype(np.int32), np.tile([p.component == "sources" for p in products], n_patch)),
     }
     flat = stats.reshape(n, len(STATISTICS))
     for k, name in enumerate(STATISTICS):
-        columns[name] = pa.array(flat[:, k], type=pa.float64())
+        columns[name] = column(flat[:, k])
     return pa.table(columns)
