@@ -239,6 +239,7 @@ products = products_for("fit", True, scales)
 table = _rows_table(products, np.ones((2, len(products), 5)), np.array([3, 4]), "fit", "70GHz", "400mJy", 0.4, "low", np.arange(2), 1)
 write_table(table, {str(tmp_path / "x.parquet")!r}, {{}})
 assert "pandas" not in sys.modules, "pandas was imported"
+assert "pyarrow.compute" not in sys.modules, "pyarrow.compute was imported (a cast)"
 """
     subprocess.run([sys.executable, "-c", code], check=True)
     rows = pd.read_parquet(tmp_path / "x.parquet")

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import psng.statistics
-from psng.statistics import STATISTICS, crop_border, cumulants, from_moments, moments
+from psng.statistics import STATISTICS, crop_border, cumulants, from_moments, moments, moments_of_each
 
 #: Relative tolerance on mu_p / sigma^p: a few hundred units of float64 rounding over 65536 terms.
 TOL = 1e-11
@@ -129,6 +129,19 @@ def test_moments_of_any_strides_and_integer_maps(kernel):
         assert scaled_error(moments(view), reference(view)).max() < TOL
     counts = np.random.default_rng(1).poisson(3.0, size=(40, 40))
     assert scaled_error(moments(counts), reference(counts.astype(np.float64))).max() < TOL
+
+
+def test_the_moments_of_each_band_are_those_of_moments_bit_for_bit(kernel):
+    """psng.statistics.moments_of_each (the DWT bands' rows, one kernel call per band) gives
+    each map's moments exactly as psng.statistics.moments does, for float32 and float64 bands
+    of different sizes, a band whose rows are not contiguous and an integer one; a band
+    given in another order, the deliberately wrong variant, does not."""
+    rng = np.random.default_rng(3)
+    bands = [maps_of(1e-2, shape=(1, 64, 64))[0].astype(np.float32), maps_of(0.0, shape=(1, 8, 8))[0], maps_of(0.0, shape=(1, 16, 32))[0].T]
+    bands.append(rng.poisson(3.0, size=(4, 4)))
+    want = np.array([moments(b) for b in bands])
+    np.testing.assert_array_equal(moments_of_each(bands), want)
+    assert not np.array_equal(moments_of_each(bands[::-1]), want)
 
 
 def test_source_map_moments_from_the_occupied_pixels_alone():

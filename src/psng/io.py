@@ -131,7 +131,9 @@ def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Sche
         b"psng.config_hash": config_hash(params).encode(),
         b"psng.params": json.dumps(params, sort_keys=True, default=str).encode(),
     }
-    table = (table if schema is None else table.cast(schema)).replace_schema_metadata(meta)
+    if schema is not None and not table.schema.equals(schema):  # (a cast imports pyarrow.compute: 0.06 s)
+        table = table.cast(schema)
+    table = table.replace_schema_metadata(meta)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")  # hidden from dataset readers until renamed

@@ -38,8 +38,8 @@ from .instrument import Channel
 from .io import PATCH_SCHEMA
 from .labels import CASE_GAUSSIAN, MHW_ORDERS
 from .power import FisherDiscriminant, threshold
-from .simulate import DWT_BANDS, Product, _dwt_details, dwt_levels
-from .statistics import STATISTICS, cumulants
+from .simulate import DWT_BANDS, Product, dwt_levels, dwt_moments
+from .statistics import STATISTICS, cumulants, from_moments
 from .table1 import COMBINED, COMBINED_STATISTIC, _combined_columns, test_statistics
 from .theory import powerlaw_from_cumulants
 from .units import arcmin_to_rad, flux_to_temperature_factor
@@ -141,8 +141,8 @@ def patch_statistics(patches: np.ndarray, products: list[Product], patch: FlatPa
         for i, p in enumerate(products):
             if p.is_dwt:
                 if p.filter not in dwt:
-                    dwt[p.filter] = _dwt_details(sky, p.filter)
-                stats[row, i] = cumulants(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
+                    dwt[p.filter] = dwt_moments(sky, p.filter)
+                stats[row, i] = from_moments(dwt[p.filter][p.dwt_level, p.dwt_band])
             elif i in transfers:
                 stats[row, i] = cumulants(inverse(transfers[i] * spectrum, patch.npix), border)
             else:

@@ -44,12 +44,12 @@ from .counts import SourceCounts
 from .flatsky import FlatPatch, forward, inverse
 from .foregrounds import ForegroundPool
 from .instrument import Channel
-from .io import column, string_column
+from .io import PATCH_SCHEMA, column, string_column
 from .labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from .seeds import stream
 from .sky import NoiseModel, PointSources, draw_point_sources, noise_map
 from .spectra import cl_on_grid
-from .statistics import KERNEL, STATISTICS, crop_border, from_moments, moments
+from .statistics import KERNEL, STATISTICS, crop_border, from_moments, moments, moments_of_each
 from .units import arcmin_to_rad
 from .wavelets import mhw_transfer
 
@@ -63,6 +63,7 @@ __all__ = [
     "products_for",
     "fft_count",
     "dwt_levels",
+    "dwt_moments",
     "BACKGROUND_COMPONENTS",
     "simulate_chunk",
     "simulate_background",
@@ -646,9 +647,9 @@ class _Simulator:
                     if not have_total:
                         np.copyto(work.observed_total, work.filter(observed["total"], None))
                         have_total = True
-                    dwt[p.filter] = _dwt_details(work.observed_total, p.filter)
-                    clock.lap("filtering")
-                out[i] = moments(dwt[p.filter][p.dwt_level][DWT_BANDS.index(p.dwt_band)])
+                    dwt[p.filter] = dwt_moments(work.observed_total, p.filter)
+                    clock.lap("filtering")  # the transform and its bands' moments
+                out[i] = dwt[p.filter][p.dwt_level, p.dwt_band]
             elif p.in_fourier:
                 work.filter(observed[p.component], self.transfers[i])
                 clock.lap("filtering")
@@ -675,13 +676,17 @@ def _label(p: Product) -> str:
     return f"{p.component}/{p.filter}{scale}"
 
 
-def _dwt_details(sky_map: np.ndarray, wavelet: str) -> dict:
-    """Detail coefficients of a periodic 2-D DWT: level (1 = finest) -> (cH, cV, cD)."""
+def dwt_moments(sky_map: np.ndarray, wavelet: str) -> dict:
+    """Central moments mu2, mu3, mu4 of the detail coefficients of a periodic 2-D DWT of
+    ``sky_map`` (PyWavelets' ``wavedec2``, as many levels as :func:`dwt_levels`), per
+    (level, band): level 1 is the finest, bands :data:`DWT_BANDS` (cH, cV, cD)."""
     import pywt
 
     coeffs = pywt.wavedec2(sky_map, wavelet, mode="periodization", level=dwt_levels(sky_map.shape[0], wavelet))
-    n = len(coeffs) - 1
-    return {n - k: coeffs[1 + k] for k in range(n)}
+    n = len(coeffs) - 1  # coeffs[1] is the coarsest level's (cH, cV, cD)
+    bands = [(n - k, band, c) for k in range(n) for band, c in zip(DWT_BANDS, coeffs[1 + k], strict=True)]
+    central = moments_of_each([c for _, _, c in bands])
+    return {(level, band): central[j] for j, (level, band, _) in enumerate(bands)}
 
 
 @dataclass(frozen=True)
@@ -842,4 +847,4 @@ def _rows_table(products, stats, n_sources, sim_set, channel, case, flux_limit_j
     flat = stats.reshape(n, len(STATISTICS))
     for k, name in enumerate(STATISTICS):
         columns[name] = column(flat[:, k])
-    return pa.table(columns)
+    return pa.Table.from_arrays(list(columns.values()), schema=PATCH_SCHEMA)

@@ -23,7 +23,7 @@ try:
 except ImportError:  # built without a C compiler (setup.py: the extension is optional)
     _compiled = None
 
-__all__ = ["STATISTICS", "KERNEL", "cumulants", "moments", "from_moments", "crop_border"]
+__all__ = ["STATISTICS", "KERNEL", "cumulants", "moments", "moments_of_each", "from_moments", "crop_border"]
 
 #: Which kernel computes the power sums: "compiled" (psng._moments) or "numpy".
 KERNEL = "numpy" if _compiled is None else "compiled"
@@ -117,6 +117,19 @@ def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
         for i in range(stack.shape[0]):
             _moments_numpy(np.ascontiguousarray(stack[i]).reshape(-1), result[i])
     return result.reshape(lead + (3,))
+
+
+def moments_of_each(maps) -> np.ndarray:
+    """:func:`moments` of each map of a sequence of 2-D maps of any sizes (the bands of a DWT),
+    shape ``(len(maps), 3)``: the same numbers, with one kernel call per map and none of
+    :func:`moments`' handling (a few microseconds a map, as much as the sums of a small band)."""
+    out = np.empty((len(maps), 3))
+    for i, m in enumerate(maps):
+        if _compiled is not None and m.ndim == 2 and m.dtype in (np.float32, np.float64) and m.strides[-1] == m.itemsize:
+            _compiled.central_moments(m[np.newaxis], out[i], _CENTRE_ABOVE)
+        else:
+            out[i] = moments(m)
+    return out
 
 
 def from_moments(central: np.ndarray) -> np.ndarray:
