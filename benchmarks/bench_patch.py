@@ -12,7 +12,8 @@ the total map), and the FFT floor of that work: the real 2-D transforms the job 
 patch (psng.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
 simulation's precision, and the ratio of the job's cost to it; that floor plus the Daubechies
 DWTs of the case (PyWavelets' wavedec2 alone, timed likewise), and the ratio to it; then the projected core time
-of the paper-scale grid; then it runs `snakemake --cores 2 --configfile config/test.yaml` in
+of the paper-scale grid, and the fixed cost of a simulation job (a fresh interpreter's start, the job's imports and
+exit) times the grid's simulation jobs; then it runs `snakemake --cores 2 --configfile config/test.yaml` in
 a scratch copy of the workflow and prints its wall time.  Each process is single-threaded (the
 BLAS too, as Snakemake runs a one-thread job); ``--jobs 2`` times two processes side by side,
 as ``snakemake --cores 2`` runs two jobs, and prints their mean: the maps do not fit in a core's
@@ -177,6 +178,33 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
     return results
 
 
+#: What a simulation job imports before its first patch: Snakemake's script preamble unpickles the
+#: job's ``snakemake`` object (snakemake.script), then workflow/scripts/simulate_chunk.py's imports.
+JOB_IMPORTS = "import pickle, snakemake.script, psng.io, psng.simulate, pywt"
+
+
+def job_start_s(repeat: int = 5) -> float:
+    """Seconds a fresh single-threaded interpreter takes to start, import :data:`JOB_IMPORTS` and
+    exit (the best of ``repeat``): the fixed cost of every simulation job, which the per-patch
+    figures leave out."""
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", JOB_IMPORTS], check=True, cwd=REPO)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def simulation_jobs() -> int:
+    """The paper-scale configuration's simulate_chunk and simulate_background jobs."""
+    from psng.config import cases_of, load, patch_plan, shares_background, validate
+    from psng.labels import NOISE_ZONES, SIM_SETS
+
+    config = validate(load(REPO / "config" / "config.yaml"))
+    sharing = [(s, c) for s in SIM_SETS for c in config["channels"] if any(shares_background(config, s, k) for k in cases_of(config, s))]
+    return len(patch_plan(config)) + len(sharing) * len(NOISE_ZONES)
+
+
 def workflow_wall_time() -> float:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -238,6 +266,12 @@ def main() -> None:
         core_s += r["total_ms"] * r["patch_cases"] / 1e3
     print(
         f"paper-scale grid: {core_s:.0f} s of one core for the simulations ({core_s / 2:.0f} s on 2 cores, before Snakemake's per-job cost)"
+    )
+    start, n_jobs = job_start_s(), simulation_jobs()
+    print(
+        f"a simulation job's fixed cost (a fresh interpreter: start, {JOB_IMPORTS!r}, exit; best of 5): {start:.2f} s; "
+        f"x {n_jobs} jobs (simulate_chunk and simulate_background) = {start * n_jobs:.0f} s of one core more "
+        "(the jobs' reading of their inputs and writing, and Snakemake's own cost, besides)"
     )
     if not args.no_workflow:
         print(f"snakemake --cores 2 on config/test.yaml: {workflow_wall_time():.1f} s wall")

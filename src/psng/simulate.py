@@ -847,4 +847,4 @@ def _rows_table(products, stats, n_sources, sim_set, channel, case, flux_limit_j
     flat = stats.reshape(n, len(STATISTICS))
     for k, name in enumerate(STATISTICS):
         columns[name] = column(flat[:, k])
-    return pa.Table.from_arrays(list(columns.values()), schema=PATCH_SCHEMA)
+    return pa.Table.from_arrays([columns[name] for name in PATCH_SCHEMA.names], schema=PATCH_SCHEMA)
