@@ -561,12 +561,23 @@ class _Simulator:
         beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
         self.drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, flux_limit_jy, sky.foregrounds)
         # Fourier rows: a transfer applied to the component's observed-level spectrum (None for
-        # "beam", the MHW transfer for "mhwN")
-        self.transfers = {
-            i: None if p.filter == "beam" else mhw_transfer(patch.ell, p.mhw_order, float(arcmin_to_rad(p.scale_arcmin))).astype(MAP_DTYPE)
-            for i, p in enumerate(products)
-            if p.in_fourier
-        }
+        # "beam", the MHW transfer for "mhwN"), one array per filter and scale for every component
+        kernels = {}
+        for p in products:
+            if p.in_fourier and p.filter != "beam" and (p.filter, p.scale_arcmin) not in kernels:
+                kernels[p.filter, p.scale_arcmin] = mhw_transfer(patch.ell, p.mhw_order, float(arcmin_to_rad(p.scale_arcmin))).astype(
+                    MAP_DTYPE
+                )
+        self.transfers = {i: kernels.get((p.filter, p.scale_arcmin)) for i, p in enumerate(products) if p.in_fourier}
+        # the order in which patch_moments measures the rows: the case's Fourier rows a filter and
+        # scale at a time (its transfer read once for the total and the sources, while in cache),
+        # then the others; each row's numbers do not depend on the order
+        fourier = [i for i, p in enumerate(products) if p.in_fourier and p.component not in BACKGROUND_COMPONENTS]
+        first_of = {}
+        for i in fourier:
+            first_of.setdefault((products[i].filter, products[i].scale_arcmin), i)
+        grouped = sorted(fourier, key=lambda i: (first_of[products[i].filter, products[i].scale_arcmin], i))
+        self.case_order = grouped + [i for i in range(len(products)) if i not in set(fourier)]
         self.work = _Workspace(patch)
         self.clock = _Clock(timings)
         self.background_index = [i for i, p in enumerate(products) if p.component in BACKGROUND_COMPONENTS]
@@ -639,7 +650,8 @@ class _Simulator:
         src_moments = None
         have_total = False  # the observed total map (the total "beam" row) kept for the DWTs
         dwt = {}
-        for i, p in enumerate(self.products):
+        for i in self.case_order:
+            p = self.products[i]
             if i in self.background_slot:
                 out[i] = bg.rows[self.background_slot[i]]
             elif p.is_dwt:
