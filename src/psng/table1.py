@@ -50,13 +50,16 @@ def test_statistics(rows: pd.DataFrame) -> pd.DataFrame:
     """Wide table of the test statistics of the total maps: one row per (channel, case, zone,
     patch), one column per (filter, dwt_level, dwt_band, statistic); MHW at the optimal
     scale only (level and band -1 / "" for MHW)."""
-    total = rows[rows["component"] == "total"]
-    mhw = total[total["filter"].isin(MHW_FILTERS) & (total["scale_offset_arcmin"] == 0)]
-    dwt = total[total["dwt_level"].notna()]
-    parts = pd.concat([mhw, dwt], ignore_index=True)
+    tested = (rows["component"] == "total") & (
+        (rows["filter"].isin(MHW_FILTERS) & (rows["scale_offset_arcmin"] == 0)) | rows["dwt_level"].notna()
+    )
+    labels = ["filter", "dwt_level", "dwt_band"]
+    parts = rows.loc[tested, _KEYS + labels + list(TEST_STATISTICS)]
     parts = parts.assign(dwt_level=parts["dwt_level"].fillna(-1).astype(int), dwt_band=parts["dwt_band"].fillna(""))
-    long = parts.melt(id_vars=_KEYS + ["filter", "dwt_level", "dwt_band"], value_vars=list(TEST_STATISTICS), var_name="statistic")
-    wide = pivot_unique(long, _KEYS, ["filter", "dwt_level", "dwt_band", "statistic"], "value")
+    long = parts.melt(id_vars=_KEYS + labels, value_vars=list(TEST_STATISTICS), var_name="statistic")
+    del parts  # (the inputs are large: one copy of them at a time)
+    wide = pivot_unique(long, _KEYS, labels + ["statistic"], "value")
+    del long
     if wide.isna().any().any():
         bad = wide.columns[wide.isna().any()].tolist()[:3]
         raise ValueError(f"test statistics missing for some patches (first columns: {bad})")

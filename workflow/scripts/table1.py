@@ -17,8 +17,13 @@ p = sm.params
 cols = list(TEST_COLUMNS)
 
 
+#: the rows test_statistics keeps, selected as the files are read (the MHW rows at the optimal
+#: scale and the Daubechies rows of the total), so no other row is ever in memory
+TEST_ROWS = [[("component", "==", "total"), ("scale_offset_arcmin", "==", 0.0)], [("component", "==", "total"), ("dwt_level", ">", 0)]]
+
+
 def read(files):
-    return read_patches(files, expected=patch_plan(sm.config), columns=cols, filters=[("component", "==", "total")])
+    return read_patches(files, expected=patch_plan(sm.config), columns=cols, filters=TEST_ROWS)
 
 
 tests = p.tests
