@@ -224,8 +224,8 @@ def test_columns_from_buffers_equal_pyarrows_own_conversion():
 
 
 def test_a_simulation_job_never_imports_pandas(tmp_path):
-    """pa.array imports pandas on its first call (0.3-0.6 s here, more than a small job's whole
-    simulation): a simulation job builds and writes its table without it."""
+    """pa.array imports pandas on its first call (0.3-0.6 s here, a tenth of a simulation
+    job's time): a simulation job builds and writes its table without it."""
     import subprocess
     import sys
 

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pytest
 from scipy import stats as sps
 
@@ -145,6 +146,27 @@ def test_power_table_on_synthetic_sets():
     assert set(head["filter"]) == {"mhw1", "mhw2", "mhw3", "db2", "combined"}
     limits = detection_limits(head)
     assert limits.set_index("family").loc["MHW", "lowest_flux_jy"] == 1.0
+
+
+def test_the_read_filter_keeps_every_row_the_tests_use(setup70, patch, tmp_path):
+    """psng.table1.TEST_ROWS (the filter table1 reads the patch files with, so that the other
+    rows never take memory) keeps exactly the rows test_statistics uses: simulated gaussian and
+    power patches (non-optimal scales, pixel and beam rows, other components, DWT rows), read
+    with the filter and without, give the same wide table; a filter that drops the Daubechies
+    rows, the deliberately wrong variant, does not."""
+    from psng.io import write_table
+
+    from .conftest import simulate
+
+    for sim_set, case in (("gaussian", "gaussian"), ("power", "500mJy")):
+        rows = simulate(setup70, patch, sim_set, case, range(3), daubechies=["db2"])
+        write_table(pa.Table.from_pandas(rows, preserve_index=False), tmp_path / f"{sim_set}.parquet", {})
+        path = tmp_path / f"{sim_set}.parquet"
+        cols = list(table1.TEST_COLUMNS)
+        whole = table1.test_statistics(pd.read_parquet(path, columns=cols))
+        pd.testing.assert_frame_equal(table1.test_statistics(pd.read_parquet(path, columns=cols, filters=table1.TEST_ROWS)), whole)
+        with pytest.raises(AssertionError):
+            pd.testing.assert_frame_equal(table1.test_statistics(pd.read_parquet(path, columns=cols, filters=table1.TEST_ROWS[:1])), whole)
 
 
 def test_duplicated_patch_rows_are_refused():

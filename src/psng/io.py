@@ -73,8 +73,8 @@ def column(values, valid=None) -> pa.Array:
     where the boolean ``valid`` is False, built on the array's own buffer.
 
     ``pa.array`` of any numpy array or list imports pandas on its first call (pyarrow asks
-    whether the values are a pandas categorical), 0.3-0.6 s on these machines: more than the
-    whole simulation of a small job.  :func:`column` and :func:`string_column` build the same
+    whether the values are a pandas categorical), 0.3-0.6 s on these machines, a tenth of a
+    simulation job's time.  :func:`column` and :func:`string_column` build the same
     arrays from buffers, so a simulation job never imports pandas."""
     values = np.ascontiguousarray(values)
     if values.ndim != 1:

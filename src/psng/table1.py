@@ -22,7 +22,16 @@ from .io import pivot_unique
 from .labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, case_label
 from .power import FisherDiscriminant, binomial_interval, exceeds, half_sky_critical_count, half_sky_detection, thresholds
 
-__all__ = ["TEST_STATISTICS", "TEST_COLUMNS", "test_statistics", "power_table", "headline", "paper_comparison", "detection_limits"]
+__all__ = [
+    "TEST_STATISTICS",
+    "TEST_COLUMNS",
+    "TEST_ROWS",
+    "test_statistics",
+    "power_table",
+    "headline",
+    "paper_comparison",
+    "detection_limits",
+]
 
 TEST_STATISTICS = ("skewness", "kurtosis")
 #: The patch columns that :func:`test_statistics` reads (with ``component``, ``filter`` and the
@@ -40,6 +49,10 @@ TEST_COLUMNS = (
     "dwt_band",
     *TEST_STATISTICS,
 )
+#: The rows that :func:`test_statistics` keeps, as a filter of the Parquet readers (pyarrow's
+#: disjunctive form): the total's MHW rows at the optimal scale (the only rows with a scale
+#: offset of 0) and its Daubechies rows, so that a reader never holds the others.
+TEST_ROWS = [[("component", "==", "total"), ("scale_offset_arcmin", "==", 0.0)], [("component", "==", "total"), ("dwt_level", ">", 0)]]
 COMBINED = "combined"
 #: the statistic name of the combined rows: a linear discriminant over the six MHW statistics
 COMBINED_STATISTIC = "linear_discriminant"

@@ -9,17 +9,12 @@ from psng.io import log_to, pivot_unique, read_patches
 from psng.labels import MHW_FILTERS, case_flux_limit
 from psng.markdown import fmt, markdown_table
 from psng.power import PAPER_EXAMPLE_POWER, half_sky_detection
-from psng.table1 import TEST_COLUMNS, detection_limits, headline, paper_comparison, power_table
+from psng.table1 import TEST_COLUMNS, TEST_ROWS, detection_limits, headline, paper_comparison, power_table
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821
 p = sm.params
 cols = list(TEST_COLUMNS)
-
-
-#: the rows test_statistics keeps, selected as the files are read (the MHW rows at the optimal
-#: scale and the Daubechies rows of the total), so no other row is ever in memory
-TEST_ROWS = [[("component", "==", "total"), ("scale_offset_arcmin", "==", 0.0)], [("component", "==", "total"), ("dwt_level", ">", 0)]]
 
 
 def read(files):
