@@ -577,7 +577,7 @@ class _Simulator:
         for i in fourier:
             first_of.setdefault((products[i].filter, products[i].scale_arcmin), i)
         grouped = sorted(fourier, key=lambda i: (first_of[products[i].filter, products[i].scale_arcmin], i))
-        self.case_order = grouped + [i for i in range(len(products)) if i not in set(fourier)]
+        self.case_order = grouped + sorted(set(range(len(products))) - set(fourier))
         self.work = _Workspace(patch)
         self.clock = _Clock(timings)
         self.background_index = [i for i, p in enumerate(products) if p.component in BACKGROUND_COMPONENTS]
