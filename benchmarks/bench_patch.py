@@ -196,13 +196,16 @@ def job_start_s(repeat: int = 5) -> float:
 
 
 def simulation_jobs() -> int:
-    """The paper-scale configuration's simulate_chunk and simulate_background jobs."""
-    from psng.config import cases_of, load, patch_plan, shares_background, validate
-    from psng.labels import NOISE_ZONES, SIM_SETS
+    """The paper-scale configuration's simulate_chunk jobs (its patch plan) and simulate_background
+    jobs (one per set, channel, zone and chunk whose flux limits share their background)."""
+    from psng.config import load, patch_plan, shares_background, validate
 
     config = validate(load(REPO / "config" / "config.yaml"))
-    sharing = [(s, c) for s in SIM_SETS for c in config["channels"] if any(shares_background(config, s, k) for k in cases_of(config, s))]
-    return len(patch_plan(config)) + len(sharing) * len(NOISE_ZONES)
+    plan = patch_plan(config).values()
+    backgrounds = {
+        (j["sim_set"], j["channel"], j["zone"], tuple(j["patches"])) for j in plan if shares_background(config, j["sim_set"], j["case"])
+    }
+    return len(plan) + len(backgrounds)
 
 
 def workflow_wall_time() -> float:
