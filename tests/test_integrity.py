@@ -244,3 +244,22 @@ assert "pyarrow.compute" not in sys.modules, "pyarrow.compute was imported (a ca
     subprocess.run([sys.executable, "-c", code], check=True)
     rows = pd.read_parquet(tmp_path / "x.parquet")
     assert rows.n_sources.notna().sum() == 2 * 11 and set(rows.half_sky) == {0, 1}  # 11 sources rows per patch
+
+
+@pytest.mark.parametrize("script", ["simulate_chunk", "simulate_background", "simulate_powerlaw"])
+def test_the_imports_of_a_simulation_job_load_neither_pandas_nor_scipy(script):
+    """Each of the grid's ~100 simulation jobs pays its imports at start-up: pandas costs
+    about 0.3 s there and scipy (its integrate, through psng.theory) as much, against a few
+    seconds of simulation per job; the judging modules import them where they run.  The
+    script's own top-level imports are run in a fresh interpreter."""
+    import ast
+    import subprocess
+    import sys
+
+    tree = ast.parse((REPO / "workflow" / "scripts" / f"{script}.py").read_text())
+    imports = [ast.unparse(node) for node in tree.body if isinstance(node, (ast.Import, ast.ImportFrom))]
+    assert any("psng" in line for line in imports), imports
+    check = ['heavy = sorted(m for m in ("pandas", "scipy") if m in sys.modules)', "assert not heavy, heavy"]
+    code = "\n".join(["import sys", *imports, *check])
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, f"{script}: {result.stderr.strip().splitlines()[-1]}"

@@ -14,22 +14,26 @@ default tolerance of 3 errors.
 The workflow runs it in two steps: rule simulate_powerlaw, one job per channel, flux limit
 and noise zone (:func:`powerlaw_job`, :func:`simulate_powerlaw`), and rule powerlaw_check,
 which fits and judges a channel's jobs together (:func:`judge_powerlaw`);
-:func:`powerlaw_recovery` does both in memory.
+:func:`powerlaw_recovery` does both in memory.  The simulating half imports neither pandas
+nor scipy (as psng.simulate, whose jobs' start-up they would lengthen by half a second): the
+judging half imports them where it runs.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from .counts import SourceCounts, power_law
-from .cumulant_fit import estimate_patches, half_sky_summary, powerlaw_half_skies
 from .labels import NOISE_ZONES, case_label
 from .simulate import SimJob, SkyInputs, simulate_chunk
 from .theory import powerlaw_k3, powerlaw_k4
 from .units import flux_to_temperature_factor
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["powerlaw_counts", "powerlaw_job", "simulate_powerlaw", "judge_powerlaw", "powerlaw_recovery", "judge_recovery"]
 
@@ -76,6 +80,8 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
     the truth: K3, K4 of the power law from eqs 30-31, and (alpha, A) themselves
     (:func:`judge_recovery`).  ``fit_inputs``: C, D and the noise means from the gaussian set
     (:func:`psng.cumulant_fit.fit_inputs`)."""
+    from .cumulant_fit import estimate_patches, half_sky_summary, powerlaw_half_skies
+
     g = flux_to_temperature_factor(channel.frequency_ghz)
     patches = estimate_patches(rows, fit_inputs)
     _, per_half = half_sky_summary(patches)
@@ -121,6 +127,8 @@ def powerlaw_recovery(
     high then low), then :func:`judge_powerlaw`.  ``patches_per_zone``: patches per half sky
     and zone (e.g. 84 high, 42 low); ``sky``: the CMB, scales, noise and foregrounds (its
     counts are replaced by the power law)."""
+    import pandas as pd
+
     counts = powerlaw_counts({"amplitude": amplitude, "alpha": alpha}, s_min_jy, s_max_jy)
     tables = [
         simulate_powerlaw(powerlaw_job(flux, zone, half_skies, patches_per_zone[zone]), channel, patch, sky, counts, seed).to_pandas()
@@ -144,6 +152,8 @@ def judge_recovery(per_half: pd.DataFrame, truth: dict, tolerance: float, half_s
     flux limit, quantity and source with the mean, the half-sky rms, the error of the mean
     rms / sqrt(n), the bias in those errors (``offset_in_errors``) and ``recovered``
     (|bias| <= ``tolerance`` errors)."""
+    import pandas as pd
+
     out = []
     for (estimator, flux), block in per_half.groupby(["estimator", "flux_limit_jy"]):
         for quantity, true in truth[flux].items():

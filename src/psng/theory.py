@@ -21,7 +21,6 @@ from dn/dS, eqs 30-31 for a power law (eq. 26), eqs 32-34 invert them.
 from __future__ import annotations
 
 import numpy as np
-from scipy import integrate
 
 from .wavelets import mhw_real, peak_ratio
 
@@ -41,12 +40,16 @@ __all__ = [
 
 def c_mn(m: int, n: int) -> float:
     """C_mn = int_0^inf psi_n(x)^m x dx (eq. 15), by adaptive quadrature."""
+    from scipy import integrate  # here, not at the top: most jobs that import this module never integrate (0.3 s)
+
     value, _ = integrate.quad(lambda x: mhw_real(x, n) ** m * x, 0.0, np.inf, epsabs=0.0, epsrel=1e-13, limit=200)
     return value
 
 
 def filter_cumulant_factor(m: int, kernel_radial, pixel_rad: float) -> float:
     """K^f_m / K_m = A_p^(m-1) int phi^m d^2x (eq. 12) for a circular kernel phi(r) (sr^-1)."""
+    from scipy import integrate
+
     integral, _ = integrate.quad(lambda r: kernel_radial(r) ** m * 2.0 * np.pi * r, 0.0, np.inf, epsabs=0.0, epsrel=1e-12, limit=200)
     return pixel_rad ** (2 * (m - 1)) * integral
 
