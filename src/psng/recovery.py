@@ -14,9 +14,9 @@ default tolerance of 3 errors.
 The workflow runs it in two steps: rule simulate_powerlaw, one job per channel, flux limit
 and noise zone (:func:`powerlaw_job`, :func:`simulate_powerlaw`), and rule powerlaw_check,
 which fits and judges a channel's jobs together (:func:`judge_powerlaw`);
-:func:`powerlaw_recovery` does both in memory.  The simulating half imports neither pandas
-nor scipy (as psng.simulate, whose jobs' start-up they would lengthen by half a second): the
-judging half imports them where it runs.
+:func:`powerlaw_recovery` does both in memory.  Like psng.simulate, the simulating half
+imports neither pandas nor scipy (each would add about 0.3 s to a simulation job's start-up);
+the judging half imports them in the functions that use them.
 """
 
 from __future__ import annotations
