@@ -9,7 +9,7 @@ statistics, for a job that draws its whole sky and, in the sets whose flux limit
 CMB, noise and foregrounds (config share_background), for a flux limit's job that reads them
 from the set's background job plus its share of that job, the number of maps filtered per patch (Fourier filters, and Daubechies DWTs of
 the total map), and the FFT floor of that work: the real 2-D transforms the job does per
-patch (psng.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
+patch (psng.simulation.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
 simulation's precision, and the ratio of the job's cost to it; that floor plus the Daubechies
 DWTs of the case (PyWavelets' wavedec2 alone, timed likewise), and the ratio to it; then the projected core time
 of the paper-scale grid, and the fixed cost of a simulation job (a fresh interpreter's start, the job's imports and
@@ -63,12 +63,12 @@ def transform_ms(npix: int, dtype, repeat: int = 7, number: int = 50) -> dict:
 
 def dwt_ms(npix: int, dtype, wavelets, repeat: int = 7, number: int = 50) -> dict:
     """Milliseconds per periodic 2-D DWT of an npix x npix map with PyWavelets (``wavedec2`` to
-    the levels psng.simulate.dwt_levels takes, one thread, the best of ``repeat`` loops of
+    the levels psng.simulation.simulate.dwt_levels takes, one thread, the best of ``repeat`` loops of
     ``number``), per wavelet: the Daubechies rows' transforms, as the FFT floor is the Fourier rows'."""
     import numpy as np
     import pywt
 
-    from psng.simulate import dwt_levels
+    from psng.simulation.simulate import dwt_levels
 
     x = np.random.default_rng(0).standard_normal((npix, npix)).astype(dtype)
     best = {}
@@ -89,21 +89,23 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
 
     import numpy as np
 
-    import psng.simulate
-    import psng.statistics
+    import psng.filters.statistics
+    import psng.simulation.simulate
 
     if dtype:  # the same simulation in another precision, for comparison
-        psng.simulate.MAP_DTYPE = getattr(np, dtype)
+        psng.simulation.simulate.MAP_DTYPE = getattr(np, dtype)
     if kernel == "numpy":  # the moments by the numpy kernel, for comparison
-        psng.statistics._compiled = None
-    elif kernel == "compiled" and psng.statistics._compiled is None:
-        raise SystemExit("--kernel compiled: psng._moments was not built (no C compiler at install)")
-    from psng.config import cases_of, foreground_model_of, foregrounds_in, load, patch_counts, shares_background, sky_inputs_of, validate
+        psng.filters.statistics._compiled = None
+    elif kernel == "compiled" and psng.filters.statistics._compiled is None:
+        raise SystemExit("--kernel compiled: psng.filters._moments was not built (no C compiler at install)")
+    from psng.config.models import foreground_model_of, sky_inputs_of
+    from psng.config.plan import cases_of, foregrounds_in, patch_counts, shares_background
+    from psng.config.schema import load, validate
     from psng.flatsky import FlatPatch
-    from psng.foregrounds import ForegroundPool, region_maps
     from psng.labels import CASE_GAUSSIAN, SIM_SETS, case_label
-    from psng.simulate import BackgroundFiles, SimJob, fft_count, products_for, simulate_background, simulate_chunk
-    from psng.spectra import camb_lensed_tt
+    from psng.simulation.simulate import BackgroundFiles, SimJob, fft_count, products_for, simulate_background, simulate_chunk
+    from psng.sky.foregrounds import ForegroundPool, region_maps
+    from psng.sky.spectra import camb_lensed_tt
 
     config = validate(load(REPO / "config" / "config.yaml"))
     patch = FlatPatch.from_config(config["patch"])
@@ -128,10 +130,12 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
             ffts = fft_count(products)
             warm_up = SimJob(sim_set, case, "high", range(2))
             simulate_chunk(warm_up, channel, patch, job_sky, 0, daubechies=daubechies)
-            fft_ms = transform_ms(patch.npix, psng.simulate.MAP_DTYPE)  # the floor, just before (a noisy machine drifts)
+            fft_ms = transform_ms(patch.npix, psng.simulation.simulate.MAP_DTYPE)  # the floor, just before (a noisy machine drifts)
             floor = ffts["forward"] * fft_ms["forward"] + ffts["inverse"] * fft_ms["inverse"]
             floor_case = ffts["forward_per_case"] * fft_ms["forward"] + ffts["inverse_per_case"] * fft_ms["inverse"]
-            dwt_floor = sum(dwt_ms(patch.npix, psng.simulate.MAP_DTYPE, sorted({p.filter for p in products if p.is_dwt})).values())
+            dwt_floor = sum(
+                dwt_ms(patch.npix, psng.simulation.simulate.MAP_DTYPE, sorted({p.filter for p in products if p.is_dwt})).values()
+            )
             common = dict(
                 n_filtered=sum(p.in_fourier for p in products), n_dwt=len({p.filter for p in products if p.is_dwt}), n_rows=len(products)
             )
@@ -180,7 +184,7 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
 
 #: What a simulation job imports before its first patch: Snakemake's script preamble unpickles the
 #: job's ``snakemake`` object (snakemake.script), then workflow/scripts/simulate_chunk.py's imports.
-JOB_IMPORTS = "import pickle, snakemake.script, psng.io, psng.simulate, pywt"
+JOB_IMPORTS = "import pickle, snakemake.script, psng.outputs.io, psng.simulation.simulate, pywt"
 
 
 def job_start_s(repeat: int = 5) -> float:
@@ -198,7 +202,8 @@ def job_start_s(repeat: int = 5) -> float:
 def simulation_jobs() -> int:
     """The paper-scale configuration's simulate_chunk jobs (its patch plan) and simulate_background
     jobs (one per set, channel, zone and chunk whose flux limits share their background)."""
-    from psng.config import load, patch_plan, shares_background, validate
+    from psng.config.plan import patch_plan, shares_background
+    from psng.config.schema import load, validate
 
     config = validate(load(REPO / "config" / "config.yaml"))
     plan = patch_plan(config).values()
@@ -225,15 +230,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--patches", type=int, default=60)
     parser.add_argument("--no-workflow", action="store_true")
-    parser.add_argument("--dtype", choices=["float32", "float64"], help="the maps' precision (default: psng.simulate.MAP_DTYPE)")
+    parser.add_argument("--dtype", choices=["float32", "float64"], help="the maps' precision (default: psng.simulation.simulate.MAP_DTYPE)")
     parser.add_argument("--jobs", type=int, default=1, help="processes timed side by side (their mean is printed)")
-    parser.add_argument("--kernel", choices=["compiled", "numpy"], help="the moments' kernel (default: psng.statistics.KERNEL)")
+    parser.add_argument("--kernel", choices=["compiled", "numpy"], help="the moments' kernel (default: psng.filters.statistics.KERNEL)")
     args = parser.parse_args()
     import numpy as np
 
-    import psng.simulate
+    import psng.simulation.simulate
 
-    MAP_DTYPE = getattr(np, args.dtype) if args.dtype else psng.simulate.MAP_DTYPE
+    MAP_DTYPE = getattr(np, args.dtype) if args.dtype else psng.simulation.simulate.MAP_DTYPE
     if args.jobs > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -246,9 +251,9 @@ def main() -> None:
         }
     else:
         results = per_patch_costs(args.patches, args.dtype, args.kernel)
-    import psng.statistics
+    import psng.filters.statistics
 
-    kernel = args.kernel or psng.statistics.KERNEL
+    kernel = args.kernel or psng.filters.statistics.KERNEL
     print(f"{args.jobs} process(es) side by side, each single-threaded; their mean; moments kernel: {kernel}")
     print(f"ms per patch and case; FFT floor: the job's real 2-D FFTs per patch (ffts) with ducc0 in {MAP_DTYPE.__name__}, one thread.")
     print("sky 'drawn': the job draws the whole sky (gaussian set, nosources, share_background false); 'shared': a flux")

@@ -8,7 +8,7 @@ cosmology:          # WMAP-1 power-law LCDM (Spergel et al. 2003), the paper's "
   h: 0.72
   ns: 0.99
   tau: 0.166
-  amplitude: 0.9    # WMAP-1 A; A_s = 2.95e-9 A at k = 0.05/Mpc (see psng.spectra)
+  amplitude: 0.9    # WMAP-1 A; A_s = 2.95e-9 A at k = 0.05/Mpc (see psng.sky.spectra)
 
 patch:
   npix: 256

@@ -1,5 +1,5 @@
 # The maps target on a synthetic map (README, "Analysing a HEALPix map of your own"): first
-#   python -m psng.healpix data/maps/demo70.fits --rms-out data/maps/demo70_rms.fits --nside 1024 --powerlaw 20,2.3,1.0
+#   python -m psng.sphere data/maps/demo70.fits --rms-out data/maps/demo70_rms.fits --nside 1024 --powerlaw 20,2.3,1.0
 # then
 #   snakemake maps --cores 2 --configfile config/maps_demo.yaml
 # Every key of a maps entry is in config/README.md.

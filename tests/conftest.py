@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from psng.config import load, sky_inputs_of, validate
+from psng.config.models import sky_inputs_of
+from psng.config.schema import load, validate
 from psng.flatsky import FlatPatch
-from psng.simulate import SimJob, simulate_chunk
-from psng.spectra import camb_lensed_tt
+from psng.simulation.simulate import SimJob, simulate_chunk
+from psng.sky.spectra import camb_lensed_tt
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,7 +48,7 @@ def cl(paper_config, patch):
 
 
 def simulate(setup, patch, sim_set, case, patches, zone="high", seed=11, half_sky_size=None, **kw):
-    """:func:`psng.simulate.simulate_chunk` of a ``(channel, sky)`` setup, as a DataFrame;
+    """:func:`psng.simulation.simulate.simulate_chunk` of a ``(channel, sky)`` setup, as a DataFrame;
     ``kw``: fields of the SkyInputs to replace (``counts``, ``foregrounds``) and the keywords
     of simulate_chunk (``daubechies``)."""
     from dataclasses import replace

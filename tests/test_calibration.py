@@ -4,9 +4,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.calibration import fit_log_parabola, model_cumulants, read_paper_cumulants
-from psng.config import counts_model_of, load, validate
-from psng.counts import log_parabola
+from psng.config.models import counts_model_of
+from psng.config.schema import load, validate
+from psng.sky.counts import log_parabola
+from psng.sky.counts_calibration import fit_log_parabola, model_cumulants, read_paper_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 from .conftest import REPO

@@ -8,22 +8,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.config import (
-    ConfigError,
+from psng.config.models import (
     channel_models,
     counts_model_covers,
     counts_model_for,
     foreground_model_for,
-    half_sky_patches,
-    load,
-    merge,
     noise_model_for,
     optimal_scales_of,
-    validate,
 )
+from psng.config.plan import half_sky_patches
+from psng.config.schema import ConfigError, load, merge, validate
+from psng.filters.wavelets import beam_sigma_arcmin, mixed_noise_variance
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.wavelets import beam_sigma_arcmin, mixed_noise_variance
+from psng.sky.instrument import Channel
 
 from .conftest import REPO
 
@@ -179,8 +176,8 @@ def test_optimal_scales_of_every_channel_from_the_config_alone(planck_all, cl):
 
 
 def test_paper_comparison_gives_no_paper_value_for_a_new_channel():
-    from psng.summary import table1_section
-    from psng.table1 import paper_comparison
+    from psng.analysis.power_table import paper_comparison
+    from psng.outputs.summary import table1_section
 
     paper = pd.read_csv(REPO / "data" / "paper" / "table1_power.csv", comment="#")
     rows = []
@@ -217,10 +214,10 @@ def test_paper_comparison_gives_no_paper_value_for_a_new_channel():
 
 
 def test_paper_rows_missing_are_nan_not_an_error(tmp_path):
-    from psng.calibration import read_paper_cumulants
-    from psng.foreground_calibration import pool_check
-    from psng.foregrounds import ForegroundPool
-    from psng.validation import model_separation
+    from psng.analysis.validation import model_separation
+    from psng.sky.counts_calibration import read_paper_cumulants
+    from psng.sky.foreground_calibration import pool_check
+    from psng.sky.foregrounds import ForegroundPool
 
     target = REPO / "data" / "paper" / "table3_cumulant_fit.csv"
     assert read_paper_cumulants(target, 143.0, missing_ok=True).empty

@@ -12,7 +12,8 @@ import sys
 import pytest
 import yaml
 
-from psng.config import cases_of, load, merge, patch_counts, validate
+from psng.config.plan import cases_of, patch_counts
+from psng.config.schema import load, merge, validate
 from psng.labels import NOISE_ZONES
 
 from .conftest import REPO, copy_workflow

@@ -7,7 +7,8 @@ import sys
 
 import pytest
 
-from psng.config import ConfigError, cases_of, chunks, load, merge, patch_counts, validate
+from psng.config.plan import cases_of, chunks, patch_counts
+from psng.config.schema import ConfigError, load, merge, validate
 from psng.labels import case_flux_limit, case_label
 
 from .conftest import REPO, copy_workflow
@@ -232,7 +233,7 @@ def test_a_yaml_syntax_error_names_the_file_and_line(tmp_path):
 
 def test_rule_optimal_scales_names_the_key_when_the_search_fails(cl):
     # What the static bounds let through and the search still refuses (rule optimal_scales).
-    from psng.config import optimal_scales_of
+    from psng.config.models import optimal_scales_of
     from psng.flatsky import FlatPatch
 
     noise = 1.2e-5**2

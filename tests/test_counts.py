@@ -5,12 +5,12 @@ import pandas as pd
 import pytest
 from scipy import integrate
 
-from psng.counts import from_table, power_law
+from psng.analysis.theory import source_pixel_cumulant
+from psng.filters.statistics import cumulants, from_moments
 from psng.flatsky import FlatPatch
 from psng.seeds import stream
-from psng.sky import draw_point_sources
-from psng.statistics import cumulants, from_moments
-from psng.theory import source_pixel_cumulant
+from psng.sky.counts import from_table, power_law
+from psng.sky.sources import draw_point_sources
 from psng.units import flux_to_temperature_factor
 
 from .conftest import REPO, sem
@@ -73,13 +73,13 @@ def test_bad_table_range_names_the_value():
         from_table(TABLE70, 1e-3, 1000.0)
 
 
-# --- the source-only Monte Carlo of rules counts_check and table4 (psng.validation) ---
+# --- the source-only Monte Carlo of rules counts_check and table4 (psng.analysis.validation) ---
 
 PAPER = REPO / "data" / "paper"
 
 
 def _source_rows(models, channel, patch, half_skies=3, per_half=4, fluxes=(0.1, 1.0, 0.5)):
-    from psng.validation import simulate_source_counts
+    from psng.analysis.validation import simulate_source_counts
 
     return pd.concat(
         [simulate_source_counts(c, name, channel, patch, 3, half_skies, per_half, fluxes) for name, c in models.items()],
@@ -89,7 +89,7 @@ def _source_rows(models, channel, patch, half_skies=3, per_half=4, fluxes=(0.1, 
 
 @pytest.fixture(scope="module")
 def source_setup():
-    from psng.instrument import Channel
+    from psng.sky.instrument import Channel
 
     channel = Channel("70GHz", 70.0, 14.0)
     patch = FlatPatch(64, 3.0)
@@ -119,8 +119,8 @@ def test_counts_model_check_is_the_mean_over_patches_beside_eqs_27_29_and_the_pa
     # exactly as numpy gives them; the integrals of eqs 27 and 29; and the paper's K_ps at
     # 70 GHz, 1 Jy: 4.45e-13 / 0.97e-15 (Table 3, De Zotti counts) and 8.6e-13 / 1.8e-15
     # (Table 4, Toffolatti counts).
-    from psng.calibration import read_paper_cumulants
-    from psng.validation import counts_model_check
+    from psng.analysis.validation import counts_model_check
+    from psng.sky.counts_calibration import read_paper_cumulants
 
     channel, patch, models, rows = source_setup
     paper = {
@@ -141,7 +141,7 @@ def test_counts_model_check_is_the_mean_over_patches_beside_eqs_27_29_and_the_pa
 
 
 def test_a_flux_limit_not_simulated_is_refused(source_setup):
-    from psng.validation import counts_model_check
+    from psng.analysis.validation import counts_model_check
 
     channel, patch, models, rows = source_setup
     with pytest.raises(ValueError, match="flux limit 0.3 Jy"):
@@ -152,7 +152,7 @@ def test_table4_is_mean_and_rms_over_half_skies_of_contiguous_patch_means(source
     # Table 4: each half sky's K_ps is the mean over its patches (patches h*n ... h*n + n-1),
     # then mean and rms (ddof=1) over the half skies; the paper columns are Table 3's and
     # Table 4's K_ps of the channel (70 GHz, 0.5 Jy: 1.12e-13 De Zotti, 2.60e-13 Toffolatti).
-    from psng.validation import source_only_half_skies, table4_counts_models
+    from psng.analysis.validation import source_only_half_skies, table4_counts_models
 
     channel, patch, models, rows = source_setup
     half = source_only_half_skies(rows, list(models), [1.0, 0.5])
@@ -174,7 +174,7 @@ def test_table4_is_mean_and_rms_over_half_skies_of_contiguous_patch_means(source
 def test_model_separation_is_the_difference_in_half_sky_rms():
     # |K_a - K_b| / sigma, sigma the rms over half skies of the MHWF estimate (Table 3's rows
     # of one estimator); NaN where the estimate lacks the flux limit.
-    from psng.validation import model_separation
+    from psng.analysis.validation import model_separation
 
     table = pd.DataFrame(
         dict(

@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.config import load as load_config
-from psng.cumulant_fit import fit_inputs, gls_estimate, half_sky_summary, powerlaw_half_skies
-from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
+from psng.analysis.cumulant_fit import fit_inputs, gls_estimate, half_sky_summary, powerlaw_half_skies
+from psng.analysis.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
+from psng.config.schema import load as load_config
 from psng.units import flux_to_temperature_factor
 
 from .conftest import simulate
@@ -58,7 +58,7 @@ def test_half_sky_aggregation_and_powerlaw_half_skies():
     """Half-sky means, mean and rms over half skies, and relative errors |K - K_ps| / K_ps in
     percent, on a hand-made table; eqs 32-34 per half sky give back the power law from
     exact cumulants (relative error 0)."""
-    from psng.instrument import Channel
+    from psng.sky.instrument import Channel
 
     g = flux_to_temperature_factor(100.0)
     ap = (3.0 * np.pi / 180 / 60) ** 2
@@ -93,7 +93,7 @@ def test_fit_bias_error_adds_the_common_offset_error():
     (rms^2 / n + e_0^2)^1/2: the half skies' scatter averages down, the error e_0 of the
     gaussian-set mean that all of them subtracted does not.  Hand-made numbers: rms 2, n 4,
     e_0 1.5: error (1 + 2.25)^1/2 = 1.803; without an offset column e_0 = 0."""
-    from psng.cumulant_fit import fit_bias
+    from psng.analysis.cumulant_fit import fit_bias
 
     z = np.array([-1.5, 0.5, 0.5, 0.5])
     z = z / z.std(ddof=1)  # unit rms, mean 0
@@ -112,7 +112,7 @@ def test_half_skies_outside_eqs_32_34_are_counted_not_dropped():
     """Eqs 32-34 define a power law only for K3, K4 > 0 and c < 1 (eq. 34): a half sky with
     K4 < 0 (noise-dominated, as below 0.6 Jy at 70 GHz) and one with c >= 1 (K4 too large
     for its K3) give NaN, and both are listed with the reason, beside the n kept."""
-    from psng.instrument import Channel
+    from psng.sky.instrument import Channel
 
     g = flux_to_temperature_factor(70.0)
     ap = (3.0 * np.pi / 180 / 60) ** 2
@@ -142,7 +142,7 @@ def test_recovery_judged_against_the_error_of_the_mean_fails_a_10_percent_bias()
     that error is 0.06: an unbiased set passes (offset 0), and a set biased by +10 % in alpha
     (0.23, 3.8 errors) fails under the default tolerance of 3 errors.  The scatter is exactly
     the paper's (standardised draws), so the outcome does not hang on a random draw."""
-    from psng.recovery import judge_recovery
+    from psng.analysis.recovery import judge_recovery
 
     paper = pd.read_csv(Path(__file__).parents[1] / "data/paper/table5_powerlaw_fit.csv", comment="#")
     rms = float(paper[(paper.channel_ghz == 100) & (paper.flux_limit_jy == 1.0)].alpha_rms.iloc[0])
@@ -174,7 +174,7 @@ def test_fit_is_unbiased_on_source_only_maps(setup100, patch, cl, small_null):
     filtered as the total would be), the GLS estimate of each patch equals its pixel K3, K4
     up to the pixelisation of eq. 14 (the design's <= 1.5 % residual): the half-sky mean of
     the estimate over the half-sky mean of K_ps is 1 within 3 %."""
-    from psng.cumulant_fit import estimate_patches
+    from psng.analysis.cumulant_fit import estimate_patches
 
     channel, sky = setup100
     inputs = fit_inputs(small_null, sky.scales, channel, patch.pixel_rad)
@@ -196,7 +196,7 @@ def test_known_power_law_is_recovered(setup100, patch, cl, small_null):
     the source-only maps, and alpha and A from eqs 32-34, must lie within 2 errors of the mean
     over the 4 half skies (rms / 2) of the truth: the check's default tolerance, a 95 % band
     for an unbiased estimate."""
-    from psng.recovery import powerlaw_recovery
+    from psng.analysis.recovery import powerlaw_recovery
 
     channel, sky = setup100
     inputs = fit_inputs(small_null, sky.scales, channel, patch.pixel_rad)

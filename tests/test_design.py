@@ -1,12 +1,12 @@
-"""Eq. 14 against the source maps (psng.cumulant_fit.design_against_sources, the results/fit/
+"""Eq. 14 against the source maps (psng.analysis.cumulant_fit.design_against_sources, the results/fit/
 {channel}_design.csv of rule cumulant_fit) and the rows of Table 2
-(psng.cumulant_fit.component_cumulants), on synthetic rows with known answers."""
+(psng.analysis.cumulant_fit.component_cumulants), on synthetic rows with known answers."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from psng.cumulant_fit import FitInputs, component_cumulants, design_against_sources
+from psng.analysis.cumulant_fit import FitInputs, component_cumulants, design_against_sources
 from psng.labels import NOISE_ZONES
 
 COLUMNS = (("mhw1", -1.0), ("mhw1", 0.0), ("mhw2", 0.0), ("mhw3", 1.0))

@@ -1,4 +1,4 @@
-"""The Galactic-foreground model (psng.foregrounds): unit conversions, spectra, regions, the
+"""The Galactic-foreground model (psng.sky.foregrounds): unit conversions, spectra, regions, the
 log-normal transform, and how the pool enters the simulated patches."""
 
 import numpy as np
@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from psng.flatsky import FlatPatch
-from psng.foregrounds import (
+from psng.sky.foregrounds import (
     ForegroundComponent,
     ForegroundPool,
     high_latitude_regions,
@@ -141,7 +141,7 @@ def test_pool_draws_follow_the_weights():
         ForegroundPool(np.zeros((2, 4, 4)), np.array([0.7, 0.7]))
 
 
-# --- the paper_table2 calibration (psng.foreground_calibration) -------------------------------
+# --- the paper_table2 calibration (psng.sky.foreground_calibration) -------------------------------
 
 LITERATURE = {  # the components of config/config.yaml, model literature
     "synchrotron": dict(
@@ -166,8 +166,8 @@ LITERATURE = {  # the components of config/config.yaml, model literature
 
 def _small_sky(seed=3):
     """The literature components on 12 regions of a 64 x 3' patch, and a 14' beam."""
-    from psng.foregrounds import RegionFields
-    from psng.wavelets import beam_sigma_arcmin, beam_transfer
+    from psng.filters.wavelets import beam_sigma_arcmin, beam_transfer
+    from psng.sky.foregrounds import RegionFields
 
     patch = FlatPatch(64, 3.0)
     comps = [ForegroundComponent.from_config(n, s) for n, s in LITERATURE.items()]
@@ -209,7 +209,7 @@ def test_calibration_recovers_a_known_contrast_and_amplitude():
     |K3| / K4^(3/4) fixes the contrast (one root: the ratio falls with the contrast) and K4 then
     the amplitude.  Brent's method to 1e-13 in ln c: the recovered values and the pool's K3, K4
     agree with the truth to 1e-8 (rounding of the cumulant sums, ~1e-12, propagated)."""
-    from psng.foreground_calibration import calibrate, pool_cumulants
+    from psng.sky.foreground_calibration import calibrate, pool_cumulants
 
     _, _, fields, beam = _small_sky()
     _, (_, k3, k4) = pool_cumulants(fields.maps(70.0, contrast=1.0, amplitude_factor=1.7), fields.weights, beam)
@@ -225,7 +225,7 @@ def test_calibration_recovers_a_known_contrast_and_amplitude():
 def test_calibration_matches_abs_k3_and_reports_the_sign():
     """A negative target K3 (the paper's sign): the log-normal pool stays positively skewed,
     |K3| and K4 are matched (to 1e-8, as above) and the sign mismatch is reported."""
-    from psng.foreground_calibration import calibrate, pool_cumulants
+    from psng.sky.foreground_calibration import calibrate, pool_cumulants
 
     _, _, fields, beam = _small_sky()
     _, (_, k3, k4) = pool_cumulants(fields.maps(100.0, contrast=2.0, amplitude_factor=0.6), fields.weights, beam)
@@ -238,7 +238,7 @@ def test_calibration_refuses_unreachable_targets():
     """A log-normal has K4 > 0 and K3 != 0: K4 <= 0 or K3 = 0 are refused; so is a ratio
     |K3| / K4^(3/4) far outside what contrasts in the bounds give (1e-3: |K3| would be a
     factor >100 off), with a message naming the value."""
-    from psng.foreground_calibration import calibrate
+    from psng.sky.foreground_calibration import calibrate
 
     _, _, fields, beam = _small_sky()
     with pytest.raises(ValueError, match=r"K4 = -1e-21"):
@@ -255,7 +255,7 @@ def test_calibration_closest_contrast_within_tolerance():
     """Bounds [0.05, 1] exclude the truth (contrast 2): no root; the closest contrast is the
     upper bound, K4 is still fitted (to 1e-8) and |K3| is off by the factor the bound leaves,
     accepted under a tolerance of 2 and refused under 1 (exact only)."""
-    from psng.foreground_calibration import calibrate, pool_cumulants
+    from psng.sky.foreground_calibration import calibrate, pool_cumulants
 
     _, _, fields, beam = _small_sky()
     _, (_, k3, k4) = pool_cumulants(fields.maps(70.0, contrast=2.0), fields.weights, beam)
@@ -272,7 +272,7 @@ def test_calibration_closest_contrast_within_tolerance():
 
 def test_table2_target_rows():
     """The targets are the paper's Table 2 galactic_foregrounds means (K3 < 0, K4 > 0)."""
-    from psng.foreground_calibration import read_table2_target
+    from psng.sky.foreground_calibration import read_table2_target
 
     from .conftest import REPO
 
@@ -300,14 +300,14 @@ def test_component_reads_every_key_it_needs():
 
 def test_pool_check_against_the_pool_the_patches_and_table2():
     """The foreground check (rule foreground_check): with a transfer of 1 (no beam) the pool
-    expectation is the probability-weighted mean of each region map's K3, K4 (psng.statistics
+    expectation is the probability-weighted mean of each region map's K3, K4 (psng.filters.statistics
     cumulants, weights 0.25 and 0.75), the region range their min and max, the rms the square
     root of the weighted K2 in uK, and the ratio to the paper that expectation over the paper's
     Table 2 foreground mean at 70 GHz (-4.5e-17, 1.5e-21).  The patches' half-sky means of
     K3 = 1, 3 (half sky 0) and 5 (half sky 1) are 2 and 5: mean 3.5, rms 3/sqrt(2).  All exact
     to rounding (1e-12).  At 143 GHz, where the paper has no row, the paper's columns are NaN."""
-    from psng.foreground_calibration import pool_check
-    from psng.statistics import cumulants
+    from psng.filters.statistics import cumulants
+    from psng.sky.foreground_calibration import pool_check
 
     from .conftest import REPO
 

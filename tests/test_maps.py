@@ -1,8 +1,8 @@
-"""The analysis of a user's HEALPix map (psng.healpix, psng.maps; config ``maps``).
+"""The analysis of a user's HEALPix map (psng.sphere.healpix, psng.sphere.maps; config ``maps``).
 
 The maps are made here with healpy at nside 512: CMB from the CAMB spectrum through the beam
 and the pixel window, point sources of a power law injected at pixel centres before the beam,
-and white noise per HEALPix pixel (psng.healpix.synthetic_sky).  Each map has 122 patches of
+and white noise per HEALPix pixel (psng.sphere.healpix.synthetic_sky).  Each map has 122 patches of
 12.8 x 12.8 deg at |b| >= 30 deg; its null is 10 Gaussian full skies (1220 patches).
 """
 
@@ -15,8 +15,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.config import ConfigError, check
-from psng.healpix import (
+from psng.config.schema import ConfigError, check
+from psng.sphere.healpix import (
     gaussian_alm,
     keep_mask,
     pixel_side_arcmin,
@@ -27,7 +27,7 @@ from psng.healpix import (
     tiling_centres,
     write_map,
 )
-from psng.maps import (
+from psng.sphere.maps import (
     MapEntry,
     effective_channel,
     fit_cumulants,

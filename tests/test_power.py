@@ -1,4 +1,4 @@
-"""The Gaussianity tests of section 3 (psng.power, psng.table1): thresholds, power, binomial
+"""The Gaussianity tests of section 3 (psng.analysis.power, psng.analysis.power_table): thresholds, power, binomial
 intervals, the half-sky argument and the combined statistic, on inputs with known answers."""
 
 from pathlib import Path
@@ -9,10 +9,8 @@ import pyarrow as pa
 import pytest
 from scipy import stats as sps
 
-from psng import table1
-from psng.config import load as load_config
-from psng.instrument import Channel
-from psng.power import (
+from psng.analysis import power_table as table1
+from psng.analysis.power import (
     PAPER_EXAMPLE_POWER,
     FisherDiscriminant,
     binomial_interval,
@@ -22,7 +20,9 @@ from psng.power import (
     threshold,
     thresholds,
 )
-from psng.table1 import detection_limits, headline, paper_comparison, power_table
+from psng.analysis.power_table import detection_limits, headline, paper_comparison, power_table
+from psng.config.schema import load as load_config
+from psng.sky.instrument import Channel
 
 
 def test_threshold_and_power_of_a_known_shift():
@@ -149,12 +149,12 @@ def test_power_table_on_synthetic_sets():
 
 
 def test_the_read_filter_keeps_every_row_the_tests_use(setup70, patch, tmp_path):
-    """psng.table1.TEST_ROWS (the filter table1 reads the patch files with, so that the other
+    """psng.analysis.power_table.TEST_ROWS (the filter table1 reads the patch files with, so that the other
     rows never take memory) keeps exactly the rows test_statistics uses: simulated gaussian and
     power patches (non-optimal scales, pixel and beam rows, other components, DWT rows), read
     with the filter and without, give the same wide table; a filter that drops the Daubechies
     rows, the deliberately wrong variant, does not."""
-    from psng.io import write_table
+    from psng.outputs.io import write_table
 
     from .conftest import simulate
 

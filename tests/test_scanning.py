@@ -4,8 +4,11 @@ import healpy as hp
 import numpy as np
 import pytest
 
+from psng.filters.statistics import cumulants
 from psng.flatsky import FlatPatch
-from psng.scanning import (
+from psng.seeds import stream
+from psng.sky.noise import noise_map
+from psng.sky.scanning import (
     FocalPlane,
     Horn,
     RmsMapPool,
@@ -20,9 +23,6 @@ from psng.scanning import (
     rms_from_hits,
     zone_masks,
 )
-from psng.seeds import stream
-from psng.sky import noise_map
-from psng.statistics import cumulants
 
 from .conftest import sem
 
@@ -161,7 +161,7 @@ def test_pointing_period_is_whole_spins():
 def test_rms_pool_mean_and_noise_kurtosis(hits):
     # Each zone's pool has the paper's mean rms (exact by construction), and the unfiltered
     # noise K4 of maps drawn with a pool map equals 3 Var(sigma^2) over its pixels (a
-    # Gaussian field of varying rms; psng.scanning.pool_k4, the noise rows of Table 2) to the
+    # Gaussian field of varying rms; psng.sky.scanning.pool_k4, the noise rows of Table 2) to the
     # Monte Carlo error (4 sigma, 60 maps).
     patch = FlatPatch(128, 3.0)
     zones = zone_masks(hits, 1 / 3)
@@ -199,7 +199,7 @@ def test_an_rms_pool_file_is_read_zone_by_zone(tmp_path):
 
 
 def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
-    """K4 of white noise sigma(x) g over a map is 3 Var(sigma^2) (psng.scanning.pool_k4): zero
+    """K4 of white noise sigma(x) g over a map is 3 Var(sigma^2) (psng.sky.scanning.pool_k4): zero
     for a uniform rms; for a map half at sigma_1 = 1, half at sigma_2 = 2 (sigma^2 = 1 and 4,
     mean 5/2, variance 9/4) K4 = 27/4 and K4 / sigma^4 = (27/4) / (25/4) = 27/25.  Exact
     values, so to rounding (1e-12); float32 pools (as saved) are computed in float64."""

@@ -7,10 +7,10 @@ import pandas as pd
 import pyarrow as pa
 import pytest
 
-from psng.io import PATCH_SCHEMA
+from psng.analysis.theory import mhw_cumulant_factor, source_pixel_cumulant
 from psng.labels import case_label, mhw_order
-from psng.simulate import SimJob, example_maps, simulate_chunk
-from psng.theory import mhw_cumulant_factor, source_pixel_cumulant
+from psng.outputs.io import PATCH_SCHEMA
+from psng.simulation.simulate import SimJob, example_maps, simulate_chunk
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 from .conftest import sem, simulate
@@ -113,7 +113,7 @@ def test_eq14_on_simulated_source_maps(setup_name, flux, request, patch, cl):
 
 
 def _small_pool(patch, frequency_ghz):
-    from psng.foregrounds import ForegroundComponent, ForegroundPool, high_latitude_regions, region_maps
+    from psng.sky.foregrounds import ForegroundComponent, ForegroundPool, high_latitude_regions, region_maps
 
     dust = ForegroundComponent.from_config(
         "dust",
@@ -135,7 +135,7 @@ def test_foregrounds_enter_the_total_and_leave_the_rest_unchanged(setup100, patc
     pool = _small_pool(patch, channel.frequency_ghz)
     maps = example_maps(SimJob("power", "500mJy", "high", range(3, 4)), channel, patch, replace(sky, foregrounds=pool), seed=4)
     summed = maps["cmb"] + maps["noise"] + maps["foregrounds"] + maps["sources"]
-    # to rounding: each map is an inverse FFT in psng.simulate.MAP_DTYPE, whose rounding error
+    # to rounding: each map is an inverse FFT in psng.simulation.simulate.MAP_DTYPE, whose rounding error
     # is a few units of that precision times the map's largest value (float32: 1.2e-7 each)
     ulp = np.finfo(maps["total"].dtype).eps * np.abs(maps["total"]).max()
     np.testing.assert_allclose(maps["total"], summed, rtol=0, atol=16 * ulp)
@@ -158,7 +158,7 @@ def test_daubechies_rows(setup70, patch, cl):
     (same stream; statistics to rounding)."""
     import pywt
 
-    from psng.statistics import cumulants
+    from psng.filters.statistics import cumulants
 
     channel, sky = setup70
     common = dict(case="500mJy", patches=range(2), zone="high", seed=9, daubechies=["db2", "db4"])
@@ -181,8 +181,8 @@ def test_patches_draw_foreground_regions_by_weight(setup70, patch, cl):
     to its representativeness"): over 400 patches the foreground pixel rows are exactly the
     region maps' variances, and the frequency of each region is within 4 binomial sigma of its
     weight."""
-    from psng.foregrounds import ForegroundPool
-    from psng.statistics import cumulants
+    from psng.filters.statistics import cumulants
+    from psng.sky.foregrounds import ForegroundPool
 
     rng = np.random.default_rng(5)
     maps = rng.standard_normal((3, patch.npix, patch.npix)) * np.array([1.0, 2.0, 3.0])[:, None, None] * 1e-6
@@ -198,7 +198,7 @@ def test_patches_draw_foreground_regions_by_weight(setup70, patch, cl):
 
 @pytest.mark.parametrize("sim_set, flux", [("gaussian", None), ("fit", 1.0)])
 def test_float32_maps_keep_the_statistics_to_far_below_the_monte_carlo_scatter(setup70, patch, monkeypatch, sim_set, flux):
-    """The maps and their transforms are float32 (psng.simulate.MAP_DTYPE; float64 an option)
+    """The maps and their transforms are float32 (psng.simulation.simulate.MAP_DTYPE; float64 an option)
     while the draws, the pixel-level sums and the moments stay float64.  On the same 30 patches
     (gaussian set: every row, pixel, beam, MHW1-3 at the fit scales, the Daubechies bands; fit
     set at 1 Jy, the brightest sources and so the largest dynamic range: every component and
@@ -207,13 +207,13 @@ def test_float32_maps_keep_the_statistics_to_far_below_the_monte_carlo_scatter(s
     gaussian set, 1.2e-5 in the fit set): float32 rounding (1.2e-7 relative per value) cannot move a Monte Carlo mean by
     a visible fraction of its error.  The same measure between two independent sets of
     patches is of order 1, so it sees a real difference."""
-    import psng.simulate
+    import psng.simulation.simulate
 
     case = "gaussian" if flux is None else case_label(flux)
     daubechies = ["db2", "db4"] if sim_set == "gaussian" else []
 
     def run(dtype, seed=13):
-        monkeypatch.setattr(psng.simulate, "MAP_DTYPE", dtype)
+        monkeypatch.setattr(psng.simulation.simulate, "MAP_DTYPE", dtype)
         return simulate(setup70, patch, sim_set, case, range(30), seed=seed, daubechies=daubechies)
 
     def largest_difference_in_scatter(a, b):
@@ -246,8 +246,8 @@ def test_total_pixel_moments_from_the_background_and_the_sparse_sources(border):
     in the border.  Tolerance 1e-11 of sigma^p, that of the moments kernel's tests: the
     formula is exact, so only float64 rounding is left; dropping the mean shift d (the binomial
     terms) is shown to fail it.  Without sources the background's moments come back unchanged."""
-    from psng.simulate import total_pixel_moments
-    from psng.statistics import crop_border, moments
+    from psng.filters.statistics import crop_border, moments
+    from psng.simulation.simulate import total_pixel_moments
 
     rng = np.random.default_rng(3)
     npix = 128
@@ -286,7 +286,7 @@ def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patc
     simulate_background (rule simulate_background; config share_background) gives the rows of
     the job that draws them itself, bit for bit: the same streams, the same arithmetic in the
     same order (power set: with foregrounds and Daubechies rows; fit set: with a border)."""
-    from psng.simulate import BackgroundFiles, simulate_background
+    from psng.simulation.simulate import BackgroundFiles, simulate_background
 
     channel, sky = setup100
     sky = replace(sky, foregrounds=_small_pool(patch, channel.frequency_ghz))

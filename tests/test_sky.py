@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
+from psng.filters.statistics import cumulants
+from psng.filters.wavelets import beam_transfer
 from psng.flatsky import forward, inverse
 from psng.seeds import stream
-from psng.sky import noise_map
-from psng.spectra import cl_on_grid
-from psng.statistics import cumulants
+from psng.sky.noise import noise_map
+from psng.sky.spectra import cl_on_grid
 from psng.units import arcmin_to_rad
-from psng.wavelets import beam_transfer
 
 from .conftest import sem
 
@@ -60,14 +60,14 @@ def test_fft_round_trip_and_beam_preserves_flux(patch):
 
 def test_a_cut_carries_the_draws_distinct_pixels_bit_for_bit():
     """PointSources.below on a draw whose distinct pixels are known (as read from the
-    background files of psng.simulate) renumbers them instead of calling np.unique again: the
+    background files of psng.simulation.simulate) renumbers them instead of calling np.unique again: the
     cut's distinct pixels, each source's place, pixel map and pixel moments are those of the
     same cut computed afresh, bit for bit (the simulation's rows may not change).  The draw's
     own distinct pixels, the deliberately wrong carry-over (pixels emptied by the cut kept), are
     not the cut's."""
-    from psng.counts import power_law
     from psng.flatsky import FlatPatch
-    from psng.sky import PointSources, draw_point_sources
+    from psng.sky.counts import power_law
+    from psng.sky.sources import PointSources, draw_point_sources
 
     patch = FlatPatch(64, 3.0)
     draw = draw_point_sources(np.random.default_rng(5), power_law(200.0, 2.3, 1e-3, 10.0), patch)

@@ -1,5 +1,5 @@
-"""psng.statistics: the moments (float64 power sums and the binomial conversion), by the compiled
-kernel (psng._moments) and by its numpy version, against a direct two-pass computation in
+"""psng.filters.statistics: the moments (float64 power sums and the binomial conversion), by the compiled
+kernel (psng.filters._moments) and by its numpy version, against a direct two-pass computation in
 extended precision, and the two kernels against each other.
 
 These are rounding-level checks: the reference centres each map on its exact mean in
@@ -13,8 +13,8 @@ test shows by disabling the centring.
 import numpy as np
 import pytest
 
-import psng.statistics
-from psng.statistics import STATISTICS, crop_border, cumulants, from_moments, moments, moments_of_each
+import psng.filters.statistics
+from psng.filters.statistics import STATISTICS, crop_border, cumulants, from_moments, moments, moments_of_each
 
 #: Relative tolerance on mu_p / sigma^p: a few hundred units of float64 rounding over 65536 terms.
 TOL = 1e-11
@@ -22,11 +22,11 @@ TOL = 1e-11
 
 @pytest.fixture(params=["compiled", "numpy"])
 def kernel(request, monkeypatch):
-    """Each test that takes it runs with either kernel of psng.statistics.moments."""
-    if request.param == "compiled" and psng.statistics._compiled is None:
-        pytest.skip("psng._moments was not built (no C compiler at install): only the numpy kernel runs")
+    """Each test that takes it runs with either kernel of psng.filters.statistics.moments."""
+    if request.param == "compiled" and psng.filters.statistics._compiled is None:
+        pytest.skip("psng.filters._moments was not built (no C compiler at install): only the numpy kernel runs")
     if request.param == "numpy":
-        monkeypatch.setattr(psng.statistics, "_compiled", None)
+        monkeypatch.setattr(psng.filters.statistics, "_compiled", None)
     return request.param
 
 
@@ -76,7 +76,7 @@ def test_cumulants_skewness_and_kurtosis_from_the_moments():
 def test_without_centring_a_large_mean_loses_the_fourth_moment(monkeypatch, kernel):
     """The deliberately wrong kernel: no centring on a map of mean 1e3 sigma fails the check."""
     maps = maps_of(1e-2)
-    monkeypatch.setattr(psng.statistics, "_CENTRE_ABOVE", np.inf)
+    monkeypatch.setattr(psng.filters.statistics, "_CENTRE_ABOVE", np.inf)
     assert scaled_error(moments(maps), reference(maps)).max() > 1e3 * TOL
 
 
@@ -85,8 +85,8 @@ def test_the_two_kernels_agree_and_the_compiled_one_does_not_depend_on_memory_la
     The compiled kernel's order is fixed by each row's elements (lanes j mod 16, then the lanes
     in order), not by where the map lies in memory: a cropped view, its contiguous copy and a
     copy 8 bytes off the allocation's alignment give the same bits."""
-    if psng.statistics._compiled is None:
-        pytest.skip("psng._moments was not built")
+    if psng.filters.statistics._compiled is None:
+        pytest.skip("psng.filters._moments was not built")
     maps = maps_of(1e-2, shape=(4, 96, 90))  # 90 columns: rows end in a partial lane block
     compiled = moments(maps, border=3)
     np.testing.assert_array_equal(moments(np.ascontiguousarray(maps[..., 3:-3, 3:-3])), compiled)
@@ -95,17 +95,17 @@ def test_the_two_kernels_agree_and_the_compiled_one_does_not_depend_on_memory_la
     shifted[...] = maps
     np.testing.assert_array_equal(moments(shifted, border=3), compiled)
     with pytest.MonkeyPatch.context() as m:
-        m.setattr(psng.statistics, "_compiled", None)
+        m.setattr(psng.filters.statistics, "_compiled", None)
         numpy_kernel = moments(maps, border=3)
     assert scaled_error(compiled, numpy_kernel).max() < TOL
     assert not np.array_equal(compiled, numpy_kernel)  # two kernels indeed (different orders)
 
 
 def test_the_compiled_kernel_refuses_what_it_cannot_read():
-    """psng._moments.central_moments names the bad input rather than reading memory wrongly."""
-    if psng.statistics._compiled is None:
-        pytest.skip("psng._moments was not built")
-    central = psng.statistics._compiled.central_moments
+    """psng.filters._moments.central_moments names the bad input rather than reading memory wrongly."""
+    if psng.filters.statistics._compiled is None:
+        pytest.skip("psng.filters._moments was not built")
+    central = psng.filters.statistics._compiled.central_moments
     out = np.empty((2, 3))
     with pytest.raises(ValueError, match="3-D"):
         central(np.zeros((2, 8)), out, 1e-4)
@@ -132,8 +132,8 @@ def test_moments_of_any_strides_and_integer_maps(kernel):
 
 
 def test_the_moments_of_each_band_are_those_of_moments_bit_for_bit(kernel):
-    """psng.statistics.moments_of_each (the DWT bands' rows, one kernel call per band) gives
-    each map's moments exactly as psng.statistics.moments does, for float32 and float64 bands
+    """psng.filters.statistics.moments_of_each (the DWT bands' rows, one kernel call per band) gives
+    each map's moments exactly as psng.filters.statistics.moments does, for float32 and float64 bands
     of different sizes, a band whose rows are not contiguous and an integer one; a band
     given in another order, the deliberately wrong variant, does not."""
     rng = np.random.default_rng(3)
@@ -145,13 +145,13 @@ def test_the_moments_of_each_band_are_those_of_moments_bit_for_bit(kernel):
 
 
 def test_source_map_moments_from_the_occupied_pixels_alone():
-    """psng.sky.PointSources.pixel_moments (the empty pixels added analytically) equals the
+    """psng.sky.sources.PointSources.pixel_moments (the empty pixels added analytically) equals the
     moments of the dense pixel map to rounding, with sources sharing pixels and pixels left
     empty; the moments of the occupied pixels alone (the deliberately wrong variant, empty
     pixels forgotten) are far off."""
-    from psng.counts import power_law
     from psng.flatsky import FlatPatch
-    from psng.sky import draw_point_sources
+    from psng.sky.counts import power_law
+    from psng.sky.sources import draw_point_sources
 
     patch = FlatPatch(64, 3.0)  # 4096 pixels for ~3500 sources: many shared, many empty
     sources = draw_point_sources(np.random.default_rng(3), power_law(200.0, 2.3, 1e-3, 10.0), patch)

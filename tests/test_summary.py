@@ -1,16 +1,16 @@
-"""results/summary.md (psng.summary): the calibrated/predicted classification is the one the
+"""results/summary.md (psng.outputs.summary): the calibrated/predicted classification is the one the
 docs show, and the run's cost is read correctly from benchmark records."""
 
 import pandas as pd
 
-from psng.summary import PUBLISHED_NUMBERS, published_numbers_table, run_cost
+from psng.outputs.summary import PUBLISHED_NUMBERS, published_numbers_table, run_cost
 
 from .conftest import REPO
 
 
 def test_docs_show_the_same_calibrated_and_predicted_table():
     """docs/models.md repeats the table that the summary rule writes: one definition
-    (psng.summary.PUBLISHED_NUMBERS), and the docs must not drift from it."""
+    (psng.outputs.summary.PUBLISHED_NUMBERS), and the docs must not drift from it."""
     assert published_numbers_table() in (REPO / "docs" / "models.md").read_text()
     statuses = {status for _, status, _ in PUBLISHED_NUMBERS}
     assert statuses == {"calibrated", "predicted"}

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy import integrate, special
 
-from psng import theory
+from psng.analysis import theory
+from psng.filters.wavelets import mhw_real, mhw_transfer, peak_ratio
 from psng.labels import MHW_ORDERS
-from psng.wavelets import mhw_real, mhw_transfer, peak_ratio
 
 SKEWNESS = {1: Fraction(4, 9), 2: Fraction(22, 81), 3: Fraction(1240, 6561)}
 KURTOSIS = {1: Fraction(15, 32), 2: Fraction(2547, 8192), 3: Fraction(61731, 262144)}
@@ -93,7 +93,7 @@ def test_powerlaw_cumulants_round_trip():
 def test_powerlaw_cumulants_are_the_count_integrals():
     # eqs 30-31 are eqs 27 and 29 for dn/dS = A S^-alpha from 0: with S_min -> 0 the
     # counts model's exact moments converge to them (S_min = 1e-9 Jy leaves 1e-10).
-    from psng.counts import power_law
+    from psng.sky.counts import power_law
 
     g, ap, amplitude, alpha, s_lim = 2.756e-9, 7.6e-7, 22.0, 2.3, 0.8
     counts = power_law(amplitude, alpha, 1e-9, 10.0)

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
+from psng.filters.wavelets import beam_sigma_arcmin, beam_transfer, mhw_transfer, peak_ratio
 from psng.flatsky import forward, inverse
 from psng.labels import MHW_ORDERS
 from psng.units import arcmin_to_rad
-from psng.wavelets import beam_sigma_arcmin, beam_transfer, mhw_transfer, peak_ratio
 
 
 def test_beam_sigma_eq4():

@@ -11,8 +11,8 @@ import time
 import pandas as pd
 import pytest
 
-import psng.statistics
-from psng.io import PATCH_SCHEMA, read_metadata
+import psng.filters.statistics
+from psng.outputs.io import PATCH_SCHEMA, read_metadata
 
 from .conftest import copy_workflow
 
@@ -67,7 +67,7 @@ def test_metadata_and_products(test_run):
     meta = read_metadata(next((test_run / "results" / "patches" / "fit").rglob("*.parquet")))
     assert len(meta["psng.config_hash"]) == 64
     assert meta["psng.version"]
-    assert meta["psng.moments_kernel"] == psng.statistics.KERNEL  # the jobs' kernel, as this interpreter's
+    assert meta["psng.moments_kernel"] == psng.filters.statistics.KERNEL  # the jobs' kernel, as this interpreter's
     assert "seed" in meta["psng.params"]
     assert (test_run / "results" / "spectra" / "cmb_lensed_tt.txt").exists()
     assert (test_run / "results" / "scales" / "70GHz.json").exists()
@@ -191,9 +191,9 @@ def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_run, tmp_path):
     import numpy as np
     import yaml
 
-    from psng.healpix import pixel_window, synthetic_sky, write_map
-    from psng.io import PATCH_SCHEMA
-    from psng.spectra import read_cl
+    from psng.outputs.io import PATCH_SCHEMA
+    from psng.sky.spectra import read_cl
+    from psng.sphere.healpix import pixel_window, synthetic_sky, write_map
 
     work = test_run
     (work / "data" / "maps").mkdir(exist_ok=True)

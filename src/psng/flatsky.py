@@ -17,7 +17,7 @@ from functools import cached_property
 import ducc0
 import numpy as np
 
-from .units import arcmin_to_rad
+from psng.units import arcmin_to_rad
 
 __all__ = ["FlatPatch", "forward", "inverse"]
 

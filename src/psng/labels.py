@@ -5,7 +5,7 @@ and test can import it.
 - A *case* names what a set's patches hold: ``gaussian`` (the gaussian set), ``nosources``
   (the power set's sky less its sources) or a flux limit in whole mJy, ``400mJy`` <-> 0.4 Jy.
 - A *channel* is named by its instrument block (``70GHz``); its frequency is that block's
-  ``frequency_ghz`` (:class:`psng.instrument.Channel`), never parsed from the name.
+  ``frequency_ghz`` (:class:`psng.sky.instrument.Channel`), never parsed from the name.
 """
 
 from __future__ import annotations

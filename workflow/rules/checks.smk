@@ -43,7 +43,7 @@ rule simulate_source_counts:
         patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
         instrument=lambda w: instrument(w.channel, BEAM),
         half_skies=config["sets"]["fit"]["half_skies"],
-        patches_per_half_sky=pcfg.half_sky_patches(config),
+        patches_per_half_sky=plan.half_sky_patches(config),
         # those of counts_check and of table4
         flux_limits_jy=sorted(
             set(config["reporting"]["flux_limits_jy"]) | set(config["flux_limits_jy"])
@@ -102,13 +102,13 @@ rule simulate_powerlaw:
         seed=config["seed"],
         patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
         instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
-        noise_model=lambda w: pcfg.noise_model_for(config, w.channel),
+        noise_model=lambda w: models.noise_model_for(config, w.channel),
         flux_range={k: config["source_counts"][k] for k in ("s_min_jy", "s_max_jy")},
         check={
             k: config["powerlaw_check"][k]
             for k in ("amplitude", "alpha", "half_skies")
         },
-        patches_per_half_sky=lambda w: pcfg.half_sky_sizes(config)[w.zone],
+        patches_per_half_sky=lambda w: plan.half_sky_sizes(config)[w.zone],
     script:
         "../scripts/simulate_powerlaw.py"
 
@@ -136,7 +136,7 @@ rule example_patches:
         channels=config["channels"],
         instrument=instruments(BEAM + ("noise_rms",)),
         patch=config["patch"],
-        noise_models={ch: pcfg.noise_model_for(config, ch) for ch in config["channels"]},
+        noise_models={ch: models.noise_model_for(config, ch) for ch in config["channels"]},
         seed=config["seed"],
         flux_limit_jy=max(config["flux_limits_jy"]),
     script:

@@ -1,7 +1,9 @@
 # Configuration checks, wildcard constraints and the plan of the Monte Carlo.
 from snakemake.logging import logger
 
-import psng.config as pcfg
+import psng.config.schema as pcfg
+import psng.config.models as models
+import psng.config.plan as plan
 from psng.labels import (
     CASE_GAUSSIAN,
     CASE_NOSOURCES,
@@ -47,23 +49,23 @@ wildcard_constraints:
 
 def chunk_ranges(sim_set, zone):
     """Patch ranges of the jobs of one (set, zone), for every case of the set."""
-    n = pcfg.patch_counts(config, sim_set)[zone]
-    return pcfg.chunks(n, config["chunk_size"])
+    n = plan.patch_counts(config, sim_set)[zone]
+    return plan.chunks(n, config["chunk_size"])
 
 
 def background_files(sim_set, channel, case, zone, chunk):
     """The background job's files that a simulate_chunk job reads, or nothing
-    (psng.config.shares_background)."""
-    if not pcfg.shares_background(config, sim_set, case):
+    (psng.config.plan.shares_background)."""
+    if not plan.shares_background(config, sim_set, case):
         return []
     return expand(
-        pcfg.BACKGROUND_FILES, sim_set=sim_set, channel=channel, zone=zone, chunk=chunk
+        plan.BACKGROUND_FILES, sim_set=sim_set, channel=channel, zone=zone, chunk=chunk
     )
 
 
 def patch_files(sim_sets=SIM_SETS):
     """Every per-job Parquet file of the Monte Carlo (the plan the readers check them against)."""
-    return list(pcfg.patch_plan(config, sim_sets))
+    return list(plan.patch_plan(config, sim_sets))
 
 
 def channel_patch_files(sim_set, channel):
@@ -87,9 +89,9 @@ def instruments(keys):
 
 def channel_models():
     """Per channel, the counts, foreground and noise models its sky is drawn from, with the
-    reason for each fallback (psng.config.channel_models): recorded in the tables and summary.
+    reason for each fallback (psng.config.models.channel_models): recorded in the tables and summary.
     """
-    return {ch: pcfg.channel_models(config, ch) for ch in config["channels"]}
+    return {ch: models.channel_models(config, ch) for ch in config["channels"]}
 
 
 def counts_pairs():
@@ -100,7 +102,7 @@ def counts_pairs():
         (model, ch)
         for model in config["counts_models"]
         for ch in config["channels"]
-        if pcfg.counts_model_covers(config, model, ch)
+        if models.counts_model_covers(config, model, ch)
     ]
 
 
@@ -115,7 +117,7 @@ def scanning_channels():
     return [
         ch
         for ch in config["channels"]
-        if pcfg.noise_model_for(config, ch) == "scanning"
+        if models.noise_model_for(config, ch) == "scanning"
     ]
 
 
@@ -132,7 +134,7 @@ for _models in channel_models().values():
 
 def counts_file(channel, model=None):
     """The built counts model a channel's simulations draw from."""
-    model = model or pcfg.counts_model_for(config, channel)["model"]
+    model = model or models.counts_model_for(config, channel)["model"]
     return expand(rules.counts_model.output[0], counts_model=model, channel=channel)[0]
 
 
@@ -158,7 +160,7 @@ def scanning_keys(exclude):
 
 def noise_pool(channel):
     """The rms-map pool a channel's noise draws from (scanning model), or nothing."""
-    if pcfg.noise_model_for(config, channel) != "scanning":
+    if models.noise_model_for(config, channel) != "scanning":
         return []
     return expand(rules.rms_pool.output[0], channel=channel)
 
@@ -175,7 +177,7 @@ def noise_check_file():
 
 def foreground_pool(sim_set, channel):
     """The foreground region pool a set's patches draw from, or nothing."""
-    if not pcfg.foregrounds_in(config, sim_set):
+    if not plan.foregrounds_in(config, sim_set):
         return []
     return expand(rules.foreground_pool.output[0], channel=channel)
 
@@ -189,7 +191,7 @@ def foreground_sky():
 def foreground_calibration_file(wildcards):
     """The channel's calibration (model paper_table2), or nothing (model literature, or
     paper_table2 on a channel without a Table 2 row, which falls back to literature)."""
-    if pcfg.foreground_model_for(config, wildcards.channel)["model"] != "paper_table2":
+    if models.foreground_model_for(config, wildcards.channel)["model"] != "paper_table2":
         return []
     return expand(rules.foreground_calibration.output[0], channel=wildcards.channel)
 
@@ -202,7 +204,8 @@ def foreground_outputs():
 
 
 # Users' HEALPix maps (config maps; workflow/rules/maps.smk).
-from psng.maps import MapEntry, nearest_flux_limit
+from psng.sphere.healpix import map_header
+from psng.sphere.maps import MapEntry, nearest_flux_limit
 
 MAPS = config["maps"]
 
@@ -213,7 +216,7 @@ def map_entry(name):
 
 def map_nside(name):
     """The map's nside, from its header (checked with the configuration)."""
-    return pcfg.map_header(config, name)["nside"]
+    return map_header(config, name)["nside"]
 
 
 def map_inputs(name, keys=("map", "mask")):

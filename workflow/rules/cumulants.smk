@@ -120,7 +120,7 @@ rule table4:
         simulated={ch: m["counts_model"] for ch, m in channel_models().items()},
         instrument=instruments(BEAM),
         half_skies=config["sets"]["fit"]["half_skies"],
-        patches_per_half_sky=pcfg.half_sky_patches(config),
+        patches_per_half_sky=plan.half_sky_patches(config),
         flux_limits_jy=config["flux_limits_jy"],
         separation_flux_limits_jy=config["reporting"]["separation_flux_limits_jy"],
         estimator=config["cumulant_fit"]["estimator"],

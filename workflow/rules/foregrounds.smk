@@ -1,5 +1,5 @@
-# Galactic foregrounds: one pool of region maps per channel (psng.foregrounds), the Table 2
-# calibration of the paper_table2 model (psng.foreground_calibration), and the check.
+# Galactic foregrounds: one pool of region maps per channel (psng.sky.foregrounds), the Table 2
+# calibration of the paper_table2 model (psng.sky.foreground_calibration), and the check.
 # Helpers (foreground_sky, foreground_calibration_file) are in common.smk.
 
 
@@ -41,7 +41,7 @@ rule foreground_pool:
         frequency_ghz=lambda w: config["instrument"][w.channel]["frequency_ghz"],
         sky=foreground_sky(),
         # paper_table2, or literature where the channel has no Table 2 row (common.smk)
-        model=lambda w: pcfg.foreground_model_for(config, w.channel)["model"],
+        model=lambda w: models.foreground_model_for(config, w.channel)["model"],
     script:
         "../scripts/foreground_pool.py"
 
@@ -69,7 +69,7 @@ rule foreground_check:
         instrument=instruments(BEAM),
         patch=config["patch"],
         models={
-            ch: pcfg.foreground_model_for(config, ch)["model"]
+            ch: models.foreground_model_for(config, ch)["model"]
             for ch in config["channels"]
         },
     script:

@@ -30,7 +30,7 @@ rule table1:
         "../../envs/psng.yaml"
     params:
         tests=config["tests"],
-        half_sky_patches=pcfg.half_sky_patches(config),
+        half_sky_patches=plan.half_sky_patches(config),
         instrument=instruments(BEAM),
         models=channel_models(),
     script:

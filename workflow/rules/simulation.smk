@@ -13,8 +13,8 @@ rule simulate_background:
         noise=lambda w: noise_pool(w.channel),
         foregrounds=lambda w: foreground_pool(w.sim_set, w.channel),
     output:
-        spectra=pcfg.BACKGROUND_FILES[0],
-        rows=pcfg.BACKGROUND_FILES[1],
+        spectra=plan.BACKGROUND_FILES[0],
+        rows=plan.BACKGROUND_FILES[1],
     log:
         "results/logs/background/{sim_set}/{channel}/{zone}/chunk{chunk}.log",
     benchmark:
@@ -27,7 +27,7 @@ rule simulate_background:
         seed=config["seed"],
         patch=config["patch"],
         instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
-        noise=lambda w: {"model": pcfg.noise_model_for(config, w.channel)},
+        noise=lambda w: {"model": models.noise_model_for(config, w.channel)},
         patches=lambda w: [
             chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].start,
             chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].stop,
@@ -49,7 +49,7 @@ rule simulate_chunk:
             w.sim_set, w.channel, w.case, w.zone, w.chunk
         ),
     output:
-        pcfg.PATCH_FILE,
+        plan.PATCH_FILE,
     log:
         "results/logs/simulate/{sim_set}/{channel}/{case}/{zone}/chunk{chunk}.log",
     benchmark:
@@ -60,12 +60,12 @@ rule simulate_chunk:
         seed=config["seed"],
         patch=config["patch"],
         instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
-        noise=lambda w: {"model": pcfg.noise_model_for(config, w.channel)},
+        noise=lambda w: {"model": models.noise_model_for(config, w.channel)},
         daubechies=config["daubechies"],
         patches=lambda w: [
             chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].start,
             chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].stop,
         ],
-        half_sky_size=lambda w: pcfg.half_sky_size(config, w.sim_set, w.zone),
+        half_sky_size=lambda w: plan.half_sky_size(config, w.sim_set, w.zone),
     script:
         "../scripts/simulate_chunk.py"

@@ -1,4 +1,4 @@
-# results/summary.md: every comparison with the paper, generated from results/ (psng.summary).
+# results/summary.md: every comparison with the paper, generated from results/ (psng.outputs.summary).
 
 
 rule summary:

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
   Configuration of the psng workflow (see config/README.md for every key).  Cross-key rules
   (channels defined in `instrument`, flux limits in whole mJy and below s_max_jy) are checked
-  by psng.config.check after this schema.
+  by psng.config.schema.check after this schema.
 type: object
 additionalProperties: false
 required: [seed, cosmology, patch, channels, instrument, noise, foregrounds, source_counts, counts_models, flux_limits_jy, tests, powerlaw_check, cumulant_fit, scales, sets, chunk_size]
@@ -114,10 +114,10 @@ properties:
     type: object
     additionalProperties: false
     required: [enabled, model, regions, realisations_per_region, components]
-    description: "Galactic foregrounds of the power and fit sets (psng.foregrounds; sources in docs/models.md)"
+    description: "Galactic foregrounds of the power and fit sets (psng.sky.foregrounds; sources in docs/models.md)"
     properties:
       enabled: {type: boolean}
-      model: {enum: [paper_table2, literature], description: "literature: the components as given; paper_table2: their contrast and amplitude fitted per channel to Table 2 (psng.foreground_calibration)"}
+      model: {enum: [paper_table2, literature], description: "literature: the components as given; paper_table2: their contrast and amplitude fitted per channel to Table 2 (psng.sky.foreground_calibration)"}
       calibration:
         type: object
         additionalProperties: false

@@ -4,8 +4,8 @@ import math
 import time
 
 from psng.flatsky import FlatPatch
-from psng.io import log_to
-from psng.spectra import camb_lensed_tt, write_cl
+from psng.outputs.io import log_to
+from psng.sky.spectra import camb_lensed_tt, write_cl
 
 log_to(snakemake.log[0])  # noqa: F821
 params = snakemake.params  # noqa: F821

@@ -5,12 +5,12 @@ import json
 
 import pandas as pd
 
-from psng.calibration import read_paper_cumulants
-from psng.counts import from_json_dict
+from psng.analysis.validation import counts_model_check
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.io import log_to
-from psng.validation import counts_model_check
+from psng.outputs.io import log_to
+from psng.sky.counts import from_json_dict
+from psng.sky.counts_calibration import read_paper_cumulants
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -2,10 +2,10 @@
 
 import json
 
-from psng.calibration import build_model
-from psng.counts import to_json_dict
 from psng.flatsky import FlatPatch
-from psng.io import log_to
+from psng.outputs.io import log_to
+from psng.sky.counts import to_json_dict
+from psng.sky.counts_calibration import build_model
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

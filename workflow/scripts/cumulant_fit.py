@@ -5,11 +5,11 @@ import json
 
 import numpy as np
 
-from psng.config import patch_plan
-from psng.cumulant_fit import design_against_sources, estimate_patches, fit_inputs, half_sky_summary
+from psng.analysis.cumulant_fit import design_against_sources, estimate_patches, fit_inputs, half_sky_summary
+from psng.config.plan import patch_plan
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.io import log_to, read_patches
+from psng.outputs.io import log_to, read_patches
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

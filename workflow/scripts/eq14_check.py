@@ -4,12 +4,12 @@ import json
 
 import pandas as pd
 
-from psng import counts as counts_models
-from psng.config import patch_plan
+from psng.analysis.validation import source_cumulant_check
+from psng.config.plan import patch_plan
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.io import log_to, read_patches
-from psng.validation import source_cumulant_check
+from psng.outputs.io import log_to, read_patches
+from psng.sky import counts as counts_models
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

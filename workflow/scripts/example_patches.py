@@ -4,10 +4,10 @@ import matplotlib
 import numpy as np
 
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.io import log_to
 from psng.labels import case_label
-from psng.simulate import SimJob, SkyInputs, example_maps
+from psng.outputs.io import log_to
+from psng.simulation.simulate import SimJob, SkyInputs, example_maps
+from psng.sky.instrument import Channel
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

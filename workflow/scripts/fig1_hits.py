@@ -4,7 +4,7 @@ import healpy as hp
 import matplotlib
 import numpy as np
 
-from psng.io import log_to
+from psng.outputs.io import log_to
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -5,8 +5,8 @@ import matplotlib
 import numpy as np
 import pandas as pd
 
-from psng.instrument import Channel
-from psng.io import log_to, save_figure
+from psng.outputs.io import log_to, save_figure
+from psng.sky.instrument import Channel
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -8,8 +8,8 @@ import matplotlib
 import numpy as np
 import pandas as pd
 
-from psng.counts import from_json_dict
-from psng.io import log_to, save_figure
+from psng.outputs.io import log_to, save_figure
+from psng.sky.counts import from_json_dict
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -1,14 +1,14 @@
-"""The paper_table2 foreground calibration of one channel (psng.foreground_calibration):
+"""The paper_table2 foreground calibration of one channel (psng.sky.foreground_calibration):
 contrast and amplitude factor fitted to the paper's Table 2 foreground K3, K4 after the beam."""
 
 import json
 
-from psng.config import foreground_model_of
+from psng.config.models import foreground_model_of
 from psng.flatsky import FlatPatch
-from psng.foreground_calibration import calibrate, read_table2_target
-from psng.foregrounds import RegionFields
-from psng.instrument import Channel
-from psng.io import log_to
+from psng.outputs.io import log_to
+from psng.sky.foreground_calibration import calibrate, read_table2_target
+from psng.sky.foregrounds import RegionFields
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -1,7 +1,7 @@
 """Galactic-foreground K3 and K4 after the beam against the paper's Table 2 foreground rows
 (for model paper_table2 the pool expectation is fitted to them: K4 and |K3|, not the sign).
 
-Two estimates per channel (psng.foreground_calibration.pool_check): the expectation over
+Two estimates per channel (psng.sky.foreground_calibration.pool_check): the expectation over
 patches from the pool itself (each region map convolved with the beam, weighted by its
 probability), and the fit set's foreground rows (mean over the patches of each half sky; mean
 and rms over the half skies, as in Table 2).
@@ -9,12 +9,12 @@ and rms over the half skies, as in Table 2).
 
 import pandas as pd
 
-from psng.config import patch_plan
+from psng.config.plan import patch_plan
 from psng.flatsky import FlatPatch
-from psng.foreground_calibration import pool_check
-from psng.foregrounds import ForegroundPool
-from psng.instrument import Channel
-from psng.io import log_to, read_patches
+from psng.outputs.io import log_to, read_patches
+from psng.sky.foreground_calibration import pool_check
+from psng.sky.foregrounds import ForegroundPool
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -1,15 +1,15 @@
-"""The Galactic-foreground region maps of one channel (psng.foregrounds): the literature
+"""The Galactic-foreground region maps of one channel (psng.sky.foregrounds): the literature
 model as configured, or (paper_table2) with the channel's calibrated contrast and amplitude."""
 
 import json
 
 import numpy as np
 
-from psng.config import foreground_model_of
+from psng.config.models import foreground_model_of
+from psng.filters.statistics import cumulants
 from psng.flatsky import FlatPatch
-from psng.foregrounds import ForegroundPool, RegionFields
-from psng.io import log_to
-from psng.statistics import cumulants
+from psng.outputs.io import log_to
+from psng.sky.foregrounds import ForegroundPool, RegionFields
 from psng.units import T_CMB_K
 
 log_to(snakemake.log[0])  # noqa: F821

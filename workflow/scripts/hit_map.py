@@ -4,8 +4,8 @@ import time
 
 import numpy as np
 
-from psng.io import log_to
-from psng.scanning import ScanStrategy, hit_map
+from psng.outputs.io import log_to
+from psng.sky.scanning import ScanStrategy, hit_map
 
 log_to(snakemake.log[0])  # noqa: F821
 cfg = dict(snakemake.params.scanning)  # noqa: F821

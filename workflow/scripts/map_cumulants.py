@@ -5,9 +5,9 @@ import json
 import pandas as pd
 
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.io import log_to
-from psng.maps import MapEntry, effective_channel, fit_cumulants, read_null
+from psng.outputs.io import log_to
+from psng.sky.instrument import Channel
+from psng.sphere.maps import MapEntry, effective_channel, fit_cumulants, read_null
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

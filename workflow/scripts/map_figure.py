@@ -10,8 +10,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from psng.flatsky import FlatPatch  # noqa: E402
-from psng.healpix import tile_pixels  # noqa: E402
-from psng.io import log_to  # noqa: E402
+from psng.outputs.io import log_to  # noqa: E402
+from psng.sphere.healpix import tile_pixels  # noqa: E402
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

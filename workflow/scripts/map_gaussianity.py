@@ -2,10 +2,10 @@
 
 import pandas as pd
 
-from psng.config import patch_plan
-from psng.io import log_to, read_patches
-from psng.maps import MapEntry, gaussianity, read_null, train_combined
-from psng.table1 import TEST_COLUMNS
+from psng.analysis.power_table import TEST_COLUMNS
+from psng.config.plan import patch_plan
+from psng.outputs.io import log_to, read_patches
+from psng.sphere.maps import MapEntry, gaussianity, read_null, train_combined
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

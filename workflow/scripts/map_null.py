@@ -7,11 +7,11 @@ import numpy as np
 import pandas as pd
 
 from psng.flatsky import FlatPatch
-from psng.healpix import nside_of, read_map, zone_rms_map
-from psng.instrument import Channel
-from psng.io import log_to, write_table
-from psng.maps import MAP_SCHEMA, MapEntry, null_observed_cl, simulate_null
-from psng.spectra import read_cl
+from psng.outputs.io import log_to, write_table
+from psng.sky.instrument import Channel
+from psng.sky.spectra import read_cl
+from psng.sphere.healpix import nside_of, read_map, zone_rms_map
+from psng.sphere.maps import MAP_SCHEMA, MapEntry, null_observed_cl, simulate_null
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

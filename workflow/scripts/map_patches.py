@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 
 from psng.flatsky import FlatPatch
-from psng.healpix import nside_of, read_map
-from psng.io import log_to, write_table
-from psng.maps import MAP_SCHEMA, MapEntry, map_rows
+from psng.outputs.io import log_to, write_table
+from psng.sphere.healpix import nside_of, read_map
+from psng.sphere.maps import MAP_SCHEMA, MapEntry, map_rows
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

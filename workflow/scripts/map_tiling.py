@@ -4,10 +4,10 @@ pixels analysed (|b| cut, the user's mask, the map's observed pixels)."""
 import numpy as np
 
 from psng.flatsky import FlatPatch
-from psng.healpix import nside_of, read_map
-from psng.io import log_to
 from psng.labels import ConfigError
-from psng.maps import MapEntry, tile_map
+from psng.outputs.io import log_to
+from psng.sphere.healpix import nside_of, read_map
+from psng.sphere.maps import MapEntry, tile_map
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

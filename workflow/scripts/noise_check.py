@@ -3,11 +3,11 @@
 import numpy as np
 import pandas as pd
 
-from psng.config import patch_plan
-from psng.instrument import Channel
-from psng.io import log_to, read_patches
+from psng.config.plan import patch_plan
 from psng.labels import NOISE_ZONES
-from psng.scanning import pool_k4
+from psng.outputs.io import log_to, read_patches
+from psng.sky.instrument import Channel
+from psng.sky.scanning import pool_k4
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

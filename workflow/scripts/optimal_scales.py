@@ -2,11 +2,11 @@
 
 import json
 
-from psng.config import optimal_scales_of
+from psng.config.models import optimal_scales_of
+from psng.filters.wavelets import beam_sigma_arcmin, mixed_noise_variance
 from psng.flatsky import FlatPatch
-from psng.io import log_to
-from psng.spectra import read_cl
-from psng.wavelets import beam_sigma_arcmin, mixed_noise_variance
+from psng.outputs.io import log_to
+from psng.sky.spectra import read_cl
 
 log_to(snakemake.log[0])  # noqa: F821
 params = snakemake.params  # noqa: F821

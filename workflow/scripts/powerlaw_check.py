@@ -1,16 +1,16 @@
-"""Known answer: an exact power-law sky through the cumulant fit and eqs 32-34 (psng.recovery):
+"""Known answer: an exact power-law sky through the cumulant fit and eqs 32-34 (psng.analysis.recovery):
 the rows of the channel's simulate_powerlaw jobs fitted with the gaussian set's C and D."""
 
 import json
 
 import pandas as pd
 
-from psng.config import patch_plan
-from psng.cumulant_fit import fit_inputs
+from psng.analysis.cumulant_fit import fit_inputs
+from psng.analysis.recovery import judge_powerlaw
+from psng.config.plan import patch_plan
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.io import log_to, read_patches
-from psng.recovery import judge_powerlaw
+from psng.outputs.io import log_to, read_patches
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

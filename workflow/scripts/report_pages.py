@@ -1,7 +1,7 @@
 """The report's inline pages (rule report_pages): the paper-layout Markdown tables, the CSV checks
 and the optimal scales as small self-contained HTML files, which `snakemake --report` shows inline.
 
-Only the Markdown that psng.markdown and the table scripts write is understood: headings, paragraphs,
+Only the Markdown that psng.outputs.markdown and the table scripts write is understood: headings, paragraphs,
 ``- `` lists, pipe tables, ``code``, **bold** and *italics*.
 """
 
@@ -39,7 +39,7 @@ def inline(text: str) -> str:
 
 
 def table_cells(line: str, n: int | None = None) -> list[str]:
-    """The cells of a pipe-table row as psng.markdown writes it (``| a | b |``). A cell may hold
+    """The cells of a pipe-table row as psng.outputs.markdown writes it (``| a | b |``). A cell may hold
     a bare ``|`` (``|K3|``): cells are split on `` | `` only, and surplus ones are joined back."""
     body = line.strip()
     body = body[1:] if body.startswith("|") else body
@@ -182,7 +182,7 @@ def csv_pages(title: str, paths, absent: str = "") -> tuple[str, str]:
 
 
 def main(sm) -> None:
-    from psng.io import log_to
+    from psng.outputs.io import log_to
 
     log_to(sm.log[0])
     inp, out, p = sm.input, sm.output, sm.params

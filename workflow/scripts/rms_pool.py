@@ -6,9 +6,9 @@ import time
 import numpy as np
 
 from psng.flatsky import FlatPatch
-from psng.io import log_to
-from psng.scanning import FocalPlane, ScanRings, ScanStrategy, hit_pool, pool_k4, rms_from_hits, zone_masks
+from psng.outputs.io import log_to
 from psng.seeds import stream
+from psng.sky.scanning import FocalPlane, ScanRings, ScanStrategy, hit_pool, pool_k4, rms_from_hits, zone_masks
 
 QUANTILES = (0.001, 0.05, 0.25, 0.5, 0.75, 0.95, 0.999)
 

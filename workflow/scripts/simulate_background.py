@@ -1,10 +1,10 @@
 """One background job: the CMB, noise and foregrounds of a chunk of patches of one set, channel
-and noise zone, for the jobs of every flux limit of the set (psng.simulate.simulate_background)."""
+and noise zone, for the jobs of every flux limit of the set (psng.simulation.simulate.simulate_background)."""
 
 import time
 
-from psng.io import log_to
-from psng.simulate import SimJob, SkyInputs, simulate_background
+from psng.outputs.io import log_to
+from psng.simulation.simulate import SimJob, SkyInputs, simulate_background
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

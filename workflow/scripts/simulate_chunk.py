@@ -3,8 +3,8 @@
 import os
 import time
 
-from psng.io import log_to, write_table
-from psng.simulate import BackgroundFiles, SimJob, SkyInputs, simulate_chunk
+from psng.outputs.io import log_to, write_table
+from psng.simulation.simulate import BackgroundFiles, SimJob, SkyInputs, simulate_chunk
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -1,10 +1,10 @@
 """One job of the known-answer check: the fit set's patches of one channel, flux limit and noise
-zone, with sources from the exact power law dn/dS = A S^-alpha (psng.recovery)."""
+zone, with sources from the exact power law dn/dS = A S^-alpha (psng.analysis.recovery)."""
 
-from psng.io import log_to, write_table
+from psng.analysis.recovery import powerlaw_counts, powerlaw_job, simulate_powerlaw
 from psng.labels import case_flux_limit
-from psng.recovery import powerlaw_counts, powerlaw_job, simulate_powerlaw
-from psng.simulate import SkyInputs
+from psng.outputs.io import log_to, write_table
+from psng.simulation.simulate import SkyInputs
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -1,15 +1,15 @@
 """Source-only patches of one counts model and channel, cut at every reported flux limit: the
-Monte Carlo that rules counts_check and table4 aggregate (psng.validation)."""
+Monte Carlo that rules counts_check and table4 aggregate (psng.analysis.validation)."""
 
 import json
 
 import pyarrow as pa
 
-from psng.counts import from_json_dict
+from psng.analysis.validation import simulate_source_counts
 from psng.flatsky import FlatPatch
-from psng.instrument import Channel
-from psng.io import log_to, write_table
-from psng.validation import simulate_source_counts
+from psng.outputs.io import log_to, write_table
+from psng.sky.counts import from_json_dict
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -1,4 +1,4 @@
-"""results/summary.md: every comparison with the paper, generated from results/ (psng.summary)."""
+"""results/summary.md: every comparison with the paper, generated from results/ (psng.outputs.summary)."""
 
 import glob
 import json
@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from psng import summary
-from psng.config import patch_plan
-from psng.instrument import Channel
-from psng.io import log_to
-from psng.markdown import markdown_table
+from psng.config.plan import patch_plan
+from psng.outputs import summary
+from psng.outputs.io import log_to
+from psng.outputs.markdown import markdown_table
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

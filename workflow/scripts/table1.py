@@ -3,13 +3,13 @@ paper-layout Markdown with the paper's values beside ours)."""
 
 import pandas as pd
 
-from psng.config import patch_plan
-from psng.instrument import Channel
-from psng.io import log_to, pivot_unique, read_patches
+from psng.analysis.power import PAPER_EXAMPLE_POWER, half_sky_detection
+from psng.analysis.power_table import TEST_COLUMNS, TEST_ROWS, detection_limits, headline, paper_comparison, power_table
+from psng.config.plan import patch_plan
 from psng.labels import MHW_FILTERS, case_flux_limit
-from psng.markdown import fmt, markdown_table
-from psng.power import PAPER_EXAMPLE_POWER, half_sky_detection
-from psng.table1 import TEST_COLUMNS, TEST_ROWS, detection_limits, headline, paper_comparison, power_table
+from psng.outputs.io import log_to, pivot_unique, read_patches
+from psng.outputs.markdown import fmt, markdown_table
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -2,11 +2,11 @@
 
 import pandas as pd
 
-from psng.config import patch_plan
-from psng.cumulant_fit import component_cumulants
-from psng.instrument import Channel
-from psng.io import log_to, read_patches
-from psng.markdown import markdown_table
+from psng.analysis.cumulant_fit import component_cumulants
+from psng.config.plan import patch_plan
+from psng.outputs.io import log_to, read_patches
+from psng.outputs.markdown import markdown_table
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -2,11 +2,11 @@
 
 import pandas as pd
 
-from psng.cumulant_fit import ESTIMATORS, estimator_order, fit_bias
-from psng.instrument import Channel
-from psng.io import log_to
-from psng.markdown import markdown_table
-from psng.markdown import plus_minus as pm
+from psng.analysis.cumulant_fit import ESTIMATORS, estimator_order, fit_bias
+from psng.outputs.io import log_to
+from psng.outputs.markdown import markdown_table
+from psng.outputs.markdown import plus_minus as pm
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

@@ -1,13 +1,13 @@
 """Table 4: K3_ps, K4_ps of every counts model (source-only pixel maps of rule
 simulate_source_counts, mean +- rms over half skies), and how well one half sky's MHWF
-estimates tell each pair of models apart (psng.validation)."""
+estimates tell each pair of models apart (psng.analysis.validation)."""
 
 import pandas as pd
 
-from psng.instrument import Channel
-from psng.io import log_to
-from psng.markdown import markdown_table
-from psng.validation import model_separation, source_only_half_skies, table4_counts_models
+from psng.analysis.validation import model_separation, source_only_half_skies, table4_counts_models
+from psng.outputs.io import log_to
+from psng.outputs.markdown import markdown_table
+from psng.sky.instrument import Channel
 
 log_to(snakemake.log[0])  # noqa: F821
 sm = snakemake  # noqa: F821

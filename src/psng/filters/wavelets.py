@@ -20,8 +20,8 @@ from math import factorial
 
 import numpy as np
 
-from .labels import MHW_ORDERS  # the members of the family used by the paper: MHW1, MHW2, MHW3
-from .units import arcmin_to_rad, rad_to_arcmin
+from psng.labels import MHW_ORDERS  # the members of the family used by the paper: MHW1, MHW2, MHW3
+from psng.units import arcmin_to_rad, rad_to_arcmin
 
 __all__ = [
     "beam_sigma_arcmin",
@@ -121,7 +121,7 @@ def channel_optimal_scales(patch, cl, gamma_arcmin: float, noise_variance: float
     arcmin (the maximum is flat: the loss of amplification is below 1e-6); the fit scales
     are R_opt + offsets.
     """
-    from .spectra import cl_on_grid
+    from psng.sky.spectra import cl_on_grid
 
     gamma_rad = float(arcmin_to_rad(gamma_arcmin))
     background = cl_on_grid(cl, patch.ell) * beam_transfer(patch.ell, gamma_rad) ** 2 + noise_variance * patch.pixel_area_sr

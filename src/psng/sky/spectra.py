@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .units import T_CMB_K
+from psng.units import T_CMB_K
 
 __all__ = ["WMAP1_A_TO_AS", "camb_lensed_tt", "write_cl", "read_cl", "cl_on_grid"]
 

@@ -22,8 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .flatsky import FlatPatch
-from .units import T_CMB_K, flux_to_temperature_factor
+from psng.flatsky import FlatPatch
+from psng.labels import ConfigError
+from psng.units import T_CMB_K, flux_to_temperature_factor
 
 __all__ = [
     "MIN_NSIDE",
@@ -46,7 +47,7 @@ __all__ = [
     "powerlaw_fluxes",
     "synthetic_sky",
     "write_map",
-    "main",
+    "map_header",
 ]
 
 #: The coarsest map the analysis takes: 3' patch pixels need HEALPix pixels of <= 6.9'.
@@ -235,11 +236,11 @@ def tiling_centres(b_min_deg: float, patch: FlatPatch) -> tuple[np.ndarray, np.n
 
 def tile_pixels(lon_deg, lat_deg, patch: FlatPatch, nside: int) -> np.ndarray:
     """RING index of the HEALPix pixel under each patch pixel centre, (n_tiles, npix, npix):
-    the gnomonic projection of :func:`psng.scanning.patch_projection` (pixel [row, col] at
+    the gnomonic projection of :func:`psng.sky.scanning.patch_projection` (pixel [row, col] at
     x = (col + 1/2) l - L/2, y = (row + 1/2) l - L/2 in the tangent plane)."""
     import healpy as hp
 
-    from .scanning import patch_projection
+    from psng.sky.scanning import patch_projection
 
     centres = (np.arange(patch.npix) + 0.5) * patch.pixel_rad - patch.npix * patch.pixel_rad / 2.0
     x, y = np.meshgrid(centres, centres)  # x varies along columns, y along rows
@@ -288,11 +289,11 @@ def project(sky: np.ndarray, pixels: np.ndarray, keep: np.ndarray) -> np.ndarray
 
 def zone_rms_map(hits_ecliptic: np.ndarray, low_zone_fraction: float, noise_rms: dict, nside: int, pixel_arcmin: float) -> np.ndarray:
     """The channel's two noise zones as an rms per HEALPix pixel of a Galactic map: the zones
-    of the coarse hit map (ecliptic; :func:`psng.scanning.zone_masks`), each with its mean rms
+    of the coarse hit map (ecliptic; :func:`psng.sky.scanning.zone_masks`), each with its mean rms
     per ``pixel_arcmin`` pixel scaled to the HEALPix pixel (white noise: rms x side constant)."""
     import healpy as hp
 
-    from .scanning import zone_masks
+    from psng.sky.scanning import zone_masks
 
     zones = zone_masks(hits_ecliptic, low_zone_fraction)
     coarse = hp.npix2nside(hits_ecliptic.size)
@@ -364,57 +365,50 @@ def write_map(path, sky: np.ndarray, *, units: str = "K_CMB", nest: bool = False
     return path
 
 
-def main(argv=None) -> int:
-    """``python -m psng.healpix OUT.fits``: a synthetic map of a configured channel to try
-    ``snakemake maps`` on (CMB from CAMB with the configuration's cosmology, the channel's beam,
-    the pixel window, white noise of the channel's high-zone rms, optionally a power law)."""
-    import argparse
-
-    from .config import load, merge, validate
-    from .spectra import camb_lensed_tt
-
-    parser = argparse.ArgumentParser(prog="python -m psng.healpix", description=main.__doc__)
-    parser.add_argument("out", help="FITS file to write (K_CMB, RING, Galactic)")
-    parser.add_argument("--configfile", default=None, help="merged onto config/config.yaml, as the workflow does")
-    parser.add_argument("--channel", default="70GHz")
-    parser.add_argument("--nside", type=int, default=1024)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--powerlaw", default=None, metavar="A,ALPHA,S_LIM", help="sources of dn/dS = A S^-alpha up to S_LIM Jy")
-    parser.add_argument(
-        "--rms-out", default=None, metavar="RMS.fits", help="also write the noise rms per pixel (K_CMB), for the entry's rms"
-    )
-    args = parser.parse_args(argv)
-    root = Path(__file__).resolve().parents[2]
-    config = load(root / "config" / "config.yaml")
-    if args.configfile:
-        config = merge(config, load(args.configfile))
-    config = validate(config)
-    block = config["instrument"][args.channel]
-    lmax = 3 * args.nside - 1
-    cl = camb_lensed_tt(config["cosmology"], max(lmax, 2))
-    law = None
-    if args.powerlaw:
-        amplitude, alpha, s_lim = (float(v) for v in args.powerlaw.split(","))
-        law = (amplitude, alpha, 1e-3, s_lim)
-    window = pixel_window(args.nside)
-    sky, n = synthetic_sky(
-        cl,
-        window,
-        block["fwhm_arcmin"],
-        block["frequency_ghz"],
-        args.nside,
-        args.seed,
-        rms_per_3arcmin=block["noise_rms"]["high"],
-        powerlaw=law,
-    )
-    write_map(args.out, sky)
-    if args.rms_out:
-        rms = np.full(sky.size, block["noise_rms"]["high"] * 3.0 / pixel_side_arcmin(args.nside))
-        write_map(args.rms_out, rms)
-        print(f"{args.rms_out}: its noise rms per pixel, K_CMB")
-    print(f"{args.out}: nside {args.nside}, {args.channel}, {n} sources, K_CMB, RING (CMB to l = {lmax})")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+def map_header(config: dict, name: str, entry: dict | None = None, root: str | Path = ".") -> dict:
+    """Check the ``maps.<name>`` entry against the other keys and the headers of its files
+    (read without the data) and return the map's header (:func:`psng.sphere.healpix.read_header`);
+    raise :class:`ConfigError` naming the key."""
+    entry = config["maps"][name] if entry is None else entry
+    key = f"maps.{name}"
+    if name == "pixel_window":
+        raise ConfigError(f"config key '{key}': {name!r}: the name of the pixel windows' directory (results/maps/pixel_window): rename it")
+    channel = entry["channel"]
+    if channel not in config["instrument"]:
+        defined = ", ".join(config["instrument"])
+        raise ConfigError(f"config key '{key}.channel': {channel!r}: not defined in 'instrument' (defined: {defined})")
+    if channel not in config["channels"]:
+        raise ConfigError(
+            f"config key '{key}.channel': {channel!r}: not in 'channels' ({', '.join(config['channels'])}): the map's scales and "
+            "combined statistic come from the channel's simulations; add it to 'channels'"
+        )
+    s_max = config["source_counts"]["s_max_jy"]
+    if entry["flux_limit_jy"] > s_max:
+        raise ConfigError(f"config key '{key}.flux_limit_jy': {entry['flux_limit_jy']}: above source_counts.s_max_jy={s_max}")
+    npix = config["patch"]["npix"]
+    if 2 * entry["border_pixels"] >= npix:
+        raise ConfigError(f"config key '{key}.border_pixels': {entry['border_pixels']}: leaves no pixels in a {npix}-pixel patch")
+    try:
+        header = read_header(Path(root) / entry["path"])
+    except MapFileError as err:
+        raise ConfigError(f"config key '{key}.path': {entry['path']!r}: {err.reason}") from None
+    if header["nside"] < MIN_NSIDE:
+        raise ConfigError(
+            f"config key '{key}.path': {entry['path']!r}: nside {header['nside']} is below {MIN_NSIDE} "
+            f"(HEALPix pixels coarser than the patches' {config['patch']['pixel_arcmin']}' pixels)"
+        )
+    if header["coordsys"] not in ("G", "GALACTIC"):
+        coordsys = header["coordsys"]
+        raise ConfigError(f"config key '{key}.path': {entry['path']!r}: COORDSYS {coordsys!r}: the tiling needs Galactic coordinates")
+    for other in ("mask", "rms"):
+        if entry[other] is None:
+            continue
+        try:
+            head = read_header(Path(root) / entry[other])
+        except MapFileError as err:
+            raise ConfigError(f"config key '{key}.{other}': {entry[other]!r}: {err.reason}") from None
+        if head["nside"] != header["nside"]:
+            raise ConfigError(f"config key '{key}.{other}': {entry[other]!r}: nside {head['nside']}, the map's is {header['nside']}")
+    if entry["rms"] is None and "scanning" not in config["noise"]:
+        raise ConfigError(f"config key '{key}.rms': null: the channel's noise zones need the 'noise.scanning' block (or give an rms map)")
+    return header

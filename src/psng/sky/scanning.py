@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .flatsky import FlatPatch
+from psng.flatsky import FlatPatch
 
 __all__ = [
     "ScanStrategy",
@@ -357,7 +357,7 @@ class RmsMapPool:
     def load(cls, path, zones) -> RmsMapPool:
         """The pool of the file of rule rms_pool, each of ``zones`` read (and widened to float64)
         when first drawn from: a job reads only its own zone's maps, and a job whose noise comes
-        from elsewhere (the background files of psng.simulate) none of them."""
+        from elsewhere (the background files of psng.simulation.simulate) none of them."""
         return cls(_PoolZones(Path(path), tuple(zones)))
 
 

@@ -5,7 +5,7 @@ published of them are the point-source-only cumulants K3_ps(S_lim) and K4_ps(S_l
 its Table 3 (and, for the Toffolatti et al. 1998 counts, of its Table 4).  Since
 dK_m/dS_lim = g^m A_p^(1-m) S_lim^m dn/dS(S_lim) (eqs 27 and 29), these curves pin down
 dn/dS between 0.1 and 1 Jy.  :func:`fit_log_parabola` finds the log-parabola of
-:func:`psng.counts.log_parabola` whose eqs 27 and 29 reproduce them, by least squares
+:func:`psng.sky.counts.log_parabola` whose eqs 27 and 29 reproduce them, by least squares
 in log K with the standard error of the mean over the ten half skies (rms / sqrt(10))
 as the error of each point.  Points are treated as independent (they are not: the
 cumulants at successive flux limits share their fainter sources), so chi^2 / dof is a
@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .counts import SourceCounts, log_parabola
-from .theory import source_pixel_cumulant
+from psng.analysis.theory import source_pixel_cumulant
+from psng.sky.counts import SourceCounts, log_parabola
 
 __all__ = ["read_paper_cumulants", "model_cumulants", "fit_log_parabola"]
 
@@ -67,7 +67,7 @@ def fit_log_parabola(
     """Least-squares log-parabola counts reproducing ``data`` (see :func:`read_paper_cumulants`).
 
     ``faint_end``: the counts whose shape the model follows below the knee (see
-    :func:`psng.counts.log_parabola`).  Returns the parameters (a, b, c), chi^2, dof, the
+    :func:`psng.sky.counts.log_parabola`).  Returns the parameters (a, b, c), chi^2, dof, the
     model (:class:`SourceCounts`) and a table of data against model.
     """
     from scipy import optimize
@@ -112,14 +112,14 @@ def build_model(
 ) -> tuple[SourceCounts, dict]:
     """Build the counts model ``spec`` (an entry of the ``counts_models`` config block).
 
-    Kinds: ``table`` (a tabulated model, see :func:`psng.counts.from_table`), ``power_law``
+    Kinds: ``table`` (a tabulated model, see :func:`psng.sky.counts.from_table`), ``power_law``
     (``amplitude``, ``alpha``) and ``cumulant_fit`` (a log-parabola fitted to the K3, K4
     columns ``columns`` of the paper table ``target`` for this channel, following the shape
     of the table ``faint_end_table`` below ``s_knee_jy`` when given).  Returns the model and
     a dict describing it (with the fit quality for fitted models).
     """
-    from .counts import from_table, power_law
-    from .units import flux_to_temperature_factor
+    from psng.sky.counts import from_table, power_law
+    from psng.units import flux_to_temperature_factor
 
     kind = spec["kind"]
     info = {"name": name, "kind": kind, "channel_ghz": frequency_ghz}

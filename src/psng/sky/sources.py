@@ -1,66 +1,21 @@
-"""Sky components of a simulated patch.
-
-- CMB: a Gaussian random field with the lensed C_l (see :mod:`psng.spectra`);
-- instrumental noise: Gaussian, white, not beam-convolved, with a per-pixel rms map drawn
-  from a noise model of the channel's zone (``high`` or ``low`` noise);
-- point sources: a Poisson draw from a counts model, uniform positions, each source in
-  the pixel that contains it, Delta T / T = g(x) S / A_p (eq. 28).
-
-Noise models share one interface, :class:`NoiseModel`: ``rms_map(zone, rng)`` returns the
-per-pixel rms of one patch.  :class:`UniformNoise` is a constant rms per zone; maps from a
-scanning strategy plug in through the same method.
+"""Extragalactic point sources of a simulated patch: a Poisson draw from a counts model,
+uniform positions, each source in the pixel that contains it, Delta T / T = g(x) S / A_p
+(eq. 28).  The CMB field itself is :meth:`psng.flatsky.FlatPatch.gaussian_field_spectrum` of the C_l
+of :mod:`psng.sky.spectra`.
 """
 
 from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
-from .counts import SourceCounts
-from .flatsky import FlatPatch
-from .units import flux_to_temperature_factor
+from psng.flatsky import FlatPatch
+from psng.sky.counts import SourceCounts
+from psng.units import flux_to_temperature_factor
 
-__all__ = ["NoiseModel", "UniformNoise", "noise_map", "PointSources", "draw_point_sources"]
-
-
-class NoiseModel(Protocol):
-    """Per-pixel noise rms of a patch in a noise zone."""
-
-    def rms_map(self, zone: str, rng: np.random.Generator) -> np.ndarray: ...
-
-    def mean_rms(self, zone: str) -> float: ...
-
-
-@dataclass(frozen=True)
-class UniformNoise:
-    """The same rms in every pixel of a zone (``rms_by_zone``: zone -> Delta T / T per pixel)."""
-
-    patch: FlatPatch
-    rms_by_zone: dict
-
-    def rms_map(self, zone: str, rng: np.random.Generator | None = None) -> np.ndarray:
-        """The constant rms map of ``zone`` (read-only, shared between calls)."""
-        if zone not in self.rms_by_zone:
-            raise ValueError(f"unknown noise zone {zone!r} (known: {sorted(self.rms_by_zone)})")
-        return _constant_map(self.patch.npix, float(self.rms_by_zone[zone]))
-
-    def mean_rms(self, zone: str) -> float:
-        return float(self.rms_by_zone[zone])
-
-
-@functools.lru_cache(maxsize=8)
-def _constant_map(npix: int, value: float) -> np.ndarray:
-    out = np.full((npix, npix), value)
-    out.flags.writeable = False
-    return out
-
-
-def noise_map(rng: np.random.Generator, rms_map: np.ndarray) -> np.ndarray:
-    """White Gaussian noise with the given per-pixel rms."""
-    return rms_map * rng.standard_normal(rms_map.shape)
+__all__ = ["PointSources", "draw_point_sources"]
 
 
 @dataclass(frozen=True)
@@ -126,7 +81,7 @@ class PointSources:
         return out.reshape(patch.npix, patch.npix)
 
     def pixel_moments(self, patch: FlatPatch, frequency_ghz: float) -> np.ndarray:
-        """Central moments mu2, mu3, mu4 of :meth:`pixel_map` (as psng.statistics.moments
+        """Central moments mu2, mu3, mu4 of :meth:`pixel_map` (as psng.filters.statistics.moments
         gives them), from its occupied pixels alone: each of the n - k empty pixels adds
         (0 - mean)^p, so this is the exact two-pass computation at O(k) cost, k the number
         of sources (a few thousand against 65536 pixels)."""

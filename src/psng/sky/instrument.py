@@ -6,9 +6,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .labels import NOISE_ZONES, ConfigError
-from .units import arcmin_to_rad
-from .wavelets import beam_sigma_arcmin, beam_transfer
+from psng.filters.wavelets import beam_sigma_arcmin, beam_transfer
+from psng.labels import NOISE_ZONES, ConfigError
+from psng.units import arcmin_to_rad
 
 __all__ = ["Channel", "noise_model"]
 
@@ -33,7 +33,7 @@ class Channel:
         return float(arcmin_to_rad(self.gamma_arcmin))
 
     def beam_transfer(self, patch):
-        """The beam's Fourier transfer on the patch's grid (:func:`psng.wavelets.beam_transfer`)."""
+        """The beam's Fourier transfer on the patch's grid (:func:`psng.filters.wavelets.beam_transfer`)."""
         return beam_transfer(patch.ell, self.gamma_rad)
 
     @classmethod
@@ -54,13 +54,13 @@ def noise_model(model: str, channel: Channel, patch, pool_file: str | Path | Non
     """The noise model of a channel's patches: ``model`` is ``noise.model``; ``uniform`` uses the
     channel's zone rms, ``scanning`` its rms-map pool ``pool_file`` (rule rms_pool)."""
     if model == "uniform":
-        from .sky import UniformNoise
+        from psng.sky.noise import UniformNoise
 
         if channel.noise_rms is None:
             raise ConfigError(f"config key 'instrument.{channel.name}.noise_rms': missing: the uniform noise model needs it")
         return UniformNoise(patch, dict(channel.noise_rms))
     if model == "scanning":
-        from .scanning import RmsMapPool
+        from psng.sky.scanning import RmsMapPool
 
         if pool_file is None:
             raise ConfigError("config key 'noise.model': 'scanning' needs the channel's rms-map pool (rule rms_pool)")

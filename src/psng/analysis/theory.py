@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .wavelets import mhw_real, peak_ratio
+from psng.filters.wavelets import mhw_real, peak_ratio
 
 __all__ = [
     "c_mn",
@@ -89,7 +89,7 @@ def kurtosis_factor(n: int, beta: float = 1.0) -> float:
 
 def source_pixel_cumulant(m: int, counts, s_lim_jy: float, g_sr_per_jy: float, pixel_area_sr: float) -> float:
     """K_m of the pixel map of Poisson sources below S_lim (eqs 27 and 29 for m = 3, 4):
-    K_m = A_p^(1-m) g^m int S^m dn/dS dS, with ``counts`` a :class:`psng.counts.SourceCounts`."""
+    K_m = A_p^(1-m) g^m int S^m dn/dS dS, with ``counts`` a :class:`psng.sky.counts.SourceCounts`."""
     return pixel_area_sr ** (1 - m) * g_sr_per_jy**m * counts.moment(float(m), s_lim_jy)
 
 

@@ -2,13 +2,13 @@
 
 No public amplitude at 70-100 GHz gives the paper's foreground K4 (~1.5e-21 after the beam),
 and the Planck Reference Sky it used is not available, so, as for the source counts
-(:mod:`psng.calibration`), the foregrounds can be calibrated on the paper's own numbers: its
+(:mod:`psng.sky.counts_calibration`), the foregrounds can be calibrated on the paper's own numbers: its
 Table 2 foreground row, K3 and K4 of the beam-filtered foreground map (mean over patches).
 
 What is calibrated, per channel: one contrast c (the log-normal sigma_I / <I>, set for every
 component) and one amplitude factor a (every component's map times a: power times a^2); what
 is kept: the literature model's fields, spectra, SEDs, regions and their weights
-(:class:`psng.foregrounds.RegionFields`).  The fitted quantity is the pool expectation, the
+(:class:`psng.sky.foregrounds.RegionFields`).  The fitted quantity is the pool expectation, the
 weighted mean over the region maps of each map's K3 and K4 after the beam
 (:func:`pool_cumulants`), the quantity Table 2 averages.  It is solved exactly:
 
@@ -31,10 +31,10 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq, minimize_scalar
 
-from .flatsky import forward, inverse
-from .foregrounds import ForegroundPool, RegionFields
-from .statistics import cumulants
-from .units import T_CMB_K
+from psng.filters.statistics import cumulants
+from psng.flatsky import forward, inverse
+from psng.sky.foregrounds import ForegroundPool, RegionFields
+from psng.units import T_CMB_K
 
 __all__ = ["TABLE2_ROW", "table2_row", "read_table2_target", "pool_cumulants", "ForegroundCalibration", "calibrate", "pool_check"]
 

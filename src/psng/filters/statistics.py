@@ -7,7 +7,7 @@ convention of the paper's section 2), skewness s = mu3 / sigma^3, kurtosis k = m
 The central moments are computed from the power sums sum x^p, accumulated in float64, and the
 exact binomial conversion; a map whose mean is not small beside its rms is summed again about
 its mean, so the conversion never loses precision.  The sums are taken by a compiled kernel
-(``psng._moments``, src/psng/_moments.c: one read of each map) where it was built, else by the
+(``psng.filters._moments``, src/psng/_moments.c: one read of each map) where it was built, else by the
 same computation in numpy (:func:`_moments_numpy`, slower; :data:`KERNEL` says which).  Hot
 loops collect :func:`moments` per map and convert them all at once with :func:`from_moments`.
 """
@@ -19,13 +19,13 @@ import functools
 import numpy as np
 
 try:
-    from . import _moments as _compiled
+    from psng.filters import _moments as _compiled
 except ImportError:  # built without a C compiler (setup.py: the extension is optional)
     _compiled = None
 
 __all__ = ["STATISTICS", "KERNEL", "cumulants", "moments", "moments_of_each", "from_moments", "crop_border"]
 
-#: Which kernel computes the power sums: "compiled" (psng._moments) or "numpy".
+#: Which kernel computes the power sums: "compiled" (psng.filters._moments) or "numpy".
 KERNEL = "numpy" if _compiled is None else "compiled"
 
 #: Names of the statistics returned by :func:`cumulants`, in order.
@@ -75,7 +75,7 @@ def _power_sums(x: np.ndarray, shift: float = 0.0) -> tuple[float, float, float,
 def _moments_numpy(x: np.ndarray, out: np.ndarray) -> None:
     """Fill ``out`` with the central moments mu2, mu3, mu4 of the contiguous vector ``x`` from
     its power sums, accumulated in float64 (:func:`_power_sums`); a map whose mean is not small
-    beside its rms is summed again about that mean: the computation of psng._moments, in numpy.
+    beside its rms is summed again about that mean: the computation of psng.filters._moments, in numpy.
     These maps do not fit in a core's cache: memory traffic, not arithmetic, sets the cost,
     hence one read of the map per pass and cache-sized float64 blocks."""
     n = x.size

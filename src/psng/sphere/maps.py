@@ -1,12 +1,12 @@
 """Beyond the paper: the section 3 tests and the section 4 fit on a user's HEALPix map.
 
 A map entry of the configuration (``maps.<name>``, :class:`MapEntry`) is cut into gnomonic
-patches of the simulations' geometry on a tiling of the kept sky (:mod:`psng.healpix`).
+patches of the simulations' geometry on a tiling of the kept sky (:mod:`psng.sphere.healpix`).
 Each patch gets the rows of the simulations' ``fit`` set for the observed total map
 (:func:`map_products`): the map itself (filter ``beam``), MHW1-3 at R_opt - 1', R_opt and
 R_opt + 1' of the channel, and the Daubechies detail bands.  The null is a set of Gaussian
 full skies (CMB at the map's nside with beam and pixel window, noise per HEALPix pixel)
-projected and filtered the same way (:func:`psng.healpix.null_sky`); it gives
+projected and filtered the same way (:func:`psng.sphere.healpix.null_sky`); it gives
 
 - the 95 % thresholds of each test (:func:`gaussianity`): per filter and statistic, the
   number of patches above it, and the binomial probability of that many or more among
@@ -31,19 +31,19 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from .cumulant_fit import _fit_columns, _wide, fit_design, gls_estimate
-from .flatsky import FlatPatch, forward, inverse
-from .healpix import nside_of, pixel_side_arcmin
-from .instrument import Channel
-from .io import PATCH_SCHEMA
-from .labels import CASE_GAUSSIAN, MHW_ORDERS
-from .power import FisherDiscriminant, threshold
-from .simulate import DWT_BANDS, Product, dwt_levels, dwt_moments
-from .statistics import STATISTICS, cumulants, from_moments
-from .table1 import COMBINED, COMBINED_STATISTIC, _combined_columns, test_statistics
-from .theory import powerlaw_from_cumulants
-from .units import arcmin_to_rad, flux_to_temperature_factor
-from .wavelets import mhw_transfer
+from psng.analysis.cumulant_fit import fit_columns, fit_design, fit_matrix, gls_estimate
+from psng.analysis.power import FisherDiscriminant, threshold
+from psng.analysis.power_table import COMBINED, COMBINED_STATISTIC, combined_columns, test_statistics
+from psng.analysis.theory import powerlaw_from_cumulants
+from psng.filters.statistics import STATISTICS, cumulants, from_moments
+from psng.filters.wavelets import mhw_transfer
+from psng.flatsky import FlatPatch, forward, inverse
+from psng.labels import CASE_GAUSSIAN, MHW_ORDERS
+from psng.outputs.io import PATCH_SCHEMA
+from psng.simulation.simulate import DWT_BANDS, Product, dwt_levels, dwt_moments
+from psng.sky.instrument import Channel
+from psng.sphere.healpix import nside_of, pixel_side_arcmin
+from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = [
     "MAP_SET",
@@ -236,7 +236,7 @@ def train_combined(flat_null_rows: pd.DataFrame, flat_fit_rows: pd.DataFrame, fl
     trained_at = nearest_flux_limit(flat_fit_rows["flux_limit_jy"].dropna(), flux_limit_jy)
     null = test_statistics(flat_null_rows)
     alt = test_statistics(flat_fit_rows[np.isclose(flat_fit_rows["flux_limit_jy"], trained_at)])
-    cols = _combined_columns(null)
+    cols = combined_columns(null)
     return FisherDiscriminant.fit(null[cols].to_numpy(), alt[cols].to_numpy()), trained_at
 
 
@@ -258,7 +258,7 @@ def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: f
     trained = {}
     if combined is not None:
         fisher, trained_at = combined
-        cols = _combined_columns(wide_null)
+        cols = combined_columns(wide_null)
         key = (COMBINED, -1, "", COMBINED_STATISTIC)
         values[key] = (fisher(wide_map[cols].to_numpy()), fisher(wide_null[cols].to_numpy()))
         trained[key] = trained_at
@@ -313,11 +313,11 @@ def fit_cumulants(
     in quadrature.  Columns ``quantity``, ``estimate``, ``error``, ``n_patches``, plus the
     parts of the error and the flux limit."""
     null_total = null_rows[null_rows["component"] == "total"]
-    columns = tuple(_fit_columns(null_total))
+    columns = tuple(fit_columns(null_total))
     per_patch, null_error = {}, {}
     for m, stat in ((3, "k3"), (4, "k4")):
-        x_null = _wide(null_rows, "total", stat, columns).to_numpy()
-        x_map = _wide(map_rows, "total", stat, columns).to_numpy()
+        x_null = fit_matrix(null_rows, "total", stat, columns).to_numpy()
+        x_map = fit_matrix(map_rows, "total", stat, columns).to_numpy()
         if x_null.shape[0] <= len(columns) + 1:
             raise ValueError(f"{x_null.shape[0]} null patches cannot give a {len(columns)}-column covariance (raise null_realisations)")
         offset, cov = x_null.mean(axis=0), np.cov(x_null, rowvar=False)
@@ -370,7 +370,7 @@ def fit_cumulants(
 
 def null_observed_cl(cl: np.ndarray, fwhm_arcmin: float, window: np.ndarray, nside: int) -> np.ndarray:
     """C_l b_l^2 w_l^2 of the null's CMB, l up to min(3 nside - 1, the C_l's and the window's)."""
-    from .healpix import beam_window
+    from psng.sphere.healpix import beam_window
 
     lmax = min(3 * nside - 1, cl.size - 1, window.size - 1)
     return cl[: lmax + 1] * (beam_window(fwhm_arcmin, lmax) * window[: lmax + 1]) ** 2
@@ -410,7 +410,7 @@ def read_null(files, entry: MapEntry, columns=None) -> pd.DataFrame:
 def tile_map(entry: MapEntry, sky: np.ndarray, mask: np.ndarray | None, patch: FlatPatch) -> tuple[pd.DataFrame, np.ndarray]:
     """The tiling of the map's kept sky (columns tile, lon_deg, lat_deg, kept_fraction, used)
     and the pixels analysed (|b| >= b_min, the mask, the map's observed pixels)."""
-    from .healpix import keep_mask, tiling_of
+    from psng.sphere.healpix import keep_mask, tiling_of
 
     nside = nside_of(sky)
     keep = keep_mask(nside, entry.b_min_deg, mask, np.isfinite(sky))
@@ -428,7 +428,7 @@ def tile_map(entry: MapEntry, sky: np.ndarray, mask: np.ndarray | None, patch: F
 
 
 def _patch_rows(entry, sky, patch, scales, daubechies, tiling, keep, sim_set, realisation=None, pixels=None):
-    from .healpix import project, tile_pixels
+    from psng.sphere.healpix import project, tile_pixels
 
     used = tiling[tiling.used]
     nside = nside_of(keep)
@@ -471,13 +471,13 @@ def simulate_null(
     realisations,
     log=None,
 ) -> pa.Table:
-    """The null rows of ``realisations``: each a Gaussian full sky (:func:`psng.healpix.null_sky`,
+    """The null rows of ``realisations``: each a Gaussian full sky (:func:`psng.sphere.healpix.null_sky`,
     streams keyed by (seed, map_null, channel, cmb | noise, map name, realisation)) through the
     map's tiling, mask and projection."""
     import time
 
-    from .healpix import null_sky, tile_pixels
-    from .seeds import stream
+    from psng.seeds import stream
+    from psng.sphere.healpix import null_sky, tile_pixels
 
     used = tiling[tiling.used]
     nside = nside_of(keep)

@@ -5,7 +5,7 @@ A patch of a channel and noise zone is (section 3 of the paper)
     observed = beam * (CMB + foregrounds + sources) + noise,
 
 with sources cut at the case's flux limit (none in the ``gaussian`` and ``nosources``
-cases) and Galactic foregrounds from the channel's region pool (:mod:`psng.foregrounds`;
+cases) and Galactic foregrounds from the channel's region pool (:mod:`psng.sky.foregrounds`;
 none in the ``gaussian`` set, the paper's CMB + noise simulations).  Each row of the
 output describes one component under one filter, as the component enters the total map:
 
@@ -40,18 +40,19 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from .counts import SourceCounts
-from .flatsky import FlatPatch, forward, inverse
-from .foregrounds import ForegroundPool
-from .instrument import Channel
-from .io import PATCH_SCHEMA, column, string_column
-from .labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
-from .seeds import stream
-from .sky import NoiseModel, PointSources, draw_point_sources, noise_map
-from .spectra import cl_on_grid
-from .statistics import KERNEL, STATISTICS, crop_border, from_moments, moments, moments_of_each
-from .units import arcmin_to_rad
-from .wavelets import mhw_transfer
+from psng.filters.statistics import KERNEL, STATISTICS, crop_border, from_moments, moments, moments_of_each
+from psng.filters.wavelets import mhw_transfer
+from psng.flatsky import FlatPatch, forward, inverse
+from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
+from psng.outputs.io import PATCH_SCHEMA, column, string_column
+from psng.seeds import stream
+from psng.sky.counts import SourceCounts
+from psng.sky.foregrounds import ForegroundPool
+from psng.sky.instrument import Channel
+from psng.sky.noise import NoiseModel, noise_map
+from psng.sky.sources import PointSources, draw_point_sources
+from psng.sky.spectra import cl_on_grid
+from psng.units import arcmin_to_rad
 
 __all__ = [
     "OUTPUTS",
@@ -108,7 +109,7 @@ def dwt_levels(npix: int, wavelet: str) -> int:
 @dataclass(frozen=True)
 class SkyInputs:
     """What a channel's patches are drawn from, loaded once per job: the lensed C_l
-    (:func:`psng.spectra.read_cl`), the optimal and fit scales of MHW1-3 (rule
+    (:func:`psng.sky.spectra.read_cl`), the optimal and fit scales of MHW1-3 (rule
     optimal_scales), the noise model, and, where the job has them, the counts model and the
     Galactic-foreground region pool."""
 
@@ -127,9 +128,9 @@ class SkyInputs:
         ``foregrounds`` (foreground_pool); the last three may be None."""
         import json
 
-        from .counts import from_json_dict
-        from .instrument import noise_model as make_noise
-        from .spectra import read_cl
+        from psng.sky.counts import from_json_dict
+        from psng.sky.instrument import noise_model as make_noise
+        from psng.sky.spectra import read_cl
 
         with open(scales) as f:
             scales = json.load(f)
@@ -818,8 +819,8 @@ class _Clock:
 
 
 def _rows_table(products, stats, n_sources, sim_set, channel, case, flux_limit_jy, zone, patch_indices, half_sky_size) -> pa.Table:
-    """The rows of :data:`psng.io.PATCH_SCHEMA`, patch by patch and, within a patch, product by
-    product; built from numpy buffers (:func:`psng.io.column`: no pandas import in the job)."""
+    """The rows of :data:`psng.outputs.io.PATCH_SCHEMA`, patch by patch and, within a patch, product by
+    product; built from numpy buffers (:func:`psng.outputs.io.column`: no pandas import in the job)."""
     n_patch, n_prod = stats.shape[:2]
     n = n_patch * n_prod
     product = np.tile(np.arange(n_prod), n_patch)  # each row's product

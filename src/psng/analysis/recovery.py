@@ -14,7 +14,7 @@ default tolerance of 3 errors.
 The workflow runs it in two steps: rule simulate_powerlaw, one job per channel, flux limit
 and noise zone (:func:`powerlaw_job`, :func:`simulate_powerlaw`), and rule powerlaw_check,
 which fits and judges a channel's jobs together (:func:`judge_powerlaw`);
-:func:`powerlaw_recovery` does both in memory.  Like psng.simulate, the simulating half
+:func:`powerlaw_recovery` does both in memory.  Like psng.simulation.simulate, the simulating half
 imports neither pandas nor scipy (each would add about 0.3 s to a simulation job's start-up);
 the judging half imports them in the functions that use them.
 """
@@ -26,11 +26,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .counts import SourceCounts, power_law
-from .labels import NOISE_ZONES, case_label
-from .simulate import SimJob, SkyInputs, simulate_chunk
-from .theory import powerlaw_k3, powerlaw_k4
-from .units import flux_to_temperature_factor
+from psng.analysis.theory import powerlaw_k3, powerlaw_k4
+from psng.labels import NOISE_ZONES, case_label
+from psng.simulation.simulate import SimJob, SkyInputs, simulate_chunk
+from psng.sky.counts import SourceCounts, power_law
+from psng.units import flux_to_temperature_factor
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -79,8 +79,8 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
     (:func:`simulate_powerlaw`, one channel, every flux limit and zone) and judge them against
     the truth: K3, K4 of the power law from eqs 30-31, and (alpha, A) themselves
     (:func:`judge_recovery`).  ``fit_inputs``: C, D and the noise means from the gaussian set
-    (:func:`psng.cumulant_fit.fit_inputs`)."""
-    from .cumulant_fit import estimate_patches, half_sky_summary, powerlaw_half_skies
+    (:func:`psng.analysis.cumulant_fit.fit_inputs`)."""
+    from psng.analysis.cumulant_fit import estimate_patches, half_sky_summary, powerlaw_half_skies
 
     g = flux_to_temperature_factor(channel.frequency_ghz)
     patches = estimate_patches(rows, fit_inputs)

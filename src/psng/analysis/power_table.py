@@ -10,7 +10,7 @@ Inputs are the per-patch rows of the Monte Carlo (``results/patches``):
 A *test* is a filter and a statistic: MHW1-3 at the optimal scale (``mhwN``), a Daubechies
 detail band (``db2`` / ``db4`` with ``dwt_level``, ``dwt_band``), or the combined statistic
 (``combined``, statistic ``linear_discriminant``: a Fisher-type direction with the null
-covariance over the six MHW statistics; see :mod:`psng.power`).
+covariance over the six MHW statistics; see :mod:`psng.analysis.power`).
 """
 
 from __future__ import annotations
@@ -18,15 +18,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .io import pivot_unique
-from .labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, case_label
-from .power import FisherDiscriminant, binomial_interval, exceeds, half_sky_critical_count, half_sky_detection, thresholds
+from psng.analysis.power import FisherDiscriminant, binomial_interval, exceeds, half_sky_critical_count, half_sky_detection, thresholds
+from psng.labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, case_label
+from psng.outputs.io import pivot_unique
 
 __all__ = [
     "TEST_STATISTICS",
     "TEST_COLUMNS",
     "TEST_ROWS",
     "test_statistics",
+    "combined_columns",
     "power_table",
     "headline",
     "paper_comparison",
@@ -79,7 +80,9 @@ def test_statistics(rows: pd.DataFrame) -> pd.DataFrame:
     return wide.sort_index(axis=1)
 
 
-def _combined_columns(wide: pd.DataFrame) -> list:
+def combined_columns(wide: pd.DataFrame) -> list:
+    """The columns of the wide statistics (:func:`test_statistics`) that the combined statistic
+    takes: each MHW filter's skewness and kurtosis at its optimal scale, where present."""
     return [(f, -1, "", s) for f in MHW_FILTERS for s in TEST_STATISTICS if (f, -1, "", s) in wide.columns]
 
 
@@ -128,7 +131,7 @@ def power_table(
                 key = min(combined) if flux is None else flux
                 if key in combined:
                     fisher, calib, z_calib = combined[key]
-                    cols = _combined_columns(block)
+                    cols = combined_columns(block)
                     by_zone = thresholds(fisher(calib), z_calib, significance, per_zone)
                     stat = fisher(block[cols].to_numpy())
                     out.append(
@@ -159,7 +162,7 @@ def _fisher_tests(null_ch: pd.DataFrame, train_ch: pd.DataFrame | None) -> dict:
     """flux limit -> (discriminant, calibration statistics for the threshold, their zones)."""
     if train_ch is None:
         return {}
-    cols = _combined_columns(null_ch)
+    cols = combined_columns(null_ch)
     patches = null_ch.index.get_level_values("patch").to_numpy()
     fit_half, calib_half = patches % 2 == 0, patches % 2 == 1
     null_fit = null_ch[cols].to_numpy()[fit_half]
@@ -221,8 +224,8 @@ def headline(table: pd.DataFrame, daubechies: str | None = "db2") -> pd.DataFram
 def paper_comparison(table: pd.DataFrame, paper: pd.DataFrame, channels) -> pd.DataFrame:
     """Our MHW powers (percent) next to the paper's Table 1: one row per channel, case, filter,
     statistic, with the difference and our 68% half-width (Monte Carlo uncertainty).
-    ``channels``: our channels (:class:`psng.instrument.Channel`), in order, matched to the
-    paper's rows by frequency (:meth:`~psng.instrument.Channel.paper_rows`); the paper's rows of
+    ``channels``: our channels (:class:`psng.sky.instrument.Channel`), in order, matched to the
+    paper's rows by frequency (:meth:`~psng.sky.instrument.Channel.paper_rows`); the paper's rows of
     other frequencies are left out.  A channel the paper did not simulate gets a row for each
     of our cases with ``paper_pct`` and ``diff_pct`` NaN (no paper value)."""
     rows = []

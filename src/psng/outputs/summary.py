@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .labels import CASE_NOSOURCES, MHW_FILTERS
-from .markdown import markdown_table
-from .table1 import detection_limits, paper_comparison
+from psng.analysis.power_table import detection_limits, paper_comparison
+from psng.labels import CASE_NOSOURCES, MHW_FILTERS
+from psng.outputs.markdown import markdown_table
 
 __all__ = [
     "PUBLISHED_NUMBERS",
@@ -59,7 +59,7 @@ def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
     benchmark TSV with its file time ``mtime``): jobs, summed wall and CPU seconds, peak
     resident memory, and the span from the first job's start (file time less its wall time)
     to the last job's end; per rule; and, with the Monte Carlo's ``plan``
-    (:func:`psng.config.patch_plan`), per set the cost of one patch and case of
+    (:func:`psng.config.plan.patch_plan`), per set the cost of one patch and case of
     ``simulate_chunk`` (job time, start-up and writing included)."""
     if not benchmarks:
         return "No benchmark records found.\n"
@@ -118,7 +118,7 @@ def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
 
 def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels) -> str:
     """Table 1: how far our MHW powers are from the paper's, the false-alarm rows, and the
-    lowest flux limit a half sky detects (``channels``: ours, :class:`psng.instrument.Channel`,
+    lowest flux limit a half sky detects (``channels``: ours, :class:`psng.sky.instrument.Channel`,
     matched to the paper's rows by frequency)."""
     full = paper_comparison(power, paper, channels)
     comp = full.dropna(subset=["paper_pct"])  # the channels the paper simulated
@@ -159,7 +159,7 @@ def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels) -> str:
 
 def models_section(models: dict) -> str:
     """The counts, foreground and noise models of each channel (``models``: channel ->
-    :func:`psng.config.channel_models`), with every fallback and its reason."""
+    :func:`psng.config.models.channel_models`), with every fallback and its reason."""
     rows = [
         dict(channel=ch, counts_model=m["counts_model"], foreground_model=m["foreground_model"], noise_model=m["noise_model"])
         for ch, m in models.items()

@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .labels import mhw_order
-from .theory import beam_cumulant_factor, mhw_cumulant_factor, source_pixel_cumulant
-from .units import arcmin_to_rad, flux_to_temperature_factor
+from psng.analysis.theory import beam_cumulant_factor, mhw_cumulant_factor, source_pixel_cumulant
+from psng.labels import mhw_order
+from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = [
     "filter_factor",
@@ -50,7 +50,7 @@ def source_cumulant_check(rows: pd.DataFrame, channel, counts, patch) -> pd.Data
     """Compare the source rows of one channel (all flux limits) with eqs 13, 14, 27, 29.
 
     ``rows``: the ``component == "sources"`` rows of that channel; ``channel``: a
-    :class:`psng.instrument.Channel`; ``counts``: its counts model; ``patch``: the geometry.
+    :class:`psng.sky.instrument.Channel`; ``counts``: its counts model; ``patch``: the geometry.
     """
     g = flux_to_temperature_factor(channel.frequency_ghz)
     gamma_rad = channel.gamma_rad
@@ -110,9 +110,9 @@ def simulate_source_counts(
     every flux limit.  One row per patch and flux limit (patch-major, flux limits ascending):
     ``model``, ``channel``, ``patch``, ``half_sky``, ``flux_limit_jy``, ``k3``, ``k4`` (the
     pixel map's K3, K4; Delta T / T)."""
-    from .seeds import stream
-    from .sky import draw_point_sources
-    from .statistics import from_moments
+    from psng.filters.statistics import from_moments
+    from psng.seeds import stream
+    from psng.sky.sources import draw_point_sources
 
     fluxes = sorted(flux_limits_jy)
     n = half_skies * patches_per_half_sky
@@ -157,8 +157,8 @@ def counts_model_check(sims: pd.DataFrame, models: dict, channel, patch, flux_li
     integrals of eqs 27 and 29, next to the paper's values.
 
     ``sims``: the rows of :func:`simulate_source_counts` of this channel (every model);
-    ``models``: name -> :class:`psng.counts.SourceCounts`; ``paper``: label -> DataFrame
-    of that channel's K3/K4 (:func:`psng.calibration.read_paper_cumulants`), e.g. the
+    ``models``: name -> :class:`psng.sky.counts.SourceCounts`; ``paper``: label -> DataFrame
+    of that channel's K3/K4 (:func:`psng.sky.counts_calibration.read_paper_cumulants`), e.g. the
     De Zotti counts of Table 3 and the Toffolatti counts of Table 4.  The simulated means
     and their standard errors are over every patch.
     """
@@ -217,7 +217,7 @@ def table4_counts_models(half_skies: pd.DataFrame, channel, paper_dezotti: pd.Da
     of the De Zotti counts it simulated (Table 3, ``paper_dezotti``) and of the Toffolatti
     et al. (1998) counts (Table 4, ``paper_toffolatti``; both whole paper tables, column
     ``channel_ghz``)."""
-    from .cumulant_fit import mean_rms
+    from psng.analysis.cumulant_fit import mean_rms
 
     agg = mean_rms(half_skies, ["model", "flux_limit_jy"], ["k3_ps", "k4_ps"]).reset_index()
     agg.insert(1, "channel", channel.name)

@@ -37,9 +37,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .flatsky import FlatPatch, inverse
-from .seeds import stream
-from .units import H_PLANCK, K_BOLTZMANN, T_CMB_K, dimensionless_frequency
+from psng.flatsky import FlatPatch, inverse
+from psng.seeds import stream
+from psng.units import H_PLANCK, K_BOLTZMANN, T_CMB_K, dimensionless_frequency
 
 __all__ = [
     "rj_to_thermodynamic",
@@ -230,7 +230,7 @@ class RegionFields:
     frequency, ``sigma_uk`` (n_components, n_maps), region-major (n_maps = regions x
     realisations).  :meth:`maps` turns them into foreground maps at a channel; the contrast and
     an overall amplitude factor can be changed there without drawing again (the
-    ``paper_table2`` calibration, :mod:`psng.foreground_calibration`)."""
+    ``paper_table2`` calibration, :mod:`psng.sky.foreground_calibration`)."""
 
     components: tuple
     regions: tuple

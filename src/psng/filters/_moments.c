@@ -1,5 +1,5 @@
 /* Central moments mu2, mu3, mu4 of maps in one read of each map: the compiled kernel of
- * psng.statistics.moments (which documents the method; psng.statistics._moments_numpy is the
+ * psng.filters.statistics.moments (which documents the method; psng.filters.statistics._moments_numpy is the
  * same computation in numpy, used where this module was not built).
  *
  * central_moments(x, out, centre_above): x is a 3-D buffer (maps, rows, columns) of float32
@@ -152,10 +152,10 @@ done:
 static PyMethodDef methods[] = {
     {"central_moments", central_moments, METH_VARARGS,
      "central_moments(maps, out, centre_above): mu2, mu3, mu4 of each map of a 3-D float32 or "
-     "float64 buffer into out (maps x 3, float64); see psng.statistics.moments."},
+     "float64 buffer into out (maps x 3, float64); see psng.filters.statistics.moments."},
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "psng._moments", NULL, 0, methods};
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "psng.filters._moments", NULL, 0, methods};
 
 PyMODINIT_FUNC PyInit__moments(void) { return PyModule_Create(&module); }

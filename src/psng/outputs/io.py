@@ -25,8 +25,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import __version__
-from .statistics import KERNEL
+from psng import __version__
+from psng.filters.statistics import KERNEL
 
 __all__ = [
     "PATCH_SCHEMA",
@@ -124,7 +124,7 @@ def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Sche
     """Write ``table`` (cast to ``schema``, by default :data:`PATCH_SCHEMA`; None: as it is)
     with provenance in the file metadata: ``psng.version``, ``psng.config_hash``,
     ``psng.params`` (the job's configuration) and ``psng.moments_kernel`` (the kernel of the
-    moments, :data:`psng.statistics.KERNEL`: the two round differently)."""
+    moments, :data:`psng.filters.statistics.KERNEL`: the two round differently)."""
     meta = {
         b"psng.version": __version__.encode(),
         b"psng.moments_kernel": KERNEL.encode(),
@@ -204,7 +204,7 @@ def _read_identity(path: str):
     except (KeyError, TypeError, ValueError) as err:
         raise PatchFileError(f"{path}: no psng.params metadata of a simulate_chunk job ({err!r} missing): {_fix(path)}") from err
     if schema.remove_metadata().names != PATCH_SCHEMA.names:
-        raise PatchFileError(f"{path}: columns {schema.names} are not those of psng.io.PATCH_SCHEMA: {_fix(path)}")
+        raise PatchFileError(f"{path}: columns {schema.names} are not those of psng.outputs.io.PATCH_SCHEMA: {_fix(path)}")
     return held, span, np.unique(patches)
 
 
@@ -213,7 +213,7 @@ def verify_patches(files, expected: dict | None = None) -> None:
 
     ``expected`` maps each planned path (as the workflow names it) to what the file holds:
     ``sim_set``, ``channel``, ``case``, ``zone`` and ``patches`` ([start, stop)), e.g.
-    :func:`psng.config.patch_plan`.  Each file's own metadata (written by
+    :func:`psng.config.plan.patch_plan`.  Each file's own metadata (written by
     :func:`write_table`) must record that cell and patch range, its ``patch`` column must hold
     exactly that range, and every planned file of each cell that ``files`` touch must be among
     them.  Without ``expected``, each file must hold the cell its path names

@@ -28,17 +28,19 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .instrument import Channel
-from .io import pivot_unique
-from .labels import MHW_FILTERS, NOISE_ZONES, mhw_order
-from .theory import mhw_cumulant_factor, powerlaw_from_cumulants
-from .units import arcmin_to_rad, flux_to_temperature_factor
+from psng.analysis.theory import mhw_cumulant_factor, powerlaw_from_cumulants
+from psng.labels import MHW_FILTERS, NOISE_ZONES, mhw_order
+from psng.outputs.io import pivot_unique
+from psng.sky.instrument import Channel
+from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = [
     "mean_rms",
     "ESTIMATORS",
     "gls_estimate",
     "fit_design",
+    "fit_columns",
+    "fit_matrix",
     "design_against_sources",
     "FitInputs",
     "fit_inputs",
@@ -73,7 +75,7 @@ def gls_estimate(values: np.ndarray, design: np.ndarray, covariance: np.ndarray)
     return values @ w / info, 1.0 / np.sqrt(info)
 
 
-def _fit_columns(rows: pd.DataFrame) -> list[tuple[str, float]]:
+def fit_columns(rows: pd.DataFrame) -> list[tuple[str, float]]:
     """The (filter, scale offset) columns of the fit, in a fixed order."""
     sel = rows[rows["filter"].isin(MHW_FILTERS)]
     return sorted({(f, float(o)) for f, o in zip(sel["filter"], sel["scale_offset_arcmin"], strict=True)})
@@ -93,7 +95,7 @@ def fit_design(m: int, scales: dict, channel: Channel, pixel_rad: float, columns
     return np.array(out)
 
 
-def _wide(rows: pd.DataFrame, component: str, stat: str, columns) -> pd.DataFrame:
+def fit_matrix(rows: pd.DataFrame, component: str, stat: str, columns) -> pd.DataFrame:
     """One row per (zone, patch[, case, half_sky]), one column per fit (filter, offset)."""
     sel = rows[(rows["component"] == component) & rows["filter"].isin(MHW_FILTERS)]
     index = [c for c in ("case", "flux_limit_jy", "zone", "half_sky", "patch") if c in sel.columns and sel[c].notna().any()]
@@ -118,10 +120,10 @@ class FitInputs:
 def fit_inputs(null_rows: pd.DataFrame, scales: dict, channel: Channel, pixel_rad: float) -> FitInputs:
     """C, D and the mean contributions to subtract (every estimator) from the gaussian set of
     one channel."""
-    columns = tuple(_fit_columns(null_rows[null_rows["component"] == "total"]))
+    columns = tuple(fit_columns(null_rows[null_rows["component"] == "total"]))
     offset, offset_cov, covariance, n_null = {}, {}, {}, {}
     for m, stat in _ORDER.items():
-        wide = {comp: _wide(null_rows, comp, stat, columns) for comp in set(ESTIMATORS.values())}
+        wide = {comp: fit_matrix(null_rows, comp, stat, columns) for comp in set(ESTIMATORS.values())}
         total = wide["total"]
         for zone in NOISE_ZONES:
             t = total.xs(zone, level="zone").to_numpy()
@@ -172,7 +174,7 @@ def estimate_patches(fit_rows: pd.DataFrame, inputs: FitInputs) -> pd.DataFrame:
     GLS K3, K4 (eqs 24-25) with their standard errors, and the source-only pixel cumulants
     K3_ps, K4_ps of the same patch."""
     src = fit_rows[(fit_rows["component"] == "sources") & (fit_rows["filter"] == "pixel")]
-    wides = {m: _wide(fit_rows, "total", stat, inputs.columns) for m, stat in _ORDER.items()}
+    wides = {m: fit_matrix(fit_rows, "total", stat, inputs.columns) for m, stat in _ORDER.items()}
     out = []
     for estimator in ESTIMATORS:
         est = None

@@ -1,0 +1,215 @@
+"""From the configuration to model objects: what each channel's sky is drawn from.
+
+The builders of the counts models, the optimal scales, the foreground components and the sky
+inputs of a channel, and the policy that picks a channel's models with their fallbacks where the
+paper has no row at its frequency (:func:`counts_model_for`, :func:`foreground_model_for`,
+:func:`channel_models`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from pathlib import Path
+
+from psng.flatsky import FlatPatch
+from psng.labels import ConfigError
+
+__all__ = [
+    "MHW1_MAX_R_OVER_GAMMA",
+    "MIN_PATCH_FWHM",
+    "SAFE_PATCH_FWHM",
+    "even_ceil",
+    "noise_model_for",
+    "optimal_scales_of",
+    "counts_model_of",
+    "counts_model_covers",
+    "counts_model_for",
+    "foreground_model_for",
+    "channel_models",
+    "sky_inputs_of",
+    "foreground_model_of",
+]
+
+
+#: R_opt / gamma of MHW1 is below sqrt(3), its white-noise limit (the CMB's red spectrum
+#: lowers it): a fit offset below -sqrt(3) gamma makes a fit scale <= 0 whatever the noise.
+MHW1_MAX_R_OVER_GAMMA = math.sqrt(3.0)
+#: Below this many beam FWHM across, the patch is too small for the optimal-scale search of
+#: MHW1-3 (the amplification grows up to the edge of the search); from about 4 to 6 FWHM it
+#: depends on the noise, and rule optimal_scales says.
+MIN_PATCH_FWHM, SAFE_PATCH_FWHM = 3.5, 6.0
+
+
+def even_ceil(x: float) -> int:
+    n = math.ceil(x - 1e-9)
+    return n + (n % 2)
+
+
+def noise_model_for(config: dict, channel: str) -> str:
+    """The noise model of ``channel``'s patches: ``instrument.<channel>.noise_model`` where set,
+    else ``noise.model`` (``scanning`` or ``uniform``)."""
+    own = config["instrument"][channel]["noise_model"]
+    return config["noise"]["model"] if own is None else own
+
+
+def optimal_scales_of(patch: FlatPatch, cl, channel: str, fwhm_arcmin: float, noise_variance: float, fit_offsets_arcmin) -> dict:
+    """:func:`psng.filters.wavelets.channel_optimal_scales` of a channel, a failure of the search
+    raised as :class:`ConfigError` naming the key to change (rule optimal_scales)."""
+    from psng.filters.wavelets import beam_sigma_arcmin, channel_optimal_scales
+
+    try:
+        return channel_optimal_scales(patch, cl, beam_sigma_arcmin(fwhm_arcmin), noise_variance, fit_offsets_arcmin)
+    except ValueError as err:
+        if "fit scales" in str(err):
+            raise ConfigError(f"config key 'scales.fit_offsets_arcmin': {list(fit_offsets_arcmin)}: {channel}: {err}") from err
+        if "edge of beta range" in str(err):
+            side = patch.npix * patch.pixel_arcmin
+            raise ConfigError(
+                f"config key 'patch.npix': {patch.npix}: {channel}: {err}: a {side:g}' patch is {side / fwhm_arcmin:.1f} beams "
+                f"(FWHM {fwhm_arcmin}') "
+                f"across, too small for this noise: try npix >= {even_ceil(SAFE_PATCH_FWHM * fwhm_arcmin / patch.pixel_arcmin)}"
+            ) from err
+        raise
+
+
+def counts_model_of(config: dict, model: str, channel: str, root: str | Path = "."):
+    """Build counts model ``model`` (an entry of ``counts_models``) for ``channel``:
+    returns the :class:`psng.sky.counts.SourceCounts` and a dict describing it."""
+    from psng.sky.counts_calibration import build_model
+
+    if model not in config["counts_models"]:
+        raise ConfigError(f"unknown counts model {model!r} (defined in 'counts_models': {', '.join(config['counts_models'])})")
+    frequency_ghz = float(config["instrument"][channel]["frequency_ghz"])
+    flux_range = config["source_counts"]
+    return build_model(
+        config["counts_models"][model],
+        model,
+        frequency_ghz,
+        FlatPatch.from_config(config["patch"]).pixel_area_sr,
+        flux_range["s_min_jy"],
+        flux_range["s_max_jy"],
+        root,
+    )
+
+
+@functools.lru_cache(maxsize=32)
+def _paper_table(path: str):
+    """A paper table (CSV with ``#`` comments), read once per process."""
+    import pandas as pd
+
+    return pd.read_csv(path, comment="#")
+
+
+def _channel(config: dict, channel: str):
+    from psng.sky.instrument import Channel
+
+    return Channel.from_config(channel, config["instrument"][channel])
+
+
+def _choice(model: str, configured: str, reason: str | None = None) -> dict:
+    return {"model": model, "configured": configured, "fallback": reason is not None, "reason": reason}
+
+
+def counts_model_covers(config: dict, model: str, channel: str, root: str | Path = ".") -> bool:
+    """Whether counts model ``model`` (an entry of ``counts_models``) can be built for ``channel``:
+    a ``cumulant_fit`` model only where its paper table ``target`` has rows at the channel's
+    frequency (:meth:`psng.sky.instrument.Channel.paper_rows`); ``table`` and ``power_law`` models
+    everywhere (a ``table`` needs its file at the frequency, which the workflow names if missing)."""
+    spec = config["counts_models"][model]
+    if spec["kind"] != "cumulant_fit":
+        return True
+    return not _channel(config, channel).paper_rows(_paper_table(str(Path(root) / spec["target"]))).empty
+
+
+def counts_model_for(config: dict, channel: str, model: str | None = None, root: str | Path = ".") -> dict:
+    """The counts model ``channel`` actually uses in place of ``model`` (default
+    ``source_counts.model``): ``model`` itself where it covers the channel
+    (:func:`counts_model_covers`), else ``source_counts.fallback_model`` (default
+    ``dezotti2005``).  Returns ``{"model", "configured", "fallback", "reason"}``; ``reason``
+    (None unless ``fallback``) says why, naming the table and the key."""
+    configured = config["source_counts"]["model"] if model is None else model
+    if counts_model_covers(config, configured, channel, root):
+        return _choice(configured, configured)
+    fallback = config["source_counts"]["fallback_model"]
+    target = config["counts_models"][configured]["target"]
+    frequency = config["instrument"][channel]["frequency_ghz"]
+    reason = (
+        f"{channel}: counts model {configured!r} is fitted to {target}, which has no row at {frequency:g} GHz: "
+        f"using source_counts.fallback_model {fallback!r}"
+    )
+    return _choice(fallback, configured, reason)
+
+
+def foreground_model_for(config: dict, channel: str, root: str | Path = ".") -> dict:
+    """The foreground model ``channel`` actually uses: ``foregrounds.model``, except that
+    ``paper_table2`` on a channel without a Galactic-foreground row in its calibration target
+    (``foregrounds.calibration.target``, the paper's Table 2, rows matched by
+    :meth:`psng.sky.instrument.Channel.paper_rows`) falls back to ``literature`` (the components as
+    configured, uncalibrated).  Returns ``{"model", "configured", "fallback", "reason"}``."""
+    from psng.sky.foreground_calibration import TABLE2_ROW
+
+    fg = config["foregrounds"]
+    configured = fg["model"]
+    if configured != "paper_table2":
+        return _choice(configured, configured)
+    target = fg["calibration"]["target"]
+    rows = _channel(config, channel).paper_rows(_paper_table(str(Path(root) / target)))
+    if (rows.component == TABLE2_ROW).any():
+        return _choice(configured, configured)
+    frequency = config["instrument"][channel]["frequency_ghz"]
+    reason = (
+        f"{channel}: foreground model 'paper_table2' is calibrated on {target}, which has no {TABLE2_ROW!r} row at "
+        f"{frequency:g} GHz: using the 'literature' components (uncalibrated)"
+    )
+    return _choice("literature", configured, reason)
+
+
+def channel_models(config: dict, channel: str, root: str | Path = ".") -> dict:
+    """What ``channel``'s sky is actually drawn from, for the outputs that record it:
+    ``counts_model``, ``foreground_model`` (``none`` where foregrounds are disabled) and
+    ``noise_model``, each fallback with its reason (``counts_model_reason``,
+    ``foreground_model_reason``: '' where the configured model is used)."""
+    counts = counts_model_for(config, channel, root=root)
+    if config["foregrounds"]["enabled"]:
+        fg = foreground_model_for(config, channel, root=root)
+    else:
+        fg = _choice("none", "none")
+    return {
+        "counts_model": counts["model"],
+        "counts_model_reason": counts["reason"] or "",
+        "foreground_model": fg["model"],
+        "foreground_model_reason": fg["reason"] or "",
+        "noise_model": noise_model_for(config, channel),
+    }
+
+
+def sky_inputs_of(config: dict, channel: str, cl, root: str | Path = ".", foregrounds=None):
+    """A channel of ``config`` and what its patches are drawn from, built without the workflow
+    (tests, benchmarks): its :class:`psng.sky.instrument.Channel` and a
+    :class:`psng.simulation.simulate.SkyInputs` of the C_l ``cl``, the optimal scales (eqs 6-7), the counts
+    model ``source_counts.model`` and uniform noise of the zone rms (a scanning pool map costs
+    the same per patch); ``foregrounds``: an optional region pool."""
+    from psng.filters.wavelets import mixed_noise_variance
+    from psng.simulation.simulate import SkyInputs
+    from psng.sky.instrument import Channel, noise_model
+
+    patch = FlatPatch.from_config(config["patch"])
+    ch = Channel.from_config(channel, config["instrument"][channel])
+    variance = mixed_noise_variance(ch.noise_rms, config["scales"]["noise_zone_weights"])
+    scales = optimal_scales_of(patch, cl, channel, ch.fwhm_arcmin, variance, config["scales"]["fit_offsets_arcmin"])
+    counts, _ = counts_model_of(config, counts_model_for(config, channel, root=root)["model"], channel, root)
+    return ch, SkyInputs(cl=cl, scales=scales, noise=noise_model("uniform", ch, patch), counts=counts, foregrounds=foregrounds)
+
+
+def foreground_model_of(config: dict):
+    """The components and regions of the ``foregrounds`` block."""
+    from psng.sky.foregrounds import ForegroundComponent, high_latitude_regions
+
+    fg = config["foregrounds"]
+    try:
+        components = [ForegroundComponent.from_config(name, spec) for name, spec in fg["components"].items()]
+        regions = high_latitude_regions(fg["regions"]["b_min_deg"], fg["regions"]["band_deg"])
+    except ValueError as err:
+        raise ConfigError(f"config key 'foregrounds': {err}") from err
+    return components, regions

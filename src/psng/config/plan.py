@@ -1,0 +1,100 @@
+"""The plan of the Monte Carlo: which simulation jobs exist, the patches each holds and the
+files it writes.  The workflow's file lists (``workflow/rules/common.smk``) and the readers'
+check of the patch files (:func:`psng.outputs.io.verify_patches`) both come from here.
+"""
+
+from __future__ import annotations
+
+from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, NOISE_ZONES, SIM_SETS, case_flux_limit, case_label
+
+__all__ = [
+    "PATCH_FILE",
+    "BACKGROUND_FILES",
+    "cases_of",
+    "shares_background",
+    "patch_counts",
+    "half_sky_sizes",
+    "half_sky_patches",
+    "half_sky_size",
+    "chunks",
+    "patch_plan",
+    "foregrounds_in",
+]
+#: One simulation job's Parquet file (the output of rule simulate_chunk; ``chunk`` is 3 digits).
+PATCH_FILE = "results/patches/{sim_set}/{channel}/{case}/{zone}/chunk{chunk}.parquet"
+#: The two files of one background job (rule simulate_background; psng.simulation.simulate.simulate_background):
+#: the patches' spectra, and their rows and pixel sums.
+BACKGROUND_FILES = (
+    "results/background/{sim_set}/{channel}/{zone}/chunk{chunk}.spectra.npy",
+    "results/background/{sim_set}/{channel}/{zone}/chunk{chunk}.rows.npz",
+)
+
+
+def cases_of(config: dict, sim_set: str) -> list[str]:
+    """The cases simulated in a set: the Gaussian set holds only ``gaussian``; the power set
+    also holds ``nosources`` (the same sky as every flux-limit case of the set, less the
+    sources: the false-alarm rate of the tests on an independent non-source sky)."""
+    if sim_set == "gaussian":
+        return [CASE_GAUSSIAN]
+    flux_cases = [case_label(f) for f in sorted(config["flux_limits_jy"])]
+    return [CASE_NOSOURCES] + flux_cases if sim_set == "power" else flux_cases
+
+
+def shares_background(config: dict, sim_set: str, case: str) -> bool:
+    """Whether the job of ``case`` reads its patches' CMB, noise and foregrounds from the set's
+    background job (``share_background``): the cases with a flux limit, whose skies differ
+    only in their sources.  The gaussian set has one case, and ``nosources`` draws its own (it
+    would otherwise depend on the counts model, through the sources' pixels of the files)."""
+    return bool(config.get("share_background", True)) and sim_set != "gaussian" and case_flux_limit(case) is not None
+
+
+def patch_counts(config: dict, sim_set: str) -> dict:
+    """Patches per zone of one case of ``sim_set``, and the half-sky size per zone (fit set)."""
+    sets = config["sets"]
+    if sim_set == "fit":
+        return {z: sets["fit"]["half_skies"] * n for z, n in half_sky_sizes(config).items()}
+    return {z: sets[sim_set][z] for z in NOISE_ZONES}
+
+
+def half_sky_sizes(config: dict) -> dict:
+    """Patches per noise zone of one half sky of the fit set (the paper's 84 + 42)."""
+    return {zone: config["sets"]["fit"][zone] for zone in NOISE_ZONES}
+
+
+def half_sky_patches(config: dict) -> int:
+    """Patches of one half sky of the fit set, all zones (the paper's 126)."""
+    return sum(half_sky_sizes(config).values())
+
+
+def half_sky_size(config: dict, sim_set: str, zone: str) -> int | None:
+    """The half-sky size of a job's zone: its patches ``h * size ...`` are half sky h (fit set only)."""
+    return half_sky_sizes(config)[zone] if sim_set == "fit" else None
+
+
+def chunks(n_patches: int, chunk_size: int) -> list[range]:
+    """Consecutive patch ranges of at most ``chunk_size`` patches."""
+    return [range(start, min(start + chunk_size, n_patches)) for start in range(0, n_patches, chunk_size)]
+
+
+def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
+    """Every per-job Parquet file of the Monte Carlo and what it holds, in the workflow's order:
+    ``results/patches/<set>/<channel>/<case>/<zone>/chunkNNN.parquet`` -> ``sim_set``,
+    ``channel``, ``case``, ``zone`` and ``patches`` ([start, stop)).  The workflow's file list
+    (``patch_files`` in ``common.smk``) and the readers' check (:func:`psng.outputs.io.verify_patches`)
+    both come from here."""
+    plan = {}
+    for sim_set in SIM_SETS if sim_sets is None else sim_sets:
+        counts = patch_counts(config, sim_set)
+        for channel in config["channels"]:
+            for case in cases_of(config, sim_set):
+                for zone in NOISE_ZONES:
+                    for i, r in enumerate(chunks(counts[zone], config["chunk_size"])):
+                        path = PATCH_FILE.format(sim_set=sim_set, channel=channel, case=case, zone=zone, chunk=f"{i:03d}")
+                        plan[path] = {"sim_set": sim_set, "channel": channel, "case": case, "zone": zone, "patches": [r.start, r.stop]}
+    return plan
+
+
+def foregrounds_in(config: dict, sim_set: str) -> bool:
+    """Whether the patches of ``sim_set`` hold Galactic foregrounds: the power and fit sets
+    do when ``foregrounds.enabled``; the gaussian set (CMB + noise) never does."""
+    return bool(config["foregrounds"]["enabled"]) and sim_set != "gaussian"

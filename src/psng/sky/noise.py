@@ -1,0 +1,56 @@
+"""Instrumental noise of a simulated patch: Gaussian, white, not beam-convolved, with a
+per-pixel rms map drawn from a noise model of the channel's zone (``high`` or ``low`` noise).
+
+Noise models share one interface, :class:`NoiseModel`: ``rms_map(zone, rng)`` returns the
+per-pixel rms of one patch.  :class:`UniformNoise` is a constant rms per zone; maps from a
+scanning strategy (:class:`psng.sky.scanning.RmsMapPool`) plug in through the same method.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from psng.flatsky import FlatPatch
+
+__all__ = ["NoiseModel", "UniformNoise", "noise_map"]
+
+
+class NoiseModel(Protocol):
+    """Per-pixel noise rms of a patch in a noise zone."""
+
+    def rms_map(self, zone: str, rng: np.random.Generator) -> np.ndarray: ...
+
+    def mean_rms(self, zone: str) -> float: ...
+
+
+@dataclass(frozen=True)
+class UniformNoise:
+    """The same rms in every pixel of a zone (``rms_by_zone``: zone -> Delta T / T per pixel)."""
+
+    patch: FlatPatch
+    rms_by_zone: dict
+
+    def rms_map(self, zone: str, rng: np.random.Generator | None = None) -> np.ndarray:
+        """The constant rms map of ``zone`` (read-only, shared between calls)."""
+        if zone not in self.rms_by_zone:
+            raise ValueError(f"unknown noise zone {zone!r} (known: {sorted(self.rms_by_zone)})")
+        return _constant_map(self.patch.npix, float(self.rms_by_zone[zone]))
+
+    def mean_rms(self, zone: str) -> float:
+        return float(self.rms_by_zone[zone])
+
+
+@functools.lru_cache(maxsize=8)
+def _constant_map(npix: int, value: float) -> np.ndarray:
+    out = np.full((npix, npix), value)
+    out.flags.writeable = False
+    return out
+
+
+def noise_map(rng: np.random.Generator, rms_map: np.ndarray) -> np.ndarray:
+    """White Gaussian noise with the given per-pixel rms."""
+    return rms_map * rng.standard_normal(rms_map.shape)

@@ -1,0 +1,107 @@
+"""The package's structure: every module imports on its own in a fresh interpreter, the import
+graph between the package's modules (module-level and deferred imports alike) has no cycle, and
+no module imports another module's private name.  Each checker is also run on a made-up graph
+that breaks its rule, so that a checker that finds nothing is seen to be able to find something."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "psng"
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = sorted(module_name(p) for p in PACKAGE.rglob("*.py"))
+
+
+def package_imports(path: Path) -> list[tuple[str, list[str]]]:
+    """(imported psng module, names taken from it) of every import in ``path``, at any depth:
+    ``from psng.a import b`` names module ``psng.a`` (or ``psng.a.b`` where that is a module)."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [(a.name, []) for a in node.names if a.name.startswith("psng")]
+        elif isinstance(node, ast.ImportFrom):
+            assert node.level == 0, f"{path}: relative import (the package uses absolute imports)"
+            if node.module and node.module.startswith("psng"):
+                for a in node.names:
+                    sub = f"{node.module}.{a.name}"
+                    out.append((sub, []) if sub in MODULES else (node.module, [a.name]))
+    return out
+
+
+def import_graph() -> dict[str, set[str]]:
+    graph = {}
+    for p in PACKAGE.rglob("*.py"):
+        graph[module_name(p)] = {m for m, _ in package_imports(p) if m in MODULES and m != "psng"} - {module_name(p)}
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` as a list of nodes (first == last), or None (depth-first search)."""
+    state, stack = {}, []
+
+    def visit(node):
+        state[node] = "open"
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == "open":
+                return stack[stack.index(nxt) :] + [nxt]
+            if nxt not in state and (found := visit(nxt)):
+                return found
+        state[node] = "done"
+        stack.pop()
+        return None
+
+    for node in sorted(graph):
+        if node not in state and (found := visit(node)):
+            return found
+    return None
+
+
+def private_imports(imports: dict[str, list[tuple[str, list[str]]]]) -> list[str]:
+    """``importer: module.name`` for every private name (a leading underscore, not a dunder)
+    imported from another module; a compiled extension module (``_moments``) is a module, not a name."""
+    return [
+        f"{who}: {mod}.{name}"
+        for who, pairs in imports.items()
+        for mod, names in pairs
+        for name in names
+        if name.startswith("_") and not name.startswith("__") and mod != who and not compiled(mod, name)
+    ]
+
+
+def compiled(package: str, name: str) -> bool:
+    """Whether ``package.name`` is a compiled extension module of the package (its C source)."""
+    return (PACKAGE.parent.joinpath(*package.split("."), f"{name}.c")).exists()
+
+
+def test_the_checkers_find_a_cycle_and_a_private_import_where_there_is_one():
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": set()}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+    assert private_imports({"psng.x": [("psng.y", ["_hidden", "public"])]}) == ["psng.x: psng.y._hidden"]
+
+
+def test_the_package_import_graph_has_no_cycle():
+    graph = import_graph()
+    assert len(graph) == len(MODULES) > 30
+    cycle = find_cycle(graph)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def test_no_module_imports_a_private_name_of_another():
+    imports = {module_name(p): package_imports(p) for p in PACKAGE.rglob("*.py")}
+    assert private_imports(imports) == []
+
+
+@pytest.mark.parametrize("module", [m for m in MODULES if not m.endswith("__main__")])
+def test_every_module_imports_alone_in_a_fresh_interpreter(module):
+    proc = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
