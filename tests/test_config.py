@@ -34,6 +34,8 @@ def test_shipped_configs_are_valid(good):
         (lambda c: c.update(chunk_size=0), "chunk_size"),
         (lambda c: c.update(channels=["70GHz", "353GHz"]), "353GHz"),  # unknown channel (143GHz is defined)
         (lambda c: c.update(channels=["seventy"]), "channels.0"),  # not a channel label
+        (lambda c: c["instrument"].update({"70 GHz": c["instrument"]["70GHz"]}), "instrument.70 GHz"),  # nor an instrument name
+        (lambda c: c.update(maps={"m": {"path": "m.fits", "units": "K_CMB", "channel": "70ghz", "flux_limit_jy": 1.0}}), "maps.m.channel"),
         (lambda c: c.update(flux_limits_jy=[0.5, 0.0]), "flux_limits_jy.1"),  # flux limit <= 0
         (lambda c: c.update(flux_limits_jy=[-0.2]), "flux_limits_jy.0"),
         (lambda c: c.update(flux_limits_jy=[0.4, 0.4005]), "flux_limits_jy"),  # not whole mJy
@@ -45,6 +47,20 @@ def test_bad_config_is_rejected_by_name(good, mutate, named):
     mutate(bad)
     with pytest.raises(ConfigError, match=named.replace(".", r"\.")):
         validate(bad)
+
+
+def test_the_schema_names_channels_with_the_pattern_of_psng_labels():
+    """One definition of a channel's name: psng.labels.CHANNEL_PATTERN (the rules' wildcard
+    constraint); the schema's $defs.channel is the same, anchored, and every channel key refers to it."""
+    import yaml
+
+    from psng.config.schema import SCHEMA_PATH
+    from psng.labels import CHANNEL_PATTERN
+
+    text = SCHEMA_PATH.read_text()
+    assert yaml.safe_load(text)["$defs"]["channel"]["pattern"] == f"^{CHANNEL_PATTERN}$"
+    assert text.count("GHz$") == 1 and text.count('$ref: "#/$defs/channel"') == 3
+    assert re.fullmatch(CHANNEL_PATTERN, "70GHz") and not re.fullmatch(CHANNEL_PATTERN, "70 GHz")
 
 
 def test_snakemake_refuses_a_bad_config_before_any_job(tmp_path):

@@ -15,6 +15,9 @@ import re
 
 __all__ = [
     "ConfigError",
+    "SET_GAUSSIAN",
+    "SET_POWER",
+    "SET_FIT",
     "SIM_SETS",
     "DWT_SETS",
     "NOISE_ZONES",
@@ -25,6 +28,11 @@ __all__ = [
     "case_label",
     "case_flux_limit",
     "mhw_order",
+    "CHANNEL_PATTERN",
+    "TABLE2_CMB",
+    "TABLE2_FOREGROUNDS",
+    "table2_noise_row",
+    "table2_sources_row",
 ]
 
 
@@ -32,10 +40,19 @@ class ConfigError(ValueError):
     """A configuration value that the workflow cannot run with."""
 
 
+#: The gaussian set: CMB + noise, the null of the tests and the covariances of the fit.
+SET_GAUSSIAN = "gaussian"
+#: The power set: the sky with foregrounds and each flux limit's sources, the power of the tests (Table 1).
+SET_POWER = "power"
+#: The fit set: half skies of the sky with sources, the cumulant fit (Tables 2-5).
+SET_FIT = "fit"
 #: The independent sets of the Monte Carlo (also the ``purpose`` of their random streams).
-SIM_SETS = ("gaussian", "power", "fit")
+SIM_SETS = (SET_GAUSSIAN, SET_POWER, SET_FIT)
 #: Sets whose total maps also get the Daubechies rows (the tests of Table 1 and their null).
-DWT_SETS = ("gaussian", "power")
+DWT_SETS = (SET_GAUSSIAN, SET_POWER)
+#: A channel's name: its frequency in whole GHz and ``GHz`` (``70GHz``), as a regular expression
+#: without anchors; the schema's ``$defs.channel`` is ``^CHANNEL_PATTERN$`` (tested).
+CHANNEL_PATTERN = "[0-9]+GHz"
 #: Noise zones of the scanning pattern (section 3): outside and inside the deep ring.
 NOISE_ZONES = ("high", "low")
 #: The Mexican Hat Wavelet Family members used (eqs 3, 5), and their filter names.
@@ -72,3 +89,22 @@ def mhw_order(filter_name: str) -> int:
     if filter_name not in MHW_FILTERS:
         raise ValueError(f"not an MHW filter: {filter_name!r} (known: {', '.join(MHW_FILTERS)})")
     return int(filter_name[3:])
+
+
+#: The rows of the paper's Table 2 (``data/paper/table2_component_cumulants.csv``, column
+#: ``component``): the CMB and the Galactic foregrounds after the beam, the unfiltered noise of
+#: each zone, and the point sources up to each flux limit.
+TABLE2_CMB = "cmb"
+TABLE2_FOREGROUNDS = "galactic_foregrounds"
+
+
+def table2_noise_row(zone: str) -> str:
+    """Table 2's row of the noise of ``zone``: "high" -> "noise_high"."""
+    if zone not in NOISE_ZONES:
+        raise ValueError(f"not a noise zone: {zone!r} (known: {', '.join(NOISE_ZONES)})")
+    return f"noise_{zone}"
+
+
+def table2_sources_row(flux_limit_jy: float) -> str:
+    """Table 2's row of the point sources up to ``flux_limit_jy``: 0.5 -> "point_sources_0.5jy"."""
+    return f"point_sources_{flux_limit_jy:.1f}jy"

@@ -3,7 +3,7 @@
 
 rule eq14_check:
     input:
-        patches=patch_files(["fit"]),
+        patches=patch_files([SET_FIT]),
         scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         counts=[counts_file(ch) for ch in config["channels"]],
     output:
@@ -40,9 +40,9 @@ rule simulate_source_counts:
         "../../envs/psng.yaml"
     params:
         seed=config["seed"],
-        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
+        patch=patch_geometry(),
         instrument=lambda w: instrument(w.channel, BEAM),
-        half_skies=config["sets"]["fit"]["half_skies"],
+        half_skies=config["sets"][SET_FIT]["half_skies"],
         patches_per_half_sky=plan.half_sky_patches(config),
         # those of counts_check and of table4
         flux_limits_jy=sorted(
@@ -58,8 +58,8 @@ rule counts_check:
         models=pair_files(rules.counts_model.output[0]),
         source_counts=pair_files(rules.simulate_source_counts.output[0]),
         paper=[
-            "data/paper/table3_cumulant_fit.csv",
-            "data/paper/table4_toffolatti_cumulants.csv",
+            paper_table("table3"),
+            paper_table("table4"),
         ],
     output:
         report(
@@ -78,7 +78,7 @@ rule counts_check:
         channels=config["channels"],
         pairs=[list(pair) for pair in counts_pairs()],
         instrument=instruments(BEAM),
-        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
+        patch=patch_geometry(),
         flux_limits_jy=config["reporting"]["flux_limits_jy"],
     script:
         "../scripts/counts_check.py"
@@ -89,7 +89,7 @@ rule simulate_powerlaw:
         cl=rules.cmb_spectrum.output[0],
         scales=rules.optimal_scales.output[0],
         noise=lambda w: noise_pool(w.channel),
-        foregrounds=lambda w: foreground_pool("fit", w.channel),
+        foregrounds=lambda w: foreground_pool(SET_FIT, w.channel),
     output:
         "results/checks/powerlaw/{channel}/{case}/{zone}.parquet",
     log:
@@ -100,7 +100,7 @@ rule simulate_powerlaw:
         "../../envs/psng.yaml"
     params:
         seed=config["seed"],
-        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
+        patch=patch_geometry(),
         instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
         noise_model=lambda w: models.noise_model_for(config, w.channel),
         flux_range={k: config["source_counts"][k] for k in ("s_min_jy", "s_max_jy")},
@@ -119,7 +119,7 @@ rule example_patches:
         scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         counts=[counts_file(ch) for ch in config["channels"]],
         noise=[f for ch in config["channels"] for f in noise_pool(ch)],
-        foregrounds=[f for ch in config["channels"] for f in foreground_pool("fit", ch)],
+        foregrounds=[f for ch in config["channels"] for f in foreground_pool(SET_FIT, ch)],
     output:
         report(
             "results/figures/example_patches.png",

@@ -4,7 +4,12 @@ from snakemake.logging import logger
 import psng.config.schema as pcfg
 import psng.config.models as models
 import psng.config.plan as plan
+from psng.paper import paper_table_path
 from psng.labels import (
+    CHANNEL_PATTERN,
+    SET_FIT,
+    SET_GAUSSIAN,
+    SET_POWER,
     CASE_GAUSSIAN,
     CASE_NOSOURCES,
     NOISE_ZONES,
@@ -40,17 +45,11 @@ localrules:
 
 wildcard_constraints:
     sim_set="|".join(SIM_SETS),
-    channel=r"\d+GHz",
+    channel=CHANNEL_PATTERN,
     case=rf"{CASE_GAUSSIAN}|{CASE_NOSOURCES}|\d+mJy",
     zone="|".join(NOISE_ZONES),
     chunk=r"\d{3}",
     counts_model=r"[A-Za-z0-9_]+",
-
-
-def chunk_ranges(sim_set, zone):
-    """Patch ranges of the jobs of one (set, zone), for every case of the set."""
-    n = plan.patch_counts(config, sim_set)[zone]
-    return plan.chunks(n, config["chunk_size"])
 
 
 def background_files(sim_set, channel, case, zone, chunk):
@@ -75,6 +74,18 @@ def channel_patch_files(sim_set, channel):
 
 #: The instrument keys of a channel that the beam-only scripts use.
 BEAM = ("frequency_ghz", "fwhm_arcmin")
+#: The keys of the patch block that make its geometry (psng.flatsky.FlatPatch.from_config).
+GEOMETRY = ("npix", "pixel_arcmin")
+
+
+def patch_geometry():
+    """The slice of ``patch`` that fixes the patch's pixels and Fourier grid (no border)."""
+    return {k: config["patch"][k] for k in GEOMETRY}
+
+
+def paper_table(name):
+    """The path of the paper's table ``name`` (psng.paper.PAPER_TABLES: table1 ... table5)."""
+    return paper_table_path(name)
 
 
 def instrument(channel, keys):
@@ -243,7 +254,7 @@ def map_flat_files(name, sim_set):
     the fit set's case at the simulated flux limit nearest the map's."""
     channel = MAPS[name]["channel"]
     files = channel_patch_files(sim_set, channel)
-    if sim_set == "fit":
+    if sim_set == SET_FIT:
         case = case_label(
             nearest_flux_limit(config["flux_limits_jy"], MAPS[name]["flux_limit_jy"])
         )

@@ -4,8 +4,8 @@
 
 rule cumulant_fit:
     input:
-        null=lambda w: channel_patch_files("gaussian", w.channel),
-        fit=lambda w: channel_patch_files("fit", w.channel),
+        null=lambda w: channel_patch_files(SET_GAUSSIAN, w.channel),
+        fit=lambda w: channel_patch_files(SET_FIT, w.channel),
         scales=rules.optimal_scales.output[0],
     output:
         patches="results/fit/{channel}_patches.parquet",
@@ -26,8 +26,8 @@ rule cumulant_fit:
 
 rule table2:
     input:
-        fit=patch_files(["fit"]),
-        paper="data/paper/table2_component_cumulants.csv",
+        fit=patch_files([SET_FIT]),
+        paper=paper_table("table2"),
     output:
         csv=report(
             "results/tables/table2_component_cumulants.csv",
@@ -57,7 +57,7 @@ rule table3:
             rules.cumulant_fit.output.half_skies, channel=config["channels"]
         ),
         design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
-        paper="data/paper/table3_cumulant_fit.csv",
+        paper=paper_table("table3"),
     output:
         csv=report(
             "results/tables/table3_cumulant_fit.csv",
@@ -90,8 +90,8 @@ rule table4:
             rules.cumulant_fit.output.half_skies, channel=config["channels"]
         ),
         paper=[
-            "data/paper/table3_cumulant_fit.csv",
-            "data/paper/table4_toffolatti_cumulants.csv",
+            paper_table("table3"),
+            paper_table("table4"),
         ],
     output:
         csv=report(
@@ -119,7 +119,7 @@ rule table4:
         pairs=[list(pair) for pair in counts_pairs()],
         simulated={ch: m["counts_model"] for ch, m in channel_models().items()},
         instrument=instruments(BEAM),
-        half_skies=config["sets"]["fit"]["half_skies"],
+        half_skies=config["sets"][SET_FIT]["half_skies"],
         patches_per_half_sky=plan.half_sky_patches(config),
         flux_limits_jy=config["flux_limits_jy"],
         separation_flux_limits_jy=config["reporting"]["separation_flux_limits_jy"],
@@ -133,7 +133,7 @@ rule table5:
         half_skies=expand(
             rules.cumulant_fit.output.half_skies, channel=config["channels"]
         ),
-        paper="data/paper/table5_powerlaw_fit.csv",
+        paper=paper_table("table5"),
     output:
         csv=report(
             "results/tables/table5_powerlaw_fit.csv",
@@ -187,7 +187,7 @@ rule fig3:
 
 rule powerlaw_check:
     input:
-        null=lambda w: channel_patch_files("gaussian", w.channel),
+        null=lambda w: channel_patch_files(SET_GAUSSIAN, w.channel),
         scales=rules.optimal_scales.output[0],
         # the rows of its simulate_powerlaw jobs: flux limits descending, zones high then low
         rows=lambda w: expand(
@@ -215,7 +215,7 @@ rule powerlaw_check:
     conda:
         "../../envs/psng.yaml"
     params:
-        patch={k: config["patch"][k] for k in ("npix", "pixel_arcmin")},
+        patch=patch_geometry(),
         instrument=lambda w: instrument(w.channel, BEAM),
         check={
             k: config["powerlaw_check"][k]

@@ -49,8 +49,8 @@ rule foreground_pool:
 rule foreground_check:
     input:
         pools=expand(rules.foreground_pool.output[0], channel=config["channels"]),
-        patches=patch_files(["fit"]),
-        paper="data/paper/table2_component_cumulants.csv",
+        patches=patch_files([SET_FIT]),
+        paper=paper_table("table2"),
     output:
         report(
             "results/checks/foregrounds.csv",

@@ -99,8 +99,8 @@ rule map_gaussianity:
     input:
         patches=rules.map_patches.output[0],
         null=lambda w: map_null_files(w.map_name),
-        flat_null=lambda w: map_flat_files(w.map_name, "gaussian"),
-        flat_fit=lambda w: map_flat_files(w.map_name, "fit"),
+        flat_null=lambda w: map_flat_files(w.map_name, SET_GAUSSIAN),
+        flat_fit=lambda w: map_flat_files(w.map_name, SET_FIT),
     output:
         "results/maps/{map_name}/gaussianity.csv",
     log:

@@ -73,8 +73,8 @@ rule rms_pool:
 rule noise_check:
     input:
         pools=expand(rules.rms_pool.output[0], channel=scanning_channels()),
-        patches=patch_files(["gaussian"]),
-        paper="data/paper/table2_component_cumulants.csv",
+        patches=patch_files([SET_GAUSSIAN]),
+        paper=paper_table("table2"),
     output:
         report(
             "results/checks/noise_k4.csv",

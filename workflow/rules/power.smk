@@ -3,10 +3,10 @@
 
 rule table1:
     input:
-        null=patch_files(["gaussian"]),
-        power=patch_files(["power"]),
-        fit=patch_files(["fit"]),
-        paper="data/paper/table1_power.csv",
+        null=patch_files([SET_GAUSSIAN]),
+        power=patch_files([SET_POWER]),
+        fit=patch_files([SET_FIT]),
+        paper=paper_table("table1"),
     output:
         csv=report(
             "results/tables/table1_power.csv",
@@ -40,7 +40,7 @@ rule table1:
 rule fig2:
     input:
         table=rules.table1.output.parquet,
-        paper="data/paper/table1_power.csv",
+        paper=paper_table("table1"),
     output:
         report(
             "results/figures/fig2_power.png",

@@ -20,7 +20,7 @@ rule simulate_background:
     benchmark:
         "results/benchmarks/background/{sim_set}/{channel}/{zone}/chunk{chunk}.tsv"
     wildcard_constraints:
-        sim_set="power|fit",
+        sim_set=f"{SET_POWER}|{SET_FIT}",
     conda:
         "../../envs/psng.yaml"
     params:
@@ -28,10 +28,7 @@ rule simulate_background:
         patch=config["patch"],
         instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
         noise=lambda w: {"model": models.noise_model_for(config, w.channel)},
-        patches=lambda w: [
-            chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].start,
-            chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].stop,
-        ],
+        patches=lambda w: plan.chunk_patches(config, w.sim_set, w.zone, w.chunk),
     script:
         "../scripts/simulate_background.py"
 
@@ -62,10 +59,7 @@ rule simulate_chunk:
         instrument=lambda w: instrument(w.channel, BEAM + ("noise_rms",)),
         noise=lambda w: {"model": models.noise_model_for(config, w.channel)},
         daubechies=config["daubechies"],
-        patches=lambda w: [
-            chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].start,
-            chunk_ranges(w.sim_set, w.zone)[int(w.chunk)].stop,
-        ],
+        patches=lambda w: plan.chunk_patches(config, w.sim_set, w.zone, w.chunk),
         half_sky_size=lambda w: plan.half_sky_size(config, w.sim_set, w.zone),
     script:
         "../scripts/simulate_chunk.py"

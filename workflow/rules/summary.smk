@@ -5,7 +5,7 @@ rule summary:
     input:
         scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         table1=rules.table1.output.csv,
-        paper_table1="data/paper/table1_power.csv",
+        paper_table1=paper_table("table1"),
         table2=rules.table2.output.csv,
         table3=rules.table3.output.csv,
         table5=rules.table5.output.csv,

@@ -7,6 +7,9 @@ type: object
 additionalProperties: false
 required: [seed, cosmology, patch, channels, instrument, noise, foregrounds, source_counts, counts_models, flux_limits_jy, tests, powerlaw_check, cumulant_fit, scales, sets, chunk_size]
 $defs:
+  channel:  # psng.labels.CHANNEL_PATTERN, anchored (tests/test_config.py)
+    type: string
+    pattern: "^[0-9]+GHz$"
   zone_counts:
     type: object
     additionalProperties: false
@@ -49,11 +52,11 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {type: string, pattern: "^[0-9]+GHz$"}
+    items: {$ref: "#/$defs/channel"}
   instrument:
     type: object
     minProperties: 1
-    propertyNames: {pattern: "^[0-9]+GHz$"}
+    propertyNames: {$ref: "#/$defs/channel"}
     additionalProperties:
       type: object
       additionalProperties: false
@@ -313,7 +316,7 @@ properties:
       properties:
         path: {type: string, minLength: 1, description: "HEALPix FITS map (RING or NESTED as its header says), nside >= 512"}
         units: {enum: [K_CMB, dT_T], description: "CMB thermodynamic kelvin or Delta T / T (the rms map's too)"}
-        channel: {type: string, pattern: "^[0-9]+GHz$", description: "a simulated channel: beam, noise, scales and flat sets"}
+        channel: {$ref: "#/$defs/channel", description: "a simulated channel: beam, noise, scales and flat sets"}
         flux_limit_jy: {type: number, exclusiveMinimum: 0, description: "sources above it are assumed removed (eqs 32-34)"}
         mask: {type: ["string", "null"], default: null, description: "HEALPix mask of the map's nside, 1 = keep"}
         rms: {type: ["string", "null"], default: null, description: "noise rms per HEALPix pixel (map units); null: the channel's zones"}

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 
 from psng.config.plan import patch_plan
-from psng.labels import NOISE_ZONES
+from psng.labels import NOISE_ZONES, table2_noise_row
 from psng.outputs.io import log_to, read_patches
 from psng.sky.instrument import Channel
 from psng.sky.scanning import pool_k4
@@ -23,7 +23,7 @@ for name, pool_file in zip(p.channels, sm.input.pools, strict=True):
             k4, k4_over_sigma4 = pool_k4(rms)
             quantiles = dict(zip(*pools[f"hit_quantiles_{zone}"], strict=True))  # hits per 3' pixel
             sims = rows[(rows.channel == name) & (rows.zone == zone)]
-            ref = paper_rows[paper_rows.component == f"noise_{zone}"]
+            ref = paper_rows[paper_rows.component == table2_noise_row(zone)]
             # no paper value (NaN) at a frequency the paper did not simulate
             k4_paper = float(ref.k4_mean.iloc[0]) if len(ref) else np.nan
             k3_paper = float(ref.k3_mean.iloc[0]) if len(ref) else np.nan

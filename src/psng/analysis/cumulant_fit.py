@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from psng.analysis.theory import mhw_cumulant_factor, powerlaw_from_cumulants
-from psng.labels import MHW_FILTERS, NOISE_ZONES, mhw_order
+from psng.labels import MHW_FILTERS, NOISE_ZONES, TABLE2_CMB, TABLE2_FOREGROUNDS, mhw_order, table2_noise_row, table2_sources_row
 from psng.outputs.io import pivot_unique
 from psng.sky.instrument import Channel
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
@@ -267,15 +267,15 @@ def component_cumulants(fit_rows: pd.DataFrame, flux_limits) -> pd.DataFrame:
     pieces = []
     for zone in NOISE_ZONES:
         sel = one_case[(one_case.component == "noise") & (one_case["filter"] == "pixel") & (one_case.zone == zone)]
-        pieces.append((f"noise_{zone}", sel))
-    for comp, label in (("cmb", "cmb"), ("foregrounds", "galactic_foregrounds")):
+        pieces.append((table2_noise_row(zone), sel))
+    for comp, label in (("cmb", TABLE2_CMB), ("foregrounds", TABLE2_FOREGROUNDS)):
         sel = one_case[(one_case.component == comp) & (one_case["filter"] == "beam")]
         if len(sel):
             pieces.append((label, sel))
     for flux in flux_limits:
         sel = fit_rows[(fit_rows.component == "sources") & (fit_rows["filter"] == "beam") & np.isclose(fit_rows.flux_limit_jy, flux)]
         if len(sel):
-            pieces.append((f"point_sources_{flux:.1f}jy", sel))
+            pieces.append((table2_sources_row(flux), sel))
     out = []
     for label, sel in pieces:
         per_half = sel.groupby("half_sky")[["k3", "k4"]].mean()

@@ -8,12 +8,12 @@ paper has no row at its frequency (:func:`counts_model_for`, :func:`foreground_m
 
 from __future__ import annotations
 
-import functools
 import math
 from pathlib import Path
 
 from psng.flatsky import FlatPatch
-from psng.labels import ConfigError
+from psng.labels import TABLE2_FOREGROUNDS, ConfigError
+from psng.paper import read_paper_table
 
 __all__ = [
     "MHW1_MAX_R_OVER_GAMMA",
@@ -93,14 +93,6 @@ def counts_model_of(config: dict, model: str, channel: str, root: str | Path = "
     )
 
 
-@functools.lru_cache(maxsize=32)
-def _paper_table(path: str):
-    """A paper table (CSV with ``#`` comments), read once per process."""
-    import pandas as pd
-
-    return pd.read_csv(path, comment="#")
-
-
 def _channel(config: dict, channel: str):
     from psng.sky.instrument import Channel
 
@@ -119,7 +111,7 @@ def counts_model_covers(config: dict, model: str, channel: str, root: str | Path
     spec = config["counts_models"][model]
     if spec["kind"] != "cumulant_fit":
         return True
-    return not _channel(config, channel).paper_rows(_paper_table(str(Path(root) / spec["target"]))).empty
+    return not _channel(config, channel).paper_rows(read_paper_table(str(Path(root) / spec["target"]))).empty
 
 
 def counts_model_for(config: dict, channel: str, model: str | None = None, root: str | Path = ".") -> dict:
@@ -147,19 +139,17 @@ def foreground_model_for(config: dict, channel: str, root: str | Path = ".") -> 
     (``foregrounds.calibration.target``, the paper's Table 2, rows matched by
     :meth:`psng.sky.instrument.Channel.paper_rows`) falls back to ``literature`` (the components as
     configured, uncalibrated).  Returns ``{"model", "configured", "fallback", "reason"}``."""
-    from psng.sky.foreground_calibration import TABLE2_ROW
-
     fg = config["foregrounds"]
     configured = fg["model"]
     if configured != "paper_table2":
         return _choice(configured, configured)
     target = fg["calibration"]["target"]
-    rows = _channel(config, channel).paper_rows(_paper_table(str(Path(root) / target)))
-    if (rows.component == TABLE2_ROW).any():
+    rows = _channel(config, channel).paper_rows(read_paper_table(str(Path(root) / target)))
+    if (rows.component == TABLE2_FOREGROUNDS).any():
         return _choice(configured, configured)
     frequency = config["instrument"][channel]["frequency_ghz"]
     reason = (
-        f"{channel}: foreground model 'paper_table2' is calibrated on {target}, which has no {TABLE2_ROW!r} row at "
+        f"{channel}: foreground model 'paper_table2' is calibrated on {target}, which has no {TABLE2_FOREGROUNDS!r} row at "
         f"{frequency:g} GHz: using the 'literature' components (uncalibrated)"
     )
     return _choice("literature", configured, reason)

@@ -17,6 +17,8 @@ __all__ = [
     "half_sky_patches",
     "half_sky_size",
     "chunks",
+    "zone_chunks",
+    "chunk_patches",
     "patch_plan",
     "foregrounds_in",
 ]
@@ -76,6 +78,22 @@ def chunks(n_patches: int, chunk_size: int) -> list[range]:
     return [range(start, min(start + chunk_size, n_patches)) for start in range(0, n_patches, chunk_size)]
 
 
+def zone_chunks(config: dict, sim_set: str, zone: str) -> list[range]:
+    """The patch ranges of the jobs of one (set, zone), the same for every channel and case of
+    the set (:func:`chunks` of its patches by ``chunk_size``)."""
+    return chunks(patch_counts(config, sim_set)[zone], config["chunk_size"])
+
+
+def chunk_patches(config: dict, sim_set: str, zone: str, chunk: str | int) -> list[int]:
+    """[start, stop) of the patches of job ``chunk`` (``"004"`` or 4) of (set, zone): what its
+    simulate_chunk and simulate_background jobs draw, and what :func:`patch_plan` records."""
+    ranges = zone_chunks(config, sim_set, zone)
+    if not 0 <= int(chunk) < len(ranges):
+        raise ValueError(f"{sim_set}/{zone}: no chunk {chunk} (the plan has {len(ranges)})")
+    r = ranges[int(chunk)]
+    return [r.start, r.stop]
+
+
 def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
     """Every per-job Parquet file of the Monte Carlo and what it holds, in the workflow's order:
     ``results/patches/<set>/<channel>/<case>/<zone>/chunkNNN.parquet`` -> ``sim_set``,
@@ -84,11 +102,10 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
     both come from here."""
     plan = {}
     for sim_set in SIM_SETS if sim_sets is None else sim_sets:
-        counts = patch_counts(config, sim_set)
         for channel in config["channels"]:
             for case in cases_of(config, sim_set):
                 for zone in NOISE_ZONES:
-                    for i, r in enumerate(chunks(counts[zone], config["chunk_size"])):
+                    for i, r in enumerate(zone_chunks(config, sim_set, zone)):
                         path = PATCH_FILE.format(sim_set=sim_set, channel=channel, case=case, zone=zone, chunk=f"{i:03d}")
                         plan[path] = {"sim_set": sim_set, "channel": channel, "case": case, "zone": zone, "patches": [r.start, r.stop]}
     return plan

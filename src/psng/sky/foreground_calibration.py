@@ -33,24 +33,23 @@ from scipy.optimize import brentq, minimize_scalar
 
 from psng.filters.statistics import cumulants
 from psng.flatsky import forward, inverse
+from psng.labels import TABLE2_FOREGROUNDS
 from psng.sky.foregrounds import ForegroundPool, RegionFields
 from psng.units import T_CMB_K
 
-__all__ = ["TABLE2_ROW", "table2_row", "read_table2_target", "pool_cumulants", "ForegroundCalibration", "calibrate", "pool_check"]
+__all__ = ["table2_row", "read_table2_target", "pool_cumulants", "ForegroundCalibration", "calibrate", "pool_check"]
 
-#: The component label of the foreground rows of ``data/paper/table2_component_cumulants.csv``.
-TABLE2_ROW = "galactic_foregrounds"
 
 #: Contrasts scanned (log-spaced over the bounds) to bracket the root of rho(c).
 N_GRID = 25
 
 
 def table2_row(table: pd.DataFrame, frequency_ghz: float, source: str | Path = "Table 2") -> pd.Series:
-    """The foreground row (:data:`TABLE2_ROW`) of the paper's Table 2 at ``frequency_ghz``
+    """The foreground row (:data:`TABLE2_FOREGROUNDS`) of the paper's Table 2 at ``frequency_ghz``
     (``table``: the CSV as read; ``source``: its name, for the error)."""
-    rows = table[(table.component == TABLE2_ROW) & np.isclose(table.channel_ghz, frequency_ghz)]
+    rows = table[(table.component == TABLE2_FOREGROUNDS) & np.isclose(table.channel_ghz, frequency_ghz)]
     if len(rows) != 1:
-        raise ValueError(f"{source}: expected one {TABLE2_ROW!r} row at {frequency_ghz:g} GHz, found {len(rows)}")
+        raise ValueError(f"{source}: expected one {TABLE2_FOREGROUNDS!r} row at {frequency_ghz:g} GHz, found {len(rows)}")
     return rows.iloc[0]
 
 
@@ -209,7 +208,7 @@ def pool_check(pool: ForegroundPool, beam: np.ndarray, sims: pd.DataFrame, paper
     value, at a frequency the paper did not simulate), with the pool's expectation over the
     paper's mean and the pool's rms (uK, from its expectation of K2)."""
     per_map, expectation = pool_cumulants(pool.maps, pool.weights, beam)
-    has_row = ((paper.component == TABLE2_ROW) & np.isclose(paper.channel_ghz, frequency_ghz)).any()
+    has_row = ((paper.component == TABLE2_FOREGROUNDS) & np.isclose(paper.channel_ghz, frequency_ghz)).any()
     ref = (
         table2_row(paper, frequency_ghz)
         if has_row

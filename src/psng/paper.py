@@ -1,0 +1,37 @@
+"""The paper's published tables, as the project holds them (``data/paper/*.csv``, with ``#``
+comments; ``data/paper/README.md`` says where each number comes from).  Every reader names a
+table by its key here, never by its path; a channel's rows are matched by frequency
+(:meth:`psng.sky.instrument.Channel.paper_rows`).
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+__all__ = ["PAPER_TABLES", "paper_table_path", "read_paper_table"]
+
+#: The paper's tables by name: path relative to the repository root.
+PAPER_TABLES = {
+    "table1": "data/paper/table1_power.csv",
+    "table2": "data/paper/table2_component_cumulants.csv",
+    "table3": "data/paper/table3_cumulant_fit.csv",
+    "table4": "data/paper/table4_toffolatti_cumulants.csv",
+    "table5": "data/paper/table5_powerlaw_fit.csv",
+}
+
+
+def paper_table_path(name: str) -> str:
+    """The path of the paper's table ``name`` (a key of :data:`PAPER_TABLES`)."""
+    if name not in PAPER_TABLES:
+        raise KeyError(f"no paper table {name!r} (known: {', '.join(PAPER_TABLES)})")
+    return PAPER_TABLES[name]
+
+
+@functools.lru_cache(maxsize=32)
+def read_paper_table(path: str | Path):
+    """A paper table (CSV with ``#`` comments) as a DataFrame, read once per process (do not
+    modify the frame it returns)."""
+    import pandas as pd
+
+    return pd.read_csv(path, comment="#")
