@@ -69,7 +69,18 @@ def patch_files(sim_sets=SIM_SETS):
 
 def channel_patch_files(sim_set, channel):
     """The per-job Parquet files of one set and channel."""
-    return [f for f in patch_files([sim_set]) if f"/{channel}/" in f]
+    return list(patch_plan_of([sim_set], channel))
+
+
+def patch_plan_of(sim_sets, channel=None):
+    """The plan entries (psng.config.plan.patch_plan) of the sets' patch files, of one channel
+    or all: what a reader checks its input files against (psng.outputs.io.read_patches).
+    Passed through params, so that a change of the plan reruns the reader."""
+    return {
+        path: entry
+        for path, entry in plan.patch_plan(config, sim_sets).items()
+        if channel is None or entry["channel"] == channel
+    }
 
 
 #: The instrument keys of a channel that the beam-only scripts use.

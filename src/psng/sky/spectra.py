@@ -19,7 +19,7 @@ import numpy as np
 
 from psng.units import T_CMB_K
 
-__all__ = ["WMAP1_A_TO_AS", "camb_lensed_tt", "write_cl", "read_cl", "cl_on_grid"]
+__all__ = ["WMAP1_A_TO_AS", "camb_lensed_tt", "patch_spectrum", "write_cl", "read_cl", "cl_on_grid"]
 
 #: Delta^2_R(k = 0.05 / Mpc) per unit of the WMAP-1 amplitude A (Verde et al. 2003).
 WMAP1_A_TO_AS = 2.95e-9
@@ -54,6 +54,34 @@ def camb_lensed_tt(cosmology: dict, lmax: int) -> np.ndarray:
         raise RuntimeError(f"CAMB returned C_l up to l = {cl.size - 1}, asked for {lmax}")
     cl[:2] = 0.0
     return cl
+
+
+def patch_spectrum(patch, cosmology: dict) -> tuple[np.ndarray, str]:
+    """The lensed TT C_l of ``cosmology`` to the corner of ``patch``'s Fourier grid (10 beyond
+    its largest multipole), and a header line saying what it is (rule cmb_spectrum).
+
+    Parameters
+    ----------
+    patch : psng.flatsky.FlatPatch
+        The flat patch whose Fourier grid the spectrum must cover.
+    cosmology : dict
+        The ``cosmology`` block (:func:`camb_lensed_tt`).
+
+    Returns
+    -------
+    cl : numpy.ndarray
+        C_l in (Delta T / T)^2 for l = 0 ... ceil(l_max) + 10.
+    header : str
+        The file header: units, source and cosmology.
+    """
+    import math
+    import time
+
+    lmax = math.ceil(patch.ell_max) + 10
+    t0 = time.perf_counter()
+    cl = camb_lensed_tt(cosmology, lmax)
+    print(f"CAMB lensed TT to l = {lmax} in {time.perf_counter() - t0:.1f} s; cosmology {cosmology}")
+    return cl, f"lensed TT C_l, (Delta T / T)^2, CAMB; cosmology {cosmology}"
 
 
 def write_cl(path: str | Path, cl: np.ndarray, header: str = "") -> None:
