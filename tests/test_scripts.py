@@ -68,7 +68,10 @@ def test_the_checker_flags_each_part_of_the_rule():
     found = "\n".join(violations(thick))
     for part in ("module-level Assign", "ListComp", "(For)", "arithmetic", "float literal", "number formatting", "snakemake.config"):
         assert part in found, part
-    thin = '"""doc"""\nfrom x import f\n\n\ndef main(snakemake):\n    f(snakemake.input[0])\n\n\nif __name__ == "__main__":\n    main(snakemake)\n'
+    thin = (
+        '"""doc"""\nfrom x import f\n\n\ndef main(snakemake):\n    f(snakemake.input[0])\n\n\n'
+        'if __name__ == "__main__":\n    main(snakemake)\n'
+    )
     assert violations(thin) == []
 
 

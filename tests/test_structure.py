@@ -1,6 +1,7 @@
 """The package's structure: every module imports on its own in a fresh interpreter, the import
-graph between the package's modules (module-level and deferred imports alike) has no cycle, and
-no module imports another module's private name.  Each checker is also run on a made-up graph
+graph between the package's modules (module-level and deferred imports alike) has no cycle, each
+module imports only from its own layer or lower ones (LAYERS), and no module imports another
+module's private name.  Each checker is also run on a made-up graph
 that breaks its rule, so that a checker that finds nothing is seen to be able to find something."""
 
 import ast
@@ -94,6 +95,55 @@ def test_the_package_import_graph_has_no_cycle():
     assert len(graph) == len(MODULES) > 30
     cycle = find_cycle(graph)
     assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+#: The layers of the package, lowest first (docs/architecture.md): a module imports only from its own
+#: layer or lower ones.  Entry points (``__main__``) stand above every layer.
+LAYERS = (
+    ("vocabulary", ("psng", "psng.labels", "psng.units", "psng.seeds", "psng.flatsky", "psng.paper", "psng.io")),
+    ("filters", ("psng.filters",)),
+    ("theory", ("psng.theory",)),
+    ("sky", ("psng.sky",)),
+    ("simulation", ("psng.simulation",)),
+    ("analysis", ("psng.analysis",)),
+    ("sphere", ("psng.sphere",)),
+    ("config", ("psng.config",)),
+    ("outputs", ("psng.outputs",)),
+)
+
+
+def layer_of(module: str) -> int:
+    """The index in :data:`LAYERS` of ``module`` (its longest matching prefix)."""
+    best = None
+    for i, (_, prefixes) in enumerate(LAYERS):
+        for prefix in prefixes:
+            if (module == prefix or module.startswith(prefix + ".")) and (best is None or len(prefix) > best[1]):
+                best = (i, len(prefix))
+    if best is None:
+        raise KeyError(f"{module}: in no layer of LAYERS (add it)")
+    return best[0]
+
+
+def upward_imports(graph: dict[str, set[str]]) -> list[str]:
+    """``a -> b`` for every import of a higher layer's module ``b`` by ``a`` (entry points exempt)."""
+    return sorted(
+        f"{a} ({LAYERS[layer_of(a)][0]}) -> {b} ({LAYERS[layer_of(b)][0]})"
+        for a, bs in graph.items()
+        if not a.endswith("__main__")
+        for b in bs
+        if layer_of(b) > layer_of(a)
+    )
+
+
+def test_the_layer_check_finds_an_upward_import():
+    assert upward_imports({"psng.filters.wavelets": {"psng.sky.spectra"}}) == ["psng.filters.wavelets (filters) -> psng.sky.spectra (sky)"]
+    assert upward_imports({"psng.sky.spectra": {"psng.filters.wavelets"}, "psng.outputs.__main__": {"psng.outputs.x"}}) == []
+
+
+def test_every_module_imports_only_its_own_layer_or_lower_ones():
+    graph = import_graph()
+    assert all(layer_of(m) >= 0 for m in graph)  # every module has a layer
+    assert upward_imports(graph) == []
 
 
 def test_no_module_imports_a_private_name_of_another():
