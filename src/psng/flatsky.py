@@ -7,6 +7,9 @@ shape ``(npix, npix // 2 + 1)``.  A wavenumber |k| in rad^-1 is the flat-sky mul
 Normalisation: with the unnormalised forward DFT X_k = sum_j x_j exp(-i k.r_j), a stationary
 field of power spectrum P(k) (sr) has E|X_k|^2 = N_pix P(k) / A_p, and its variance per pixel
 is (1/L^2) sum_k P(k), L^2 = N_pix A_p the patch area.
+
+Units: a map in Delta T / T has P(k), and C_l, in (Delta T / T)^2 sr (a variance per unit
+area of the l plane; "sr" for short in the names, ``power_sr``).
 """
 
 from __future__ import annotations
@@ -23,8 +26,24 @@ __all__ = ["FlatPatch", "forward", "inverse"]
 
 
 def forward(maps: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Real-to-complex DFT over the last two axes (unnormalised), in the maps' precision
-    (float32 maps give complex64; anything but float32 is taken as float64)."""
+    """Real-to-complex DFT over the last two axes, unnormalised, in the maps' precision.
+
+    X_k = sum_j x_j exp(-i k.r_j) on the half-plane layout (see the module docstring); float32
+    maps give complex64, anything but float32 is taken as float64 (complex128).
+
+    Parameters
+    ----------
+    maps : numpy.ndarray
+        Real maps, shape ``(..., npix, npix)``, in any units (here Delta T / T).
+    out : numpy.ndarray, optional
+        Complex array of the result's shape and precision to write into.
+
+    Returns
+    -------
+    numpy.ndarray
+        The half-plane spectra, shape ``(..., npix, npix // 2 + 1)``, in the maps' units (a sum
+        over pixels: no 1/N_pix).
+    """
     maps = np.asarray(maps)
     dtype = np.float32 if maps.dtype == np.float32 else np.float64
     return ducc0.fft.r2c(np.ascontiguousarray(maps, dtype=dtype), axes=(-2, -1), forward=True, out=out)
@@ -36,13 +55,44 @@ def inverse(spectra: np.ndarray, npix: int, out: np.ndarray | None = None, *, sc
     ``inverse(forward(x), npix) == x`` to rounding.  Only the Hermitian part of the
     half-plane spectrum enters, as for any real field.  ``scratch_input``: ``spectra`` is
     scratch, which the transform may overwrite (no temporary copy: the same numbers, faster).
+
+    Parameters
+    ----------
+    spectra : numpy.ndarray
+        Half-plane spectra, shape ``(..., npix, npix // 2 + 1)``, complex64 or complex128, in
+        the units of :func:`forward`'s result.
+    npix : int
+        The side of the real maps (pixels): the length of the last axis after the transform.
+    out : numpy.ndarray, optional
+        Real array of shape ``(..., npix, npix)`` to write into.
+    scratch_input : bool, optional
+        Whether the transform may overwrite ``spectra`` (default False).
+
+    Returns
+    -------
+    numpy.ndarray
+        Real maps, shape ``(..., npix, npix)``, float32 for complex64 spectra, else float64, in
+        the units of the maps :func:`forward` was given (Delta T / T).
     """
     return ducc0.fft.c2r(spectra, axes=(-2, -1), lastsize=npix, forward=False, inorm=2, out=out, allow_overwriting_input=scratch_input)
 
 
 @dataclass(frozen=True)
 class FlatPatch:
-    """A square periodic patch of ``npix`` x ``npix`` pixels of ``pixel_arcmin`` arcminutes."""
+    """A square periodic patch of ``npix`` x ``npix`` pixels of ``pixel_arcmin`` arcminutes.
+
+    Parameters
+    ----------
+    npix : int, optional
+        Pixels on a side: an even integer >= 8 (default 256, the paper's 12.8 deg patch).
+    pixel_arcmin : float, optional
+        Pixel side (arcmin), > 0 (default 3).
+
+    Raises
+    ------
+    ValueError
+        If ``npix`` is odd or below 8, or ``pixel_arcmin`` is not positive.
+    """
 
     npix: int = 256
     pixel_arcmin: float = 3.0
@@ -55,12 +105,31 @@ class FlatPatch:
 
     @classmethod
     def from_config(cls, block: dict) -> FlatPatch:
-        """From the ``patch`` block of the configuration (``npix``, ``pixel_arcmin``)."""
+        """The patch of the ``patch`` block of the configuration.
+
+        Parameters
+        ----------
+        block : dict
+            The ``patch`` block (or a slice of it): ``npix`` (pixels) and ``pixel_arcmin``
+            (arcmin).
+
+        Returns
+        -------
+        FlatPatch
+            The patch.
+
+        Raises
+        ------
+        KeyError
+            If ``npix`` or ``pixel_arcmin`` is missing.
+        ValueError
+            If a value is out of range (see :class:`FlatPatch`).
+        """
         return cls(int(block["npix"]), float(block["pixel_arcmin"]))
 
     @property
     def pixel_rad(self) -> float:
-        """Pixel side l in radians."""
+        """Pixel side l (rad)."""
         return float(arcmin_to_rad(self.pixel_arcmin))
 
     @property
@@ -70,6 +139,7 @@ class FlatPatch:
 
     @property
     def n_pixels(self) -> int:
+        """Number of pixels N_pix = npix^2."""
         return self.npix * self.npix
 
     @property
@@ -79,10 +149,12 @@ class FlatPatch:
 
     @property
     def side_deg(self) -> float:
+        """Patch side L (deg)."""
         return self.npix * self.pixel_arcmin / 60.0
 
     @property
     def spectrum_shape(self) -> tuple[int, int]:
+        """Shape ``(npix, npix // 2 + 1)`` of the half-plane Fourier grid."""
         return (self.npix, self.npix // 2 + 1)
 
     @cached_property
@@ -94,8 +166,11 @@ class FlatPatch:
 
     @cached_property
     def hermitian_weight(self) -> np.ndarray:
-        """Multiplicity of each half-plane mode in the full plane (1 on the kx = 0 and
-        Nyquist columns, 2 elsewhere): sum_full f = sum_half w f for |k|-symmetric f."""
+        """Multiplicity w of each half-plane mode in the full plane (dimensionless).
+
+        1 on the kx = 0 and Nyquist columns, 2 elsewhere: sum_full f = sum_half w f for
+        |k|-symmetric f.
+        """
         w = np.full(self.spectrum_shape, 2.0)
         w[:, 0] = 1.0
         w[:, -1] = 1.0
@@ -103,12 +178,26 @@ class FlatPatch:
 
     @property
     def ell_max(self) -> float:
-        """Largest |k| on the grid (the corner of the Fourier square)."""
+        """Largest |k| on the grid (rad^-1): the corner of the Fourier square."""
         return float(self.ell.max())
 
     def variance_of(self, power_sr: np.ndarray) -> float:
-        """Expected pixel variance (1/L^2) sum_k P(k) of a field with power ``power_sr`` (sr)
-        given on the half-plane grid."""
+        """The expected pixel variance (1/L^2) sum_k P(k) of a field of power spectrum P.
+
+        The sum runs over the full plane, from P given on the half-plane grid (weighted by
+        :attr:`hermitian_weight`).
+
+        Parameters
+        ----------
+        power_sr : numpy.ndarray
+            P(k) on the half-plane grid, shape :attr:`spectrum_shape`, in the field's units
+            squared times sr (a map in Delta T / T: (Delta T / T)^2 sr).
+
+        Returns
+        -------
+        float
+            The variance per pixel, in the field's units squared ((Delta T / T)^2).
+        """
         return float(np.sum(self.hermitian_weight * power_sr) / self.area_sr)
 
     def gaussian_field_spectrum(
@@ -120,6 +209,24 @@ class FlatPatch:
         sqrt(P(k) / A_p); ``sqrt_power`` is sqrt(P) on the half-plane grid (P(0) = 0 gives a
         patch of zero mean).  ``out`` may receive the result.  The white noise is drawn in
         float64 (the same draws in any precision) and transformed in ``dtype``.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The stream the white noise is drawn from (npix^2 standard normals).
+        sqrt_power : numpy.ndarray
+            sqrt(P(k)) on the half-plane grid, shape :attr:`spectrum_shape`, in the field's
+            units times sr^(1/2) (a CMB field: sqrt(C_l) with C_l in (Delta T / T)^2 sr).
+        out : numpy.ndarray, optional
+            Complex array of shape :attr:`spectrum_shape` and ``dtype``'s precision to write into.
+        dtype : numpy dtype, optional
+            Precision of the transform: ``numpy.float64`` (default) or ``numpy.float32``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The field's half-plane spectrum, shape :attr:`spectrum_shape` (complex128, or
+            complex64 for float32): :func:`inverse` of it is the field in real space (Delta T / T).
         """
         white = rng.standard_normal((self.npix, self.npix)).astype(dtype, copy=False)
         spectrum = forward(white, out=out)

@@ -1,4 +1,6 @@
-"""The names the workflow, the Parquet files and the tables share: sets, cases, noise zones
+"""The shared names: sets, cases (400mJy <-> 0.4 Jy), noise zones, filters and Table 2's rows.
+
+The names the workflow, the Parquet files and the tables share: sets, cases, noise zones
 and filters.  Dependency-free (standard library only), so that every module, rule
 and test can import it.
 
@@ -67,7 +69,23 @@ _CASE_RE = re.compile(r"^(\d+)mJy$")
 
 
 def case_label(flux_limit_jy: float) -> str:
-    """The case name of a flux limit, in whole mJy: 0.4 -> "400mJy"."""
+    """The case name of a flux limit, in whole mJy: 0.4 -> "400mJy".
+
+    Parameters
+    ----------
+    flux_limit_jy : float
+        The flux limit S_lim (Jy); a whole number of mJy, at least 1 mJy.
+
+    Returns
+    -------
+    str
+        ``"<N>mJy"``, N the flux limit in mJy.
+
+    Raises
+    ------
+    ConfigError
+        If the flux limit is not a whole number of mJy (to 1e-6 mJy) or is below 1 mJy.
+    """
     mjy = flux_limit_jy * 1000.0
     if not math.isclose(mjy, round(mjy), rel_tol=0, abs_tol=1e-6) or round(mjy) < 1:
         raise ConfigError(f"config key 'flux_limits_jy': {flux_limit_jy}: not a whole number of mJy (the case names are whole mJy)")
@@ -75,7 +93,23 @@ def case_label(flux_limit_jy: float) -> str:
 
 
 def case_flux_limit(case: str) -> float | None:
-    """Inverse of :func:`case_label`; None for the cases without sources."""
+    """The flux limit of a case name: the inverse of :func:`case_label`.
+
+    Parameters
+    ----------
+    case : str
+        A case name: ``"gaussian"``, ``"nosources"`` or ``"<N>mJy"``.
+
+    Returns
+    -------
+    float or None
+        The flux limit (Jy), or None for the cases without sources (``gaussian``, ``nosources``).
+
+    Raises
+    ------
+    ConfigError
+        If ``case`` is none of these.
+    """
     if case in (CASE_GAUSSIAN, CASE_NOSOURCES):
         return None
     m = _CASE_RE.match(case)
@@ -85,7 +119,23 @@ def case_flux_limit(case: str) -> float | None:
 
 
 def mhw_order(filter_name: str) -> int:
-    """The order n of an MHW filter name: "mhw2" -> 2."""
+    """The order n of an MHW filter name: "mhw2" -> 2.
+
+    Parameters
+    ----------
+    filter_name : str
+        A name of :data:`MHW_FILTERS`.
+
+    Returns
+    -------
+    int
+        The order n of the Mexican Hat wavelet (eqs 3, 5).
+
+    Raises
+    ------
+    ValueError
+        If ``filter_name`` is not in :data:`MHW_FILTERS`.
+    """
     if filter_name not in MHW_FILTERS:
         raise ValueError(f"not an MHW filter: {filter_name!r} (known: {', '.join(MHW_FILTERS)})")
     return int(filter_name[3:])
@@ -99,12 +149,39 @@ TABLE2_FOREGROUNDS = "galactic_foregrounds"
 
 
 def table2_noise_row(zone: str) -> str:
-    """Table 2's row of the noise of ``zone``: "high" -> "noise_high"."""
+    """Table 2's row of the noise of ``zone``: "high" -> "noise_high".
+
+    Parameters
+    ----------
+    zone : str
+        A noise zone of :data:`NOISE_ZONES`.
+
+    Returns
+    -------
+    str
+        The row's label in the ``component`` column of the paper's Table 2.
+
+    Raises
+    ------
+    ValueError
+        If ``zone`` is not in :data:`NOISE_ZONES`.
+    """
     if zone not in NOISE_ZONES:
         raise ValueError(f"not a noise zone: {zone!r} (known: {', '.join(NOISE_ZONES)})")
     return f"noise_{zone}"
 
 
 def table2_sources_row(flux_limit_jy: float) -> str:
-    """Table 2's row of the point sources up to ``flux_limit_jy``: 0.5 -> "point_sources_0.5jy"."""
+    """Table 2's row of the point sources up to ``flux_limit_jy``: 0.5 -> "point_sources_0.5jy".
+
+    Parameters
+    ----------
+    flux_limit_jy : float
+        The flux limit S_lim (Jy), written to one decimal.
+
+    Returns
+    -------
+    str
+        The row's label in the ``component`` column of the paper's Table 2.
+    """
     return f"point_sources_{flux_limit_jy:.1f}jy"

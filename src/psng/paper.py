@@ -1,4 +1,6 @@
-"""The paper's published tables, as the project holds them (``data/paper/*.csv``, with ``#``
+"""The paper's published tables, by name.
+
+The paper's published tables, as the project holds them (``data/paper/*.csv``, with ``#``
 comments; ``data/paper/README.md`` says where each number comes from).  Every reader names a
 table by its key here, never by its path; a channel's rows are matched by frequency
 (:meth:`psng.sky.instrument.Channel.paper_rows`).
@@ -22,7 +24,23 @@ PAPER_TABLES = {
 
 
 def paper_table_path(name: str) -> str:
-    """The path of the paper's table ``name`` (a key of :data:`PAPER_TABLES`)."""
+    """The path of one of the paper's tables, by its name.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`PAPER_TABLES` (``"table1"`` ... ``"table5"``).
+
+    Returns
+    -------
+    str
+        The CSV's path, relative to the repository root.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not a key of :data:`PAPER_TABLES`.
+    """
     if name not in PAPER_TABLES:
         raise KeyError(f"no paper table {name!r} (known: {', '.join(PAPER_TABLES)})")
     return PAPER_TABLES[name]
@@ -30,8 +48,22 @@ def paper_table_path(name: str) -> str:
 
 @functools.lru_cache(maxsize=32)
 def read_paper_table(path: str | Path):
-    """A paper table (CSV with ``#`` comments) as a DataFrame, read once per process (do not
-    modify the frame it returns)."""
+    """A paper table as a DataFrame, read once per process.
+
+    The file is a CSV with ``#`` comments.  The frame is cached (one per path): do not modify
+    the frame it returns.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The table's CSV (:func:`paper_table_path`, relative to the repository root, or any path).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table's rows, columns as in its header (units in the column names: ``channel_ghz``,
+        ``flux_limit_jy``, ...).
+    """
     import pandas as pd
 
     return pd.read_csv(path, comment="#")

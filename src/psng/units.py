@@ -33,26 +33,73 @@ T_CMB_K = 2.725
 
 
 def arcmin_to_rad(arcmin):
-    """Arcminutes to radians."""
+    """Convert an angle from arcminutes to radians.
+
+    Parameters
+    ----------
+    arcmin : float or array_like
+        Angle (arcmin).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The same angle (rad), as float64 (a numpy scalar for a scalar input).
+    """
     return np.asarray(arcmin, dtype=float) * ARCMIN_RAD
 
 
 def rad_to_arcmin(rad):
-    """Radians to arcminutes."""
+    """Convert an angle from radians to arcminutes.
+
+    Parameters
+    ----------
+    rad : float or array_like
+        Angle (rad).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The same angle (arcmin), as float64 (a numpy scalar for a scalar input).
+    """
     return np.asarray(rad, dtype=float) / ARCMIN_RAD
 
 
 def dimensionless_frequency(frequency_ghz, t_cmb_k=T_CMB_K):
-    """x = h nu / (k_B T_CMB), the argument of g(x) in eq. 28."""
+    """The dimensionless frequency x = h nu / (k_B T_CMB), the argument of g(x) (eq. 28).
+
+    Parameters
+    ----------
+    frequency_ghz : float or array_like
+        Observing frequency nu (GHz).
+    t_cmb_k : float, optional
+        CMB monopole temperature (K); default :data:`T_CMB_K`.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        x (dimensionless): 1.23 at 70 GHz, 1.76 at 100 GHz.
+    """
     return H_PLANCK * np.asarray(frequency_ghz, dtype=float) * 1e9 / (K_BOLTZMANN * t_cmb_k)
 
 
 def flux_to_temperature_factor(frequency_ghz, t_cmb_k=T_CMB_K):
-    """g(x) of eq. 28, in sr per Jy.
+    """The flux-to-temperature factor g(x) of eq. 28, in sr Jy^-1.
 
     g(x) = 2 (h c)^2 / (k_B T)^3 * sinh^2(x/2) / x^4 is 1 / (T dB_nu/dT): a flux density S
     spread over a solid angle Omega gives Delta T / T = g S / Omega.  The SI value
     (m^2 J^-1 = sr per W m^-2 Hz^-1) is converted to sr per Jy.
+
+    Parameters
+    ----------
+    frequency_ghz : float or array_like
+        Observing frequency nu (GHz).
+    t_cmb_k : float, optional
+        CMB monopole temperature (K); default :data:`T_CMB_K`.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        g(x) (sr Jy^-1, i.e. (Delta T / T) sr per Jy).
     """
     x = dimensionless_frequency(frequency_ghz, t_cmb_k)
     g_si = 2.0 * (H_PLANCK * C_LIGHT) ** 2 / (K_BOLTZMANN * t_cmb_k) ** 3 * np.sinh(x / 2) ** 2 / x**4
@@ -60,5 +107,22 @@ def flux_to_temperature_factor(frequency_ghz, t_cmb_k=T_CMB_K):
 
 
 def jy_to_delta_t_over_t(flux_jy, frequency_ghz, solid_angle_sr, t_cmb_k=T_CMB_K):
-    """Delta T / T of a flux ``flux_jy`` spread over ``solid_angle_sr`` (eq. 28 / A_p)."""
+    """The Delta T / T of a flux density spread evenly over a solid angle (eq. 28 / A_p).
+
+    Parameters
+    ----------
+    flux_jy : float or array_like
+        Flux density S (Jy).
+    frequency_ghz : float or array_like
+        Observing frequency nu (GHz).
+    solid_angle_sr : float or array_like
+        Solid angle Omega the flux is spread over (sr), e.g. a pixel's A_p.
+    t_cmb_k : float, optional
+        CMB monopole temperature (K); default :data:`T_CMB_K`.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        g(x) S / Omega (Delta T / T, dimensionless).
+    """
     return np.asarray(flux_jy, dtype=float) * flux_to_temperature_factor(frequency_ghz, t_cmb_k) / solid_angle_sr

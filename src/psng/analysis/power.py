@@ -40,8 +40,28 @@ PAPER_EXAMPLE_POWER = 0.13
 
 
 def threshold(null_values, significance: float = 0.05) -> float:
-    """The (1 - significance) quantile of the null distribution (linear interpolation between
-    order statistics, numpy's default)."""
+    """The threshold of a one-sided test: the (1 - significance) quantile of the null distribution.
+
+    Linear interpolation between order statistics (numpy's default).
+
+    Parameters
+    ----------
+    null_values : array_like
+        The statistic over the Gaussian (null) simulations, finite (e.g. skewness or kurtosis:
+        dimensionless).
+    significance : float, optional
+        The test's size alpha, in (0, 1) (default 0.05: s_5, k_5).
+
+    Returns
+    -------
+    float
+        The threshold, in the statistic's units.
+
+    Raises
+    ------
+    ValueError
+        If ``null_values`` is empty or not all finite, or ``significance`` is not in (0, 1).
+    """
     x = np.asarray(null_values, dtype=float)
     if x.size == 0 or not np.all(np.isfinite(x)):
         raise ValueError(f"threshold needs finite null values, got {x.size} values with {np.sum(~np.isfinite(x))} not finite")
@@ -51,8 +71,32 @@ def threshold(null_values, significance: float = 0.05) -> float:
 
 
 def thresholds(null_values, zones, significance: float = 0.05, per_zone: bool = False) -> dict:
-    """Threshold by zone: the same pooled value for every zone (the zones mixed as in the
-    null set) or, with ``per_zone``, each zone's own quantile."""
+    """The threshold of each noise zone: one pooled value for all, or each zone's own quantile.
+
+    Without ``per_zone``, the same pooled value for every zone (the zones mixed as in the null
+    set); with ``per_zone``, each zone's own quantile (:func:`threshold`).
+
+    Parameters
+    ----------
+    null_values : array_like
+        The statistic over the null simulations (its units, e.g. dimensionless).
+    zones : array_like
+        The noise zone of each value (same length).
+    significance : float, optional
+        The test's size alpha, in (0, 1) (default 0.05).
+    per_zone : bool, optional
+        Whether each zone gets its own threshold (default False: pooled).
+
+    Returns
+    -------
+    dict
+        Zone -> threshold (the statistic's units), one entry per zone of ``zones``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`threshold`, for the pooled values or any zone's.
+    """
     null_values, zones = np.asarray(null_values, dtype=float), np.asarray(zones)
     if not per_zone:
         t = threshold(null_values, significance)
@@ -61,7 +105,27 @@ def thresholds(null_values, zones, significance: float = 0.05, per_zone: bool = 
 
 
 def exceeds(values, zones, by_zone: dict) -> np.ndarray:
-    """Boolean: each value above the threshold of its zone (strictly, one-sided right)."""
+    """Whether each value is above the threshold of its zone (strictly: one-sided, to the right).
+
+    Parameters
+    ----------
+    values : array_like
+        The statistic of each patch (its units).
+    zones : array_like
+        The noise zone of each patch (same length).
+    by_zone : dict
+        Zone -> threshold, as :func:`thresholds` gives it.
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean, the shape of ``values``.
+
+    Raises
+    ------
+    ValueError
+        If a zone of ``zones`` has no threshold in ``by_zone``.
+    """
     values, zones = np.asarray(values, dtype=float), np.asarray(zones)
     missing = set(np.unique(zones)) - set(by_zone)
     if missing:
@@ -71,11 +135,32 @@ def exceeds(values, zones, by_zone: dict) -> np.ndarray:
 
 
 def binomial_interval(k, n, confidence: float = 0.68, method: str = "wilson") -> tuple[np.ndarray, np.ndarray]:
-    """Two-sided interval for a binomial proportion k / n.
+    """A two-sided confidence interval for a binomial proportion k / n.
 
     ``wilson``: the score interval (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n);
     ``clopper-pearson``: the exact interval from the beta quantiles
     B(a/2; k, n-k+1), B(1-a/2; k+1, n-k), with 0 and 1 at k = 0 and k = n.
+
+    Parameters
+    ----------
+    k : int or array_like
+        Successes (e.g. patches above the threshold), 0 <= k <= n.
+    n : int or array_like
+        Trials (patches), > 0.
+    confidence : float, optional
+        The interval's coverage 1 - a (default 0.68).
+    method : {"wilson", "clopper-pearson"}, optional
+        The interval (default ``"wilson"``).
+
+    Returns
+    -------
+    low, high : numpy.ndarray
+        The interval's bounds on the proportion (dimensionless, in [0, 1]).
+
+    Raises
+    ------
+    ValueError
+        If not 0 <= k <= n with n > 0, or ``method`` is unknown.
     """
     k, n = np.asarray(k, dtype=float), np.asarray(n, dtype=float)
     if np.any(n <= 0) or np.any(k < 0) or np.any(k > n):
@@ -96,11 +181,32 @@ def binomial_interval(k, n, confidence: float = 0.68, method: str = "wilson") ->
 
 
 def half_sky_critical_count(n_patches: int = 126, p_null: float = 0.05, alpha: float = 0.05, rule: str = "nearest") -> int:
-    """The critical number of exceedances c for X ~ Binomial(n_patches, p_null).
+    """The critical number of exceedances c for X ~ Binomial(n_patches, p_null) (section 3).
 
     ``nearest`` (the paper's): the c whose tail P(X > c) is closest to alpha (126 patches:
     c = 10, P = 0.052, which the paper quotes as 0.05); ``strict``: the smallest c with
     P(X > c) <= alpha (126 patches: c = 11, P = 0.024).
+
+    Parameters
+    ----------
+    n_patches : int, optional
+        Patches of a half sky, >= 1 (default 126, the paper's).
+    p_null : float, optional
+        Probability that a Gaussian patch exceeds the threshold (default 0.05, the test's size).
+    alpha : float, optional
+        The half-sky test's false-alarm probability aimed at (default 0.05).
+    rule : {"nearest", "strict"}, optional
+        How c is chosen (default ``"nearest"``).
+
+    Returns
+    -------
+    int
+        c: a half sky with more than c patches above the threshold is declared non-Gaussian.
+
+    Raises
+    ------
+    ValueError
+        If ``n_patches`` < 1 or ``rule`` is unknown.
     """
     if n_patches < 1:
         raise ValueError(f"n_patches must be >= 1, got {n_patches!r}")
@@ -113,29 +219,85 @@ def half_sky_critical_count(n_patches: int = 126, p_null: float = 0.05, alpha: f
 
 
 def half_sky_detection(power, n_patches: int = 126, p_null: float = 0.05, alpha: float = 0.05, rule: str = "nearest"):
-    """P(X > c) for X ~ Binomial(n_patches, power), c the critical count: the probability
-    that a half sky of the case is declared non-Gaussian."""
+    """The probability P(X > c) that a half sky of a case is declared non-Gaussian (section 3).
+
+    X ~ Binomial(n_patches, power), c the critical count (:func:`half_sky_critical_count`).
+
+    Parameters
+    ----------
+    power : float or array_like
+        The per-patch power 1 - delta of the case (a probability).
+    n_patches : int, optional
+        Patches of a half sky (default 126).
+    p_null : float, optional
+        Per-patch false-alarm probability of the null (default 0.05).
+    alpha : float, optional
+        The half-sky test's false-alarm probability aimed at (default 0.05).
+    rule : {"nearest", "strict"}, optional
+        How c is chosen (default ``"nearest"``).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        P(X > c) (a probability), the shape of ``power``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`half_sky_critical_count`.
+    """
     c = half_sky_critical_count(n_patches, p_null, alpha, rule)
     return sps.binom.sf(c, n_patches, np.asarray(power, dtype=float))
 
 
 @dataclass(frozen=True)
 class FisherDiscriminant:
-    """A linear statistic t = w . (x - mu_0), scaled to unit variance under the null, with
-    w = S^-1 (mu_1 - mu_0) between a null and an alternative sample.
+    """A linear statistic t = w . (x - mu_0) between a null and an alternative sample.
+
+    w = S^-1 (mu_1 - mu_0), scaled so that t has unit variance under the null.
 
     ``covariance="null"`` (default): S is the null covariance, the locally most powerful
     linear test for a weak signal (a small mean shift of a Gaussian null), which is the
     regime of the detection limit; ``"pooled"``: Fisher's discriminant with the mean of the
     two covariances, which the broad, heavy-tailed alternative of bright sources dominates
     (at paper scale it saturates near 70 % power at 100 GHz where the single MHW tests reach
-    89 %, while both agree within 2 points near the detection limit)."""
+    89 %, while both agree within 2 points near the detection limit).
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        w, shape (d,), in the inverse units of the statistics (dimensionless for skewness and
+        kurtosis).
+    null_mean : numpy.ndarray
+        mu_0, shape (d,): the null's mean of each statistic.
+    """
 
     weights: np.ndarray
     null_mean: np.ndarray
 
     @classmethod
     def fit(cls, null: np.ndarray, alternative: np.ndarray, covariance: str = "null") -> FisherDiscriminant:
+        """The discriminant between a null and an alternative sample of d statistics.
+
+        Parameters
+        ----------
+        null : numpy.ndarray
+            Shape (n_0, d): the statistics of the null (Gaussian) simulations.
+        alternative : numpy.ndarray
+            Shape (n_1, d): the same statistics of the alternative (with sources).
+        covariance : {"null", "pooled"}, optional
+            S: the null covariance (default) or the mean of the two covariances.
+
+        Returns
+        -------
+        FisherDiscriminant
+            w = S^-1 (mu_1 - mu_0), scaled to unit variance under the null, and mu_0.
+
+        Raises
+        ------
+        ValueError
+            If the samples are not two 2-D arrays of the same d, or ``covariance`` is unknown.
+        """
         null, alternative = np.asarray(null, dtype=float), np.asarray(alternative, dtype=float)
         if null.ndim != 2 or alternative.ndim != 2 or null.shape[1] != alternative.shape[1]:
             raise ValueError(f"Fisher discriminant needs two (n, d) samples, got {null.shape} and {alternative.shape}")
@@ -153,4 +315,16 @@ class FisherDiscriminant:
         return cls(w, mu0)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The statistic t = w . (x - mu_0) of each row of ``x``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Shape (..., d): the d statistics of each patch, in the order of the fit.
+
+        Returns
+        -------
+        numpy.ndarray
+            t, shape (...) (dimensionless: unit variance under the null).
+        """
         return (np.asarray(x, dtype=float) - self.null_mean) @ self.weights

@@ -36,7 +36,25 @@ _CENTRE_ABOVE = 1e-4
 
 
 def crop_border(maps: np.ndarray, border: int) -> np.ndarray:
-    """Drop ``border`` pixels on each side of the last two axes."""
+    """Drop ``border`` pixels on each side of the last two axes.
+
+    Parameters
+    ----------
+    maps : numpy.ndarray
+        Maps, shape ``(..., rows, cols)``, any units.
+    border : int
+        Pixels dropped on each side, >= 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        A view, shape ``(..., rows - 2 border, cols - 2 border)`` (``maps`` itself for 0).
+
+    Raises
+    ------
+    ValueError
+        If ``border`` is negative or leaves no pixels.
+    """
     if border < 0:
         raise ValueError(f"border must be >= 0, got {border}")
     if border == 0:
@@ -99,10 +117,29 @@ def _scratch(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
-    """Central moments mu2, mu3, mu4 of each map over its last two axes, less ``border``
-    pixels per side: shape ``maps.shape[:-2] + (3,)``, accumulated in float64 whatever the
-    maps' precision (float32 or float64 maps are read as they are; other types are converted
-    to float64)."""
+    """The central moments mu2, mu3, mu4 of each map over its last two axes.
+
+    ``border`` pixels per side are left out.  The result has shape ``maps.shape[:-2] + (3,)``,
+    accumulated in float64 whatever the maps' precision (float32 or float64 maps are read as
+    they are; other types are converted to float64).
+
+    Parameters
+    ----------
+    maps : numpy.ndarray
+        Maps, shape ``(..., rows, cols)``, in any units u (here Delta T / T).
+    border : int, optional
+        Pixels left out on each side (default 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        mu2, mu3, mu4 on the last axis (u^2, u^3, u^4: (Delta T / T)^m), float64.
+
+    Raises
+    ------
+    ValueError
+        If ``border`` is negative or leaves no pixels (:func:`crop_border`).
+    """
     x = crop_border(np.asarray(maps), border)
     lead, (rows, cols) = x.shape[:-2], x.shape[-2:]
     if x.dtype != np.float32 and x.dtype != np.float64:
@@ -120,9 +157,21 @@ def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
 
 
 def moments_of_each(maps) -> np.ndarray:
-    """:func:`moments` of each map of a sequence of 2-D maps of any sizes (the bands of a DWT),
-    shape ``(len(maps), 3)``: the same numbers, with one kernel call per map and none of
-    :func:`moments`' handling (a few microseconds a map, as much as the sums of a small band)."""
+    """:func:`moments` of each map of a sequence of 2-D maps of any sizes (the bands of a DWT).
+
+    The same numbers as :func:`moments`, with one kernel call per map and none of
+    :func:`moments`' handling (a few microseconds a map, as much as the sums of a small band).
+
+    Parameters
+    ----------
+    maps : sequence of numpy.ndarray
+        2-D maps, each of its own shape, in any units u (here Delta T / T).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(maps), 3)``: mu2, mu3, mu4 of each map (u^2, u^3, u^4), float64.
+    """
     out = np.empty((len(maps), 3))
     for i, m in enumerate(maps):
         if _compiled is not None and m.ndim == 2 and m.dtype in (np.float32, np.float64) and m.strides[-1] == m.itemsize:
@@ -133,8 +182,23 @@ def moments_of_each(maps) -> np.ndarray:
 
 
 def from_moments(central: np.ndarray) -> np.ndarray:
-    """k2, k3, k4, skewness (eq. 8) and kurtosis (eq. 9) from central moments mu2, mu3, mu4
-    on the last axis (shape ``(..., 3)`` to ``(..., 5)``, see :data:`STATISTICS`)."""
+    """The cumulants k2, k3, k4, skewness (eq. 8) and kurtosis (eq. 9) from central moments.
+
+    k2 = mu2, k3 = mu3, k4 = mu4 - 3 mu2^2, s = mu3 / mu2^(3/2), k = mu4 / mu2^2; a map of zero
+    variance gives inf or nan for s and k (no warning).
+
+    Parameters
+    ----------
+    central : array_like
+        mu2, mu3, mu4 on the last axis, shape ``(..., 3)`` (u^2, u^3, u^4 for maps in units u,
+        here Delta T / T).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(..., 5)``, in the order of :data:`STATISTICS`: k2 (u^2), k3 (u^3), k4 (u^4),
+        skewness and kurtosis (dimensionless; kurtosis 3 for a Gaussian).
+    """
     central = np.asarray(central, dtype=np.float64)
     m2, m3, m4 = central[..., 0], central[..., 1], central[..., 2]
     out = np.empty(central.shape[:-1] + (len(STATISTICS),))
@@ -148,9 +212,27 @@ def from_moments(central: np.ndarray) -> np.ndarray:
 
 
 def cumulants(maps: np.ndarray, border: int = 0) -> np.ndarray:
-    """Statistics of each map over its last two axes, less ``border`` pixels per side.
+    """The statistics of each map over its last two axes, less ``border`` pixels per side.
 
     Returns an array of shape ``maps.shape[:-2] + (5,)`` holding k2, k3, k4, skewness and
     kurtosis (see :data:`STATISTICS`): :func:`from_moments` of :func:`moments`.
+
+    Parameters
+    ----------
+    maps : numpy.ndarray
+        Maps, shape ``(..., rows, cols)``, in any units u (here Delta T / T).
+    border : int, optional
+        Pixels left out on each side (default 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``maps.shape[:-2] + (5,)``: k2 (u^2), k3 (u^3), k4 (u^4), skewness (eq. 8) and
+        kurtosis (eq. 9) (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If ``border`` is negative or leaves no pixels (:func:`crop_border`).
     """
     return from_moments(moments(maps, border))

@@ -37,23 +37,76 @@ __all__ = [
 
 
 def beam_sigma_arcmin(fwhm_arcmin: float) -> float:
-    """Beam dispersion gamma = FWHM / sqrt(8 ln 2) (eq. 4), arcmin."""
+    """The beam dispersion gamma = FWHM / sqrt(8 ln 2) of a Gaussian beam (eq. 4).
+
+    Parameters
+    ----------
+    fwhm_arcmin : float or array_like
+        Beam full width at half maximum (arcmin).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        gamma (arcmin).
+    """
     return fwhm_arcmin / np.sqrt(8.0 * np.log(2.0))
 
 
 def beam_transfer(ell: np.ndarray, gamma_rad: float) -> np.ndarray:
-    """Fourier transform of the unit-integral circular Gaussian beam: exp(-l^2 gamma^2 / 2)."""
+    """The Fourier transform of the unit-integral circular Gaussian beam, exp(-l^2 gamma^2 / 2).
+
+    Parameters
+    ----------
+    ell : numpy.ndarray
+        Multipoles |k| (rad^-1), e.g. :attr:`psng.flatsky.FlatPatch.ell`.
+    gamma_rad : float
+        Beam dispersion gamma (rad), eq. 4.
+
+    Returns
+    -------
+    numpy.ndarray
+        b_l (dimensionless, 1 at l = 0), the shape of ``ell``.
+    """
     return np.exp(-0.5 * (ell * gamma_rad) ** 2)
 
 
 def mhw_transfer(ell: np.ndarray, n: int, scale_rad: float) -> np.ndarray:
-    """psi_n^(l R) of eqs 3 and 5: (lR)^2n exp(-(lR)^2/2) / (2^n n!)."""
+    """The MHWn transfer function psi_n^(l R) = (lR)^2n exp(-(lR)^2/2) / (2^n n!) (eqs 3, 5).
+
+    Parameters
+    ----------
+    ell : numpy.ndarray
+        Multipoles |k| (rad^-1), e.g. :attr:`psng.flatsky.FlatPatch.ell`.
+    n : int
+        Order of the wavelet (1, 2, 3 for MHW1-3).
+    scale_rad : float
+        Wavelet scale R (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        psi_n^(l R) (dimensionless, 0 at l = 0), the shape of ``ell``.
+    """
     kr2 = (ell * scale_rad) ** 2
     return kr2**n * np.exp(-0.5 * kr2) / (2.0**n * factorial(n))
 
 
 def mhw_real(x: np.ndarray, n: int) -> np.ndarray:
-    """psi_n(x) of eq. 1 for the unit-scale wavelet: L_n(x^2/2) exp(-x^2/2) / (2 pi)."""
+    """The unit-scale MHWn in real space, psi_n(x) = L_n(x^2/2) exp(-x^2/2) / (2 pi) (eq. 1).
+
+    Parameters
+    ----------
+    x : numpy.ndarray or float
+        Distance from the centre in units of the scale, x = r / R (dimensionless).
+    n : int
+        Order of the wavelet (0 is the unit Gaussian phi).
+
+    Returns
+    -------
+    numpy.ndarray
+        psi_n(x) (dimensionless: per unit x^2, the kernel Psi_n(r; R) = R^-2 psi_n(r / R) of
+        eq. 5 is then per rad^2, i.e. sr^-1 for R in rad).
+    """
     from scipy import special
 
     x2h = 0.5 * np.asarray(x, dtype=float) ** 2
@@ -61,17 +114,52 @@ def mhw_real(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def peak_ratio(n: int, beta: float) -> float:
-    """I_w / I_g of eq. 7: the peak of a beam-convolved source after MHWn at R = beta gamma,
-    relative to its peak after the beam alone."""
+    """The peak ratio I_w / I_g = beta^2n / (1 + beta^2)^(n+1) of eq. 7.
+
+    The peak of a beam-convolved source after MHWn at R = beta gamma, relative to its peak
+    after the beam alone.
+
+    Parameters
+    ----------
+    n : int
+        Order of the wavelet.
+    beta : float
+        R / gamma, the wavelet scale in units of the beam dispersion (dimensionless).
+
+    Returns
+    -------
+    float
+        I_w / I_g (dimensionless).
+    """
     return beta ** (2 * n) / (1.0 + beta**2) ** (n + 1)
 
 
 def amplification(n: int, scale_rad: float, gamma_rad: float, ell: np.ndarray, background_power: np.ndarray, weight: np.ndarray) -> float:
-    """lambda of eq. 6 for MHWn at scale R on a patch.
+    """The amplification lambda of eq. 6 for MHWn at scale R on a patch.
 
     ``background_power`` is the spectrum of the beam-filtered map without sources,
     C_l b_l^2 + N (sr), on the half-plane grid ``ell`` with Hermitian ``weight``;
     sigma_g^2 = sum P and sigma_w^2 = sum P |psi_n^(l R)|^2.
+
+    Parameters
+    ----------
+    n : int
+        Order of the wavelet.
+    scale_rad : float
+        Wavelet scale R (rad).
+    gamma_rad : float
+        Beam dispersion gamma (rad).
+    ell : numpy.ndarray
+        Multipoles |k| of the half-plane grid (rad^-1), :attr:`psng.flatsky.FlatPatch.ell`.
+    background_power : numpy.ndarray
+        P(k) = C_l b_l^2 + N on that grid ((Delta T / T)^2 sr).
+    weight : numpy.ndarray
+        Multiplicity of each half-plane mode, :attr:`psng.flatsky.FlatPatch.hermitian_weight`.
+
+    Returns
+    -------
+    float
+        lambda = (I_w / sigma_w) / (I_g / sigma_g) (dimensionless).
     """
     sigma_g2 = np.sum(weight * background_power)
     sigma_w2 = np.sum(weight * background_power * mhw_transfer(ell, n, scale_rad) ** 2)
@@ -81,11 +169,38 @@ def amplification(n: int, scale_rad: float, gamma_rad: float, ell: np.ndarray, b
 def optimal_scale(
     n: int, gamma_arcmin: float, ell: np.ndarray, background_power: np.ndarray, weight: np.ndarray, beta_range=(0.05, 5.0)
 ) -> dict:
-    """The scale R_n that maximises the amplification of MHWn.
+    """The scale R_n that maximises the amplification of MHWn (eq. 6).
 
     Returns ``scale_arcmin``, ``r_over_gamma`` and ``amplification``.  The maximum is
     bracketed on a log grid of beta = R/gamma in ``beta_range`` and refined by Brent's
     method; a maximum on the edge of the range is an error.
+
+    Parameters
+    ----------
+    n : int
+        Order of the wavelet.
+    gamma_arcmin : float
+        Beam dispersion gamma (arcmin).
+    ell : numpy.ndarray
+        Multipoles |k| of the half-plane grid (rad^-1).
+    background_power : numpy.ndarray
+        P(k) = C_l b_l^2 + N on that grid ((Delta T / T)^2 sr), as in :func:`amplification`.
+    weight : numpy.ndarray
+        Multiplicity of each half-plane mode.
+    beta_range : tuple of float, optional
+        The range (lowest, highest) of beta = R / gamma searched (dimensionless); default
+        (0.05, 5).
+
+    Returns
+    -------
+    dict
+        ``scale_arcmin``: R_n (arcmin); ``r_over_gamma``: R_n / gamma (dimensionless);
+        ``amplification``: lambda at R_n (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If the amplification peaks at an edge of ``beta_range``.
     """
     from scipy import optimize
 
@@ -109,17 +224,65 @@ def optimal_scale(
 
 
 def mixed_noise_variance(noise_rms: dict, zone_weights: dict) -> float:
-    """Per-pixel noise variance of the zones mixed with ``zone_weights`` (e.g. 2 high : 1 low)."""
+    """The per-pixel noise variance of the zones mixed with ``zone_weights`` (e.g. 2 high : 1 low).
+
+    Parameters
+    ----------
+    noise_rms : dict
+        Zone -> noise rms per pixel (Delta T / T), the channel's ``noise_rms``.
+    zone_weights : dict
+        Zone -> its weight in the mix (any positive numbers: only their ratios matter).
+
+    Returns
+    -------
+    float
+        The weighted mean of rms^2 over the zones ((Delta T / T)^2 per pixel).
+
+    Raises
+    ------
+    KeyError
+        If a zone of ``zone_weights`` has no rms in ``noise_rms``.
+    """
     return sum(zone_weights[z] * noise_rms[z] ** 2 for z in zone_weights) / sum(zone_weights.values())
 
 
 def channel_optimal_scales(patch, cl, gamma_arcmin: float, noise_variance: float, fit_offsets_arcmin, decimals: int = 2) -> dict:
-    """Optimal scales of MHW1-3 for a channel, and the scales of the cumulant fit.
+    """The optimal scales of MHW1-3 for a channel (eqs 6-7), and the scales of the cumulant fit.
 
     The background is the observed map without sources: C_l b_l^2 + sigma_n^2 A_p (white
     noise of per-pixel variance ``noise_variance``).  R_opt is rounded to ``decimals``
     arcmin (the maximum is flat: the loss of amplification is below 1e-6); the fit scales
     are R_opt + offsets.
+
+    Parameters
+    ----------
+    patch : psng.flatsky.FlatPatch
+        The patch whose Fourier grid the amplification is computed on.
+    cl : numpy.ndarray
+        CMB C_l for l = 0, 1, ... up to at least the patch's :attr:`~psng.flatsky.FlatPatch.ell_max`
+        ((Delta T / T)^2 sr, :func:`psng.sky.spectra.read_cl`).
+    gamma_arcmin : float
+        Beam dispersion gamma (arcmin).
+    noise_variance : float
+        White-noise variance per pixel ((Delta T / T)^2), e.g. :func:`mixed_noise_variance`.
+    fit_offsets_arcmin : sequence of float
+        Offsets of the fit scales from R_opt (arcmin).
+    decimals : int, optional
+        Decimals of arcmin R_opt and the fit scales are rounded to (default 2).
+
+    Returns
+    -------
+    dict
+        Filter name (``"mhw1"`` ...) -> ``scale_arcmin`` (R_opt, arcmin), ``r_over_gamma``
+        (dimensionless), ``amplification`` (lambda at R_opt, dimensionless),
+        ``fit_scales_arcmin`` (list, arcmin) and ``fit_amplification`` (list, dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If a fit scale is not positive, if the amplification peaks at an edge of the search
+        (:func:`optimal_scale`), or if ``cl`` does not reach the corner of the grid
+        (:func:`psng.sky.spectra.cl_on_grid`).
     """
     from psng.sky.spectra import cl_on_grid
 

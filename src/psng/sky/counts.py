@@ -29,13 +29,25 @@ def _expm1_over(q, x):
 
 @dataclass(frozen=True)
 class SourceCounts:
-    """Piecewise power-law differential counts.
+    """Piecewise power-law differential counts dn/dS.
+
+    dn/dS is interpolated linearly in log S - log dn/dS between the nodes (an exact power law
+    on each segment) and is zero outside [S_min, S_max].
 
     Parameters
     ----------
-    s_nodes_jy : increasing fluxes (Jy) of the nodes, the first is S_min and the last S_max.
-    dnds_nodes : dn/dS at the nodes (Jy^-1 sr^-1), > 0.
-    name : label for tables and metadata.
+    s_nodes_jy : numpy.ndarray
+        Increasing fluxes (Jy) of the nodes, > 0: the first is S_min and the last S_max.
+    dnds_nodes : numpy.ndarray
+        dn/dS at the nodes (Jy^-1 sr^-1), > 0, the length of ``s_nodes_jy``.
+    name : str, optional
+        Label for tables and metadata (default ``"counts"``).
+
+    Raises
+    ------
+    ValueError
+        If there are fewer than two nodes, the arrays differ in length, the fluxes are not
+        positive and increasing, or a dn/dS is not positive.
     """
 
     s_nodes_jy: np.ndarray
@@ -56,10 +68,12 @@ class SourceCounts:
 
     @property
     def s_min_jy(self) -> float:
+        """S_min, the faintest flux of the model (Jy)."""
         return float(self.s_nodes_jy[0])
 
     @property
     def s_max_jy(self) -> float:
+        """S_max, the brightest flux of the model (Jy)."""
         return float(self.s_nodes_jy[-1])
 
     @property
@@ -68,7 +82,18 @@ class SourceCounts:
         return -np.diff(np.log(self.dnds_nodes)) / np.diff(np.log(self.s_nodes_jy))
 
     def dnds(self, s_jy) -> np.ndarray:
-        """dn/dS (Jy^-1 sr^-1); zero outside [S_min, S_max]."""
+        """The differential counts dn/dS at given fluxes; zero outside [S_min, S_max].
+
+        Parameters
+        ----------
+        s_jy : float or array_like
+            Fluxes S (Jy), > 0.
+
+        Returns
+        -------
+        numpy.ndarray
+            dn/dS (Jy^-1 sr^-1), the shape of ``s_jy``.
+        """
         s = np.asarray(s_jy, dtype=float)
         logv = np.interp(np.log(s), np.log(self.s_nodes_jy), np.log(self.dnds_nodes))
         inside = (s >= self.s_min_jy) & (s <= self.s_max_jy)
@@ -85,17 +110,58 @@ class SourceCounts:
         return v0 * s0 ** (p + 1.0) * _expm1_over(q, width)
 
     def moment(self, p: float, s_lim_jy: float | None = None) -> float:
-        """int_{S_min}^{S_lim} S^p dn/dS dS (Jy^p sr^-1); S_lim defaults to S_max."""
+        """The moment int_{S_min}^{S_lim} S^p dn/dS dS of the counts, exact on each segment.
+
+        Parameters
+        ----------
+        p : float
+            The power of S (0: the number of sources per sr).
+        s_lim_jy : float, optional
+            The upper limit S_lim (Jy); default S_max.
+
+        Returns
+        -------
+        float
+            The moment (Jy^p sr^-1).
+        """
         s_hi = self.s_max_jy if s_lim_jy is None else float(s_lim_jy)
         return float(np.sum(self._segment_moments(p, s_hi)))
 
     def expected_number(self, solid_angle_sr: float, s_lim_jy: float | None = None) -> float:
-        """Mean number of sources between S_min and S_lim in ``solid_angle_sr``."""
+        """The mean number of sources between S_min and S_lim in a solid angle.
+
+        Parameters
+        ----------
+        solid_angle_sr : float
+            The solid angle (sr).
+        s_lim_jy : float, optional
+            The upper flux limit S_lim (Jy); default S_max.
+
+        Returns
+        -------
+        float
+            The Poisson mean (dimensionless, a number of sources).
+        """
         return solid_angle_sr * self.moment(0.0, s_lim_jy)
 
     def sample(self, rng: np.random.Generator, solid_angle_sr: float) -> np.ndarray:
-        """Fluxes (Jy) of a Poisson draw of sources between S_min and S_max over
-        ``solid_angle_sr``, in the order drawn (independent of any flux cut)."""
+        """The fluxes of a Poisson draw of sources between S_min and S_max over a solid angle.
+
+        The fluxes come in the order drawn (independent of any flux cut): one Poisson number,
+        then one uniform number per source, each inverted through the exact segment CDF.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The stream the sources are drawn from.
+        solid_angle_sr : float
+            The solid angle (sr), e.g. a patch's :attr:`psng.flatsky.FlatPatch.area_sr`.
+
+        Returns
+        -------
+        numpy.ndarray
+            The fluxes S (Jy), float64, one per source.
+        """
         per_segment = self._segment_moments(0.0, self.s_max_jy)
         n = rng.poisson(solid_angle_sr * per_segment.sum())
         u = rng.random(n) * per_segment.sum()
@@ -114,17 +180,61 @@ class SourceCounts:
 
 
 def power_law(amplitude: float, alpha: float, s_min_jy: float, s_max_jy: float, name: str = "power_law") -> SourceCounts:
-    """dn/dS = A S^-alpha (eq. 26) between S_min and S_max; A in Jy^(alpha-1) sr^-1."""
+    """The power-law counts dn/dS = A S^-alpha (eq. 26) between S_min and S_max.
+
+    Parameters
+    ----------
+    amplitude : float
+        A (Jy^(alpha-1) sr^-1), > 0.
+    alpha : float
+        Slope alpha (dimensionless).
+    s_min_jy, s_max_jy : float
+        The flux range [S_min, S_max] (Jy), 0 < S_min < S_max.
+    name : str, optional
+        Label of the model (default ``"power_law"``).
+
+    Returns
+    -------
+    SourceCounts
+        One segment.
+
+    Raises
+    ------
+    ValueError
+        As :class:`SourceCounts`, for a range or amplitude out of bounds.
+    """
     s = np.array([s_min_jy, s_max_jy], dtype=float)
     return SourceCounts(s, amplitude * s**-alpha, name=name)
 
 
 def from_table(path: str | Path, s_min_jy: float, s_max_jy: float, column: int = -1, name: str | None = None) -> SourceCounts:
-    """Counts from a table of log10 S (Jy, first column) and log10(S^2.5 dn/dS) (Jy^1.5 sr^-1).
+    """Counts from a table of log10 S and log10(S^2.5 dn/dS), such as De Zotti et al. (2005).
 
-    ``column`` picks the log10(S^2.5 dn/dS) column (default: the last, "Total" in the De
-    Zotti tables).  The model is cut to [S_min, S_max], with nodes added at both ends by
-    the same log-log interpolation; both must lie inside the table.
+    The table holds log10 S (S in Jy, first column) and log10(S^2.5 dn/dS) (S^2.5 dn/dS in
+    Jy^1.5 sr^-1).  ``column`` picks the log10(S^2.5 dn/dS) column (default: the last,
+    "Total" in the De Zotti tables).  The model is cut to [S_min, S_max], with nodes added at
+    both ends by the same log-log interpolation; both must lie inside the table.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The table: whitespace-separated columns, ``#`` comments, log10 S increasing.
+    s_min_jy, s_max_jy : float
+        The flux range [S_min, S_max] of the model (Jy).
+    column : int, optional
+        Index of the log10(S^2.5 dn/dS) column (default -1, the last).
+    name : str, optional
+        Label of the model (default: the file's stem).
+
+    Returns
+    -------
+    SourceCounts
+        The counts, with the table's nodes inside the range.
+
+    Raises
+    ------
+    ValueError
+        If [S_min, S_max] does not lie inside the table's range, or S_min >= S_max.
     """
     data = np.loadtxt(path, comments="#")
     logs, logn25 = data[:, 0], data[:, column]
@@ -158,6 +268,27 @@ def log_parabola(
     value and slope of the parabola at the knee.  The function is sampled on a log grid of
     ``nodes_per_decade`` nodes per decade (log-log interpolation between nodes, relative
     error below 1e-4 for |c| < 2).
+
+    Parameters
+    ----------
+    a, b, c : float
+        The parabola's coefficients (dimensionless; S^2.5 dn/dS in Jy^1.5 sr^-1).
+    s_knee_jy : float
+        The knee (Jy): the parabola above it, the faint end below.
+    s_min_jy, s_max_jy : float
+        The flux range [S_min, S_max] of the model (Jy).
+    faint_end : SourceCounts, optional
+        The counts whose shape the model follows below the knee; they must cover
+        [S_min, s_knee_jy].  Default: the power law tangent to the parabola at the knee.
+    nodes_per_decade : int, optional
+        Nodes per decade of S (default 40).
+    name : str, optional
+        Label of the model (default ``"log_parabola"``).
+
+    Returns
+    -------
+    SourceCounts
+        The counts on the log grid.
     """
     n = max(2, int(np.ceil(np.log10(s_max_jy / s_min_jy) * nodes_per_decade)) + 1)
     y = np.linspace(np.log10(s_min_jy), np.log10(s_max_jy), n)
@@ -177,9 +308,39 @@ def log_parabola(
 
 
 def to_json_dict(counts: SourceCounts) -> dict:
-    """The nodes of a counts model, for a JSON file (round trip: :func:`from_json_dict`)."""
+    """The nodes of a counts model, for a JSON file (round trip: :func:`from_json_dict`).
+
+    Parameters
+    ----------
+    counts : SourceCounts
+        The model.
+
+    Returns
+    -------
+    dict
+        ``name``, ``s_nodes_jy`` (list, Jy) and ``dnds_nodes`` (list, Jy^-1 sr^-1).
+    """
     return {"name": counts.name, "s_nodes_jy": counts.s_nodes_jy.tolist(), "dnds_nodes": counts.dnds_nodes.tolist()}
 
 
 def from_json_dict(data: dict) -> SourceCounts:
+    """A counts model from the nodes :func:`to_json_dict` wrote.
+
+    Parameters
+    ----------
+    data : dict
+        ``name``, ``s_nodes_jy`` (Jy) and ``dnds_nodes`` (Jy^-1 sr^-1).
+
+    Returns
+    -------
+    SourceCounts
+        The model.
+
+    Raises
+    ------
+    KeyError
+        If a key is missing.
+    ValueError
+        As :class:`SourceCounts`, for invalid nodes.
+    """
     return SourceCounts(np.asarray(data["s_nodes_jy"]), np.asarray(data["dnds_nodes"]), name=data["name"])

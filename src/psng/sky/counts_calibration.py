@@ -28,9 +28,37 @@ __all__ = ["read_paper_cumulants", "model_cumulants", "fit_log_parabola"]
 def read_paper_cumulants(
     path: str | Path, channel_ghz: float, column: str = "k3_ps", n_half_skies: int = 10, missing_ok: bool = False
 ) -> pd.DataFrame:
-    """K3 and K4 columns (``column`` = "k3_ps" or "k3": the K4 column follows) of a paper
-    table for one channel: flux_limit_jy, k3, k3_err, k4, k4_err, errors as rms / sqrt(n).
-    A channel without rows is an error, or (``missing_ok``) an empty table."""
+    """The K3 and K4 of one channel from a paper table, with the errors of their means.
+
+    ``column`` = "k3_ps" or "k3" names the K3 columns (the K4 columns follow): flux_limit_jy,
+    k3, k3_err, k4, k4_err, errors as rms / sqrt(n).  A channel without rows is an error, or
+    (``missing_ok``) an empty table.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The paper table (CSV with ``#`` comments): columns ``channel_ghz``, ``flux_limit_jy``
+        and ``<column>_mean``, ``<column>_rms`` and their K4 counterparts.
+    channel_ghz : float
+        The channel's frequency (GHz).
+    column : str, optional
+        The K3 columns' stem, ``"k3_ps"`` (default: point sources only) or ``"k3"``.
+    n_half_skies : int, optional
+        Half skies the paper's rms is over (default 10): the error of a mean is rms / sqrt(n).
+    missing_ok : bool, optional
+        Whether a channel without rows gives an empty table (default False: an error).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Sorted by flux limit: ``flux_limit_jy`` (Jy), ``k3``, ``k3_err`` ((Delta T / T)^3),
+        ``k4``, ``k4_err`` ((Delta T / T)^4).
+
+    Raises
+    ------
+    ValueError
+        If the table has no rows for the channel and not ``missing_ok``.
+    """
     table = pd.read_csv(path, comment="#")
     rows = table[np.isclose(table.channel_ghz, channel_ghz)].sort_values("flux_limit_jy")
     if rows.empty and not missing_ok:
@@ -48,7 +76,26 @@ def read_paper_cumulants(
 
 
 def model_cumulants(counts: SourceCounts, flux_limits_jy, g_sr_per_jy: float, pixel_area_sr: float) -> tuple[np.ndarray, np.ndarray]:
-    """K3 and K4 of the pixel map (eqs 27, 29) at each flux limit."""
+    """The K3 and K4 of the pixel map of a counts model (eqs 27, 29) at each flux limit.
+
+    Parameters
+    ----------
+    counts : psng.sky.counts.SourceCounts
+        The counts dn/dS (Jy^-1 sr^-1).
+    flux_limits_jy : sequence of float
+        Flux limits S_lim (Jy).
+    g_sr_per_jy : float
+        Flux-to-temperature factor g(x) (sr Jy^-1).
+    pixel_area_sr : float
+        Pixel solid angle A_p (sr).
+
+    Returns
+    -------
+    k3 : numpy.ndarray
+        K3 at each flux limit ((Delta T / T)^3).
+    k4 : numpy.ndarray
+        K4 at each flux limit ((Delta T / T)^4).
+    """
     k3 = np.array([source_pixel_cumulant(3, counts, s, g_sr_per_jy, pixel_area_sr) for s in flux_limits_jy])
     k4 = np.array([source_pixel_cumulant(4, counts, s, g_sr_per_jy, pixel_area_sr) for s in flux_limits_jy])
     return k3, k4
@@ -64,11 +111,42 @@ def fit_log_parabola(
     name: str,
     faint_end: SourceCounts | None = None,
 ) -> dict:
-    """Least-squares log-parabola counts reproducing ``data`` (see :func:`read_paper_cumulants`).
+    """The least-squares log-parabola counts whose eqs 27 and 29 reproduce ``data``.
 
-    ``faint_end``: the counts whose shape the model follows below the knee (see
-    :func:`psng.sky.counts.log_parabola`).  Returns the parameters (a, b, c), chi^2, dof, the
-    model (:class:`SourceCounts`) and a table of data against model.
+    ``data`` as :func:`read_paper_cumulants` gives it.  ``faint_end``: the counts whose shape
+    the model follows below the knee (see :func:`psng.sky.counts.log_parabola`).  Returns the
+    parameters (a, b, c), chi^2, dof, the model (:class:`SourceCounts`) and a table of data
+    against model.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame
+        ``flux_limit_jy`` (Jy), ``k3``, ``k3_err`` ((Delta T / T)^3), ``k4``, ``k4_err``
+        ((Delta T / T)^4), K3 and K4 > 0.
+    g_sr_per_jy : float
+        Flux-to-temperature factor g(x) (sr Jy^-1).
+    pixel_area_sr : float
+        Pixel solid angle A_p (sr).
+    s_knee_jy : float
+        The knee of the log-parabola (Jy).
+    s_min_jy, s_max_jy : float
+        The flux range [S_min, S_max] of the model (Jy).
+    name : str
+        Label of the model.
+    faint_end : psng.sky.counts.SourceCounts, optional
+        The counts whose shape the model follows below the knee.
+
+    Returns
+    -------
+    dict
+        ``params`` (``a``, ``b``, ``c``: dimensionless), ``chi2``, ``dof`` (2 x points - 3),
+        ``model`` (:class:`SourceCounts`) and ``comparison`` (``data`` with ``model_k3``,
+        ``model_k4`` and the ratios ``ratio_k3``, ``ratio_k4`` of model to data).
+
+    Raises
+    ------
+    RuntimeError
+        If the least-squares fit fails.
     """
     from scipy import optimize
 
@@ -110,13 +188,45 @@ def build_model(
     s_max_jy: float,
     root: str | Path = ".",
 ) -> tuple[SourceCounts, dict]:
-    """Build the counts model ``spec`` (an entry of the ``counts_models`` config block).
+    """Build a counts model from its entry of the ``counts_models`` configuration block.
 
     Kinds: ``table`` (a tabulated model, see :func:`psng.sky.counts.from_table`), ``power_law``
     (``amplitude``, ``alpha``) and ``cumulant_fit`` (a log-parabola fitted to the K3, K4
     columns ``columns`` of the paper table ``target`` for this channel, following the shape
     of the table ``faint_end_table`` below ``s_knee_jy`` when given).  Returns the model and
     a dict describing it (with the fit quality for fitted models).
+
+    Parameters
+    ----------
+    spec : dict
+        The model's entry: ``kind`` and that kind's keys (``table``; ``amplitude`` in
+        Jy^(alpha-1) sr^-1 and ``alpha``; ``target``, ``columns``, ``s_knee_jy`` in Jy and
+        ``faint_end_table``).  Table paths may hold ``{frequency}`` (whole GHz).
+    name : str
+        The model's name (its key in ``counts_models``).
+    frequency_ghz : float
+        The channel's frequency (GHz).
+    pixel_area_sr : float
+        Pixel solid angle A_p (sr), for the fit's eqs 27 and 29.
+    s_min_jy, s_max_jy : float
+        The flux range [S_min, S_max] of the model (Jy).
+    root : str or pathlib.Path, optional
+        The directory table paths are relative to (default the working directory).
+
+    Returns
+    -------
+    counts : psng.sky.counts.SourceCounts
+        The model.
+    info : dict
+        ``name``, ``kind``, ``channel_ghz`` (GHz) and the kind's inputs; for ``cumulant_fit``
+        also ``params``, ``chi2``, ``dof`` and ``comparison`` (records of the fit's table).
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is unknown, or a table does not cover the flux range.
+    RuntimeError
+        If a ``cumulant_fit`` fails.
     """
     from psng.sky.counts import from_table, power_law
     from psng.units import flux_to_temperature_factor

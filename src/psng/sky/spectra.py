@@ -9,6 +9,10 @@ k_0 = 0.05 Mpc^-1 as Delta^2_R(k_0) = 2.95e-9 A (Verde et al. 2003, ApJS 148, 19
 so A_s = 2.95e-9 * 0.9 = 2.655e-9 with CAMB's pivot_scalar = 0.05 Mpc^-1.  Cold dark matter
 is Omega_c h^2 = Omega_m h^2 - Omega_b h^2 with massless neutrinos (the WMAP-1 fits had
 no neutrino mass), in a flat universe.
+
+Units: C_l are CAMB's raw C_l of Delta T / T, written "(Delta T / T)^2" in the files; as a
+power per unit area of the l plane they are (Delta T / T)^2 sr, the units of
+:mod:`psng.flatsky`'s P(k).
 """
 
 from __future__ import annotations
@@ -26,9 +30,28 @@ WMAP1_A_TO_AS = 2.95e-9
 
 
 def camb_lensed_tt(cosmology: dict, lmax: int) -> np.ndarray:
-    """Lensed TT C_l in (Delta T / T)^2 for l = 0..lmax from CAMB.
+    """The lensed TT C_l in (Delta T / T)^2 for l = 0..lmax from CAMB.
 
     ``cosmology`` keys: ombh2, omh2, h, ns, tau, amplitude (WMAP-1 A).
+
+    Parameters
+    ----------
+    cosmology : dict
+        The ``cosmology`` block: ``ombh2`` (Omega_b h^2), ``omh2`` (Omega_m h^2), ``h``
+        (H_0 / 100 km s^-1 Mpc^-1), ``ns``, ``tau`` and ``amplitude`` (WMAP-1 A), all
+        dimensionless.
+    lmax : int
+        The highest multipole.
+
+    Returns
+    -------
+    numpy.ndarray
+        C_l for l = 0 ... lmax ((Delta T / T)^2 sr, see the module docstring), 0 at l = 0, 1.
+
+    Raises
+    ------
+    RuntimeError
+        If CAMB returns fewer multipoles than asked for.
     """
     import camb
 
@@ -57,8 +80,10 @@ def camb_lensed_tt(cosmology: dict, lmax: int) -> np.ndarray:
 
 
 def patch_spectrum(patch, cosmology: dict) -> tuple[np.ndarray, str]:
-    """The lensed TT C_l of ``cosmology`` to the corner of ``patch``'s Fourier grid (10 beyond
-    its largest multipole), and a header line saying what it is (rule cmb_spectrum).
+    """The lensed TT C_l of ``cosmology`` to the corner of ``patch``'s Fourier grid.
+
+    The spectrum reaches 10 beyond the grid's largest multipole; the header line says what it
+    is (rule cmb_spectrum).
 
     Parameters
     ----------
@@ -70,7 +95,7 @@ def patch_spectrum(patch, cosmology: dict) -> tuple[np.ndarray, str]:
     Returns
     -------
     cl : numpy.ndarray
-        C_l in (Delta T / T)^2 for l = 0 ... ceil(l_max) + 10.
+        C_l in (Delta T / T)^2 (sr) for l = 0 ... ceil(l_max) + 10.
     header : str
         The file header: units, source and cosmology.
     """
@@ -85,13 +110,39 @@ def patch_spectrum(patch, cosmology: dict) -> tuple[np.ndarray, str]:
 
 
 def write_cl(path: str | Path, cl: np.ndarray, header: str = "") -> None:
-    """Write C_l as two columns (l, C_l) with a comment header."""
+    """Write C_l as two columns (l, C_l) with a comment header.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The text file written.
+    cl : numpy.ndarray
+        C_l for l = 0, 1, ... ((Delta T / T)^2 sr), written to 11 significant figures.
+    header : str, optional
+        Comment lines above the column names (default none).
+    """
     ell = np.arange(cl.size)
     np.savetxt(path, np.column_stack([ell, cl]), fmt=["%d", "%.10e"], header=f"{header}\nell cl_tt_dt_over_t_squared")
 
 
 def read_cl(path: str | Path) -> np.ndarray:
-    """Read C_l written by :func:`write_cl`; index = l."""
+    """Read C_l written by :func:`write_cl`; index = l.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file of :func:`write_cl`.
+
+    Returns
+    -------
+    numpy.ndarray
+        C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
+
+    Raises
+    ------
+    ValueError
+        If the l column is not 0, 1, 2, ...
+    """
     data = np.loadtxt(path)
     ell = data[:, 0].astype(int)
     if not np.array_equal(ell, np.arange(ell.size)):
@@ -104,6 +155,23 @@ def cl_on_grid(cl: np.ndarray, ell_grid: np.ndarray) -> np.ndarray:
 
     Raises if the grid reaches beyond the tabulated l: the spectrum must be computed to
     the corner of the Fourier grid (``FlatPatch.ell_max``).
+
+    Parameters
+    ----------
+    cl : numpy.ndarray
+        C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
+    ell_grid : numpy.ndarray
+        Multipoles |k| (rad^-1), e.g. :attr:`psng.flatsky.FlatPatch.ell`.
+
+    Returns
+    -------
+    numpy.ndarray
+        P(k) = C_|k| on the grid ((Delta T / T)^2 sr), the shape of ``ell_grid``.
+
+    Raises
+    ------
+    ValueError
+        If ``ell_grid`` reaches beyond the last tabulated l.
     """
     lmax = cl.size - 1
     if ell_grid.max() > lmax:
