@@ -103,7 +103,8 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
     from psng.config.schema import load, validate
     from psng.flatsky import FlatPatch
     from psng.labels import CASE_GAUSSIAN, SIM_SETS, case_label
-    from psng.simulation.simulate import BackgroundFiles, SimJob, fft_count, products_for, simulate_background, simulate_chunk
+    from psng.simulation.background import BackgroundFiles
+    from psng.simulation.simulate import SimJob, fft_count, products_for, simulate_background, simulate_chunk
     from psng.sky.foregrounds import ForegroundPool, region_maps
     from psng.sky.spectra import camb_lensed_tt
 

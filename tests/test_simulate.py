@@ -1,5 +1,6 @@
 """The Monte Carlo engine: reproducibility, sharing of components, eq. 14 on simulations."""
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -280,16 +281,20 @@ def test_total_pixel_moments_from_the_background_and_the_sparse_sources(border):
     assert (none == summary[1:]).all()
 
 
-@pytest.mark.parametrize("sim_set, case, border", [("power", "500mJy", 0), ("fit", "1000mJy", 5)])
-def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patch, tmp_path, sim_set, case, border):
+@pytest.mark.parametrize(
+    "sim_set, case, border, foregrounds", [("power", "500mJy", 0, True), ("fit", "1000mJy", 5, True), ("power", "500mJy", 0, False)]
+)
+def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patch, tmp_path, sim_set, case, border, foregrounds):
     """A flux limit's job that reads its patches' CMB, noise and foregrounds from the files of
     simulate_background (rule simulate_background; config share_background) gives the rows of
     the job that draws them itself, bit for bit: the same streams, the same arithmetic in the
-    same order (power set: with foregrounds and Daubechies rows; fit set: with a border)."""
-    from psng.simulation.simulate import BackgroundFiles, simulate_background
+    same order (power set: with foregrounds and Daubechies rows, and without foregrounds; fit
+    set: with a border)."""
+    from psng.simulation.background import BackgroundFiles
+    from psng.simulation.simulate import simulate_background
 
     channel, sky = setup100
-    sky = replace(sky, foregrounds=_small_pool(patch, channel.frequency_ghz))
+    sky = replace(sky, foregrounds=_small_pool(patch, channel.frequency_ghz) if foregrounds else None)
     patches = range(2, 5)
     spectra, rows = tmp_path / "bg.spectra.npy", tmp_path / "bg.rows.npz"
     simulate_background(SimJob(sim_set, None, "low", patches), channel, patch, sky, 8, spectra, rows, border=border)
@@ -298,7 +303,12 @@ def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patc
     drawn = simulate_chunk(job, channel, patch, sky, 8, **kw).to_pandas()
     read = simulate_chunk(job, channel, patch, sky, 8, background=BackgroundFiles(spectra, rows), **kw).to_pandas()
     pd.testing.assert_frame_equal(drawn, read, check_exact=True)
-    assert {"cmb", "noise", "foregrounds", "sources"} <= set(read.component)
+    assert {"total", "cmb", "noise", "sources"} | ({"foregrounds"} if foregrounds else set()) == set(read.component)
+    # standard NumPy files: the spectra one array (patches, *spectrum shape), the rest a .npz
+    stored = np.load(spectra, mmap_mode="r")
+    assert stored.shape == (len(patches), *patch.spectrum_shape) and stored.dtype == np.complex64
+    with np.load(rows) as data:
+        assert {"meta", "summary", "rows", "region", "at_sources", "offsets"} <= set(data.files)
     # the files are of the background, not of a case: another seed's job is refused, naming both
     with pytest.raises(ValueError, match=r"seed is 8, this job needs 9 \(rm .*bg.spectra.npy .*bg.rows.npz and rerun"):
         simulate_chunk(job, channel, patch, sky, 9, background=BackgroundFiles(spectra, rows), **kw)
@@ -311,7 +321,29 @@ def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patc
         simulate_chunk(job, channel, patch, replace(sky, counts=steeper), 8, background=BackgroundFiles(spectra, rows), **kw)
     with open(spectra, "r+b") as f:  # a truncated spectra file (a full disk)
         f.truncate(spectra.stat().st_size - 100)
-    with pytest.raises(ValueError, match="truncated at patch 4"):
-        simulate_chunk(job, channel, patch, sky, 8, background=BackgroundFiles(spectra, rows), **kw)
+    with pytest.raises(ValueError, match=r"bg.spectra.npy: truncated .*\(rm .*bg.spectra.npy .*bg.rows.npz and rerun"):
+        BackgroundFiles(spectra, rows)
     with pytest.raises(ValueError, match="gaussian set has one case"):
         simulate_background(SimJob("gaussian", None, "low", patches), channel, patch, sky, 8, spectra, rows)
+
+
+def test_a_simulation_job_as_the_workflow_runs_it(setup100, patch, tmp_path, capsys):
+    """chunk_job and background_job, the two jobs' calls (rules simulate_chunk, simulate_background):
+    the rows of simulate_chunk, with the background read from the job's list of files or, where
+    it is empty, drawn; a line of wall time per patch each; job_record, the file's provenance."""
+    from psng.simulation.simulate import background_job, chunk_job, job_record
+
+    channel, sky = setup100
+    files = [tmp_path / "bg.spectra.npy", tmp_path / "bg.rows.npz"]
+    background_job(SimJob("power", None, "high", range(2)), channel, patch, sky, 3, *files)
+    assert re.fullmatch(r"2 patches in \d+\.\d\d s \(\d+\.\d\d ms per patch\)\n", capsys.readouterr().out)
+    job = SimJob("power", "500mJy", "high", range(2))
+    read = chunk_job(job, channel, patch, sky, 3, background_files=files)
+    assert "background read" in capsys.readouterr().out
+    drawn = chunk_job(job, channel, patch, sky, 3, background_files=[])
+    assert "2 patches, " in capsys.readouterr().out
+    assert read.equals(drawn)
+    params = {"seed": 3, "patch": {"npix": patch.npix}}
+    record = job_record(params, sky, sim_set="power", case="500mJy")
+    assert record["seed"] == 3 and record["case"] == "500mJy" and set(record["scales"]) == {"mhw1", "mhw2", "mhw3"}
+    assert "scales" not in job_record(params, channel="100GHz")

@@ -119,7 +119,9 @@ rule example_patches:
         scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         counts=[counts_file(ch) for ch in config["channels"]],
         noise=[f for ch in config["channels"] for f in noise_pool(ch)],
-        foregrounds=[f for ch in config["channels"] for f in foreground_pool(SET_FIT, ch)],
+        foregrounds=[
+            f for ch in config["channels"] for f in foreground_pool(SET_FIT, ch)
+        ],
     output:
         report(
             "results/figures/example_patches.png",
@@ -135,8 +137,10 @@ rule example_patches:
     params:
         channels=config["channels"],
         instrument=instruments(BEAM + ("noise_rms",)),
-        patch=config["patch"],
-        noise_models={ch: models.noise_model_for(config, ch) for ch in config["channels"]},
+        patch=patch_geometry(),
+        noise_models={
+            ch: models.noise_model_for(config, ch) for ch in config["channels"]
+        },
         seed=config["seed"],
         flux_limit_jy=max(config["flux_limits_jy"]),
     script:

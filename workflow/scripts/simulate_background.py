@@ -1,19 +1,22 @@
 """One background job: the CMB, noise and foregrounds of a chunk of patches of one set, channel
-and noise zone, for the jobs of every flux limit of the set (psng.simulation.simulate.simulate_background)."""
+and noise zone, for the jobs of every flux limit of the set (psng.simulation.simulate.simulate_background;
+the files: psng.simulation.background)."""
 
-import time
-
+from psng.flatsky import FlatPatch
 from psng.outputs.io import log_to
-from psng.simulation.simulate import SimJob, SkyInputs, simulate_background
+from psng.simulation.simulate import SimJob, SkyInputs, background_job
+from psng.sky.instrument import Channel
 
-log_to(snakemake.log[0])  # noqa: F821
-sm = snakemake  # noqa: F821
-w, p = sm.wildcards, sm.params
-channel, patch, sky = SkyInputs.for_rule(sm, p.noise["model"])
-job = SimJob(w.sim_set, None, w.zone, range(*p.patches))
 
-t0 = time.perf_counter()
-simulate_background(job, channel, patch, sky, p.seed, sm.output.spectra, sm.output.rows, border=p.patch["border_pixels"])
-elapsed = time.perf_counter() - t0
-n = len(job.patches)
-print(f"{n} patches in {elapsed:.2f} s ({1e3 * elapsed / n:.2f} ms per patch)")
+def main(snakemake):
+    log_to(snakemake.log[0])
+    w, p, out = snakemake.wildcards, snakemake.params, snakemake.output
+    channel = Channel.from_config(w.channel, p.instrument)
+    patch = FlatPatch.from_config(p.patch)
+    sky = SkyInputs.load(snakemake.input, channel, p.noise["model"], patch)
+    job = SimJob(w.sim_set, None, w.zone, range(*p.patches))
+    background_job(job, channel, patch, sky, p.seed, out.spectra, out.rows, border=p.patch["border_pixels"])
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821

@@ -30,8 +30,7 @@ coefficients (section 3, last paragraphs).
 
 from __future__ import annotations
 
-import hashlib
-import json
+import os
 import time
 from dataclasses import dataclass
 from functools import cached_property
@@ -46,6 +45,7 @@ from psng.flatsky import FlatPatch, forward, inverse
 from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from psng.outputs.io import PATCH_SCHEMA, column, string_column
 from psng.seeds import stream
+from psng.simulation.background import Background, BackgroundFiles, counts_identity, write_background
 from psng.sky.counts import SourceCounts
 from psng.sky.foregrounds import ForegroundPool
 from psng.sky.instrument import Channel
@@ -68,7 +68,10 @@ __all__ = [
     "BACKGROUND_COMPONENTS",
     "simulate_chunk",
     "simulate_background",
-    "BackgroundFiles",
+    "background_identity",
+    "chunk_job",
+    "background_job",
+    "job_record",
     "total_pixel_moments",
     "example_maps",
 ]
@@ -144,15 +147,6 @@ class SkyInputs:
             counts=counts,
             foregrounds=None if foregrounds is None else ForegroundPool.load(foregrounds),
         )
-
-    @classmethod
-    def for_rule(cls, sm, noise_model: str) -> tuple[Channel, FlatPatch, SkyInputs]:
-        """The channel, patch and sky of a simulation rule's job, from its ``snakemake`` object:
-        ``wildcards.channel``, ``params.instrument`` and ``params.patch``, and the input files of
-        :meth:`load`."""
-        channel = Channel.from_config(sm.wildcards.channel, sm.params.instrument)
-        patch = FlatPatch.from_config(sm.params.patch)
-        return channel, patch, cls.load(sm.input, channel, noise_model, patch)
 
     @classmethod
     def load(cls, files, channel: Channel, noise_model: str, patch: FlatPatch) -> SkyInputs:
@@ -321,7 +315,7 @@ def simulate_chunk(
     products = products_for(sim_set, has_sources, sky.scales, foregrounds is not None, daubechies, patch.npix, outputs)
     sim = _Simulator(channel, patch, sky, flux_limit_jy, products, border, timings)
     if background is not None:
-        background.check(sim_set, channel.name, job.zone, seed, job.patches, sim.background_labels, border, counts if has_sources else None)
+        background.check(background_identity(job, channel, seed, sim.background_labels, border, counts if has_sources else None))
 
     patch_indices = np.asarray(list(job.patches), dtype=np.int64)
     central = np.empty((patch_indices.size, len(products), 3))  # mu2, mu3, mu4 of each row
@@ -349,7 +343,7 @@ def simulate_background(
     sky: SkyInputs,
     seed: int,
     spectra_path,
-    summary_path,
+    rows_path,
     *,
     border: int = 0,
     timings: dict | None = None,
@@ -359,166 +353,91 @@ def simulate_background(
     observed spectrum of CMB + noise + foregrounds, the rows of those components
     (:data:`BACKGROUND_COMPONENTS`), and what the total ``pixel`` row needs of their pixel-level
     sum (its mean and central moments, and its values at the pixels of the patch's sources:
-    :func:`total_pixel_moments`).  ``sky.counts`` is the set's counts model (the sources are
-    drawn, uncut, only for their pixels; None: no sources in the set)."""
+    :func:`total_pixel_moments`), in the files ``spectra_path`` and ``rows_path``
+    (:mod:`psng.simulation.background`).  ``sky.counts`` is the set's counts model (the sources
+    are drawn, uncut, only for their pixels; None: no sources in the set)."""
     if job.sim_set == "gaussian":
         raise ValueError("the gaussian set has one case: its jobs draw their own background")
     products = products_for(job.sim_set, sky.counts is not None, sky.scales, sky.foregrounds is not None, (), patch.npix)
     sim = _Simulator(channel, patch, sky, None, products, border, timings)
-    patch_indices = list(job.patches)
-    summaries = np.empty((len(patch_indices), 4))
-    rows = np.empty((len(patch_indices), len(sim.background_labels), 3))
-    regions = np.full(len(patch_indices), -1, dtype=np.int64)
-    at_sources, offsets = [], [0]
-    drawn = []  # each patch's sources (uncut), for the flux limits' jobs
-    with open(spectra_path, "wb") as out:
-        np.lib.format.write_array_header_2_0(
-            out,
-            {
-                "descr": np.lib.format.dtype_to_descr(sim.work.total_obs.dtype),
-                "fortran_order": False,
-                "shape": (len(patch_indices),) + patch.spectrum_shape,
-            },
-        )
-        for row, index in enumerate(patch_indices):
+
+    def backgrounds():  # each patch's, drawn as the file takes it (one spectrum in memory)
+        for index in job.patches:
             key = _stream_key(job, seed, channel, index)
-            all_sources = sim.all_sources(key) if sky.counts is not None else None
-            bg = sim.background(key, all_sources)
-            out.write(memoryview(np.ascontiguousarray(bg.observed)).cast("B"))
-            if all_sources is not None:
-                drawn.append(all_sources)
-            summaries[row], rows[row], regions[row] = bg.summary, bg.rows, bg.region
-            at_sources.append(bg.at_sources)
-            offsets.append(offsets[-1] + bg.at_sources.size)
-    meta = dict(
+            yield sim.background(key, sim.all_sources(key) if sky.counts is not None else None)
+
+    identity = background_identity(job, channel, seed, sim.background_labels, border, sky.counts)
+    work = sim.work.total_obs
+    write_background(spectra_path, rows_path, identity, backgrounds(), len(job.patches), work.shape, work.dtype, len(sim.background_labels))
+
+
+def background_identity(job: SimJob, channel: Channel, seed: int, rows: list[str], border: int, counts: SourceCounts | None) -> dict:
+    """What the files of a background job are (the ``meta`` of :func:`psng.simulation.background.write_background`),
+    which a flux limit's job checks before it reads them (:meth:`~psng.simulation.background.BackgroundFiles.check`):
+    set, channel, zone, seed and patches of ``job``, the background rows' labels ``rows``, the
+    ``border`` (pixels), the maps' precision, the moments kernel and the counts model
+    (:func:`~psng.simulation.background.counts_identity`; None: no sources)."""
+    return dict(
         sim_set=job.sim_set,
         channel=channel.name,
         zone=job.zone,
         seed=int(seed),
-        patches=[int(i) for i in patch_indices],
-        rows=sim.background_labels,
+        patches=[int(i) for i in job.patches],
+        rows=list(rows),
         border=int(border),
         map_dtype=np.dtype(MAP_DTYPE).name,
         moments_kernel=KERNEL,
-        counts=counts_identity(sky.counts),
-    )
-    np.savez(
-        summary_path,
-        meta=np.array(json.dumps(meta)),
-        summary=summaries,
-        rows=rows,
-        region=regions,
-        at_sources=np.concatenate(at_sources) if at_sources else np.empty(0),
-        offsets=np.asarray(offsets, dtype=np.int64),
-        **_sources_arrays(drawn),
+        counts=counts_identity(counts),
     )
 
 
-def counts_identity(counts: SourceCounts | None) -> str | None:
-    """A counts model's name and a digest of its nodes: what a flux limit's job checks of the
-    sources that the background files hold (None: no sources)."""
-    if counts is None:
-        return None
-    nodes = np.concatenate([counts.s_nodes_jy, counts.dnds_nodes]).astype("<f8")
-    return f"{counts.name}:{hashlib.sha256(nodes.tobytes()).hexdigest()[:16]}"
+def chunk_job(
+    job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, *, daubechies=(), border: int = 0, background_files=()
+) -> pa.Table:
+    """:func:`simulate_chunk` as a workflow job runs it (rule simulate_chunk): the patches'
+    case-independent part read from ``background_files`` (the set's background job's,
+    ``[spectra, rows]`` as :data:`psng.config.plan.BACKGROUND_FILES` names them; empty: drawn
+    here), and a line on stdout with the job's wall time per patch."""
+    t0 = time.perf_counter()
+    background = BackgroundFiles.of(background_files)
+    try:
+        table = simulate_chunk(job, channel, patch, sky, seed, daubechies=daubechies, border=border, background=background)
+    finally:
+        if background is not None:
+            background.close()
+    seconds, n = time.perf_counter() - t0, len(job.patches)
+    how = "background read" if background else "background drawn"
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
+    per_patch = f"{1e3 * seconds / n:.2f} ms per patch"
+    print(f"{n} patches, {table.num_rows} rows in {seconds:.2f} s ({per_patch}, {how}; OPENBLAS_NUM_THREADS={threads})")
+    return table
 
 
-#: The arrays of the background files that hold the patches' sources: fluxes and pixels of every
-#: source, the distinct pixels and each source's place among them (PointSources.distinct_pixels).
-_SOURCE_ARRAYS = ("source_flux", "source_pixel", "source_which", "source_offsets", "distinct_pixels")
+def background_job(
+    job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, spectra_path, rows_path, *, border: int = 0
+) -> None:
+    """:func:`simulate_background` as a workflow job runs it (rule simulate_background), with a
+    line on stdout with its wall time per patch."""
+    t0 = time.perf_counter()
+    simulate_background(job, channel, patch, sky, seed, spectra_path, rows_path, border=border)
+    seconds, n = time.perf_counter() - t0, len(job.patches)
+    print(f"{n} patches in {seconds:.2f} s ({1e3 * seconds / n:.2f} ms per patch)")
 
 
-def _sources_arrays(drawn: list[PointSources]) -> dict:
-    """The patches' sources (uncut) as the arrays :data:`_SOURCE_ARRAYS`, concatenated over
-    patches: ``source_offsets`` delimit each patch's sources; its distinct pixels are delimited
-    by the ``offsets`` of ``at_sources``, which are the background at them."""
-    if not drawn:
-        return {}
-    return dict(
-        source_flux=np.concatenate([d.flux_jy for d in drawn]),
-        source_pixel=np.concatenate([d.pixel for d in drawn]),
-        source_which=np.concatenate([d.distinct_pixels[1] for d in drawn]),
-        source_offsets=np.cumsum([0] + [d.flux_jy.size for d in drawn], dtype=np.int64),
-        distinct_pixels=np.concatenate([d.distinct_pixels[0] for d in drawn]),
-    )
-
-
-class BackgroundFiles:
-    """The files of one :func:`simulate_background` job, read patch by patch (one spectrum in
-    memory at a time)."""
-
-    def __init__(self, spectra_path, summary_path):
-        self.spectra_path, self.summary_path = Path(spectra_path), Path(summary_path)
-        with np.load(self.summary_path) as data:
-            self.meta = json.loads(str(data["meta"]))
-            self.summary, self.rows, self.region = data["summary"], data["rows"], data["region"]
-            self.at_sources, self.offsets = data["at_sources"], data["offsets"]
-            self.sources = {name: data[name] for name in _SOURCE_ARRAYS if name in data}
-        self._file = open(self.spectra_path, "rb")
-        if np.lib.format.read_magic(self._file) != (2, 0):
-            raise ValueError(f"{self.spectra_path}: not a background spectra file (.npy version 2.0)")
-        shape, _, dtype = np.lib.format.read_array_header_2_0(self._file)
-        if shape[0] != len(self.meta["patches"]):
-            raise ValueError(f"{self.spectra_path}: {shape[0]} spectra for {len(self.meta['patches'])} patches in {self.summary_path}")
-        self.shape, self.dtype = shape, dtype
-        self._data_start = self._file.tell()
-        self._spectrum_bytes = int(np.prod(shape[1:])) * dtype.itemsize
-
-    def check(self, sim_set, channel, zone, seed, patches, rows, border, counts: SourceCounts | None) -> None:
-        """Refuse files that are not those of this job's patches, rows, precision and counts model."""
-        expected = dict(
-            sim_set=sim_set, channel=channel, zone=zone, seed=int(seed), patches=[int(i) for i in patches], rows=rows, border=int(border)
-        )
-        expected.update(map_dtype=np.dtype(MAP_DTYPE).name, moments_kernel=KERNEL, counts=counts_identity(counts))
-        for name, value in expected.items():
-            if self.meta.get(name) != value:
-                shown, fix = self.meta.get(name), f"rm {self.spectra_path} {self.summary_path} and rerun the same snakemake command"
-                raise ValueError(f"background {self.summary_path}: {name} is {_short(shown)}, this job needs {_short(value)} ({fix})")
-
-    def read(self, row: int, out: np.ndarray) -> _Background:
-        """Patch ``row`` (in order) of the files, its spectrum read into ``out``."""
-        if out.shape != self.shape[1:] or out.dtype != self.dtype:
-            raise ValueError(f"background spectra are {self.dtype} {self.shape[1:]}, the job's are {out.dtype} {out.shape}")
-        self._file.seek(self._data_start + row * self._spectrum_bytes)
-        if self._file.readinto(memoryview(out).cast("B")) != out.nbytes:
-            raise ValueError(f"{self.spectra_path}: truncated at patch {self.meta['patches'][row]}")
-        region = int(self.region[row])
-        pixels = slice(self.offsets[row], self.offsets[row + 1])
-        sources = None
-        if self.sources:
-            src, each = self.sources, slice(self.sources["source_offsets"][row], self.sources["source_offsets"][row + 1])
-            flux, pixel, which = (src[name][each] for name in ("source_flux", "source_pixel", "source_which"))
-            sources = PointSources.with_distinct_pixels(flux, pixel, src["distinct_pixels"][pixels], which)
-        return _Background(out, self.summary[row], self.at_sources[pixels], self.rows[row], None if region < 0 else region, sources)
-
-    def close(self) -> None:
-        self._file.close()
-
-
-def _short(value, limit: int = 80) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+def job_record(params, sky: SkyInputs | None = None, **cell) -> dict:
+    """The provenance a simulation job writes into its Parquet file's metadata
+    (:func:`psng.outputs.io.write_table`): the rule's ``params`` (a mapping, or Snakemake's
+    params with ``items()``), the job's ``cell`` (set, channel, case, zone, ...) and, given
+    ``sky``, the scales of MHW1-3 it filtered at (``scales``)."""
+    record = dict(params.items())
+    record.update(cell)
+    if sky is not None:
+        record["scales"] = {k: v for k, v in sky.scales.items() if k.startswith("mhw")}
+    return record
 
 
 def _stream_key(job: SimJob, seed: int, channel: Channel, index) -> dict:
     return dict(seed=seed, purpose=job.stream_purpose or job.sim_set, channel=channel.name, zone=job.zone, patch=int(index))
-
-
-@dataclass(frozen=True)
-class _Background:
-    """The case-independent part of one patch: ``observed``, the spectrum of beam * (CMB +
-    foregrounds) + noise; ``summary``, mean, mu2, mu3, mu4 of their pixel-level sum over the
-    statistics' pixels; ``at_sources``, that sum at the distinct pixels of the patch's sources
-    (sorted; all of them, before any flux cut); ``rows``, mu2, mu3, mu4 of the background
-    components' rows; ``region``, the foreground map of the pool (None without foregrounds);
-    ``sources``, read from background files: the patch's sources (uncut), as drawn there."""
-
-    observed: np.ndarray
-    summary: np.ndarray
-    at_sources: np.ndarray
-    rows: np.ndarray
-    region: int | None
-    sources: PointSources | None = None
 
 
 def total_pixel_moments(summary, at_sources, source_values, inside, n: int) -> np.ndarray:
@@ -583,7 +502,7 @@ class _Simulator:
         self.clock = _Clock(timings)
         self.background_index = [i for i, p in enumerate(products) if p.component in BACKGROUND_COMPONENTS]
         self.background_labels = [_label(products[i]) for i in self.background_index]
-        self.background_slot = {i: j for j, i in enumerate(self.background_index)}  # row -> its place in _Background.rows
+        self.background_slot = {i: j for j, i in enumerate(self.background_index)}  # row -> its place in Background.rows
         self.dwt_rows = any(p.is_dwt for p in products)
         self.n_inside = crop_border(self.work.map, border).size  # the statistics' pixels (the border checked)
 
@@ -605,8 +524,9 @@ class _Simulator:
         r, c = np.divmod(pixels, npix)
         return (r >= b) & (r < npix - b) & (c >= b) & (c < npix - b)
 
-    def background(self, key, all_sources: PointSources | None) -> _Background:
-        """Draw a patch's CMB, noise and foregrounds and measure their rows."""
+    def background(self, key, all_sources: PointSources | None) -> Background:
+        """Draw a patch's CMB, noise and foregrounds and measure their rows (``all_sources``:
+        the patch's sources, uncut, whose pixels the total's pixel row needs; None: none)."""
         work, clock = self.work, self.clock
         real, observed, region = _draw_background(key, self.patch, self.drawn, work)
         clock.lap("generation")
@@ -629,9 +549,9 @@ class _Simulator:
         summary = np.concatenate([[crop_border(pixel_sum, self.border).mean()], moments(pixel_sum, self.border)])
         at = np.empty(0) if all_sources is None else pixel_sum.reshape(-1)[all_sources.distinct_pixels[0]]
         clock.lap("statistics")
-        return _Background(observed["total"], summary, at, rows, region)
+        return Background(observed["total"], summary, at, rows, region, all_sources)
 
-    def patch_moments(self, bg: _Background, all_sources: PointSources | None, out: np.ndarray) -> int:
+    def patch_moments(self, bg: Background, all_sources: PointSources | None, out: np.ndarray) -> int:
         """Add the sources below the job's flux limit to the background ``bg`` (whose spectrum is
         the workspace's ``total_obs``) and fill ``out`` (rows x 3) with every row's mu2, mu3,
         mu4; returns the number of sources."""
