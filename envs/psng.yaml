@@ -27,4 +27,5 @@ dependencies:
   - healpy>=1.16
   - astropy>=5.0
   - pywavelets>=1.5
+  - markdown-it-py>=3.0
   - snakemake>=8.0
