@@ -22,7 +22,8 @@ rule eq14_check:
     params:
         channels=config["channels"],
         instrument=instruments(BEAM),
-        patch=config["patch"],
+        patch=patch_geometry(),
+        patch_plan=patch_plan_of([SET_FIT]),
     script:
         "../scripts/eq14_check.py"
 
@@ -57,10 +58,8 @@ rule counts_check:
         # every counts model of every channel it covers (counts_pairs, common.smk)
         models=pair_files(rules.counts_model.output[0]),
         source_counts=pair_files(rules.simulate_source_counts.output[0]),
-        paper=[
-            paper_table("table3"),
-            paper_table("table4"),
-        ],
+        table3=paper_table("table3"),
+        table4=paper_table("table4"),
     output:
         report(
             "results/checks/counts_models.csv",
@@ -119,7 +118,9 @@ rule example_patches:
         scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         counts=[counts_file(ch) for ch in config["channels"]],
         noise=[f for ch in config["channels"] for f in noise_pool(ch)],
-        foregrounds=[f for ch in config["channels"] for f in foreground_pool(SET_FIT, ch)],
+        foregrounds=[
+            f for ch in config["channels"] for f in foreground_pool(SET_FIT, ch)
+        ],
     output:
         report(
             "results/figures/example_patches.png",
@@ -136,7 +137,9 @@ rule example_patches:
         channels=config["channels"],
         instrument=instruments(BEAM + ("noise_rms",)),
         patch=config["patch"],
-        noise_models={ch: models.noise_model_for(config, ch) for ch in config["channels"]},
+        noise_models={
+            ch: models.noise_model_for(config, ch) for ch in config["channels"]
+        },
         seed=config["seed"],
         flux_limit_jy=max(config["flux_limits_jy"]),
     script:

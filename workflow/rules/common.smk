@@ -104,6 +104,16 @@ def instrument(channel, keys):
     return {k: config["instrument"][channel][k] for k in keys}
 
 
+def frequency_ghz(channel):
+    """The channel's frequency (GHz), ``instrument.<channel>.frequency_ghz``."""
+    return config["instrument"][channel]["frequency_ghz"]
+
+
+def flux_range():
+    """The flux range of every counts model, ``s_min_jy`` and ``s_max_jy`` of ``source_counts``."""
+    return {k: config["source_counts"][k] for k in ("s_min_jy", "s_max_jy")}
+
+
 def instruments(keys):
     """:func:`instrument` of every channel."""
     return {ch: instrument(ch, keys) for ch in config["channels"]}
@@ -163,14 +173,13 @@ def counts_file(channel, model=None):
 def counts_inputs(wildcards):
     """The data file a counts model is built from (table or paper table), if any."""
     spec = config["counts_models"][wildcards.counts_model]
+    freq = frequency_ghz(wildcards.channel)
     if spec["kind"] == "table":
-        freq = config["instrument"][wildcards.channel]["frequency_ghz"]
-        return spec["table"].format(frequency=int(round(freq)))
+        return models.counts_table_file(spec["table"], freq)
     if spec["kind"] == "cumulant_fit":
-        freq = config["instrument"][wildcards.channel]["frequency_ghz"]
         faint = spec["faint_end_table"]
         return [spec["target"]] + (
-            [faint.format(frequency=int(round(freq)))] if faint else []
+            [models.counts_table_file(faint, freq)] if faint else []
         )
     return []
 
@@ -210,10 +219,17 @@ def foreground_sky():
     return {k: fg[k] for k in ("regions", "realisations_per_region", "components")}
 
 
+def foreground_model(channel):
+    """The foreground model the channel uses: ``foregrounds.model``, or literature where the
+    paper_table2 model has no Table 2 row at its frequency (psng.config.models.foreground_model_for).
+    """
+    return models.foreground_model_for(config, channel)["model"]
+
+
 def foreground_calibration_file(wildcards):
     """The channel's calibration (model paper_table2), or nothing (model literature, or
     paper_table2 on a channel without a Table 2 row, which falls back to literature)."""
-    if models.foreground_model_for(config, wildcards.channel)["model"] != "paper_table2":
+    if foreground_model(wildcards.channel) != "paper_table2":
         return []
     return expand(rules.foreground_calibration.output[0], channel=wildcards.channel)
 
@@ -233,7 +249,13 @@ MAPS = config["maps"]
 
 
 def map_entry(name):
+    """The ``maps.<name>`` entry (psng.sphere.maps.MapEntry)."""
     return MapEntry.from_config(name, MAPS[name])
+
+
+def map_channel(name):
+    """The channel of the map ``name``."""
+    return MAPS[name]["channel"]
 
 
 def map_nside(name):
@@ -250,24 +272,22 @@ def map_inputs(name, keys=("map", "mask")):
 
 def map_scales(name):
     """The optimal-scale file of the map's channel."""
-    return expand(rules.optimal_scales.output[0], channel=MAPS[name]["channel"])[0]
+    return expand(rules.optimal_scales.output[0], channel=map_channel(name))[0]
 
 
 def map_null_files(name):
-    n = len(map_entry(name).null_chunks)
-    return expand(
-        "results/maps/{name}/null/chunk{chunk:03d}.parquet", name=name, chunk=range(n)
-    )
+    """The files of the map's null jobs (rule map_null), one per chunk of realisations."""
+    chunks = [plan.chunk_label(i) for i in range(len(map_entry(name).null_chunks))]
+    return expand(rules.map_null.output[0], map_name=name, chunk=chunks)
 
 
 def map_flat_files(name, sim_set):
     """The channel's flat files that train the map's combined statistic: the gaussian set, and
     the fit set's case at the simulated flux limit nearest the map's."""
-    channel = MAPS[name]["channel"]
-    files = channel_patch_files(sim_set, channel)
+    entries = patch_plan_of([sim_set], map_channel(name))
     if sim_set == SET_FIT:
         case = case_label(
             nearest_flux_limit(config["flux_limits_jy"], MAPS[name]["flux_limit_jy"])
         )
-        files = [f for f in files if f"/{case}/" in f]
-    return files
+        return [path for path, entry in entries.items() if entry["case"] == case]
+    return list(entries)

@@ -14,8 +14,8 @@ rule counts_model:
         "../../envs/psng.yaml"
     params:
         spec=lambda w: config["counts_models"][w.counts_model],
-        flux_range={k: config["source_counts"][k] for k in ("s_min_jy", "s_max_jy")},
-        frequency_ghz=lambda w: config["instrument"][w.channel]["frequency_ghz"],
-        patch=config["patch"],
+        flux_range=flux_range(),
+        frequency_ghz=lambda w: frequency_ghz(w.channel),
+        patch=patch_geometry(),
     script:
         "../scripts/counts_model.py"

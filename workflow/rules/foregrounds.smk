@@ -16,10 +16,13 @@ rule foreground_calibration:
         "../../envs/psng.yaml"
     params:
         seed=config["seed"],
-        patch=config["patch"],
+        patch=patch_geometry(),
         beam=lambda w: instrument(w.channel, BEAM),
         sky=foreground_sky(),
-        calibration=lambda w: config["foregrounds"]["calibration"],
+        calibration=lambda w: {
+            k: config["foregrounds"]["calibration"][k]
+            for k in ("contrast_bounds", "k3_tolerance")
+        },
     script:
         "../scripts/foreground_calibration.py"
 
@@ -37,11 +40,11 @@ rule foreground_pool:
         "../../envs/psng.yaml"
     params:
         seed=config["seed"],
-        patch=config["patch"],
-        frequency_ghz=lambda w: config["instrument"][w.channel]["frequency_ghz"],
+        patch=patch_geometry(),
+        frequency_ghz=lambda w: frequency_ghz(w.channel),
         sky=foreground_sky(),
         # paper_table2, or literature where the channel has no Table 2 row (common.smk)
-        model=lambda w: models.foreground_model_for(config, w.channel)["model"],
+        model=lambda w: foreground_model(w.channel),
     script:
         "../scripts/foreground_pool.py"
 
@@ -67,10 +70,8 @@ rule foreground_check:
     params:
         channels=config["channels"],
         instrument=instruments(BEAM),
-        patch=config["patch"],
-        models={
-            ch: models.foreground_model_for(config, ch)["model"]
-            for ch in config["channels"]
-        },
+        patch=patch_geometry(),
+        models={ch: foreground_model(ch) for ch in config["channels"]},
+        patch_plan=patch_plan_of([SET_FIT]),
     script:
         "../scripts/foreground_check.py"

@@ -32,7 +32,7 @@ rule map_tiling:
         "../../envs/psng.yaml"
     params:
         entry=lambda w: MAPS[w.map_name],
-        patch=config["patch"],
+        patch=patch_geometry(),
     script:
         "../scripts/map_tiling.py"
 
@@ -83,9 +83,7 @@ rule map_null:
         entry=lambda w: MAPS[w.map_name],
         patch=config["patch"],
         daubechies=config["daubechies"],
-        instrument=lambda w: instrument(
-            MAPS[w.map_name]["channel"], BEAM + ("noise_rms",)
-        ),
+        instrument=lambda w: instrument(map_channel(w.map_name), BEAM + ("noise_rms",)),
         low_zone_fraction=lambda w: (
             None
             if MAPS[w.map_name]["rms"]
@@ -112,6 +110,9 @@ rule map_gaussianity:
     params:
         entry=lambda w: MAPS[w.map_name],
         significance=config["tests"]["significance"],
+        patch_plan=lambda w: patch_plan_of(
+            [SET_GAUSSIAN, SET_FIT], map_channel(w.map_name)
+        ),
     script:
         "../scripts/map_gaussianity.py"
 
@@ -131,8 +132,8 @@ rule map_cumulants:
         "../../envs/psng.yaml"
     params:
         entry=lambda w: MAPS[w.map_name],
-        patch=config["patch"],
-        instrument=lambda w: instrument(MAPS[w.map_name]["channel"], BEAM),
+        patch=patch_geometry(),
+        instrument=lambda w: instrument(map_channel(w.map_name), BEAM),
         nside=lambda w: map_nside(w.map_name),
     script:
         "../scripts/map_cumulants.py"
@@ -151,7 +152,6 @@ rule map_figure:
     conda:
         "../../envs/psng.yaml"
     params:
-        entry=lambda w: MAPS[w.map_name],
-        patch=config["patch"],
+        patch=patch_geometry(),
     script:
         "../scripts/map_figure.py"

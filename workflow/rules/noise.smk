@@ -58,7 +58,7 @@ rule rms_pool:
         "../../envs/psng.yaml"
     params:
         seed=config["seed"],
-        patch=config["patch"],
+        patch=patch_geometry(),
         noise_rms=lambda w: config["instrument"][w.channel]["noise_rms"],
         low_zone_fraction=lambda w: config["noise"]["scanning"]["low_zone_fraction"],
         pool_size=lambda w: config["noise"]["scanning"]["pool_size"],
@@ -91,5 +91,6 @@ rule noise_check:
     params:
         channels=scanning_channels(),
         instrument=instruments(BEAM),
+        patch_plan=patch_plan_of([SET_GAUSSIAN]),
     script:
         "../scripts/noise_check.py"

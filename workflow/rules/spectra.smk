@@ -12,7 +12,7 @@ rule cmb_spectrum:
         "../../envs/psng.yaml"
     params:
         cosmology=config["cosmology"],
-        patch=config["patch"],
+        patch=patch_geometry(),
     script:
         "../scripts/cmb_spectrum.py"
 
@@ -33,10 +33,8 @@ rule optimal_scales:
     conda:
         "../../envs/psng.yaml"
     params:
-        patch=config["patch"],
-        instrument=lambda w: {
-            k: config["instrument"][w.channel][k] for k in ("fwhm_arcmin", "noise_rms")
-        },
+        patch=patch_geometry(),
+        instrument=lambda w: instrument(w.channel, ("fwhm_arcmin", "noise_rms")),
         scales=config["scales"],
     script:
         "../scripts/optimal_scales.py"

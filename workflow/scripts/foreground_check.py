@@ -7,30 +7,21 @@ probability), and the fit set's foreground rows (mean over the patches of each h
 and rms over the half skies, as in Table 2).
 """
 
-import pandas as pd
-
-from psng.config.plan import patch_plan
 from psng.flatsky import FlatPatch
 from psng.outputs.io import log_to, read_patches
-from psng.sky.foreground_calibration import pool_check
-from psng.sky.foregrounds import ForegroundPool
-from psng.sky.instrument import Channel
+from psng.paper import read_paper_table
+from psng.sky.foreground_calibration import FOREGROUND_ROWS, foreground_check
 
-log_to(snakemake.log[0])  # noqa: F821
-sm = snakemake  # noqa: F821
-p = sm.params
-patch = FlatPatch.from_config(p.patch)
-paper = pd.read_csv(sm.input.paper, comment="#")
-beam_rows = [("component", "==", "foregrounds"), ("filter", "==", "beam")]
-rows = read_patches(sm.input.patches, expected=patch_plan(sm.config), filters=beam_rows)
-tables = []
-for name, pool_file in zip(p.channels, sm.input.pools, strict=True):
-    channel = Channel.from_config(name, p.instrument[name])
-    beam = channel.beam_transfer(patch)
-    table = pool_check(ForegroundPool.load(pool_file), beam, rows[rows.channel == name], paper, channel.frequency_ghz)
-    table.insert(0, "channel", name)
-    table.insert(0, "model", p.models[name])  # paper_table2, or literature where the channel has no Table 2 row
-    tables.append(table)
-result = pd.concat(tables, ignore_index=True)
-print(result.to_string())
-result.to_csv(sm.output[0], index=False, float_format="%.6g")
+
+def main(snakemake):
+    log_to(snakemake.log[0])
+    sm, p = snakemake, snakemake.params
+    rows = read_patches(sm.input.patches, expected=p.patch_plan, filters=FOREGROUND_ROWS)
+    paper = read_paper_table(sm.input.paper)
+    result = foreground_check(p.channels, p.instrument, p.models, sm.input.pools, rows, paper, FlatPatch.from_config(p.patch))
+    print(result.to_string())
+    result.to_csv(sm.output[0], index=False, float_format="%.6g")
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821

@@ -1,24 +1,25 @@
-"""The section 3 tests on a map's patches, thresholds from its null (gaussianity.csv)."""
+"""The section 3 tests on a map's patches, thresholds from its null (gaussianity.csv; rule
+map_gaussianity; psng.sphere.maps.map_gaussianity)."""
 
 import pandas as pd
 
-from psng.analysis.power_table import TEST_COLUMNS
-from psng.config.plan import patch_plan
 from psng.outputs.io import log_to, read_patches
-from psng.sphere.maps import MapEntry, gaussianity, read_null, train_combined
+from psng.sphere.maps import GAUSSIANITY_COLUMNS, TOTAL_ROWS, MapEntry, map_gaussianity, read_null
 
-log_to(snakemake.log[0])  # noqa: F821
-sm = snakemake  # noqa: F821
-entry = MapEntry.from_config(sm.wildcards.map_name, sm.params.entry)
-cols = [*TEST_COLUMNS, "flux_limit_jy"]  # the flux limit: the fit-set case the combined statistic is trained on
-on_map = pd.read_parquet(sm.input.patches, columns=cols)
-null = read_null(sm.input.null, entry, columns=cols)
-flat = {
-    name: read_patches(files, expected=patch_plan(sm.config), columns=cols, filters=[("component", "==", "total")])
-    for name, files in (("null", sm.input.flat_null), ("fit", sm.input.flat_fit))
-}
-fisher, trained_at = train_combined(flat["null"], flat["fit"], entry.flux_limit_jy)
-table = gaussianity(on_map, null, sm.params.significance, (fisher, trained_at))
-table.insert(0, "map", entry.name)
-print(table.to_string())
-table.to_csv(sm.output[0], index=False, float_format="%.6g")
+
+def main(snakemake):
+    log_to(snakemake.log[0])
+    sm, p = snakemake, snakemake.params
+    entry = MapEntry.from_config(sm.wildcards.map_name, p.entry)
+    cols = GAUSSIANITY_COLUMNS
+    on_map = pd.read_parquet(sm.input.patches, columns=cols)
+    null = read_null(sm.input.null, entry, columns=cols)
+    flat_null = read_patches(sm.input.flat_null, expected=p.patch_plan, columns=cols, filters=TOTAL_ROWS)
+    flat_fit = read_patches(sm.input.flat_fit, expected=p.patch_plan, columns=cols, filters=TOTAL_ROWS)
+    table = map_gaussianity(entry, on_map, null, flat_null, flat_fit, p.significance)
+    print(table.to_string())
+    table.to_csv(sm.output[0], index=False, float_format="%.6g")
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821

@@ -1,32 +1,20 @@
-"""The statistics of a map's patches (the fit set's rows of the observed map)."""
-
-import json
-import time
-
-import numpy as np
-import pandas as pd
+"""The statistics of a map's patches (the fit set's rows of the observed map; rule map_patches;
+psng.sphere.maps.map_patch_rows)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, write_table
-from psng.sphere.healpix import nside_of, read_map
-from psng.sphere.maps import MAP_SCHEMA, MapEntry, map_rows
+from psng.outputs.io import log_to
+from psng.sphere.maps import MapEntry, map_patch_rows, write_map_table
 
-log_to(snakemake.log[0])  # noqa: F821
-sm = snakemake  # noqa: F821
-entry = MapEntry.from_config(sm.wildcards.map_name, sm.params.entry)
-with open(sm.input.scales) as f:
-    scales = json.load(f)
-sky = read_map(sm.input.map, entry.units)
-nside = nside_of(sky)
-t0 = time.perf_counter()
-table = map_rows(
-    entry,
-    sky,
-    FlatPatch.from_config(sm.params.patch),
-    scales,
-    sm.params.daubechies,
-    pd.read_parquet(sm.input.tiling),
-    np.load(sm.input.keep),
-)
-print(f"{len(set(table.column('tile').to_pylist()))} patches of map {entry.name} (nside {nside}) in {time.perf_counter() - t0:.1f} s")
-write_table(table, sm.output[0], dict(sm.params.items()) | {"map": entry.name, "nside": nside}, schema=MAP_SCHEMA)
+
+def main(snakemake):
+    log_to(snakemake.log[0])
+    sm, p = snakemake, snakemake.params
+    entry = MapEntry.from_config(sm.wildcards.map_name, p.entry)
+    table, nside = map_patch_rows(
+        entry, sm.input.map, FlatPatch.from_config(p.patch), sm.input.scales, p.daubechies, sm.input.tiling, sm.input.keep
+    )
+    write_map_table(table, sm.output[0], dict(p.items()), entry, nside)
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821

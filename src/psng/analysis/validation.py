@@ -32,7 +32,17 @@ __all__ = [
     "source_only_half_skies",
     "table4_counts_models",
     "model_separation",
+    "SOURCE_ROWS",
+    "NOISE_ROWS",
+    "source_cumulant_checks",
+    "counts_check",
+    "noise_check",
 ]
+
+#: The rows of the patch files that the source-cumulant check reads (``read_patches`` filters).
+SOURCE_ROWS = [("component", "==", "sources")]
+#: The rows of the patch files that the noise check reads: the unfiltered noise maps.
+NOISE_ROWS = [("component", "==", "noise"), ("filter", "==", "pixel")]
 
 
 def filter_factor(m: int, filter_name: str, scale_arcmin, pixel_rad: float, gamma_rad: float) -> float:
@@ -255,3 +265,162 @@ def model_separation(table: pd.DataFrame, estimates: pd.DataFrame, models, flux_
         f"{m}_{q}" for m in ("k3", "k4") for q in ("sigma_half_sky", "separation")
     ]
     return pd.DataFrame(pairs, columns=columns)  # no pair (one model): no row
+
+
+def _read_counts(path):
+    """The counts model of a file of rule counts_model."""
+    import json
+
+    from psng.sky.counts import from_json_dict
+
+    with open(path) as f:
+        return from_json_dict(json.load(f))
+
+
+def source_cumulant_checks(rows: pd.DataFrame, channels, instrument: dict, counts_files, patch) -> pd.DataFrame:
+    """:func:`source_cumulant_check` of every channel (rule eq14_check), one table.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The fit set's :data:`SOURCE_ROWS` of every channel.
+    channels : list of str
+        The channels, in the order of ``counts_files``.
+    instrument : dict
+        Channel -> its ``instrument`` slice (:meth:`psng.sky.instrument.Channel.from_config`).
+    counts_files : list of path
+        Each channel's counts model (rule counts_model).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of :func:`source_cumulant_check`, channel after channel.
+    """
+    from psng.sky.instrument import Channel
+
+    tables = []
+    for name, counts_file in zip(channels, counts_files, strict=True):
+        channel = Channel.from_config(name, instrument[name])
+        tables.append(source_cumulant_check(rows[rows.channel == name], channel, _read_counts(counts_file), patch))
+    return pd.concat(tables, ignore_index=True)
+
+
+def counts_check(
+    channels, instrument: dict, pairs, model_files, sim_files, paper_table3, paper_table4, patch, flux_limits_jy
+) -> pd.DataFrame:
+    """Every counts model against eqs 27 and 29 and the paper's K3_ps, K4_ps (rule counts_check):
+    :func:`counts_model_check` of each channel, with the models that cover it.
+
+    Parameters
+    ----------
+    channels : list of str
+        The channels.
+    instrument : dict
+        Channel -> its ``instrument`` slice (:meth:`psng.sky.instrument.Channel.from_config`).
+    pairs : list of (str, str)
+        (counts model, channel) of each of ``model_files`` and ``sim_files``, model-major; a
+        channel has only the models that cover it (a cumulant_fit model needs the paper's rows
+        at its frequency).
+    model_files, sim_files : list of path
+        Each pair's counts model (rule counts_model) and source-only patches
+        (:func:`simulate_source_counts`).
+    paper_table3, paper_table4 : path
+        The paper's Tables 3 and 4 (:func:`psng.sky.counts_calibration.read_paper_cumulants`;
+        NaN, no paper value, at a frequency the paper did not simulate).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    flux_limits_jy : list of float
+        The flux limits of the check (Jy).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of :func:`counts_model_check`, channel after channel.
+    """
+    from psng.sky.counts_calibration import read_paper_cumulants
+    from psng.sky.instrument import Channel
+
+    keys = [tuple(pair) for pair in pairs]
+    model_files = dict(zip(keys, model_files, strict=True))
+    sim_files = dict(zip(keys, sim_files, strict=True))
+    tables = []
+    for name in channels:
+        channel = Channel.from_config(name, instrument[name])
+        names = [model for model, ch in keys if ch == name]
+        models = {model: _read_counts(model_files[model, name]) for model in names}
+        sims = pd.concat([pd.read_parquet(sim_files[model, name]) for model in names], ignore_index=True)
+        paper = {
+            "paper_table3": read_paper_cumulants(paper_table3, channel.frequency_ghz, missing_ok=True),
+            "paper_table4": read_paper_cumulants(paper_table4, channel.frequency_ghz, missing_ok=True),
+        }
+        print(f"{name}: counts models {names}" + ("" if len(paper["paper_table3"]) else "; no paper value at this frequency"))
+        tables.append(counts_model_check(sims, models, channel, patch, flux_limits_jy, paper))
+    return pd.concat(tables, ignore_index=True)
+
+
+def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
+    """The unfiltered noise K4 of each channel and zone (rule noise_check): from its rms-map pool
+    (:func:`psng.sky.scanning.pool_k4`; the pool's hits per 3' pixel beside it), from the
+    gaussian set's noise maps, and from the paper's Table 2 noise rows.
+
+    Parameters
+    ----------
+    channels : list of str
+        The channels with scanning noise, in the order of ``pool_files``.
+    instrument : dict
+        Channel -> its ``instrument`` slice (:meth:`psng.sky.instrument.Channel.from_config`).
+    pool_files : list of path
+        Each channel's rms-map pool (:func:`psng.sky.scanning.rms_pools`).
+    rows : pandas.DataFrame
+        The gaussian set's :data:`NOISE_ROWS` of every channel.
+    paper : pandas.DataFrame
+        The paper's Table 2 (its noise rows; NaN, no paper value, at a frequency the paper did
+        not simulate).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per channel and zone: ``mean_rms`` (rms of the pool's rms maps, Delta T / T),
+        ``k4_pool``, ``k4_over_sigma4_pool``, the hits per 3' pixel at the 5, 50 and 95 %
+        quantiles and ``zero_hit_pixels``, the simulated ``k4_sim_mean`` and its standard error
+        ``k4_sim_sem``, ``k4_paper`` and ``ratio_to_paper`` (simulated over paper), and
+        ``k3_sim_mean``, ``k3_paper`` ((Delta T / T)^3, ^4).
+    """
+    from psng.labels import NOISE_ZONES, table2_noise_row
+    from psng.sky.instrument import Channel
+    from psng.sky.scanning import pool_k4
+
+    out = []
+    for name, pool_file in zip(channels, pool_files, strict=True):
+        paper_rows = Channel.from_config(name, instrument[name]).paper_rows(paper)
+        with np.load(pool_file) as pools:
+            for zone in NOISE_ZONES:
+                rms = pools[zone].astype(np.float64)
+                k4, k4_over_sigma4 = pool_k4(rms)
+                quantiles = dict(zip(*pools[f"hit_quantiles_{zone}"], strict=True))  # hits per 3' pixel
+                sims = rows[(rows.channel == name) & (rows.zone == zone)]
+                ref = paper_rows[paper_rows.component == table2_noise_row(zone)]
+                k4_paper = float(ref.k4_mean.iloc[0]) if len(ref) else np.nan
+                k3_paper = float(ref.k3_mean.iloc[0]) if len(ref) else np.nan
+                out.append(
+                    dict(
+                        channel=name,
+                        zone=zone,
+                        mean_rms=float(np.sqrt((rms**2).mean())),
+                        k4_pool=float(k4.mean()),
+                        k4_over_sigma4_pool=float(k4_over_sigma4.mean()),
+                        hits_q05=float(quantiles[0.05]),
+                        hits_q50=float(quantiles[0.5]),
+                        hits_q95=float(quantiles[0.95]),
+                        zero_hit_pixels=int(pools[f"zero_hits_{zone}"]),
+                        k4_sim_mean=float(sims.k4.mean()),
+                        k4_sim_sem=float(sims.k4.std(ddof=1) / np.sqrt(len(sims))),
+                        k4_paper=k4_paper,
+                        ratio_to_paper=float(sims.k4.mean()) / k4_paper,
+                        k3_sim_mean=float(sims.k3.mean()),
+                        k3_paper=k3_paper,
+                    )
+                )
+    return pd.DataFrame(out)

@@ -29,6 +29,11 @@ __all__ = [
     "channel_models",
     "sky_inputs_of",
     "foreground_model_of",
+    "scales_record",
+    "counts_table_file",
+    "counts_model_from",
+    "counts_model_record",
+    "region_fields_of",
 ]
 
 
@@ -73,24 +78,113 @@ def optimal_scales_of(patch: FlatPatch, cl, channel: str, fwhm_arcmin: float, no
         raise
 
 
+def scales_record(patch: FlatPatch, cl, channel: str, instrument: dict, scales: dict) -> dict:
+    """The optimal scales of a channel as rule optimal_scales writes them
+    (:func:`optimal_scales_of` at the zones' mixed noise,
+    :func:`psng.filters.wavelets.mixed_noise_variance`).
+
+    Parameters
+    ----------
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    cl : numpy.ndarray
+        The CMB C_l ((Delta T / T)^2).
+    channel : str
+        The channel's name.
+    instrument : dict
+        ``fwhm_arcmin`` and ``noise_rms`` (zone -> Delta T / T) of ``instrument.<channel>``.
+    scales : dict
+        The ``scales`` block (``noise_zone_weights``, ``fit_offsets_arcmin``).
+
+    Returns
+    -------
+    dict
+        ``channel``, ``fwhm_arcmin``, ``gamma_arcmin`` (the beam's sigma), ``noise_rms_mixed``
+        (Delta T / T), ``noise_zone_weights`` and, per MHW filter, its optimal and fit scales
+        (arcmin).
+    """
+    from psng.filters.wavelets import beam_sigma_arcmin, mixed_noise_variance
+
+    weights = scales["noise_zone_weights"]
+    noise_variance = mixed_noise_variance(instrument["noise_rms"], weights)
+    # a failed search is raised naming the config key to change (patch.npix, scales.fit_offsets_arcmin)
+    found = optimal_scales_of(patch, cl, channel, instrument["fwhm_arcmin"], noise_variance, scales["fit_offsets_arcmin"])
+    return {
+        "channel": channel,
+        "fwhm_arcmin": instrument["fwhm_arcmin"],
+        "gamma_arcmin": beam_sigma_arcmin(instrument["fwhm_arcmin"]),
+        "noise_rms_mixed": noise_variance**0.5,
+        "noise_zone_weights": weights,
+        **found,
+    }
+
+
 def counts_model_of(config: dict, model: str, channel: str, root: str | Path = "."):
     """Build counts model ``model`` (an entry of ``counts_models``) for ``channel``:
     returns the :class:`psng.sky.counts.SourceCounts` and a dict describing it."""
-    from psng.sky.counts_calibration import build_model
-
     if model not in config["counts_models"]:
         raise ConfigError(f"unknown counts model {model!r} (defined in 'counts_models': {', '.join(config['counts_models'])})")
-    frequency_ghz = float(config["instrument"][channel]["frequency_ghz"])
-    flux_range = config["source_counts"]
-    return build_model(
+    return counts_model_from(
         config["counts_models"][model],
         model,
-        frequency_ghz,
-        FlatPatch.from_config(config["patch"]).pixel_area_sr,
-        flux_range["s_min_jy"],
-        flux_range["s_max_jy"],
+        config["instrument"][channel]["frequency_ghz"],
+        FlatPatch.from_config(config["patch"]),
+        config["source_counts"],
         root,
     )
+
+
+def counts_table_file(pattern: str, frequency_ghz: float) -> str:
+    """The file of a tabulated counts model at a channel's frequency: ``pattern`` (``table`` or
+    ``faint_end_table`` of a ``counts_models`` entry) with ``{frequency}`` the frequency in
+    whole GHz (70.0 -> ``..._70GHz.txt``)."""
+    return pattern.format(frequency=int(round(frequency_ghz)))
+
+
+def counts_model_from(spec: dict, model: str, frequency_ghz: float, patch: FlatPatch, flux_range: dict, root: str | Path = "."):
+    """Build a counts model from its slices of the configuration
+    (:func:`psng.sky.counts_calibration.build_model`).
+
+    Parameters
+    ----------
+    spec : dict
+        The model's entry ``counts_models.<model>``.
+    model : str
+        Its name.
+    frequency_ghz : float
+        The channel's frequency (GHz).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry (its pixel's solid angle).
+    flux_range : dict
+        ``s_min_jy`` and ``s_max_jy`` (Jy) of ``source_counts``.
+    root : path
+        The directory the model's data files are relative to.
+
+    Returns
+    -------
+    counts : psng.sky.counts.SourceCounts
+        The model.
+    info : dict
+        What it is and, for a cumulant fit, the quality of the fit.
+    """
+    from psng.sky.counts_calibration import build_model
+
+    return build_model(spec, model, float(frequency_ghz), patch.pixel_area_sr, flux_range["s_min_jy"], flux_range["s_max_jy"], root)
+
+
+def counts_model_record(spec: dict, model: str, channel: str, frequency_ghz: float, patch: FlatPatch, flux_range: dict) -> dict:
+    """A counts model of one channel as rule counts_model writes it: its nodes
+    (:func:`psng.sky.counts.to_json_dict`) and, under ``model``, what it is (with the fit
+    quality of a cumulant fit, logged beside the paper's K3, K4).  Parameters as
+    :func:`counts_model_from`; ``channel``: the channel's name (the log's)."""
+    from psng.sky.counts import to_json_dict
+
+    counts, info = counts_model_from(spec, model, frequency_ghz, patch, flux_range)
+    if "chi2" in info:
+        print(f"{model} {channel}: log-parabola {info['params']}, chi2 = {info['chi2']:.1f} for {info['dof']} dof")
+        for row in info["comparison"]:
+            print(f"  S_lim {row['flux_limit_jy']:.1f} Jy: K3 model/paper {row['ratio_k3']:.3f}, K4 model/paper {row['ratio_k4']:.3f}")
+    return {**to_json_dict(counts), "model": info}
 
 
 def _channel(config: dict, channel: str):
@@ -192,14 +286,37 @@ def sky_inputs_of(config: dict, channel: str, cl, root: str | Path = ".", foregr
     return ch, SkyInputs(cl=cl, scales=scales, noise=noise_model("uniform", ch, patch), counts=counts, foregrounds=foregrounds)
 
 
-def foreground_model_of(config: dict):
-    """The components and regions of the ``foregrounds`` block."""
+def foreground_model_of(fg: dict):
+    """The components and regions of the ``foregrounds`` block ``fg`` (or its slice with
+    ``components`` and ``regions``)."""
     from psng.sky.foregrounds import ForegroundComponent, high_latitude_regions
 
-    fg = config["foregrounds"]
     try:
         components = [ForegroundComponent.from_config(name, spec) for name, spec in fg["components"].items()]
         regions = high_latitude_regions(fg["regions"]["b_min_deg"], fg["regions"]["band_deg"])
     except ValueError as err:
         raise ConfigError(f"config key 'foregrounds': {err}") from err
     return components, regions
+
+
+def region_fields_of(sky: dict, patch: FlatPatch, seed: int):
+    """The foreground fields of every region (:meth:`psng.sky.foregrounds.RegionFields.draw`).
+
+    Parameters
+    ----------
+    sky : dict
+        The slice of ``foregrounds`` that makes them: ``components``, ``regions`` and
+        ``realisations_per_region``.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    seed : int
+        The configuration's ``seed``.
+
+    Returns
+    -------
+    psng.sky.foregrounds.RegionFields
+    """
+    from psng.sky.foregrounds import RegionFields
+
+    components, regions = foreground_model_of(sky)
+    return RegionFields.draw(components, regions, patch, seed, sky["realisations_per_region"], sky["regions"]["box_factor"])

@@ -5,7 +5,17 @@ check of the patch files (:func:`psng.outputs.io.verify_patches`) both come from
 
 from __future__ import annotations
 
-from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, NOISE_ZONES, SIM_SETS, case_flux_limit, case_label
+from psng.labels import (
+    CASE_GAUSSIAN,
+    CASE_NOSOURCES,
+    NOISE_ZONES,
+    SET_FIT,
+    SET_GAUSSIAN,
+    SET_POWER,
+    SIM_SETS,
+    case_flux_limit,
+    case_label,
+)
 
 __all__ = [
     "PATCH_FILE",
@@ -17,6 +27,7 @@ __all__ = [
     "half_sky_patches",
     "half_sky_size",
     "chunks",
+    "chunk_label",
     "zone_chunks",
     "chunk_patches",
     "patch_plan",
@@ -36,10 +47,10 @@ def cases_of(config: dict, sim_set: str) -> list[str]:
     """The cases simulated in a set: the Gaussian set holds only ``gaussian``; the power set
     also holds ``nosources`` (the same sky as every flux-limit case of the set, less the
     sources: the false-alarm rate of the tests on an independent non-source sky)."""
-    if sim_set == "gaussian":
+    if sim_set == SET_GAUSSIAN:
         return [CASE_GAUSSIAN]
     flux_cases = [case_label(f) for f in sorted(config["flux_limits_jy"])]
-    return [CASE_NOSOURCES] + flux_cases if sim_set == "power" else flux_cases
+    return [CASE_NOSOURCES] + flux_cases if sim_set == SET_POWER else flux_cases
 
 
 def shares_background(config: dict, sim_set: str, case: str) -> bool:
@@ -47,20 +58,20 @@ def shares_background(config: dict, sim_set: str, case: str) -> bool:
     background job (``share_background``): the cases with a flux limit, whose skies differ
     only in their sources.  The gaussian set has one case, and ``nosources`` draws its own (it
     would otherwise depend on the counts model, through the sources' pixels of the files)."""
-    return bool(config.get("share_background", True)) and sim_set != "gaussian" and case_flux_limit(case) is not None
+    return bool(config["share_background"]) and sim_set != SET_GAUSSIAN and case_flux_limit(case) is not None
 
 
 def patch_counts(config: dict, sim_set: str) -> dict:
     """Patches per zone of one case of ``sim_set``, and the half-sky size per zone (fit set)."""
     sets = config["sets"]
-    if sim_set == "fit":
-        return {z: sets["fit"]["half_skies"] * n for z, n in half_sky_sizes(config).items()}
+    if sim_set == SET_FIT:
+        return {z: sets[SET_FIT]["half_skies"] * n for z, n in half_sky_sizes(config).items()}
     return {z: sets[sim_set][z] for z in NOISE_ZONES}
 
 
 def half_sky_sizes(config: dict) -> dict:
     """Patches per noise zone of one half sky of the fit set (the paper's 84 + 42)."""
-    return {zone: config["sets"]["fit"][zone] for zone in NOISE_ZONES}
+    return {zone: config["sets"][SET_FIT][zone] for zone in NOISE_ZONES}
 
 
 def half_sky_patches(config: dict) -> int:
@@ -70,12 +81,17 @@ def half_sky_patches(config: dict) -> int:
 
 def half_sky_size(config: dict, sim_set: str, zone: str) -> int | None:
     """The half-sky size of a job's zone: its patches ``h * size ...`` are half sky h (fit set only)."""
-    return half_sky_sizes(config)[zone] if sim_set == "fit" else None
+    return half_sky_sizes(config)[zone] if sim_set == SET_FIT else None
 
 
 def chunks(n_patches: int, chunk_size: int) -> list[range]:
     """Consecutive patch ranges of at most ``chunk_size`` patches."""
     return [range(start, min(start + chunk_size, n_patches)) for start in range(0, n_patches, chunk_size)]
+
+
+def chunk_label(index: int) -> str:
+    """The ``chunk`` of the job of the ``index``-th range of :func:`chunks` in its file names: 3 digits, 4 -> "004"."""
+    return f"{int(index):03d}"
 
 
 def zone_chunks(config: dict, sim_set: str, zone: str) -> list[range]:
@@ -106,7 +122,7 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
             for case in cases_of(config, sim_set):
                 for zone in NOISE_ZONES:
                     for i, r in enumerate(zone_chunks(config, sim_set, zone)):
-                        path = PATCH_FILE.format(sim_set=sim_set, channel=channel, case=case, zone=zone, chunk=f"{i:03d}")
+                        path = PATCH_FILE.format(sim_set=sim_set, channel=channel, case=case, zone=zone, chunk=chunk_label(i))
                         plan[path] = {"sim_set": sim_set, "channel": channel, "case": case, "zone": zone, "patches": [r.start, r.stop]}
     return plan
 
@@ -114,4 +130,4 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
 def foregrounds_in(config: dict, sim_set: str) -> bool:
     """Whether the patches of ``sim_set`` hold Galactic foregrounds: the power and fit sets
     do when ``foregrounds.enabled``; the gaussian set (CMB + noise) never does."""
-    return bool(config["foregrounds"]["enabled"]) and sim_set != "gaussian"
+    return bool(config["foregrounds"]["enabled"]) and sim_set != SET_GAUSSIAN

@@ -16,7 +16,7 @@ from pathlib import Path
 import yaml
 
 from psng.config.models import MHW1_MAX_R_OVER_GAMMA, MIN_PATCH_FWHM, SAFE_PATCH_FWHM, even_ceil, noise_model_for
-from psng.labels import ConfigError, case_label
+from psng.labels import SET_FIT, ConfigError, case_label
 from psng.sphere.healpix import map_header
 
 __all__ = ["ConfigError", "REPO_ROOT", "SCHEMA_PATH", "DEFAULT_CONFIG", "load", "merge", "validate", "check"]
@@ -188,9 +188,9 @@ def check(config: dict) -> None:
     fit_flux = config["reporting"]["fit_flux_limit_jy"]
     if fit_flux > s_max:
         raise ConfigError(f"config key 'reporting.fit_flux_limit_jy': {fit_flux}: above source_counts.s_max_jy={s_max}")
-    half_skies = config["sets"]["fit"]["half_skies"]
+    half_skies = config["sets"][SET_FIT]["half_skies"]
     if half_skies < 2:
-        raise ConfigError(f"config key 'sets.fit.half_skies': {half_skies}: an rms over half skies (Tables 2, 3, 5) needs at least 2")
+        raise ConfigError(f"config key 'sets.{SET_FIT}.half_skies': {half_skies}: an rms over half skies (Tables 2, 3, 5) needs at least 2")
     npix, pixel = config["patch"]["npix"], config["patch"]["pixel_arcmin"]
     border = config["patch"]["border_pixels"]
     if 2 * border >= npix:

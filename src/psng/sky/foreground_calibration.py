@@ -37,11 +37,25 @@ from psng.labels import TABLE2_FOREGROUNDS
 from psng.sky.foregrounds import ForegroundPool, RegionFields
 from psng.units import T_CMB_K
 
-__all__ = ["table2_row", "read_table2_target", "pool_cumulants", "ForegroundCalibration", "calibrate", "pool_check"]
+__all__ = [
+    "table2_row",
+    "read_table2_target",
+    "pool_cumulants",
+    "ForegroundCalibration",
+    "calibrate",
+    "pool_check",
+    "FOREGROUND_ROWS",
+    "channel_calibration",
+    "model_pool",
+    "foreground_check",
+]
 
 
 #: Contrasts scanned (log-spaced over the bounds) to bracket the root of rho(c).
 N_GRID = 25
+#: The rows of the patch files that the foreground check reads (``read_patches`` filters): the
+#: foreground maps after the beam.
+FOREGROUND_ROWS = [("component", "==", "foregrounds"), ("filter", "==", "beam")]
 
 
 def table2_row(table: pd.DataFrame, frequency_ghz: float, source: str | Path = "Table 2") -> pd.Series:
@@ -234,3 +248,128 @@ def pool_check(pool: ForegroundPool, beam: np.ndarray, sims: pd.DataFrame, paper
             )
         )
     return pd.DataFrame(rows)
+
+
+def channel_calibration(fields: RegionFields, channel, patch, target_file, calibration: dict) -> dict:
+    """The paper_table2 calibration of one channel as rule foreground_calibration writes it:
+    :func:`calibrate` of ``fields`` after the channel's beam on the channel's Table 2 row,
+    logged.
+
+    Parameters
+    ----------
+    fields : psng.sky.foregrounds.RegionFields
+        The region fields (:func:`psng.config.models.region_fields_of`).
+    channel : psng.sky.instrument.Channel
+        The channel (its frequency and beam).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    target_file : path
+        The paper's Table 2 (``foregrounds.calibration.target``).
+    calibration : dict
+        ``foregrounds.calibration``: ``contrast_bounds`` and ``k3_tolerance``.
+
+    Returns
+    -------
+    dict
+        ``model`` (``paper_table2``), ``channel``, ``target_file`` and the fields of
+        :class:`ForegroundCalibration` (contrast, amplitude factor, targets and what the
+        calibrated pool gives: K3, K4 in (Delta T / T)^3, ^4, rms in uK).
+    """
+    target_k3, target_k4 = read_table2_target(target_file, channel.frequency_ghz)
+    r = calibrate(
+        fields,
+        channel.frequency_ghz,
+        channel.beam_transfer(patch),
+        target_k3,
+        target_k4,
+        tuple(calibration["contrast_bounds"]),
+        k3_tolerance=calibration["k3_tolerance"],
+    )
+    how = f"exact (roots in the bounds: {list(r.roots)})" if r.exact else "closest in the bounds: K4 fitted, |K3| not reached"
+    print(f"{channel.name}: contrast {r.contrast:.6g} (every component), amplitude factor {r.amplitude_factor:.6g}; {how}")
+    print(f"  pool expectation after the beam: rms {r.rms_uk:.2f} uK,", end=" ")
+    print(f"K3 {r.k3:.4g} (target {r.target_k3:.4g}), K4 {r.k4:.4g} (target {r.target_k4:.4g})")
+    print(f"  literature model: rms {r.literature_rms_uk:.2f} uK, K3 {r.literature_k3:.4g}, K4 {r.literature_k4:.4g}")
+    print(f"  region maps: K3 {r.region_k3_min:.3g} to {r.region_k3_max:.3g}, K4 {r.region_k4_min:.3g} to {r.region_k4_max:.3g}")
+    print(f"  K3 sign: {r.k3_sign}")
+    return {"model": "paper_table2", "channel": channel.name, "target_file": str(target_file), **r.to_dict()}
+
+
+def model_pool(fields: RegionFields, frequency_ghz: float, model: str, calibration_files=()) -> ForegroundPool:
+    """The region pool of one channel under its foreground model (rule foreground_pool), each
+    region map's pixel rms and shape logged.
+
+    Parameters
+    ----------
+    fields : psng.sky.foregrounds.RegionFields
+        The region fields (:func:`psng.config.models.region_fields_of`).
+    frequency_ghz : float
+        The channel's frequency (GHz).
+    model : str
+        ``literature`` (the components as configured) or ``paper_table2`` (every component
+        with the channel's calibrated contrast and amplitude factor).
+    calibration_files : list of path
+        The channel's calibration (:func:`channel_calibration`; model paper_table2), or none.
+
+    Returns
+    -------
+    psng.sky.foregrounds.ForegroundPool
+        The region maps (Delta T / T) with their probabilities.
+    """
+    import json
+
+    if model == "paper_table2":
+        with open(calibration_files[0]) as f:
+            cal = json.load(f)
+        print(f"model paper_table2: contrast {cal['contrast']:.6g} for every component, amplitude factor {cal['amplitude_factor']:.6g}")
+        maps = fields.maps(frequency_ghz, contrast=cal["contrast"], amplitude_factor=cal["amplitude_factor"])
+    else:
+        print("model literature: the components as configured")
+        maps = fields.maps(frequency_ghz)
+    pool = ForegroundPool(maps, fields.weights, fields.names)
+    for name, m, wt in zip(pool.names, maps, pool.weights, strict=True):
+        k2, k3, k4 = cumulants(m)[:3]
+        shape = f"skewness {k3 / k2**1.5:.2f}, excess kurtosis {k4 / k2**2:.2f}"
+        print(f"{name}: weight {wt:.3f}, pixel rms {np.sqrt(k2) * T_CMB_K * 1e6:.2f} uK, {shape}")
+    return pool
+
+
+def foreground_check(channels, instrument: dict, models: dict, pool_files, rows: pd.DataFrame, paper: pd.DataFrame, patch) -> pd.DataFrame:
+    """:func:`pool_check` of every channel (rule foreground_check), one table.
+
+    Parameters
+    ----------
+    channels : list of str
+        The channels, in the order of ``pool_files``.
+    instrument : dict
+        Channel -> its ``instrument`` slice (:meth:`psng.sky.instrument.Channel.from_config`).
+    models : dict
+        Channel -> the foreground model it uses (``paper_table2``, or ``literature`` where the
+        channel has no Table 2 row).
+    pool_files : list of path
+        Each channel's region pool (:func:`model_pool`).
+    rows : pandas.DataFrame
+        The fit set's :data:`FOREGROUND_ROWS` of every channel.
+    paper : pandas.DataFrame
+        The paper's Table 2.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of :func:`pool_check`, channel after channel, with ``model`` and ``channel``
+        first.
+    """
+    from psng.sky.instrument import Channel
+
+    tables = []
+    for name, pool_file in zip(channels, pool_files, strict=True):
+        channel = Channel.from_config(name, instrument[name])
+        table = pool_check(
+            ForegroundPool.load(pool_file), channel.beam_transfer(patch), rows[rows.channel == name], paper, channel.frequency_ghz
+        )
+        table.insert(0, "channel", name)
+        table.insert(0, "model", models[name])
+        tables.append(table)
+    return pd.concat(tables, ignore_index=True)

@@ -37,6 +37,7 @@ import numpy as np
 from psng.flatsky import FlatPatch
 
 __all__ = [
+    "NOT_STRATEGY_KEYS",
     "ScanStrategy",
     "Horn",
     "FocalPlane",
@@ -50,10 +51,17 @@ __all__ = [
     "rms_from_hits",
     "pool_k4",
     "RmsMapPool",
+    "HIT_QUANTILES",
+    "coarse_hit_map",
+    "hits_figure",
+    "rms_pools",
 ]
 
 DAYS_PER_YEAR = 365.25
 RING_PHASES = ("random", "synchronous")
+#: The keys of ``noise.scanning`` that are not the strategy's: the coarse map's ``nside``, the
+#: noise zones' ``low_zone_fraction`` and the pools' ``pool_size``.
+NOT_STRATEGY_KEYS = ("nside", "low_zone_fraction", "pool_size")
 
 
 @dataclass(frozen=True)
@@ -75,6 +83,16 @@ class ScanStrategy:
     repointing_hours: float = 1.0
     spin_rpm: float = 1.0
     ring_phase: str = "random"
+
+    @classmethod
+    def from_config(cls, block: dict) -> ScanStrategy:
+        """From (a slice of) the ``noise.scanning`` block: its keys that are fields of the
+        strategy (those it lacks take their defaults); the keys of :data:`NOT_STRATEGY_KEYS`
+        are left out, any other key is an error."""
+        unknown = set(block) - set(cls.__dataclass_fields__) - set(NOT_STRATEGY_KEYS)
+        if unknown:
+            raise ValueError(f"not keys of the scanning strategy: {sorted(unknown)}")
+        return cls(**{k: v for k, v in block.items() if k in cls.__dataclass_fields__})
 
     def __post_init__(self):
         if self.ring_phase not in RING_PHASES:
@@ -384,3 +402,129 @@ class _PoolZones(Mapping):
 
     def __len__(self) -> int:
         return len(self.zones)
+
+
+#: The quantiles of the hits per 3' pixel that rule rms_pool records per zone (and the noise
+#: check reads: 0.05, 0.5, 0.95).
+HIT_QUANTILES = (0.001, 0.05, 0.25, 0.5, 0.75, 0.95, 0.999)
+
+
+def coarse_hit_map(scanning: dict) -> np.ndarray:
+    """The coarse hit map of rule hit_map (:func:`hit_map`), logged with its totals.
+
+    Parameters
+    ----------
+    scanning : dict
+        A slice of ``noise.scanning``: ``nside`` and the strategy's keys
+        (:meth:`ScanStrategy.from_config`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Hits (samples) per HEALPix pixel, ecliptic coordinates, RING ordering.
+    """
+    import time
+
+    nside = scanning["nside"]
+    t0 = time.perf_counter()
+    hits = hit_map(ScanStrategy.from_config(scanning), nside)
+    print(f"nside {nside}: {hits.sum():.3g} samples, mean {hits.mean():.1f} hits per pixel, min {hits.min():.0f}, max {hits.max():.0f}")
+    print(f"{time.perf_counter() - t0:.1f} s")
+    return hits
+
+
+def hits_figure(hits: np.ndarray, path) -> None:
+    """Figure 1: log10 of the coarse hits (:func:`coarse_hit_map`, a pixel with none drawn as
+    one) on a Mollweide view in ecliptic coordinates, written to ``path`` (PNG, 120 dpi)."""
+    import healpy as hp
+    import matplotlib.pyplot as plt
+
+    hp.mollview(np.log10(np.maximum(hits, 1)), title="log10 hits, simulated scan (ecliptic coordinates)", unit="log10 hits", cmap="viridis")
+    hp.graticule(dpar=30, dmer=60, alpha=0.4)
+    plt.savefig(path, dpi=120, bbox_inches="tight")
+
+
+def rms_pools(
+    coarse_hits: np.ndarray,
+    channel: str,
+    patch: FlatPatch,
+    seed: int,
+    scanning: dict,
+    scan: dict | None,
+    noise_rms: dict,
+    low_zone_fraction: float,
+    pool_size: int,
+) -> dict:
+    """The rms-map pools of one channel (rule rms_pool), per noise zone: ``pool_size`` patches
+    centred at random pixels of the zone (:func:`zone_masks` of the coarse hit map), each one's
+    hits from the channel's own scan samples binned in its pixels (:func:`hit_pool`, no
+    interpolation) and turned into rms maps of the zone's mean rms (:func:`rms_from_hits`).
+    Random streams (:func:`psng.seeds.stream`): the sub-sample phases of the pointing periods
+    (purpose ``scan``, component ``ring_phase``, zone ``all``) and each zone's centres
+    (purpose ``noise_pool``, component ``noise``, the zone).  Logs the focal plane, the hits
+    and each pool's noise K4 (:func:`pool_k4`).
+
+    Parameters
+    ----------
+    coarse_hits : numpy.ndarray
+        The coarse hit map (:func:`coarse_hit_map`).
+    channel : str
+        The channel's name (its streams').
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    seed : int
+        The configuration's ``seed``.
+    scanning : dict
+        The strategy's keys of ``noise.scanning`` (:meth:`ScanStrategy.from_config`).
+    scan : dict or None
+        ``instrument.<channel>.scan`` (:meth:`FocalPlane.from_config`); None is an error naming it.
+    noise_rms : dict
+        Zone -> mean noise rms per pixel (Delta T / T).
+    low_zone_fraction, pool_size : float, int
+        ``noise.scanning.low_zone_fraction`` and ``pool_size``.
+
+    Returns
+    -------
+    dict
+        The arrays of the pool file, by zone: ``<zone>`` the rms maps (float32, Delta T / T,
+        shape (pool_size, npix, npix)), ``centres_<zone>`` their centres (lon, lat; deg),
+        ``hit_quantiles_<zone>`` the :data:`HIT_QUANTILES` and the hits per 3' pixel there,
+        ``zero_hits_<zone>`` the number of pixels without a hit.
+    """
+    import time
+
+    from psng.seeds import stream
+
+    if scan is None:
+        raise ValueError(f"config key 'instrument.{channel}.scan': the scanning noise model needs the channel's horns and sample rate")
+    t0 = time.perf_counter()
+    zones = zone_masks(coarse_hits, low_zone_fraction)
+    strategy = ScanStrategy.from_config(scanning)
+    focal_plane = FocalPlane.from_config(scan)
+    rings = ScanRings.build(strategy, focal_plane, stream(seed, "scan", channel, "ring_phase", "all", 0))
+    per_sample = sorted({strategy.spins_per_pointing * h.detectors for h in focal_plane.horns})
+    print(
+        f"{channel}: {len(focal_plane.horns)} horns, {focal_plane.n_detectors} detectors, {focal_plane.sample_rate_hz} Hz "
+        f"({focal_plane.samples_per_spin(strategy):.2f} samples per spin), {len(rings.axes)} pointing periods of "
+        f"{strategy.spins_per_pointing} spins; weight per binned sample {per_sample}"
+    )
+    out = {}
+    for zone, mask in zones.items():
+        rng = stream(seed, "noise_pool", channel, "noise", zone, 0)
+        hits, centres = hit_pool(rings, coarse_hits, mask, pool_size, patch, rng)
+        n_zero = int((hits == 0).sum())
+        q = np.quantile(hits, HIT_QUANTILES)
+        print(
+            f"{zone}: hits per 3' pixel, quantiles {dict(zip(HIT_QUANTILES, q.round(0).tolist(), strict=True))}; "
+            f"in units of one binned sample {dict(zip(HIT_QUANTILES, (q / per_sample[0]).round(1).tolist(), strict=True))}; "
+            f"zero-hit pixels {n_zero} of {hits.size} ({n_zero / hits.size:.2e})"
+        )
+        pool = rms_from_hits(hits, noise_rms[zone])
+        k4, ratio = pool_k4(pool)
+        print(f"{zone}: {pool_size} maps, mean rms {pool.mean():.4g}, 3 Var(sigma^2) = {k4.mean():.3g}, K4 / sigma^4 = {ratio.mean():.3f}")
+        out[zone] = pool.astype(np.float32)
+        out[f"centres_{zone}"] = centres
+        out[f"hit_quantiles_{zone}"] = np.stack([np.asarray(HIT_QUANTILES), q])
+        out[f"zero_hits_{zone}"] = np.int64(n_zero)
+    print(f"{time.perf_counter() - t0:.1f} s")
+    return out

@@ -34,6 +34,7 @@ __all__ = [
     "read_map",
     "to_delta_t_over_t",
     "pixel_window",
+    "pixel_window_record",
     "pixel_side_arcmin",
     "nside_of",
     "gaussian_alm",
@@ -168,6 +169,32 @@ def pixel_window(nside: int, lmax: int | None = None, sub_level: int = 3, n_samp
     fine = window2(sub_level)
     w2 = fine + (fine - window2(sub_level - 1)) / 3.0
     return np.sqrt(np.clip(w2, 0.0, None))
+
+
+def pixel_window_record(nside: int) -> tuple[np.ndarray, str]:
+    """The pixel window of ``nside`` as rule pixel_window writes it (:func:`pixel_window`),
+    logged with its time and a few values.
+
+    Parameters
+    ----------
+    nside : int
+        The HEALPix resolution.
+
+    Returns
+    -------
+    window : numpy.ndarray
+        w_l, l = 0 ... 3 nside - 1 (dimensionless).
+    header : str
+        The file header: what it is.
+    """
+    import time
+
+    t0 = time.perf_counter()
+    window = pixel_window(nside)
+    lmax = window.size - 1
+    print(f"pixel window of nside {nside}, l = 0..{lmax}, in {time.perf_counter() - t0:.1f} s")
+    print(f"w_l at l = nside, 2 nside, 3 nside - 1: {window[nside]:.6f} {window[2 * nside]:.6f} {window[-1]:.6f}")
+    return window, f"HEALPix pixel window w_l, nside {nside}, l = 0..{lmax} (psng.sphere.healpix.pixel_window)"
 
 
 def beam_window(fwhm_arcmin: float, lmax: int) -> np.ndarray:

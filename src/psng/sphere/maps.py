@@ -33,12 +33,12 @@ import pyarrow as pa
 
 from psng.analysis.cumulant_fit import fit_columns, fit_design, fit_matrix, gls_estimate
 from psng.analysis.power import FisherDiscriminant, threshold
-from psng.analysis.power_table import COMBINED, COMBINED_STATISTIC, combined_columns, test_statistics
+from psng.analysis.power_table import COMBINED, COMBINED_STATISTIC, TEST_COLUMNS, combined_columns, test_statistics
 from psng.analysis.theory import powerlaw_from_cumulants
 from psng.filters.statistics import STATISTICS, cumulants, from_moments
 from psng.filters.wavelets import mhw_transfer
 from psng.flatsky import FlatPatch, forward, inverse
-from psng.labels import CASE_GAUSSIAN, MHW_ORDERS
+from psng.labels import CASE_GAUSSIAN, MHW_ORDERS, ConfigError
 from psng.outputs.io import PATCH_SCHEMA
 from psng.simulation.simulate import DWT_BANDS, Product, dwt_levels, dwt_moments
 from psng.sky.instrument import Channel
@@ -64,12 +64,29 @@ __all__ = [
     "simulate_null",
     "gaussianity",
     "fit_cumulants",
+    "TOTAL_ROWS",
+    "GAUSSIANITY_COLUMNS",
+    "read_scales",
+    "tile_map_files",
+    "map_patch_rows",
+    "null_rms",
+    "write_map_table",
+    "map_gaussianity",
+    "map_cumulants",
+    "map_figure",
 ]
 
 #: ``sim_set`` of a map's own rows and of its null's rows; their ``case``.
 MAP_SET, NULL_SET = "map", "map_null"
 #: The null pools every tile of the map (zones of the noise are in the null skies themselves).
 MAP_ZONE = "sky"
+
+#: The rows of the flat sets' patch files that train a map's combined statistic (``read_patches``
+#: filters): the total maps.
+TOTAL_ROWS = [("component", "==", "total")]
+#: The columns of the rows that the tests on a map read: the tests' own, and the flux limit (the
+#: fit-set case the combined statistic is trained on).
+GAUSSIANITY_COLUMNS = [*TEST_COLUMNS, "flux_limit_jy"]
 
 #: The contract columns of ``results/patches`` plus where each patch lies on the sky.
 MAP_SCHEMA = pa.schema(
@@ -108,9 +125,10 @@ class MapEntry:
 
     @property
     def null_chunks(self) -> list[range]:
-        """The realisations of each null job."""
-        n, k = self.null_realisations, self.realisations_per_job
-        return [range(i, min(i + k, n)) for i in range(0, n, k)]
+        """The realisations of each null job (:func:`psng.config.plan.chunks`)."""
+        from psng.config.plan import chunks
+
+        return chunks(self.null_realisations, self.realisations_per_job)
 
 
 def map_products(scales: dict, daubechies, npix: int) -> list[Product]:
@@ -491,3 +509,241 @@ def simulate_null(
         if log is not None:
             log(f"realisation {r}: {len(used)} patches in {time.perf_counter() - t0:.1f} s (l_max {cl_observed.size - 1})")
     return pa.concat_tables(tables)
+
+
+def read_scales(path) -> dict:
+    """The optimal scales of a channel (the file of rule optimal_scales,
+    :func:`psng.config.models.scales_record`)."""
+    import json
+
+    with open(path) as f:
+        return json.load(f)
+
+
+def tile_map_files(entry: MapEntry, map_file, mask_file, patch: FlatPatch) -> tuple[pd.DataFrame, np.ndarray]:
+    """:func:`tile_map` of the map's files (rule map_tiling), logged; fewer than two patches to
+    use is an error naming ``maps.<name>.max_masked_fraction``.
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map.
+    map_file, mask_file : path
+        The map, and its mask (None: ``entry.mask`` is not given).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    tiling : pandas.DataFrame
+        The tiles (:func:`tile_map`: tile, lon_deg, lat_deg in degrees, kept_fraction, used).
+    keep : numpy.ndarray
+        The pixels analysed (bool, RING).
+    """
+    from psng.sphere.healpix import read_map
+
+    sky = read_map(map_file)
+    tiling, keep = tile_map(entry, sky, read_map(mask_file) if entry.mask else None, patch)
+    used = int(tiling.used.sum())
+    print(f"map {entry.name}: nside {nside_of(sky)}, {keep.mean():.4f} of the sky kept")
+    dropped = len(tiling) - used
+    print(f"{len(tiling)} tiles at |b| >= {entry.b_min_deg}, {used} used, {dropped} dropped (over {entry.max_masked_fraction} masked)")
+    if used < 2:
+        raise ConfigError(
+            f"config key 'maps.{entry.name}.max_masked_fraction': {entry.max_masked_fraction}: only {used} of {len(tiling)} patches "
+            "have so few masked pixels (check the mask, b_min_deg, or raise max_masked_fraction)"
+        )
+    return tiling, keep
+
+
+def map_patch_rows(entry: MapEntry, map_file, patch: FlatPatch, scales_file, daubechies, tiling_file, keep_file) -> tuple[pa.Table, int]:
+    """:func:`map_rows` of the map's files (rule map_patches), logged with its time.
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map.
+    map_file : path
+        The map (in ``entry.units``).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    scales_file : path
+        The channel's optimal scales (:func:`read_scales`).
+    daubechies : list of str
+        The Daubechies wavelets of the tests.
+    tiling_file, keep_file : path
+        The map's tiling and kept pixels (:func:`tile_map_files`).
+
+    Returns
+    -------
+    table : pyarrow.Table
+        The rows of the map's used tiles (:data:`MAP_SCHEMA`).
+    nside : int
+        The map's nside.
+    """
+    import time
+
+    from psng.sphere.healpix import read_map
+
+    scales = read_scales(scales_file)
+    sky = read_map(map_file, entry.units)
+    nside = nside_of(sky)
+    t0 = time.perf_counter()
+    table = map_rows(entry, sky, patch, scales, daubechies, pd.read_parquet(tiling_file), np.load(keep_file))
+    print(f"{len(set(table.column('tile').to_pylist()))} patches of map {entry.name} (nside {nside}) in {time.perf_counter() - t0:.1f} s")
+    return table, nside
+
+
+def null_rms(
+    entry: MapEntry, channel: Channel, nside: int, patch: FlatPatch, rms_file=None, hits_file=None, low_zone_fraction=None
+) -> np.ndarray:
+    """The noise rms per HEALPix pixel of a map's null (rule map_null), logged: the map's rms
+    map where the entry gives one (unobserved pixels 0), else the channel's two noise zones
+    (:func:`psng.sphere.healpix.zone_rms_map` of the coarse hit map ``hits_file``).
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map.
+    channel : psng.sky.instrument.Channel
+        Its channel (the zones' rms).
+    nside : int
+        The map's nside.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry (the pixel the zones' rms is given for).
+    rms_file : path, optional
+        The entry's rms map (in ``entry.units``).
+    hits_file : path, optional
+        The coarse hit map (rule hit_map), where the entry gives no rms map.
+    low_zone_fraction : float, optional
+        ``noise.scanning.low_zone_fraction``, with ``hits_file``.
+
+    Returns
+    -------
+    numpy.ndarray
+        rms per pixel (Delta T / T, RING).
+    """
+    from psng.sphere.healpix import read_map, zone_rms_map
+
+    if entry.rms:
+        rms = np.nan_to_num(read_map(rms_file, entry.units), nan=0.0)
+        print(f"noise: the rms map {entry.rms}")
+    else:
+        rms = zone_rms_map(np.load(hits_file), low_zone_fraction, channel.noise_rms, nside, patch.pixel_arcmin)
+        print(f"noise: the {channel.name} zones, rms per HEALPix pixel {np.unique(rms)}")
+    return rms
+
+
+def write_map_table(table: pa.Table, path, params: dict, entry: MapEntry, nside: int, realisations=None) -> None:
+    """Write a map's rows (:func:`map_rows`, :func:`simulate_null`) with :data:`MAP_SCHEMA` and,
+    as provenance (:func:`psng.outputs.io.write_table`), the job's ``params`` with the map's name,
+    its nside and (null) the realisations."""
+    from psng.outputs.io import write_table
+
+    identity = {"map": entry.name, "nside": nside}
+    if realisations is not None:
+        identity["realisations"] = list(realisations)
+    write_table(table, path, {**params, **identity}, schema=MAP_SCHEMA)
+
+
+def map_gaussianity(
+    entry: MapEntry, on_map: pd.DataFrame, null: pd.DataFrame, flat_null: pd.DataFrame, flat_fit: pd.DataFrame, significance: float
+) -> pd.DataFrame:
+    """The section 3 tests on a map's patches, thresholds from its null (rule map_gaussianity):
+    :func:`gaussianity`, with the combined statistic trained on the channel's flat sets
+    (:func:`train_combined`).
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map.
+    on_map, null : pandas.DataFrame
+        The :data:`GAUSSIANITY_COLUMNS` of the map's rows and of its null's (:func:`read_null`).
+    flat_null, flat_fit : pandas.DataFrame
+        Those of the channel's flat gaussian set and of its fit set (the case nearest the map's
+        flux limit), :data:`TOTAL_ROWS`.
+    significance : float
+        The tests' significance.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of :func:`gaussianity`, the map's name first.
+    """
+    fisher, trained_at = train_combined(flat_null, flat_fit, entry.flux_limit_jy)
+    table = gaussianity(on_map, null, significance, (fisher, trained_at))
+    table.insert(0, "map", entry.name)
+    return table
+
+
+def map_cumulants(
+    entry: MapEntry, on_map: pd.DataFrame, null: pd.DataFrame, scales: dict, channel: Channel, patch: FlatPatch, nside: int
+) -> pd.DataFrame:
+    """The source cumulants K3, K4 of a map (eqs 24-25) and its counts' alpha, A (eqs 32-34)
+    (rule map_cumulants): :func:`fit_cumulants` with the beam the map's patches saw
+    (:func:`effective_channel`, logged).
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map.
+    on_map, null : pandas.DataFrame
+        The map's rows and its null's (:func:`read_null`).
+    scales : dict
+        The channel's optimal scales (:func:`read_scales`).
+    channel : psng.sky.instrument.Channel
+        The map's channel as configured.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    nside : int
+        The map's nside.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of :func:`fit_cumulants`, the map's name first.
+    """
+    channel = effective_channel(channel, nside)
+    print(f"eq. 14 design with the effective beam FWHM {channel.fwhm_arcmin:.3f}' (nside {nside})")
+    table = fit_cumulants(on_map, null, scales, channel, patch, entry.flux_limit_jy)
+    table.insert(0, "map", entry.name)
+    return table
+
+
+def map_figure(name: str, patches_file, gaussianity_file, patch: FlatPatch, path) -> None:
+    """A map's kept patches on a Mollweide view (nside 128), coloured by MHW2 kurtosis, those
+    above the null's threshold (:func:`gaussianity`) marked; written to ``path`` (120 dpi).
+
+    Parameters
+    ----------
+    name : str
+        The map's name (``maps.<name>``).
+    patches_file : path
+        Its rows (:func:`map_rows`).
+    gaussianity_file : path
+        Its tests (:func:`map_gaussianity`).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    path : path
+        The figure's file.
+    """
+    import healpy as hp
+    import matplotlib.pyplot as plt
+
+    from psng.sphere.healpix import tile_pixels
+
+    rows = pd.read_parquet(patches_file, filters=[("filter", "==", "mhw2"), ("scale_offset_arcmin", "==", 0.0)])
+    tests = pd.read_csv(gaussianity_file)
+    cut = float(tests[(tests["filter"] == "mhw2") & (tests.statistic == "kurtosis")].threshold.iloc[0])
+    nside = 128
+    view = np.full(hp.nside2npix(nside), hp.UNSEEN)
+    pixels = tile_pixels(rows.lon_deg, rows.lat_deg, patch, nside)
+    for pix, value in zip(pixels, rows["kurtosis"], strict=True):
+        view[np.unique(pix)] = value
+    hp.mollview(view, title=f"map {name}: MHW2 kurtosis per patch (null 95 % threshold {cut:.3f})", unit="kurtosis", cmap="viridis")
+    above = rows[rows["kurtosis"] > cut]
+    hp.projscatter(above.lon_deg.to_numpy(), above.lat_deg.to_numpy(), lonlat=True, marker="x", color="red", s=30, label="above threshold")
+    hp.graticule()
+    plt.legend(loc="lower right")
+    plt.savefig(path, dpi=120, bbox_inches="tight")
+    print(f"{len(rows)} patches, {len(above)} above the MHW2 kurtosis threshold {cut:.4g}")
