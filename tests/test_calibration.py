@@ -59,3 +59,23 @@ def test_paper_counts_lie_below_the_public_de_zotti_tables():
         s = np.geomspace(0.2, 0.8, 7)
         ratio = public.dnds(s) / fitted.dnds(s)
         assert np.all((ratio > 1.1) & (ratio < 2.0)), (channel, ratio)
+
+
+def test_rule_counts_model_writes_the_model_and_its_fit(tmp_path):
+    # psng.config.models.counts_model_record (rule counts_model), from the slices its rule
+    # passes: through JSON, the same dn/dS as counts_model_of builds from the whole
+    # configuration (to rounding, 1e-12), and the same description of the fit.
+    import json
+
+    from psng.config.models import counts_model_record
+    from psng.flatsky import FlatPatch
+    from psng.sky.counts import from_json_dict
+
+    config = validate(load(REPO / "config" / "config.yaml"))
+    spec, patch = config["counts_models"]["paper_fit"], FlatPatch.from_config(config["patch"])
+    record = counts_model_record(spec, "paper_fit", "70GHz", 70.0, patch, config["source_counts"], root=REPO)
+    counts, info = counts_model_of(config, "paper_fit", "70GHz", root=REPO)
+    back = from_json_dict(json.loads(json.dumps(record)))
+    s = np.geomspace(2e-3, 5.0, 9)
+    assert back.dnds(s) == pytest.approx(counts.dnds(s), rel=1e-12)
+    assert record["model"]["chi2"] == info["chi2"] and record["model"]["dof"] == info["dof"]

@@ -278,3 +278,37 @@ def test_a_boolean_on_the_command_line_names_the_spelling_snakemake_reads(tmp_pa
     assert "(on the command line: --config share_background=False)" in text, text[-2000:]
     rc, text = dry_run("False")
     assert rc == 0 and "simulate_background" not in text, text[-2000:]
+
+
+def test_chunk_labels_and_counts_tables_are_named_in_one_place():
+    # psng.config.plan.chunk_label names a job's chunk in its files (and the wildcard
+    # constraint CHUNK_PATTERN matches every label); psng.config.models.counts_table_file puts
+    # the frequency in whole GHz into a counts table's name (as the workflow lists its inputs).
+    from psng.config.models import counts_table_file
+    from psng.config.plan import CHUNK_PATTERN, chunk_label
+
+    assert [chunk_label(i) for i in (0, 4, 123)] == ["000", "004", "123"]
+    assert all(re.fullmatch(CHUNK_PATTERN, chunk_label(i)) for i in (0, 999))
+    assert counts_table_file("data/counts_{frequency}GHz.txt", 70.4) == "data/counts_70GHz.txt"
+    assert counts_table_file("data/counts_{frequency}GHz.txt", 143.0) == "data/counts_143GHz.txt"
+
+
+def test_rule_optimal_scales_record_is_the_search_at_the_mixed_noise(good, cl):
+    # psng.config.models.scales_record (rule optimal_scales): the scales of optimal_scales_of at
+    # the zones' weighted noise variance (mixed_noise_variance), its square root recorded, the
+    # beam's sigma FWHM / sqrt(8 ln 2) (to rounding, 1e-12).
+    import math
+
+    from psng.config.models import optimal_scales_of, scales_record
+    from psng.filters.wavelets import mixed_noise_variance
+    from psng.flatsky import FlatPatch
+
+    config = validate(good)
+    inst, scales = config["instrument"]["100GHz"], config["scales"]
+    patch = FlatPatch.from_config(config["patch"])
+    record = scales_record(patch, cl, "100GHz", {k: inst[k] for k in ("fwhm_arcmin", "noise_rms")}, scales)
+    variance = mixed_noise_variance(inst["noise_rms"], scales["noise_zone_weights"])
+    assert record["noise_rms_mixed"] == pytest.approx(math.sqrt(variance), rel=1e-12)
+    assert record["gamma_arcmin"] == pytest.approx(inst["fwhm_arcmin"] / math.sqrt(8 * math.log(2)), rel=1e-12)
+    found = optimal_scales_of(patch, cl, "100GHz", inst["fwhm_arcmin"], variance, scales["fit_offsets_arcmin"])
+    assert {k: record[k] for k in found} == found and record["channel"] == "100GHz"

@@ -333,3 +333,38 @@ def test_pool_check_against_the_pool_the_patches_and_table2():
     other = pool_check(ForegroundPool(maps, weights), np.ones(patch.ell.shape), sims, paper, 143.0)
     assert other.paper_mean.isna().all() and other.ratio_to_paper.isna().all()
     assert np.allclose(other.pool_expectation, table.pool_expectation.to_numpy(), rtol=1e-12)
+
+
+def test_a_channels_pool_under_each_model(tmp_path):
+    """psng.config.models.region_fields_of (rules foreground_calibration, foreground_pool) is
+    RegionFields.draw of the foregrounds slice; psng.sky.foreground_calibration.model_pool gives
+    the literature maps as configured, and for paper_table2 the maps of the calibration file's
+    contrast and amplitude factor: bit for bit, with the fields' weights and names.
+    foreground_check puts each channel's pool_check under its model and name."""
+    import json
+
+    from psng.config.models import region_fields_of
+    from psng.sky.foreground_calibration import foreground_check, model_pool, pool_check
+    from psng.sky.foregrounds import RegionFields
+    from psng.sky.instrument import Channel
+
+    from .conftest import REPO
+
+    patch, comps, fields, _ = _small_sky()
+    sky = {"components": LITERATURE, "regions": {"b_min_deg": 30.0, "band_deg": 10.0, "box_factor": 1}, "realisations_per_region": 1}
+    drawn = region_fields_of(sky, patch, 3)
+    assert isinstance(drawn, RegionFields) and all((a == b).all() for a, b in zip(drawn.maps(70.0), fields.maps(70.0), strict=True))
+    literature = model_pool(drawn, 70.0, "literature")
+    assert (literature.maps == fields.maps(70.0)).all() and (literature.weights == fields.weights).all()
+    (tmp_path / "cal.json").write_text(json.dumps({"contrast": 0.8, "amplitude_factor": 1.5}))
+    calibrated = model_pool(drawn, 70.0, "paper_table2", [tmp_path / "cal.json"])
+    assert (calibrated.maps == fields.maps(70.0, contrast=0.8, amplitude_factor=1.5)).all()
+    assert list(calibrated.names) == list(fields.names)
+    literature.save(tmp_path / "pool.npz")
+    sims = pd.DataFrame(dict(channel="70GHz", half_sky=[0, 1], k3=[1.0, 3.0], k4=[1.0, 1.0]))
+    paper = pd.read_csv(REPO / "data" / "paper" / "table2_component_cumulants.csv", comment="#")
+    beam = {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0}
+    table = foreground_check(["70GHz"], {"70GHz": beam}, {"70GHz": "literature"}, [tmp_path / "pool.npz"], sims, paper, patch)
+    assert list(table.columns[:2]) == ["model", "channel"] and set(table.model) == {"literature"}
+    alone = pool_check(literature, Channel.from_config("70GHz", beam).beam_transfer(patch), sims, paper, 70.0)
+    assert np.allclose(table.pool_expectation, alone.pool_expectation, rtol=1e-12)

@@ -303,3 +303,40 @@ def test_a_flat_null_would_detect_a_gaussian_map(maps, null, setup70, patch, fla
     kurtosis = [(f, "kurtosis") for f in ("mhw1", "mhw2", "mhw3")]
     assert (on_flat.loc[kurtosis, "threshold"] < on_null.loc[kurtosis, "threshold"]).all()
     assert on_flat.loc[kurtosis, "detected"].all()
+
+
+# -- the jobs of rules map_tiling, map_null and map_patches --------------------------------------
+
+
+def test_a_maps_jobs_chunk_tile_and_record_as_their_rules_say(tmp_path, patch):
+    """MapEntry.null_chunks are psng.config.plan.chunks of the realisations; tile_map_files (rule
+    map_tiling) refuses a mask that leaves fewer than two patches, naming the key; null_rms (rule
+    map_null) reads the entry's rms map with its unobserved pixels at 0, or gives the channel's
+    zones (zone_rms_map); write_map_table records the job's params with the map, its nside and
+    the realisations."""
+    from psng.config.plan import chunks
+    from psng.outputs.io import read_metadata
+    from psng.sky.instrument import Channel
+    from psng.sphere.healpix import zone_rms_map
+    from psng.sphere.maps import MAP_SCHEMA, null_rms, tile_map_files, write_map_table
+
+    null_chunks = entry_for("x.fits", null_realisations=7, realisations_per_job=3).null_chunks
+    assert null_chunks == chunks(7, 3) == [range(3), range(3, 6), range(6, 7)]
+    npix = hp.nside2npix(NSIDE)
+    sky = write_map(tmp_path / "sky.fits", np.zeros(npix))
+    mask = np.zeros(npix)
+    mask[hp.query_disc(NSIDE, hp.ang2vec(0.0, 60.0, lonlat=True), np.radians(3.0))] = 1.0
+    with pytest.raises(ConfigError, match=r"config key 'maps\.test\.max_masked_fraction': 0\.03: only 0 of 122 patches"):
+        tile_map_files(entry_for(sky, mask="mask.fits"), sky, write_map(tmp_path / "mask.fits", mask, units="dT_T"), patch)
+    rms = np.full(npix, 2e-5)
+    rms[:10] = np.nan
+    channel = Channel.from_config("70GHz", {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0, "noise_rms": {"high": 3.51e-5, "low": 2.19e-5}})
+    rms_file = write_map(tmp_path / "rms.fits", rms, units="dT_T")
+    given = null_rms(entry_for(sky, rms="rms.fits", units="dT_T"), channel, NSIDE, patch, rms_file=rms_file)
+    assert (given[:10] == 0).all() and np.allclose(given[10:], 2e-5, rtol=1e-12)
+    hits = np.random.default_rng(1).uniform(1, 2, hp.nside2npix(16))
+    np.save(tmp_path / "hits.npy", hits)
+    zones = null_rms(entry_for(sky), channel, NSIDE, patch, hits_file=tmp_path / "hits.npy", low_zone_fraction=1 / 3)
+    assert (zones == zone_rms_map(hits, 1 / 3, channel.noise_rms, NSIDE, patch.pixel_arcmin)).all()
+    write_map_table(MAP_SCHEMA.empty_table(), tmp_path / "null.parquet", {"seed": 5}, entry_for(sky), NSIDE, range(3, 6))
+    assert read_metadata(tmp_path / "null.parquet")["psng.params"] == {"seed": 5, "map": "test", "nside": NSIDE, "realisations": [3, 4, 5]}

@@ -160,3 +160,13 @@ def test_scripts_are_tracked_the_package_is_not(touched):
     snakemake(touched, "--touch", "--cores", "1")
     assert not rerun(touched)
     # src/psng is no input of any job and no script: editing it reruns nothing (see README)
+
+
+def test_patch_border_reruns_the_simulations_not_the_patch_grid_products(touched):
+    # patch.border_pixels (the pixels left out of the statistics) is in the simulation jobs'
+    # params; the rules that use only the patch's grid (patch_geometry(): the spectrum, the
+    # scales, the counts models, the pools and the foreground calibration) do not rerun
+    files = rerun(touched, {"patch": {"border_pixels": 4}})
+    assert {"simulate_chunk", "simulate_background"} <= rules(files)
+    grid_only = {"cmb_spectrum", "optimal_scales", "counts_model", "hit_map", "rms_pool", "foreground_calibration", "foreground_pool"}
+    assert not grid_only & rules(files)

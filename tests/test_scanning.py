@@ -211,3 +211,72 @@ def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
     k4, ratio = pool_k4(np.stack([two, 1e-5 * two]))
     assert k4[0] == pytest.approx(27 / 4, rel=1e-12) and ratio[0] == pytest.approx(27 / 25, rel=1e-12)
     assert k4[1] == pytest.approx(27 / 4 * 1e-20, rel=1e-12) and ratio[1] == pytest.approx(27 / 25, rel=1e-12)
+
+
+def test_the_strategy_comes_from_its_slice_of_the_config():
+    """ScanStrategy.from_config takes the strategy's keys of noise.scanning (STRATEGY_KEYS, the
+    dataclass's fields; rule rms_pool) and refuses any other, naming it; the coarse hit map of
+    rule hit_map (coarse_hit_map, HIT_MAP_KEYS: nside and the coarse sampling) is hit_map of
+    that strategy, exactly."""
+    from psng.sky.scanning import HIT_MAP_KEYS, STRATEGY_KEYS, coarse_hit_map
+
+    block = dict(FAST, repointing_hours=2.0, spin_rpm=1.0, ring_phase="synchronous")
+    assert ScanStrategy.from_config(block) == ScanStrategy(**block)
+    assert set(HIT_MAP_KEYS) - {"nside"} <= set(STRATEGY_KEYS)
+    with pytest.raises(ValueError, match=r"not keys of the scanning strategy: \['pool_size'\]"):
+        ScanStrategy.from_config(dict(FAST, pool_size=4))
+    coarse = dict(FAST, samples_per_ring=256, nside=16)
+    assert (coarse_hit_map(coarse) == hit_map(ScanStrategy(**dict(FAST, samples_per_ring=256)), 16)).all()
+
+
+def test_rms_pools_of_a_channel_hold_its_zones_from_named_streams(hits):
+    """psng.sky.scanning.rms_pools (rule rms_pool) on small 16 x 3' patches: per zone, the pool's
+    rms maps (float32, the zone's mean rms to float32 rounding, 1e-6), centres drawn from the
+    zone's pixels by the zone's own stream (purpose noise_pool; the choice redone here), the hit
+    quantiles at HIT_QUANTILES and no pixel without a hit; the same arrays from a second call;
+    a channel without its scan block is refused, naming the key."""
+    from psng.sky.scanning import HIT_QUANTILES, STRATEGY_KEYS, rms_pools
+
+    patch, rms = FlatPatch(16, 3.0), {"high": 3.51e-5, "low": 2.19e-5}
+    scanning = {k: v for k, v in dict(FAST, ring_phase="random").items() if k in STRATEGY_KEYS}
+    horns = [dict(name="", ring_radius_deg=h.ring_radius_deg, phase_deg=h.phase_deg, detectors=h.detectors) for h in LFI70.horns]
+    scan = {"sample_rate_hz": LFI70.sample_rate_hz, "horns": horns}
+    pools = rms_pools(hits, "70GHz", patch, 5, scanning, scan, rms, 1 / 3, 2)
+    zones = zone_masks(hits, 1 / 3)
+    for zone in ("high", "low"):
+        assert pools[zone].dtype == np.float32 and pools[zone].shape == (2, 16, 16)
+        assert pools[zone].astype(np.float64).mean() == pytest.approx(rms[zone], rel=1e-6)
+        pix = stream(5, "noise_pool", "70GHz", "noise", zone, 0).choice(np.flatnonzero(zones[zone]), size=2, replace=False)
+        assert np.allclose(pools[f"centres_{zone}"], np.stack(hp.pix2ang(64, pix, lonlat=True), axis=1))
+        assert (pools[f"hit_quantiles_{zone}"][0] == np.asarray(HIT_QUANTILES)).all() and pools[f"zero_hits_{zone}"] == 0
+    again = rms_pools(hits, "70GHz", patch, 5, scanning, scan, rms, 1 / 3, 2)
+    assert all((again[k] == pools[k]).all() for k in pools)
+    with pytest.raises(ValueError, match=r"config key 'instrument\.70GHz\.scan'"):
+        rms_pools(hits, "70GHz", patch, 5, scanning, None, rms, 1 / 3, 2)
+
+
+def test_the_noise_check_sets_the_pool_k4_beside_the_simulations_and_the_paper(tmp_path):
+    """psng.analysis.validation.noise_check (rule noise_check) on a made-up pool: each map half
+    at sigma_1, half at 2 sigma_1, so K4 = 3 Var(sigma^2) = 27/4 sigma_1^4 (see
+    pool_k4's test; to rounding, 1e-12), the rms of the rms maps sqrt(5/2) sigma_1; the
+    simulated rows' mean K4, its standard error and their ratio to the paper's noise row; NaN
+    where the paper has no row (the low zone here)."""
+    import pandas as pd
+
+    from psng.analysis.validation import noise_check
+
+    sigma = np.ones((2, 8, 8))
+    sigma[..., 4:] = 2.0
+    quantiles = np.stack([np.asarray((0.05, 0.5, 0.95)), np.asarray((10.0, 20.0, 30.0))])
+    arrays = {"high": sigma * 1e-5, "low": 2 * sigma * 1e-5}
+    for zone in ("high", "low"):
+        arrays |= {f"hit_quantiles_{zone}": quantiles, f"zero_hits_{zone}": np.int64(0)}
+    np.savez(tmp_path / "pool.npz", **arrays)
+    rows = pd.DataFrame({"channel": "70GHz", "zone": ["high"] * 3 + ["low"] * 3, "k3": 0.0, "k4": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]})
+    paper = pd.DataFrame({"channel_ghz": [70.0, 100.0], "component": ["noise_high", "noise_low"], "k3_mean": 0.0, "k4_mean": [4.0, 1.0]})
+    table = noise_check(["70GHz"], {"70GHz": {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0}}, [tmp_path / "pool.npz"], rows, paper)
+    high, low = table.set_index("zone").loc["high"], table.set_index("zone").loc["low"]
+    assert high.k4_pool == pytest.approx(27 / 4 * 1e-20, rel=1e-12) and low.k4_pool == pytest.approx(16 * 27 / 4 * 1e-20, rel=1e-12)
+    assert high.mean_rms == pytest.approx(np.sqrt(5 / 2) * 1e-5, rel=1e-12) and high.hits_q50 == 20.0
+    assert high.k4_sim_mean == 2.0 and high.k4_sim_sem == pytest.approx(1 / np.sqrt(3)) and high.ratio_to_paper == 0.5
+    assert np.isnan(low.k4_paper) and np.isnan(low.ratio_to_paper) and low.k4_sim_mean == 5.0

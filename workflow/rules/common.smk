@@ -4,6 +4,7 @@ from snakemake.logging import logger
 import psng.config.schema as pcfg
 import psng.config.models as models
 import psng.config.plan as plan
+import psng.sky.scanning as scanning
 from psng.paper import paper_table_path
 from psng.labels import (
     CHANNEL_PATTERN,
@@ -48,7 +49,7 @@ wildcard_constraints:
     channel=CHANNEL_PATTERN,
     case=rf"{CASE_GAUSSIAN}|{CASE_NOSOURCES}|\d+mJy",
     zone="|".join(NOISE_ZONES),
-    chunk=r"\d{3}",
+    chunk=plan.CHUNK_PATTERN,
     counts_model=r"[A-Za-z0-9_]+",
 
 
@@ -184,9 +185,14 @@ def counts_inputs(wildcards):
     return []
 
 
-def scanning_keys(exclude):
-    """The ``noise.scanning`` block less the keys ``exclude`` (noise.model scanning only)."""
-    return {k: v for k, v in config["noise"]["scanning"].items() if k not in exclude}
+def scanning_keys(keys):
+    """The ``keys`` of the ``noise.scanning`` block, in its order (noise.model scanning only)."""
+    return {k: v for k, v in config["noise"]["scanning"].items() if k in keys}
+
+
+def scanning_key(key):
+    """``noise.scanning.<key>`` (noise.model scanning only)."""
+    return config["noise"]["scanning"][key]
 
 
 def noise_pool(channel):

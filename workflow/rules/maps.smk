@@ -85,9 +85,7 @@ rule map_null:
         daubechies=config["daubechies"],
         instrument=lambda w: instrument(map_channel(w.map_name), BEAM + ("noise_rms",)),
         low_zone_fraction=lambda w: (
-            None
-            if MAPS[w.map_name]["rms"]
-            else config["noise"]["scanning"]["low_zone_fraction"]
+            None if MAPS[w.map_name]["rms"] else scanning_key("low_zone_fraction")
         ),
     script:
         "../scripts/map_null.py"

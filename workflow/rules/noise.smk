@@ -13,15 +13,7 @@ rule hit_map:
     params:
         # functions of the wildcards: evaluated only for the jobs of noise.model scanning,
         # whose block the schema then requires
-        scanning=lambda w: scanning_keys(
-            exclude=(
-                "low_zone_fraction",
-                "pool_size",
-                "repointing_hours",
-                "spin_rpm",
-                "ring_phase",
-            )
-        ),
+        scanning=lambda w: scanning_keys(scanning.HIT_MAP_KEYS),
     script:
         "../scripts/hit_map.py"
 
@@ -60,11 +52,9 @@ rule rms_pool:
         seed=config["seed"],
         patch=patch_geometry(),
         noise_rms=lambda w: config["instrument"][w.channel]["noise_rms"],
-        low_zone_fraction=lambda w: config["noise"]["scanning"]["low_zone_fraction"],
-        pool_size=lambda w: config["noise"]["scanning"]["pool_size"],
-        scanning=lambda w: scanning_keys(
-            exclude=("nside", "low_zone_fraction", "pool_size")
-        ),
+        low_zone_fraction=lambda w: scanning_key("low_zone_fraction"),
+        pool_size=lambda w: scanning_key("pool_size"),
+        scanning=lambda w: scanning_keys(scanning.STRATEGY_KEYS),
         scan=lambda w: config["instrument"][w.channel]["scan"],
     script:
         "../scripts/rms_pool.py"

@@ -172,14 +172,16 @@ def counts_model_from(spec: dict, model: str, frequency_ghz: float, patch: FlatP
     return build_model(spec, model, float(frequency_ghz), patch.pixel_area_sr, flux_range["s_min_jy"], flux_range["s_max_jy"], root)
 
 
-def counts_model_record(spec: dict, model: str, channel: str, frequency_ghz: float, patch: FlatPatch, flux_range: dict) -> dict:
+def counts_model_record(
+    spec: dict, model: str, channel: str, frequency_ghz: float, patch: FlatPatch, flux_range: dict, root: str | Path = "."
+) -> dict:
     """A counts model of one channel as rule counts_model writes it: its nodes
     (:func:`psng.sky.counts.to_json_dict`) and, under ``model``, what it is (with the fit
     quality of a cumulant fit, logged beside the paper's K3, K4).  Parameters as
     :func:`counts_model_from`; ``channel``: the channel's name (the log's)."""
     from psng.sky.counts import to_json_dict
 
-    counts, info = counts_model_from(spec, model, frequency_ghz, patch, flux_range)
+    counts, info = counts_model_from(spec, model, frequency_ghz, patch, flux_range, root)
     if "chi2" in info:
         print(f"{model} {channel}: log-parabola {info['params']}, chi2 = {info['chi2']:.1f} for {info['dof']} dof")
         for row in info["comparison"]:

@@ -27,6 +27,7 @@ __all__ = [
     "half_sky_patches",
     "half_sky_size",
     "chunks",
+    "CHUNK_PATTERN",
     "chunk_label",
     "zone_chunks",
     "chunk_patches",
@@ -87,6 +88,10 @@ def half_sky_size(config: dict, sim_set: str, zone: str) -> int | None:
 def chunks(n_patches: int, chunk_size: int) -> list[range]:
     """Consecutive patch ranges of at most ``chunk_size`` patches."""
     return [range(start, min(start + chunk_size, n_patches)) for start in range(0, n_patches, chunk_size)]
+
+
+#: The ``chunk`` of a job's file names (:func:`chunk_label`), as a regular expression without anchors.
+CHUNK_PATTERN = r"\d{3}"
 
 
 def chunk_label(index: int) -> str:

@@ -37,8 +37,9 @@ import numpy as np
 from psng.flatsky import FlatPatch
 
 __all__ = [
-    "NOT_STRATEGY_KEYS",
     "ScanStrategy",
+    "STRATEGY_KEYS",
+    "HIT_MAP_KEYS",
     "Horn",
     "FocalPlane",
     "ScanRings",
@@ -59,9 +60,6 @@ __all__ = [
 
 DAYS_PER_YEAR = 365.25
 RING_PHASES = ("random", "synchronous")
-#: The keys of ``noise.scanning`` that are not the strategy's: the coarse map's ``nside``, the
-#: noise zones' ``low_zone_fraction`` and the pools' ``pool_size``.
-NOT_STRATEGY_KEYS = ("nside", "low_zone_fraction", "pool_size")
 
 
 @dataclass(frozen=True)
@@ -86,13 +84,12 @@ class ScanStrategy:
 
     @classmethod
     def from_config(cls, block: dict) -> ScanStrategy:
-        """From (a slice of) the ``noise.scanning`` block: its keys that are fields of the
-        strategy (those it lacks take their defaults); the keys of :data:`NOT_STRATEGY_KEYS`
-        are left out, any other key is an error."""
-        unknown = set(block) - set(cls.__dataclass_fields__) - set(NOT_STRATEGY_KEYS)
+        """From the strategy's keys of the ``noise.scanning`` block (some of
+        :data:`STRATEGY_KEYS`; those it lacks take their defaults); any other key is an error."""
+        unknown = sorted(set(block) - set(cls.__dataclass_fields__))
         if unknown:
-            raise ValueError(f"not keys of the scanning strategy: {sorted(unknown)}")
-        return cls(**{k: v for k, v in block.items() if k in cls.__dataclass_fields__})
+            raise ValueError(f"not keys of the scanning strategy: {unknown}")
+        return cls(**block)
 
     def __post_init__(self):
         if self.ring_phase not in RING_PHASES:
@@ -123,6 +120,22 @@ class ScanStrategy:
     def pointing_axes(self) -> np.ndarray:
         """Spin axis of each pointing period, shape (n_pointings, 3)."""
         return self.axes(self.repointing_hours)
+
+
+#: The keys of ``noise.scanning`` that make the strategy (rule rms_pool); the block's others are
+#: the coarse map's ``nside``, the zones' ``low_zone_fraction`` and the pools' ``pool_size``.
+STRATEGY_KEYS = tuple(ScanStrategy.__dataclass_fields__)
+#: The keys of ``noise.scanning`` that the coarse hit map reads (rule hit_map): its ``nside`` and
+#: the strategy's coarse sampling, not the physical scan's repointing, spin and ring phase.
+HIT_MAP_KEYS = (
+    "nside",
+    "duration_days",
+    "step_hours",
+    "samples_per_ring",
+    "opening_angle_deg",
+    "cycloid_amplitude_deg",
+    "cycloid_period_days",
+)
 
 
 @dataclass(frozen=True)
@@ -415,8 +428,8 @@ def coarse_hit_map(scanning: dict) -> np.ndarray:
     Parameters
     ----------
     scanning : dict
-        A slice of ``noise.scanning``: ``nside`` and the strategy's keys
-        (:meth:`ScanStrategy.from_config`).
+        The :data:`HIT_MAP_KEYS` of ``noise.scanning`` (``nside`` and the strategy's,
+        :meth:`ScanStrategy.from_config`).
 
     Returns
     -------
@@ -426,8 +439,9 @@ def coarse_hit_map(scanning: dict) -> np.ndarray:
     import time
 
     nside = scanning["nside"]
+    strategy = ScanStrategy.from_config({k: v for k, v in scanning.items() if k != "nside"})
     t0 = time.perf_counter()
-    hits = hit_map(ScanStrategy.from_config(scanning), nside)
+    hits = hit_map(strategy, nside)
     print(f"nside {nside}: {hits.sum():.3g} samples, mean {hits.mean():.1f} hits per pixel, min {hits.min():.0f}, max {hits.max():.0f}")
     print(f"{time.perf_counter() - t0:.1f} s")
     return hits
@@ -475,7 +489,7 @@ def rms_pools(
     seed : int
         The configuration's ``seed``.
     scanning : dict
-        The strategy's keys of ``noise.scanning`` (:meth:`ScanStrategy.from_config`).
+        The :data:`STRATEGY_KEYS` of ``noise.scanning`` (:meth:`ScanStrategy.from_config`).
     scan : dict or None
         ``instrument.<channel>.scan`` (:meth:`FocalPlane.from_config`); None is an error naming it.
     noise_rms : dict
