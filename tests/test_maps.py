@@ -312,13 +312,12 @@ def test_a_maps_jobs_chunk_tile_and_record_as_their_rules_say(tmp_path, patch):
     """MapEntry.null_chunks are psng.config.plan.chunks of the realisations; tile_map_files (rule
     map_tiling) refuses a mask that leaves fewer than two patches, naming the key; null_rms (rule
     map_null) reads the entry's rms map with its unobserved pixels at 0, or gives the channel's
-    zones (zone_rms_map); write_map_table records the job's params with the map, its nside and
-    the realisations."""
-    from psng.config.plan import chunks
-    from psng.outputs.io import read_metadata
+    zones (zone_rms_map); map_provenance is the job's params with the map, its nside and the
+    realisations."""
+    from psng.config.plan import chunks  # the workflow's own, for the patches of a set
     from psng.sky.instrument import Channel
     from psng.sphere.healpix import zone_rms_map
-    from psng.sphere.maps import MAP_SCHEMA, null_rms, tile_map_files, write_map_table
+    from psng.sphere.maps import map_provenance, null_rms, tile_map_files
 
     null_chunks = entry_for("x.fits", null_realisations=7, realisations_per_job=3).null_chunks
     assert null_chunks == chunks(7, 3) == [range(3), range(3, 6), range(6, 7)]
@@ -338,5 +337,6 @@ def test_a_maps_jobs_chunk_tile_and_record_as_their_rules_say(tmp_path, patch):
     np.save(tmp_path / "hits.npy", hits)
     zones = null_rms(entry_for(sky), channel, NSIDE, patch, hits_file=tmp_path / "hits.npy", low_zone_fraction=1 / 3)
     assert (zones == zone_rms_map(hits, 1 / 3, channel.noise_rms, NSIDE, patch.pixel_arcmin)).all()
-    write_map_table(MAP_SCHEMA.empty_table(), tmp_path / "null.parquet", {"seed": 5}, entry_for(sky), NSIDE, range(3, 6))
-    assert read_metadata(tmp_path / "null.parquet")["psng.params"] == {"seed": 5, "map": "test", "nside": NSIDE, "realisations": [3, 4, 5]}
+    record = {"seed": 5, "map": "test", "nside": NSIDE}
+    assert map_provenance({"seed": 5}, entry_for(sky), NSIDE, range(3, 6)) == dict(record, realisations=[3, 4, 5])
+    assert map_provenance({"seed": 5}, entry_for(sky), NSIDE) == record

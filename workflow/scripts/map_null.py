@@ -6,11 +6,11 @@ import numpy as np
 import pandas as pd
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.outputs.io import log_to, write_table
 from psng.sky.instrument import Channel
 from psng.sky.spectra import read_cl
 from psng.sphere.healpix import nside_of
-from psng.sphere.maps import MapEntry, null_observed_cl, null_rms, read_scales, simulate_null, write_map_table
+from psng.sphere.maps import MAP_SCHEMA, MapEntry, map_provenance, null_observed_cl, null_rms, read_scales, simulate_null
 
 
 def main(snakemake):
@@ -28,7 +28,7 @@ def main(snakemake):
     table = simulate_null(
         entry, channel, patch, read_scales(sm.input.scales), p.daubechies, tiling, keep, cl_obs, rms, p.seed, realisations, log=print
     )
-    write_map_table(table, sm.output[0], dict(p.items()), entry, nside, realisations)
+    write_table(table, sm.output[0], map_provenance(dict(p.items()), entry, nside, realisations), schema=MAP_SCHEMA)
 
 
 if __name__ == "__main__":

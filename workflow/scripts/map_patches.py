@@ -2,8 +2,8 @@
 psng.sphere.maps.map_patch_rows)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
-from psng.sphere.maps import MapEntry, map_patch_rows, write_map_table
+from psng.outputs.io import log_to, write_table
+from psng.sphere.maps import MAP_SCHEMA, MapEntry, map_patch_rows, map_provenance
 
 
 def main(snakemake):
@@ -13,7 +13,7 @@ def main(snakemake):
     table, nside = map_patch_rows(
         entry, sm.input.map, FlatPatch.from_config(p.patch), sm.input.scales, p.daubechies, sm.input.tiling, sm.input.keep
     )
-    write_map_table(table, sm.output[0], dict(p.items()), entry, nside)
+    write_table(table, sm.output[0], map_provenance(dict(p.items()), entry, nside), schema=MAP_SCHEMA)
 
 
 if __name__ == "__main__":

@@ -70,7 +70,7 @@ __all__ = [
     "tile_map_files",
     "map_patch_rows",
     "null_rms",
-    "write_map_table",
+    "map_provenance",
     "map_gaussianity",
     "map_cumulants",
     "map_figure",
@@ -125,10 +125,10 @@ class MapEntry:
 
     @property
     def null_chunks(self) -> list[range]:
-        """The realisations of each null job (:func:`psng.config.plan.chunks`)."""
-        from psng.config.plan import chunks
-
-        return chunks(self.null_realisations, self.realisations_per_job)
+        """The realisations of each null job (consecutive, as :func:`psng.config.plan.chunks`
+        cuts a set's patches; the layer of the configuration is above this one)."""
+        n, k = self.null_realisations, self.realisations_per_job
+        return [range(i, min(i + k, n)) for i in range(0, n, k)]
 
 
 def map_products(scales: dict, daubechies, npix: int) -> list[Product]:
@@ -634,16 +634,14 @@ def null_rms(
     return rms
 
 
-def write_map_table(table: pa.Table, path, params: dict, entry: MapEntry, nside: int, realisations=None) -> None:
-    """Write a map's rows (:func:`map_rows`, :func:`simulate_null`) with :data:`MAP_SCHEMA` and,
-    as provenance (:func:`psng.outputs.io.write_table`), the job's ``params`` with the map's name,
-    its nside and (null) the realisations."""
-    from psng.outputs.io import write_table
-
+def map_provenance(params: dict, entry: MapEntry, nside: int, realisations=None) -> dict:
+    """What a map's rows file records of its job (``psng.params`` of
+    :func:`psng.outputs.io.write_table`): the job's ``params`` with the map's name, its nside and
+    (null) the realisations."""
     identity = {"map": entry.name, "nside": nside}
     if realisations is not None:
         identity["realisations"] = list(realisations)
-    write_table(table, path, {**params, **identity}, schema=MAP_SCHEMA)
+    return {**params, **identity}
 
 
 def map_gaussianity(
