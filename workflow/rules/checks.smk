@@ -22,7 +22,8 @@ rule eq14_check:
     params:
         channels=config["channels"],
         instrument=instruments(BEAM),
-        patch=config["patch"],
+        patch=patch_geometry(),
+        patch_plan=patch_plan_of([SET_FIT]),
     script:
         "../scripts/eq14_check.py"
 
@@ -57,10 +58,8 @@ rule counts_check:
         # every counts model of every channel it covers (counts_pairs, common.smk)
         models=pair_files(rules.counts_model.output[0]),
         source_counts=pair_files(rules.simulate_source_counts.output[0]),
-        paper=[
-            paper_table("table3"),
-            paper_table("table4"),
-        ],
+        table3=paper_table("table3"),
+        table4=paper_table("table4"),
     output:
         report(
             "results/checks/counts_models.csv",
