@@ -37,6 +37,17 @@ NUMPYDOC_MODULES = (
     "psng.sky.noise",
     "psng.sky.counts_calibration",
     "psng.sky.foregrounds",
+    "psng.sky.scanning",
+    "psng.sky.foreground_calibration",
+    "psng.analysis.validation",
+    "psng.sphere.healpix",
+    "psng.sphere.maps",
+    "psng.simulation.simulate",
+    "psng.simulation.background",
+    "psng.simulation.examples",
+    "psng.config.schema",
+    "psng.config.plan",
+    "psng.config.models",
 )
 
 

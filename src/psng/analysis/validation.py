@@ -46,7 +46,31 @@ NOISE_ROWS = [("component", "==", "noise"), ("filter", "==", "pixel")]
 
 
 def filter_factor(m: int, filter_name: str, scale_arcmin, pixel_rad: float, gamma_rad: float) -> float:
-    """K^f_m / K_m for the filters of the result files (eqs 13, 14; 1 for ``pixel``)."""
+    """K^f_m / K_m for the filters of the result files (eqs 13, 14; 1 for ``pixel``).
+
+    Parameters
+    ----------
+    m : int
+        Order of the cumulant.
+    filter_name : str
+        ``pixel``, ``beam`` (eq. 13) or ``mhw1`` ... ``mhw3`` (eq. 14).
+    scale_arcmin : float or None
+        The wavelet scale R (arcmin) of an MHW filter; unused for the others.
+    pixel_rad : float
+        Pixel side l (rad).
+    gamma_rad : float
+        Beam dispersion gamma (rad).
+
+    Returns
+    -------
+    float
+        K^f_m / K_m (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If the filter is none of those.
+    """
     if filter_name == "pixel":
         return 1.0
     if filter_name == "beam":
@@ -59,8 +83,27 @@ def filter_factor(m: int, filter_name: str, scale_arcmin, pixel_rad: float, gamm
 def source_cumulant_check(rows: pd.DataFrame, channel, counts, patch) -> pd.DataFrame:
     """Compare the source rows of one channel (all flux limits) with eqs 13, 14, 27, 29.
 
-    ``rows``: the ``component == "sources"`` rows of that channel; ``channel``: a
-    :class:`psng.sky.instrument.Channel`; ``counts``: its counts model; ``patch``: the geometry.
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The ``component == "sources"`` rows of that channel (columns ``flux_limit_jy``,
+        ``filter``, ``scale_arcmin``, ``k3``, ``k4``, ``n_sources``).
+    channel : psng.sky.instrument.Channel
+        The channel (its frequency, GHz, and beam).
+    counts : psng.sky.counts.SourceCounts
+        Its counts model (dn/dS in Jy^-1 sr^-1).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per flux limit (Jy), filter and scale (arcmin): rows ``K3`` and ``K4``
+        (``statistic``; ``measured``, ``measured_sem``, ``predicted_counts`` from eqs 27 and
+        29 times the filter factor, ``predicted_pixel`` the factor times the measured pixel
+        cumulant, in (Delta T / T)^3 or ^4), ``ratio_counts`` and ``pull_counts``
+        (dimensionless), and for the pixel filter a row ``N`` (the number of sources per
+        patch against its Poisson mean).
     """
     g = flux_to_temperature_factor(channel.frequency_ghz)
     gamma_rad = channel.gamma_rad
@@ -114,12 +157,38 @@ def source_cumulant_check(rows: pd.DataFrame, channel, counts, patch) -> pd.Data
 def simulate_source_counts(
     counts, model: str, channel, patch, seed: int, half_skies: int, patches_per_half_sky: int, flux_limits_jy
 ) -> pd.DataFrame:
-    """Source-only pixel maps of one counts model and channel (rules counts_check and table4):
+    """Source-only pixel maps of one counts model and channel (rules counts_check and table4).
+
     ``half_skies`` x ``patches_per_half_sky`` patches (those of the fit set), each drawn from
     its own stream (purpose "counts_check", the model's name in the zone's place) and cut at
-    every flux limit.  One row per patch and flux limit (patch-major, flux limits ascending):
-    ``model``, ``channel``, ``patch``, ``half_sky``, ``flux_limit_jy``, ``k3``, ``k4`` (the
-    pixel map's K3, K4; Delta T / T)."""
+    every flux limit.
+
+    Parameters
+    ----------
+    counts : psng.sky.counts.SourceCounts
+        The counts model (dn/dS in Jy^-1 sr^-1).
+    model : str
+        Its name (in the stream key and the rows).
+    channel : psng.sky.instrument.Channel
+        The channel (its name and frequency, GHz).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    seed : int
+        The workflow's seed.
+    half_skies : int
+        The number of half skies.
+    patches_per_half_sky : int
+        Patches per half sky.
+    flux_limits_jy : sequence of float
+        The flux limits (Jy).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per patch and flux limit (patch-major, flux limits ascending): ``model``,
+        ``channel``, ``patch``, ``half_sky``, ``flux_limit_jy`` (Jy), ``k3``, ``k4`` (the pixel
+        map's K3, K4; (Delta T / T)^3, ^4).
+    """
     from psng.filters.statistics import from_moments
     from psng.seeds import stream
     from psng.sky.sources import draw_point_sources
@@ -146,9 +215,26 @@ def simulate_source_counts(
 
 
 def source_count_cumulants(rows: pd.DataFrame, flux_limits_jy) -> np.ndarray:
-    """K3, K4 of one model's source-only patches (:func:`simulate_source_counts`) as an array
-    (patch, flux limit in the order given, [K3, K4]), patches in order 0, 1, ...; a flux
-    limit or patch missing from ``rows`` raises."""
+    """K3, K4 of one model's source-only patches (:func:`simulate_source_counts`) as an array.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The rows of :func:`simulate_source_counts` of one model.
+    flux_limits_jy : sequence of float
+        The flux limits (Jy), in the order wanted.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (patch, flux limit in the order given, 2): K3 ((Delta T / T)^3) and K4
+        ((Delta T / T)^4), patches in order 0, 1, ...
+
+    Raises
+    ------
+    ValueError
+        If the patches are not 0 .. n - 1, or a flux limit is missing for a patch.
+    """
     patches = np.sort(rows["patch"].unique())
     n = patches.size
     if not np.array_equal(patches, np.arange(n)):
@@ -163,14 +249,34 @@ def source_count_cumulants(rows: pd.DataFrame, flux_limits_jy) -> np.ndarray:
 
 
 def counts_model_check(sims: pd.DataFrame, models: dict, channel, patch, flux_limits_jy, paper: dict) -> pd.DataFrame:
-    """K3_ps, K4_ps of each counts model: simulated source-only pixel maps and the
-    integrals of eqs 27 and 29, next to the paper's values.
+    """K3_ps, K4_ps of each counts model: simulated source-only pixel maps, eqs 27 and 29, the paper.
 
-    ``sims``: the rows of :func:`simulate_source_counts` of this channel (every model);
-    ``models``: name -> :class:`psng.sky.counts.SourceCounts`; ``paper``: label -> DataFrame
-    of that channel's K3/K4 (:func:`psng.sky.counts_calibration.read_paper_cumulants`), e.g. the
-    De Zotti counts of Table 3 and the Toffolatti counts of Table 4.  The simulated means
-    and their standard errors are over every patch.
+    The simulated means and their standard errors are over every patch.
+
+    Parameters
+    ----------
+    sims : pandas.DataFrame
+        The rows of :func:`simulate_source_counts` of this channel (every model).
+    models : dict
+        Name -> :class:`psng.sky.counts.SourceCounts`.
+    channel : psng.sky.instrument.Channel
+        The channel (its name and frequency, GHz).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry (its pixel solid angle).
+    flux_limits_jy : sequence of float
+        The flux limits (Jy).
+    paper : dict
+        Label -> DataFrame of that channel's K3/K4
+        (:func:`psng.sky.counts_calibration.read_paper_cumulants`), e.g. the De Zotti counts of
+        Table 3 and the Toffolatti counts of Table 4.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per model and flux limit: ``model``, ``channel``, ``flux_limit_jy`` (Jy),
+        ``n_patches`` and, for m = 3, 4 ((Delta T / T)^m), ``k{m}_integral`` (eqs 27, 29),
+        ``k{m}_sim_mean``, ``k{m}_sim_sem`` and ``k{m}_<label>`` per paper table (NaN where it
+        has no row).
     """
     g = flux_to_temperature_factor(channel.frequency_ghz)
     out = []
@@ -191,10 +297,31 @@ def counts_model_check(sims: pd.DataFrame, models: dict, channel, patch, flux_li
 
 
 def source_only_half_skies(sims: pd.DataFrame, models, flux_limits_jy) -> pd.DataFrame:
-    """K3_ps, K4_ps of source-only pixel maps per half sky (Table 4): for each counts model
-    (in the order of ``models``), the mean over the patches of each half sky (column
-    ``half_sky`` of :func:`simulate_source_counts`; contiguous patches) at every flux limit
-    (ascending)."""
+    """K3_ps, K4_ps of source-only pixel maps per half sky (Table 4).
+
+    For each counts model, the mean over the patches of each half sky (column ``half_sky`` of
+    :func:`simulate_source_counts`; contiguous patches) at every flux limit.
+
+    Parameters
+    ----------
+    sims : pandas.DataFrame
+        The rows of :func:`simulate_source_counts` of one channel.
+    models : sequence of str
+        The models' names, in the order of the output.
+    flux_limits_jy : sequence of float
+        The flux limits (Jy), sorted ascending in the output.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per model, half sky and flux limit: ``model``, ``channel``, ``flux_limit_jy``
+        (Jy), ``half_sky``, ``k3_ps`` ((Delta T / T)^3) and ``k4_ps`` ((Delta T / T)^4).
+
+    Raises
+    ------
+    ValueError
+        If a half sky's patches are not contiguous (or as :func:`source_count_cumulants`).
+    """
     out = []
     fluxes = sorted(flux_limits_jy)
     for name in models:
@@ -222,11 +349,29 @@ def source_only_half_skies(sims: pd.DataFrame, models, flux_limits_jy) -> pd.Dat
 
 
 def table4_counts_models(half_skies: pd.DataFrame, channel, paper_dezotti: pd.DataFrame, paper_toffolatti: pd.DataFrame) -> pd.DataFrame:
-    """Table 4 of one channel: mean and rms over half skies of K3_ps, K4_ps per counts model
-    and flux limit (``half_skies``: :func:`source_only_half_skies`), beside the paper's K_ps
-    of the De Zotti counts it simulated (Table 3, ``paper_dezotti``) and of the Toffolatti
-    et al. (1998) counts (Table 4, ``paper_toffolatti``; both whole paper tables, column
-    ``channel_ghz``)."""
+    """Table 4 of one channel: mean and rms over half skies of K3_ps, K4_ps per counts model and flux limit.
+
+    Beside the paper's K_ps of the De Zotti counts it simulated (Table 3) and of the Toffolatti
+    et al. (1998) counts (Table 4).
+
+    Parameters
+    ----------
+    half_skies : pandas.DataFrame
+        The rows of :func:`source_only_half_skies`.
+    channel : psng.sky.instrument.Channel
+        The channel (its name; its paper rows matched by frequency).
+    paper_dezotti : pandas.DataFrame
+        The paper's Table 3, whole (column ``channel_ghz``).
+    paper_toffolatti : pandas.DataFrame
+        The paper's Table 4, whole (column ``channel_ghz``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per model and flux limit (Jy): ``channel``, ``k3_ps_mean``, ``k3_ps_rms``
+        ((Delta T / T)^3), ``k4_ps_mean``, ``k4_ps_rms`` ((Delta T / T)^4) and the paper's
+        ``k{m}_paper_dezotti``, ``k{m}_paper_toffolatti`` (NaN where it has no row).
+    """
     from psng.analysis.cumulant_fit import mean_rms
 
     agg = mean_rms(half_skies, ["model", "flux_limit_jy"], ["k3_ps", "k4_ps"]).reset_index()
@@ -240,12 +385,31 @@ def table4_counts_models(half_skies: pd.DataFrame, channel, paper_dezotti: pd.Da
 
 
 def model_separation(table: pd.DataFrame, estimates: pd.DataFrame, models, flux_limits_jy) -> pd.DataFrame:
-    """How far apart one half sky puts each pair of counts models (Table 4), for one channel:
-    |K_a - K_b| / sigma, K the models' mean K3_ps, K4_ps (``table``:
-    :func:`table4_counts_models`) and sigma the rms over half skies of one half sky's MHWF
-    estimate (``estimates``: the half-sky rows of one estimator of Table 3, columns
-    ``flux_limit_jy``, ``k3``, ``k4``; NaN at a flux limit it lacks).  One row per pair (in
-    the order of ``models``) and flux limit (ascending)."""
+    """How far apart one half sky puts each pair of counts models (Table 4), for one channel.
+
+    |K_a - K_b| / sigma, K the models' mean K3_ps, K4_ps and sigma the rms over half skies of
+    one half sky's MHWF estimate.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`table4_counts_models` of the channel.
+    estimates : pandas.DataFrame
+        The half-sky rows of one estimator of Table 3: columns ``flux_limit_jy`` (Jy), ``k3``,
+        ``k4``.
+    models : sequence of str
+        The models, whose pairs are taken in this order.
+    flux_limits_jy : sequence of float
+        The flux limits (Jy), sorted ascending in the output.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per pair and flux limit: ``channel``, ``model_a``, ``model_b``,
+        ``flux_limit_jy``, ``k3_sigma_half_sky`` ((Delta T / T)^3), ``k3_separation``
+        (dimensionless), ``k4_sigma_half_sky`` ((Delta T / T)^4), ``k4_separation`` (NaN at a
+        flux limit the estimates lack); no row for a single model.
+    """
     from itertools import combinations
 
     (channel,) = table["channel"].unique()
@@ -288,7 +452,7 @@ def source_cumulant_checks(rows: pd.DataFrame, channels, instrument: dict, count
         The channels, in the order of ``counts_files``.
     instrument : dict
         Channel -> its ``instrument`` slice (:meth:`psng.sky.instrument.Channel.from_config`).
-    counts_files : list of path
+    counts_files : list of str or pathlib.Path
         Each channel's counts model (rule counts_model).
     patch : psng.flatsky.FlatPatch
         The patch geometry.
@@ -310,7 +474,8 @@ def source_cumulant_checks(rows: pd.DataFrame, channels, instrument: dict, count
 def counts_check(
     channels, instrument: dict, pairs, model_files, sim_files, paper_table3, paper_table4, patch, flux_limits_jy
 ) -> pd.DataFrame:
-    """Every counts model against eqs 27 and 29 and the paper's K3_ps, K4_ps (rule counts_check):
+    """Every counts model against eqs 27 and 29 and the paper's K3_ps, K4_ps (rule counts_check).
+
     :func:`counts_model_check` of each channel, with the models that cover it.
 
     Parameters
@@ -323,10 +488,10 @@ def counts_check(
         (counts model, channel) of each of ``model_files`` and ``sim_files``, model-major; a
         channel has only the models that cover it (a cumulant_fit model needs the paper's rows
         at its frequency).
-    model_files, sim_files : list of path
+    model_files, sim_files : list of str or pathlib.Path
         Each pair's counts model (rule counts_model) and source-only patches
         (:func:`simulate_source_counts`).
-    paper_table3, paper_table4 : path
+    paper_table3, paper_table4 : str or pathlib.Path
         The paper's Tables 3 and 4 (:func:`psng.sky.counts_calibration.read_paper_cumulants`;
         NaN, no paper value, at a frequency the paper did not simulate).
     patch : psng.flatsky.FlatPatch
@@ -361,9 +526,10 @@ def counts_check(
 
 
 def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
-    """The unfiltered noise K4 of each channel and zone (rule noise_check): from its rms-map pool
-    (:func:`psng.sky.scanning.pool_k4`; the pool's hits per 3' pixel beside it), from the
-    gaussian set's noise maps, and from the paper's Table 2 noise rows.
+    """The unfiltered noise K4 of each channel and zone (rule noise_check): pool, simulations, paper.
+
+    From its rms-map pool (:func:`psng.sky.scanning.pool_k4`; the pool's hits per 3' pixel
+    beside it), from the gaussian set's noise maps, and from the paper's Table 2 noise rows.
 
     Parameters
     ----------
@@ -371,7 +537,7 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
         The channels with scanning noise, in the order of ``pool_files``.
     instrument : dict
         Channel -> its ``instrument`` slice (:meth:`psng.sky.instrument.Channel.from_config`).
-    pool_files : list of path
+    pool_files : list of str or pathlib.Path
         Each channel's rms-map pool (:func:`psng.sky.scanning.rms_pools`).
     rows : pandas.DataFrame
         The gaussian set's :data:`NOISE_ROWS` of every channel.

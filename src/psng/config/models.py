@@ -47,20 +47,79 @@ MIN_PATCH_FWHM, SAFE_PATCH_FWHM = 3.5, 6.0
 
 
 def even_ceil(x: float) -> int:
+    """The smallest even integer at or above ``x`` (an ``x`` within 1e-9 above an integer counts as it).
+
+    Parameters
+    ----------
+    x : float
+        A number, e.g. a patch side in pixels (dimensionless).
+
+    Returns
+    -------
+    int
+        The even ceiling of ``x``.
+    """
     n = math.ceil(x - 1e-9)
     return n + (n % 2)
 
 
 def noise_model_for(config: dict, channel: str) -> str:
-    """The noise model of ``channel``'s patches: ``instrument.<channel>.noise_model`` where set,
-    else ``noise.model`` (``scanning`` or ``uniform``)."""
+    """The noise model of ``channel``'s patches: its own where set, else the configuration's.
+
+    That is ``instrument.<channel>.noise_model`` where set, else ``noise.model``.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``instrument`` and ``noise``).
+    channel : str
+        The channel's name, a key of ``instrument``.
+
+    Returns
+    -------
+    str
+        ``"scanning"`` or ``"uniform"``.
+    """
     own = config["instrument"][channel]["noise_model"]
     return config["noise"]["model"] if own is None else own
 
 
 def optimal_scales_of(patch: FlatPatch, cl, channel: str, fwhm_arcmin: float, noise_variance: float, fit_offsets_arcmin) -> dict:
-    """:func:`psng.filters.wavelets.channel_optimal_scales` of a channel, a failure of the search
-    raised as :class:`ConfigError` naming the key to change (rule optimal_scales)."""
+    """The optimal scales of a channel (eqs 6-7), a failed search raised naming the key to change.
+
+    :func:`psng.filters.wavelets.channel_optimal_scales` at the beam's sigma; a failure of the
+    search is raised as :class:`ConfigError` naming the config key to change (rule
+    optimal_scales).
+
+    Parameters
+    ----------
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    cl : numpy.ndarray
+        The CMB C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
+    channel : str
+        The channel's name (for the message).
+    fwhm_arcmin : float
+        The beam's FWHM (arcmin).
+    noise_variance : float
+        The white-noise variance per pixel ((Delta T / T)^2).
+    fit_offsets_arcmin : sequence of float
+        Offsets of the fit scales from R_opt (arcmin), ``scales.fit_offsets_arcmin``.
+
+    Returns
+    -------
+    dict
+        Filter name (``"mhw1"`` ...) -> its optimal scale, amplification and fit scales
+        (arcmin), as :func:`psng.filters.wavelets.channel_optimal_scales` returns them.
+
+    Raises
+    ------
+    ConfigError
+        If a fit scale is not positive (key ``scales.fit_offsets_arcmin``) or the amplification
+        peaks at the edge of the search (key ``patch.npix``: the patch is too small).
+    ValueError
+        Any other failure of the search, as it is.
+    """
     from psng.filters.wavelets import beam_sigma_arcmin, channel_optimal_scales
 
     try:
@@ -79,16 +138,17 @@ def optimal_scales_of(patch: FlatPatch, cl, channel: str, fwhm_arcmin: float, no
 
 
 def scales_record(patch: FlatPatch, cl, channel: str, instrument: dict, scales: dict) -> dict:
-    """The optimal scales of a channel as rule optimal_scales writes them
-    (:func:`optimal_scales_of` at the zones' mixed noise,
-    :func:`psng.filters.wavelets.mixed_noise_variance`).
+    """The optimal scales of a channel as rule optimal_scales writes them.
+
+    :func:`optimal_scales_of` at the zones' mixed noise
+    (:func:`psng.filters.wavelets.mixed_noise_variance`).
 
     Parameters
     ----------
     patch : psng.flatsky.FlatPatch
         The patch geometry.
     cl : numpy.ndarray
-        The CMB C_l ((Delta T / T)^2).
+        The CMB C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
     channel : str
         The channel's name.
     instrument : dict
@@ -102,6 +162,11 @@ def scales_record(patch: FlatPatch, cl, channel: str, instrument: dict, scales: 
         ``channel``, ``fwhm_arcmin``, ``gamma_arcmin`` (the beam's sigma), ``noise_rms_mixed``
         (Delta T / T), ``noise_zone_weights`` and, per MHW filter, its optimal and fit scales
         (arcmin).
+
+    Raises
+    ------
+    ConfigError
+        If the optimal-scale search fails (:func:`optimal_scales_of`).
     """
     from psng.filters.wavelets import beam_sigma_arcmin, mixed_noise_variance
 
@@ -120,8 +185,35 @@ def scales_record(patch: FlatPatch, cl, channel: str, instrument: dict, scales: 
 
 
 def counts_model_of(config: dict, model: str, channel: str, root: str | Path = "."):
-    """Build counts model ``model`` (an entry of ``counts_models``) for ``channel``:
-    returns the :class:`psng.sky.counts.SourceCounts` and a dict describing it."""
+    """Build counts model ``model`` (an entry of ``counts_models``) for ``channel``.
+
+    :func:`counts_model_from` at the channel's frequency, the configuration's patch and flux
+    range.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``counts_models``, ``instrument``, ``patch``,
+        ``source_counts``).
+    model : str
+        The model's name, a key of ``counts_models``.
+    channel : str
+        The channel's name, a key of ``instrument``.
+    root : str or pathlib.Path, optional
+        The directory the model's data files are relative to (default the working directory).
+
+    Returns
+    -------
+    counts : psng.sky.counts.SourceCounts
+        The model (dn/dS in Jy^-1 sr^-1).
+    info : dict
+        What it is and, for a cumulant fit, the quality of the fit.
+
+    Raises
+    ------
+    ConfigError
+        If ``model`` is not defined in ``counts_models``.
+    """
     if model not in config["counts_models"]:
         raise ConfigError(f"unknown counts model {model!r} (defined in 'counts_models': {', '.join(config['counts_models'])})")
     return counts_model_from(
@@ -135,15 +227,30 @@ def counts_model_of(config: dict, model: str, channel: str, root: str | Path = "
 
 
 def counts_table_file(pattern: str, frequency_ghz: float) -> str:
-    """The file of a tabulated counts model at a channel's frequency: ``pattern`` (``table`` or
-    ``faint_end_table`` of a ``counts_models`` entry) with ``{frequency}`` the frequency in
-    whole GHz (70.0 -> ``..._70GHz.txt``)."""
+    """The file of a tabulated counts model at a channel's frequency.
+
+    ``pattern`` with ``{frequency}`` the frequency in whole GHz (70.0 -> ``..._70GHz.txt``).
+
+    Parameters
+    ----------
+    pattern : str
+        ``table`` or ``faint_end_table`` of a ``counts_models`` entry, which may hold
+        ``{frequency}``.
+    frequency_ghz : float
+        The channel's frequency (GHz), rounded to whole GHz.
+
+    Returns
+    -------
+    str
+        The file's path.
+    """
     return pattern.format(frequency=int(round(frequency_ghz)))
 
 
 def counts_model_from(spec: dict, model: str, frequency_ghz: float, patch: FlatPatch, flux_range: dict, root: str | Path = "."):
-    """Build a counts model from its slices of the configuration
-    (:func:`psng.sky.counts_calibration.build_model`).
+    """Build a counts model from its slices of the configuration.
+
+    :func:`psng.sky.counts_calibration.build_model` at the patch's pixel solid angle.
 
     Parameters
     ----------
@@ -157,13 +264,13 @@ def counts_model_from(spec: dict, model: str, frequency_ghz: float, patch: FlatP
         The patch geometry (its pixel's solid angle).
     flux_range : dict
         ``s_min_jy`` and ``s_max_jy`` (Jy) of ``source_counts``.
-    root : path
-        The directory the model's data files are relative to.
+    root : str or pathlib.Path, optional
+        The directory the model's data files are relative to (default the working directory).
 
     Returns
     -------
     counts : psng.sky.counts.SourceCounts
-        The model.
+        The model (dn/dS in Jy^-1 sr^-1).
     info : dict
         What it is and, for a cumulant fit, the quality of the fit.
     """
@@ -175,10 +282,34 @@ def counts_model_from(spec: dict, model: str, frequency_ghz: float, patch: FlatP
 def counts_model_record(
     spec: dict, model: str, channel: str, frequency_ghz: float, patch: FlatPatch, flux_range: dict, root: str | Path = "."
 ) -> dict:
-    """A counts model of one channel as rule counts_model writes it: its nodes
-    (:func:`psng.sky.counts.to_json_dict`) and, under ``model``, what it is (with the fit
-    quality of a cumulant fit, logged beside the paper's K3, K4).  Parameters as
-    :func:`counts_model_from`; ``channel``: the channel's name (the log's)."""
+    """A counts model of one channel as rule counts_model writes it.
+
+    Its nodes (:func:`psng.sky.counts.to_json_dict`) and, under ``model``, what it is (with the
+    fit quality of a cumulant fit, printed to the log beside the paper's K3, K4).
+
+    Parameters
+    ----------
+    spec : dict
+        The model's entry ``counts_models.<model>``.
+    model : str
+        Its name.
+    channel : str
+        The channel's name (for the log).
+    frequency_ghz : float
+        The channel's frequency (GHz).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry (its pixel's solid angle).
+    flux_range : dict
+        ``s_min_jy`` and ``s_max_jy`` (Jy) of ``source_counts``.
+    root : str or pathlib.Path, optional
+        The directory the model's data files are relative to (default the working directory).
+
+    Returns
+    -------
+    dict
+        :func:`psng.sky.counts.to_json_dict` of the model (fluxes in Jy, dn/dS in
+        Jy^-1 sr^-1) and ``model``: the ``info`` of :func:`counts_model_from`.
+    """
     from psng.sky.counts import to_json_dict
 
     counts, info = counts_model_from(spec, model, frequency_ghz, patch, flux_range, root)
@@ -200,10 +331,28 @@ def _choice(model: str, configured: str, reason: str | None = None) -> dict:
 
 
 def counts_model_covers(config: dict, model: str, channel: str, root: str | Path = ".") -> bool:
-    """Whether counts model ``model`` (an entry of ``counts_models``) can be built for ``channel``:
-    a ``cumulant_fit`` model only where its paper table ``target`` has rows at the channel's
+    """Whether counts model ``model`` (an entry of ``counts_models``) can be built for ``channel``.
+
+    A ``cumulant_fit`` model only where its paper table ``target`` has rows at the channel's
     frequency (:meth:`psng.sky.instrument.Channel.paper_rows`); ``table`` and ``power_law`` models
-    everywhere (a ``table`` needs its file at the frequency, which the workflow names if missing)."""
+    everywhere (a ``table`` needs its file at the frequency, which the workflow names if missing).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``counts_models``, ``instrument``).
+    model : str
+        The model's name, a key of ``counts_models``.
+    channel : str
+        The channel's name, a key of ``instrument``.
+    root : str or pathlib.Path, optional
+        The directory the paper table is relative to (default the working directory).
+
+    Returns
+    -------
+    bool
+        True where the model covers the channel.
+    """
     spec = config["counts_models"][model]
     if spec["kind"] != "cumulant_fit":
         return True
@@ -211,11 +360,28 @@ def counts_model_covers(config: dict, model: str, channel: str, root: str | Path
 
 
 def counts_model_for(config: dict, channel: str, model: str | None = None, root: str | Path = ".") -> dict:
-    """The counts model ``channel`` actually uses in place of ``model`` (default
-    ``source_counts.model``): ``model`` itself where it covers the channel
-    (:func:`counts_model_covers`), else ``source_counts.fallback_model`` (default
-    ``dezotti2005``).  Returns ``{"model", "configured", "fallback", "reason"}``; ``reason``
-    (None unless ``fallback``) says why, naming the table and the key."""
+    """The counts model ``channel`` actually uses in place of ``model``.
+
+    ``model`` itself where it covers the channel (:func:`counts_model_covers`), else
+    ``source_counts.fallback_model`` (default ``dezotti2005``).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``source_counts``, ``counts_models``, ``instrument``).
+    channel : str
+        The channel's name, a key of ``instrument``.
+    model : str, optional
+        The configured model (default ``source_counts.model``).
+    root : str or pathlib.Path, optional
+        The directory the paper tables are relative to (default the working directory).
+
+    Returns
+    -------
+    dict
+        ``model`` (the one used), ``configured``, ``fallback`` (bool) and ``reason`` (None
+        unless ``fallback``: why, naming the table and the key).
+    """
     configured = config["source_counts"]["model"] if model is None else model
     if counts_model_covers(config, configured, channel, root):
         return _choice(configured, configured)
@@ -230,11 +396,28 @@ def counts_model_for(config: dict, channel: str, model: str | None = None, root:
 
 
 def foreground_model_for(config: dict, channel: str, root: str | Path = ".") -> dict:
-    """The foreground model ``channel`` actually uses: ``foregrounds.model``, except that
+    """The foreground model ``channel`` actually uses: ``foregrounds.model``, or its fallback.
+
     ``paper_table2`` on a channel without a Galactic-foreground row in its calibration target
     (``foregrounds.calibration.target``, the paper's Table 2, rows matched by
     :meth:`psng.sky.instrument.Channel.paper_rows`) falls back to ``literature`` (the components as
-    configured, uncalibrated).  Returns ``{"model", "configured", "fallback", "reason"}``."""
+    configured, uncalibrated).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``foregrounds``, ``instrument``).
+    channel : str
+        The channel's name, a key of ``instrument``.
+    root : str or pathlib.Path, optional
+        The directory the calibration target is relative to (default the working directory).
+
+    Returns
+    -------
+    dict
+        ``model`` (the one used), ``configured``, ``fallback`` (bool) and ``reason`` (None
+        unless ``fallback``: why).
+    """
     fg = config["foregrounds"]
     configured = fg["model"]
     if configured != "paper_table2":
@@ -252,10 +435,26 @@ def foreground_model_for(config: dict, channel: str, root: str | Path = ".") -> 
 
 
 def channel_models(config: dict, channel: str, root: str | Path = ".") -> dict:
-    """What ``channel``'s sky is actually drawn from, for the outputs that record it:
-    ``counts_model``, ``foreground_model`` (``none`` where foregrounds are disabled) and
-    ``noise_model``, each fallback with its reason (``counts_model_reason``,
-    ``foreground_model_reason``: '' where the configured model is used)."""
+    """What ``channel``'s sky is actually drawn from, for the outputs that record it.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration.
+    channel : str
+        The channel's name, a key of ``instrument``.
+    root : str or pathlib.Path, optional
+        The directory the paper tables are relative to (default the working directory).
+
+    Returns
+    -------
+    dict
+        ``counts_model`` (:func:`counts_model_for`), ``foreground_model``
+        (:func:`foreground_model_for`; ``none`` where foregrounds are disabled) and
+        ``noise_model`` (:func:`noise_model_for`), each fallback with its reason
+        (``counts_model_reason``, ``foreground_model_reason``: '' where the configured model is
+        used).
+    """
     counts = counts_model_for(config, channel, root=root)
     if config["foregrounds"]["enabled"]:
         fg = foreground_model_for(config, channel, root=root)
@@ -271,11 +470,37 @@ def channel_models(config: dict, channel: str, root: str | Path = ".") -> dict:
 
 
 def sky_inputs_of(config: dict, channel: str, cl, root: str | Path = ".", foregrounds=None):
-    """A channel of ``config`` and what its patches are drawn from, built without the workflow
-    (tests, benchmarks): its :class:`psng.sky.instrument.Channel` and a
-    :class:`psng.simulation.simulate.SkyInputs` of the C_l ``cl``, the optimal scales (eqs 6-7), the counts
-    model ``source_counts.model`` and uniform noise of the zone rms (a scanning pool map costs
-    the same per patch); ``foregrounds``: an optional region pool."""
+    """A channel of ``config`` and what its patches are drawn from, built without the workflow.
+
+    For tests and benchmarks: the optimal scales (eqs 6-7) at the zones' mixed noise, the
+    counts model ``source_counts.model`` (or its fallback) and uniform noise of the zone rms (a
+    scanning pool map costs the same per patch).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration.
+    channel : str
+        The channel's name, a key of ``instrument``.
+    cl : numpy.ndarray
+        The CMB C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
+    root : str or pathlib.Path, optional
+        The directory the counts model's files are relative to (default the working directory).
+    foregrounds : psng.sky.foregrounds.RegionFields, optional
+        A region pool of foreground fields (default none).
+
+    Returns
+    -------
+    channel : psng.sky.instrument.Channel
+        The channel.
+    inputs : psng.simulation.simulate.SkyInputs
+        What its patches are drawn from.
+
+    Raises
+    ------
+    ConfigError
+        If the optimal-scale search fails (:func:`optimal_scales_of`).
+    """
     from psng.filters.wavelets import mixed_noise_variance
     from psng.simulation.simulate import SkyInputs
     from psng.sky.instrument import Channel, noise_model
@@ -289,8 +514,27 @@ def sky_inputs_of(config: dict, channel: str, cl, root: str | Path = ".", foregr
 
 
 def foreground_model_of(fg: dict):
-    """The components and regions of the ``foregrounds`` block ``fg`` (or its slice with
-    ``components`` and ``regions``)."""
+    """The components and regions of the ``foregrounds`` block ``fg``.
+
+    Parameters
+    ----------
+    fg : dict
+        The ``foregrounds`` block, or its slice with ``components`` (name -> spec) and
+        ``regions`` (``b_min_deg`` and ``band_deg``, deg).
+
+    Returns
+    -------
+    components : list of psng.sky.foregrounds.ForegroundComponent
+        One per entry of ``components``, in order.
+    regions : list of psng.sky.foregrounds.Region
+        The high-latitude bands (:func:`psng.sky.foregrounds.high_latitude_regions`).
+
+    Raises
+    ------
+    ConfigError
+        If a component or the regions are invalid (the ``ValueError`` under key
+        ``foregrounds``).
+    """
     from psng.sky.foregrounds import ForegroundComponent, high_latitude_regions
 
     try:
@@ -307,8 +551,8 @@ def region_fields_of(sky: dict, patch: FlatPatch, seed: int):
     Parameters
     ----------
     sky : dict
-        The slice of ``foregrounds`` that makes them: ``components``, ``regions`` and
-        ``realisations_per_region``.
+        The slice of ``foregrounds`` that makes them: ``components``, ``regions``
+        (``b_min_deg``, ``band_deg`` in deg, ``box_factor``) and ``realisations_per_region``.
     patch : psng.flatsky.FlatPatch
         The patch geometry.
     seed : int
@@ -317,6 +561,13 @@ def region_fields_of(sky: dict, patch: FlatPatch, seed: int):
     Returns
     -------
     psng.sky.foregrounds.RegionFields
+        The unit-variance fields of every component, region and realisation, with their rms
+        at each component's reference frequency (uK).
+
+    Raises
+    ------
+    ConfigError
+        If a component or the regions are invalid (:func:`foreground_model_of`).
     """
     from psng.sky.foregrounds import RegionFields
 

@@ -1,6 +1,7 @@
-"""The plan of the Monte Carlo: which simulation jobs exist, the patches each holds and the
-files it writes.  The workflow's file lists (``workflow/rules/common.smk``) and the readers'
-check of the patch files (:func:`psng.outputs.io.verify_patches`) both come from here.
+"""The plan of the Monte Carlo: the simulation jobs, the patches each holds and the files it writes.
+
+The workflow's file lists (``workflow/rules/common.smk``) and the readers' check of the patch
+files (:func:`psng.outputs.io.verify_patches`) both come from here.
 """
 
 from __future__ import annotations
@@ -45,9 +46,24 @@ BACKGROUND_FILES = (
 
 
 def cases_of(config: dict, sim_set: str) -> list[str]:
-    """The cases simulated in a set: the Gaussian set holds only ``gaussian``; the power set
+    """The cases simulated in a set.
+
+    The Gaussian set holds only ``gaussian``; the others one case per flux limit; the power set
     also holds ``nosources`` (the same sky as every flux-limit case of the set, less the
-    sources: the false-alarm rate of the tests on an independent non-source sky)."""
+    sources: the false-alarm rate of the tests on an independent non-source sky).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``flux_limits_jy``, Jy).
+    sim_set : str
+        The simulation set, one of :data:`psng.labels.SIM_SETS`.
+
+    Returns
+    -------
+    list of str
+        The case labels (:func:`psng.labels.case_label`), flux limits in increasing order.
+    """
     if sim_set == SET_GAUSSIAN:
         return [CASE_GAUSSIAN]
     flux_cases = [case_label(f) for f in sorted(config["flux_limits_jy"])]
@@ -55,15 +71,47 @@ def cases_of(config: dict, sim_set: str) -> list[str]:
 
 
 def shares_background(config: dict, sim_set: str, case: str) -> bool:
-    """Whether the job of ``case`` reads its patches' CMB, noise and foregrounds from the set's
-    background job (``share_background``): the cases with a flux limit, whose skies differ
-    only in their sources.  The gaussian set has one case, and ``nosources`` draws its own (it
-    would otherwise depend on the counts model, through the sources' pixels of the files)."""
+    """Whether the job of ``case`` reads its patches' CMB, noise and foregrounds from a background job.
+
+    Where ``share_background`` is set: the cases with a flux limit, whose skies differ only in
+    their sources.  The gaussian set has one case, and ``nosources`` draws its own (it would
+    otherwise depend on the counts model, through the sources' pixels of the files).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``share_background``).
+    sim_set : str
+        The simulation set.
+    case : str
+        The case label (``gaussian``, ``nosources`` or a flux limit such as ``400mJy``).
+
+    Returns
+    -------
+    bool
+        True where the job reads the set's background job.
+    """
     return bool(config["share_background"]) and sim_set != SET_GAUSSIAN and case_flux_limit(case) is not None
 
 
 def patch_counts(config: dict, sim_set: str) -> dict:
-    """Patches per zone of one case of ``sim_set``, and the half-sky size per zone (fit set)."""
+    """Patches per noise zone of one case of ``sim_set``.
+
+    For the fit set: ``half_skies`` times the half-sky size of the zone
+    (:func:`half_sky_sizes`); for the others, the set's own count per zone.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``sets``).
+    sim_set : str
+        The simulation set.
+
+    Returns
+    -------
+    dict
+        Zone (:data:`psng.labels.NOISE_ZONES`) -> number of patches.
+    """
     sets = config["sets"]
     if sim_set == SET_FIT:
         return {z: sets[SET_FIT]["half_skies"] * n for z, n in half_sky_sizes(config).items()}
@@ -71,22 +119,72 @@ def patch_counts(config: dict, sim_set: str) -> dict:
 
 
 def half_sky_sizes(config: dict) -> dict:
-    """Patches per noise zone of one half sky of the fit set (the paper's 84 + 42)."""
+    """Patches per noise zone of one half sky of the fit set (the paper's 84 + 42).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``sets``).
+
+    Returns
+    -------
+    dict
+        Zone -> number of patches of one half sky.
+    """
     return {zone: config["sets"][SET_FIT][zone] for zone in NOISE_ZONES}
 
 
 def half_sky_patches(config: dict) -> int:
-    """Patches of one half sky of the fit set, all zones (the paper's 126)."""
+    """Patches of one half sky of the fit set, all zones (the paper's 126).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``sets``).
+
+    Returns
+    -------
+    int
+        The number of patches of one half sky.
+    """
     return sum(half_sky_sizes(config).values())
 
 
 def half_sky_size(config: dict, sim_set: str, zone: str) -> int | None:
-    """The half-sky size of a job's zone: its patches ``h * size ...`` are half sky h (fit set only)."""
+    """The half-sky size of a job's zone: its patches ``h * size ...`` are half sky h (fit set only).
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``sets``).
+    sim_set : str
+        The simulation set.
+    zone : str
+        The noise zone.
+
+    Returns
+    -------
+    int or None
+        The zone's patches per half sky in the fit set; None in the other sets.
+    """
     return half_sky_sizes(config)[zone] if sim_set == SET_FIT else None
 
 
 def chunks(n_patches: int, chunk_size: int) -> list[range]:
-    """Consecutive patch ranges of at most ``chunk_size`` patches."""
+    """Consecutive patch ranges of at most ``chunk_size`` patches.
+
+    Parameters
+    ----------
+    n_patches : int
+        The number of patches, from 0.
+    chunk_size : int
+        The most patches of a range, > 0.
+
+    Returns
+    -------
+    list of range
+        The ranges, in order, covering ``range(n_patches)``; the last may be shorter.
+    """
     return [range(start, min(start + chunk_size, n_patches)) for start in range(0, n_patches, chunk_size)]
 
 
@@ -95,19 +193,70 @@ CHUNK_PATTERN = r"\d{3}"
 
 
 def chunk_label(index: int) -> str:
-    """The ``chunk`` of the job of the ``index``-th range of :func:`chunks` in its file names: 3 digits, 4 -> "004"."""
+    """The ``chunk`` of the job of the ``index``-th range of :func:`chunks` in its file names: 3 digits, 4 -> "004".
+
+    Parameters
+    ----------
+    index : int
+        The range's index.
+
+    Returns
+    -------
+    str
+        The index with 3 digits (:data:`CHUNK_PATTERN`).
+    """
     return f"{int(index):03d}"
 
 
 def zone_chunks(config: dict, sim_set: str, zone: str) -> list[range]:
-    """The patch ranges of the jobs of one (set, zone), the same for every channel and case of
-    the set (:func:`chunks` of its patches by ``chunk_size``)."""
+    """The patch ranges of the jobs of one (set, zone), the same for every channel and case of the set.
+
+    :func:`chunks` of its patches (:func:`patch_counts`) by ``chunk_size``.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``sets``, ``chunk_size``).
+    sim_set : str
+        The simulation set.
+    zone : str
+        The noise zone.
+
+    Returns
+    -------
+    list of range
+        The patch ranges, one per job.
+    """
     return chunks(patch_counts(config, sim_set)[zone], config["chunk_size"])
 
 
 def chunk_patches(config: dict, sim_set: str, zone: str, chunk: str | int) -> list[int]:
-    """[start, stop) of the patches of job ``chunk`` (``"004"`` or 4) of (set, zone): what its
-    simulate_chunk and simulate_background jobs draw, and what :func:`patch_plan` records."""
+    """[start, stop) of the patches of job ``chunk`` of (set, zone).
+
+    What its simulate_chunk and simulate_background jobs draw, and what :func:`patch_plan`
+    records.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``sets``, ``chunk_size``).
+    sim_set : str
+        The simulation set.
+    zone : str
+        The noise zone.
+    chunk : str or int
+        The job's chunk, ``"004"`` or 4.
+
+    Returns
+    -------
+    list of int
+        ``[start, stop)``: the patch indices of the job, in its zone.
+
+    Raises
+    ------
+    ValueError
+        If the plan has no such chunk.
+    """
     ranges = zone_chunks(config, sim_set, zone)
     if not 0 <= int(chunk) < len(ranges):
         raise ValueError(f"{sim_set}/{zone}: no chunk {chunk} (the plan has {len(ranges)})")
@@ -116,11 +265,24 @@ def chunk_patches(config: dict, sim_set: str, zone: str, chunk: str | int) -> li
 
 
 def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
-    """Every per-job Parquet file of the Monte Carlo and what it holds, in the workflow's order:
-    ``results/patches/<set>/<channel>/<case>/<zone>/chunkNNN.parquet`` -> ``sim_set``,
-    ``channel``, ``case``, ``zone`` and ``patches`` ([start, stop)).  The workflow's file list
-    (``patch_files`` in ``common.smk``) and the readers' check (:func:`psng.outputs.io.verify_patches`)
-    both come from here."""
+    """Every per-job Parquet file of the Monte Carlo and what it holds, in the workflow's order.
+
+    The workflow's file list (``patch_files`` in ``common.smk``) and the readers' check
+    (:func:`psng.outputs.io.verify_patches`) both come from here.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``channels``, ``flux_limits_jy``, ``sets``, ``chunk_size``).
+    sim_sets : sequence of str, optional
+        The simulation sets (default all, :data:`psng.labels.SIM_SETS`).
+
+    Returns
+    -------
+    dict
+        ``results/patches/<set>/<channel>/<case>/<zone>/chunkNNN.parquet`` (:data:`PATCH_FILE`)
+        -> ``sim_set``, ``channel``, ``case``, ``zone`` and ``patches`` ([start, stop)).
+    """
     plan = {}
     for sim_set in SIM_SETS if sim_sets is None else sim_sets:
         for channel in config["channels"]:
@@ -133,6 +295,21 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
 
 
 def foregrounds_in(config: dict, sim_set: str) -> bool:
-    """Whether the patches of ``sim_set`` hold Galactic foregrounds: the power and fit sets
-    do when ``foregrounds.enabled``; the gaussian set (CMB + noise) never does."""
+    """Whether the patches of ``sim_set`` hold Galactic foregrounds.
+
+    The power and fit sets do when ``foregrounds.enabled``; the gaussian set (CMB + noise)
+    never does.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``foregrounds.enabled``).
+    sim_set : str
+        The simulation set.
+
+    Returns
+    -------
+    bool
+        True where the set's patches hold foregrounds.
+    """
     return bool(config["foregrounds"]["enabled"]) and sim_set != SET_GAUSSIAN

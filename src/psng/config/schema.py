@@ -29,7 +29,24 @@ DEFAULT_CONFIG = REPO_ROOT / "config" / "config.yaml"
 
 
 def load(path: str | Path) -> dict:
-    """A YAML config file; a syntax error names the file and the line."""
+    """A YAML config file, read as a mapping of keys; a syntax error names the file and the line.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The YAML file.
+
+    Returns
+    -------
+    dict
+        The file's keys (empty for an empty file), not yet validated nor filled with defaults.
+
+    Raises
+    ------
+    ConfigError
+        If the file is not valid YAML (the message names the file, line and column) or its top
+        level is not a mapping.
+    """
     try:
         with open(path) as f:
             data = yaml.safe_load(f)
@@ -48,8 +65,23 @@ def load(path: str | Path) -> dict:
 
 
 def merge(base: dict, override: dict) -> dict:
-    """``override`` merged onto ``base`` key by key, as Snakemake merges ``--configfile``
-    onto the ``configfile:`` of the Snakefile (mappings recursively; anything else replaced)."""
+    """``override`` merged onto ``base`` key by key, as Snakemake merges ``--configfile``.
+
+    Snakemake merges a ``--configfile`` onto the ``configfile:`` of the Snakefile the same way:
+    mappings recursively, anything else replaced.
+
+    Parameters
+    ----------
+    base : dict
+        The config merged onto; changed in place.
+    override : dict
+        The keys that win.
+
+    Returns
+    -------
+    dict
+        ``base``, itself, with ``override`` merged in.
+    """
     for key, value in override.items():
         if isinstance(value, dict) and isinstance(base.get(key), dict):
             merge(base[key], value)
@@ -117,9 +149,32 @@ def _schema_messages(err) -> list[str]:
 
 
 def validate(config: dict, schema_path: str | Path = SCHEMA_PATH, max_errors: int = 3) -> dict:
-    """Check ``config`` against the JSON schema, filling in the schema's defaults (in place,
-    as ``snakemake.utils.validate`` does), then :func:`check`.  Raises :class:`ConfigError`:
-    one line per error (at most ``max_errors``), ``config key 'a.b': <value>: <what is wrong>``."""
+    """Check ``config`` against the JSON schema, filling in its defaults, then :func:`check`.
+
+    The defaults are filled in in place, as ``snakemake.utils.validate`` does.
+
+    Parameters
+    ----------
+    config : dict
+        The merged config (e.g. :data:`DEFAULT_CONFIG` read by :func:`load`, a ``--configfile``
+        merged onto it by :func:`merge`); its missing keys are filled with the schema's defaults
+        in place.
+    schema_path : str or pathlib.Path, optional
+        The JSON schema, in YAML (default :data:`SCHEMA_PATH`).
+    max_errors : int, optional
+        The most schema errors the message lists (default 3; the rest are counted).
+
+    Returns
+    -------
+    dict
+        ``config``, itself, with the defaults filled in.
+
+    Raises
+    ------
+    ConfigError
+        If the config breaks the schema, one line per error (at most ``max_errors``):
+        ``config key 'a.b': <value>: <what is wrong>``; or a rule of :func:`check`.
+    """
     import jsonschema
 
     with open(schema_path) as f:
@@ -135,8 +190,25 @@ def validate(config: dict, schema_path: str | Path = SCHEMA_PATH, max_errors: in
 
 
 def check(config: dict) -> None:
-    """Rules across keys, and values the schema cannot see fail; raise :class:`ConfigError`
-    as ``config key 'a.b': <value>: <what is wrong>``."""
+    """Check the rules across keys, and the values the schema cannot see.
+
+    The rules: channels defined in ``instrument`` (with horns where the noise is ``scanning``),
+    counts models defined (a ``cumulant_fit`` model not a fallback), S_min < S_max, flux limits
+    > 0 Jy, whole mJy, distinct and at most S_max, at least 2 half skies, a patch larger than its
+    border and than :data:`psng.config.models.MIN_PATCH_FWHM` beams of each channel, positive MHW1
+    fit scales, noise-zone weights not all zero, known Daubechies wavelets with at least one DWT
+    level on the patch, and each map entry's header (:func:`psng.sphere.healpix.map_header`).
+
+    Parameters
+    ----------
+    config : dict
+        The config, validated against the schema and with its defaults filled in.
+
+    Raises
+    ------
+    ConfigError
+        At the first rule broken, as ``config key 'a.b': <value>: <what is wrong>``.
+    """
     for i, ch in enumerate(config["channels"]):
         if ch not in config["instrument"]:
             defined = ", ".join(config["instrument"])

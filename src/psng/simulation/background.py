@@ -1,5 +1,7 @@
-"""The files of a background job (rule simulate_background): the case-independent part of a
-chunk of patches, written once for the jobs of every flux limit of the set.
+"""The files of a background job (rule simulate_background): the case-independent part of a chunk.
+
+The case-independent part of a chunk of patches, written once for the jobs of every flux limit
+of the set.
 
 Two standard NumPy files per job (path patterns :data:`psng.config.plan.BACKGROUND_FILES`):
 
@@ -35,12 +37,27 @@ __all__ = ["Background", "counts_identity", "write_background", "BackgroundFiles
 
 @dataclass(frozen=True)
 class Background:
-    """The case-independent part of one patch: ``observed``, the spectrum of beam * (CMB +
-    foregrounds) + noise; ``summary``, mean, mu2, mu3, mu4 of their pixel-level sum over the
-    statistics' pixels; ``at_sources``, that sum at the distinct pixels of the patch's sources
-    (sorted; all of them, before any flux cut); ``rows``, mu2, mu3, mu4 of the background
-    components' rows; ``region``, the foreground map of the pool (None without foregrounds);
-    ``sources``, the patch's sources (uncut; None in a set without sources)."""
+    """The case-independent part of one patch: its CMB, noise and foregrounds.
+
+    Parameters
+    ----------
+    observed : numpy.ndarray
+        The half-plane spectrum of beam * (CMB + foregrounds) + noise (complex, shape
+        ``(npix, npix // 2 + 1)``; :func:`psng.flatsky.forward` of a Delta T / T map).
+    summary : numpy.ndarray
+        Shape (4,): mean (Delta T / T) and central moments mu2, mu3, mu4 ((Delta T / T)^2, ^3,
+        ^4) of their pixel-level sum over the statistics' pixels.
+    at_sources : numpy.ndarray
+        That pixel-level sum (Delta T / T) at the distinct pixels of the patch's sources (sorted;
+        all of them, before any flux cut).
+    rows : numpy.ndarray
+        Shape (n_rows, 3): mu2, mu3, mu4 of the background components' rows ((Delta T / T)^2,
+        ^3, ^4).
+    region : int or None
+        The index of the foreground map of the pool (None without foregrounds).
+    sources : psng.sky.sources.PointSources, optional
+        The patch's sources, uncut (default None: a set without sources).
+    """
 
     observed: np.ndarray
     summary: np.ndarray
@@ -51,8 +68,21 @@ class Background:
 
 
 def counts_identity(counts: SourceCounts | None) -> str | None:
-    """A counts model's name and a digest of its nodes: what a flux limit's job checks of the
-    sources that the background files hold (None: no sources)."""
+    """A counts model's name and a digest of its nodes.
+
+    What a flux limit's job checks of the sources that the background files hold.
+
+    Parameters
+    ----------
+    counts : psng.sky.counts.SourceCounts or None
+        The set's counts model (None: no sources).
+
+    Returns
+    -------
+    str or None
+        ``"<name>:<16 hex digits>"`` (of the SHA-256 of its nodes, fluxes in Jy and dn/dS in
+        Jy^-1 sr^-1, little-endian float64); None for None.
+    """
     if counts is None:
         return None
     nodes = np.concatenate([counts.s_nodes_jy, counts.dnds_nodes]).astype("<f8")
@@ -82,11 +112,37 @@ def _sources_arrays(drawn: list[PointSources]) -> dict:
 def write_background(
     spectra_path, rows_path, identity: dict, backgrounds: Iterable[Background], n_patches: int, spectrum_shape, dtype, n_rows: int
 ) -> None:
-    """Write the files of one background job: ``backgrounds``, the ``n_patches`` patches' in
-    order, each taken as it comes (its ``observed`` may be a workspace that the next patch
-    overwrites); ``spectrum_shape`` and ``dtype``, those of each ``observed``; ``n_rows``, the
-    background rows per patch; ``identity``, what :meth:`BackgroundFiles.check` compares (JSON
-    values: the rows file's ``meta``)."""
+    """Write the files of one background job, a patch at a time.
+
+    Each patch is taken as it comes: its ``observed`` may be a workspace that the next patch
+    overwrites.
+
+    Parameters
+    ----------
+    spectra_path : str or pathlib.Path
+        The ``.npy`` file of the spectra, shape ``(n_patches, *spectrum_shape)``.
+    rows_path : str or pathlib.Path
+        The ``.npz`` file of the rest (summaries, rows, regions, the background at the sources'
+        pixels, the sources) and ``meta``.
+    identity : dict
+        What :meth:`BackgroundFiles.check` compares (JSON values: the rows file's ``meta``),
+        :func:`psng.simulation.simulate.background_identity`.
+    backgrounds : iterable of Background
+        The ``n_patches`` patches' backgrounds, in order.
+    n_patches : int
+        The number of patches.
+    spectrum_shape : tuple of int
+        The shape of each ``observed``.
+    dtype : numpy.dtype
+        The dtype of each ``observed`` (complex64 or complex128).
+    n_rows : int
+        The background rows per patch.
+
+    Raises
+    ------
+    ValueError
+        If ``backgrounds`` yields other than ``n_patches`` patches.
+    """
     spectra = np.lib.format.open_memmap(spectra_path, mode="w+", dtype=dtype, shape=(n_patches, *spectrum_shape))
     summaries = np.empty((n_patches, 4))
     rows = np.empty((n_patches, n_rows, 3))
@@ -119,9 +175,24 @@ def write_background(
 
 
 class BackgroundFiles:
-    """The files of one background job (:func:`write_background`), read patch by patch: the
-    spectra memory-mapped, the rest in memory (a few kB per patch).  ``BackgroundFiles.of``
-    a job's list of input files gives None for an empty one (a job that draws its own)."""
+    """The files of one background job (:func:`write_background`), read patch by patch.
+
+    The spectra memory-mapped, the rest in memory (a few kB per patch).  ``BackgroundFiles.of``
+    a job's list of input files gives None for an empty one (a job that draws its own).
+
+    Parameters
+    ----------
+    spectra_path : str or pathlib.Path
+        The job's ``.npy`` file of spectra.
+    rows_path : str or pathlib.Path
+        The job's ``.npz`` file of rows and ``meta``.
+
+    Raises
+    ------
+    ValueError
+        If the spectra file is truncated or not ``.npy``, or holds another number of spectra
+        than ``meta`` has patches.
+    """
 
     def __init__(self, spectra_path, rows_path):
         self.spectra_path, self.rows_path = Path(spectra_path), Path(rows_path)
@@ -140,22 +211,63 @@ class BackgroundFiles:
 
     @classmethod
     def of(cls, files) -> BackgroundFiles | None:
-        """The files of a job's input list (``[spectra, rows]``, the order of BACKGROUND_FILES), or None where it is empty."""
+        """The files of a job's input list (``[spectra, rows]``, the order of BACKGROUND_FILES), or None where it is empty.
+
+        Parameters
+        ----------
+        files : sequence of str or pathlib.Path
+            ``[spectra, rows]`` (:data:`psng.config.plan.BACKGROUND_FILES`), or empty.
+
+        Returns
+        -------
+        BackgroundFiles or None
+            The files, opened; None for an empty list (a job that draws its own background).
+        """
         return cls(*files) if len(files) else None
 
     def _fix(self) -> str:
         return f"rm {self.spectra_path} {self.rows_path} and rerun the same snakemake command"
 
     def check(self, expected: dict) -> None:
-        """Refuse files that are not those of this job: each key of ``expected`` (the identity
-        the background job wrote) must have the same value in the files' ``meta``."""
+        """Refuse files that are not those of this job.
+
+        Each key of ``expected`` must have the same value in the files' ``meta``.
+
+        Parameters
+        ----------
+        expected : dict
+            The identity this job needs (:func:`psng.simulation.simulate.background_identity`).
+
+        Raises
+        ------
+        ValueError
+            At the first key whose value differs (the message says how to rebuild the files).
+        """
         for name, value in expected.items():
             if self.meta.get(name) != value:
                 shown = self.meta.get(name)
                 raise ValueError(f"background {self.rows_path}: {name} is {_short(shown)}, this job needs {_short(value)} ({self._fix()})")
 
     def read(self, row: int, out: np.ndarray) -> Background:
-        """Patch ``row`` (in order) of the files, its spectrum copied into ``out``."""
+        """Patch ``row`` (in order) of the files, its spectrum copied into ``out``.
+
+        Parameters
+        ----------
+        row : int
+            The patch's place in the job (0 for its first patch).
+        out : numpy.ndarray
+            The array the spectrum is copied into: the files' spectrum shape and dtype.
+
+        Returns
+        -------
+        Background
+            The patch's background, ``observed`` being ``out``.
+
+        Raises
+        ------
+        ValueError
+            If ``out`` has another shape or dtype than the files' spectra.
+        """
         if out.shape != self.spectra.shape[1:] or out.dtype != self.spectra.dtype:
             raise ValueError(f"background spectra are {self.spectra.dtype} {self.spectra.shape[1:]}, the job's are {out.dtype} {out.shape}")
         np.copyto(out, self.spectra[row])

@@ -1,6 +1,8 @@
-"""The figure of example patches (rule example_patches): one patch per channel as the workflow
-simulates it, each component as observed, the total, and the total after MHW2 at its optimal
-scale (:func:`psng.simulation.simulate.example_maps`)."""
+"""The figure of example patches (rule example_patches): one patch per channel, as simulated.
+
+One patch per channel as the workflow simulates it, each component as observed, the total, and
+the total after MHW2 at its optimal scale (:func:`psng.simulation.simulate.example_maps`).
+"""
 
 from __future__ import annotations
 
@@ -26,15 +28,45 @@ EXAMPLE_PANELS = (
 
 
 def example_job(flux_limit_jy: float) -> SimJob:
-    """The example's patch: the first of the fit set's ``high`` zone, at ``flux_limit_jy`` (Jy)."""
+    """The example's patch: the first of the fit set's ``high`` zone, at ``flux_limit_jy`` (Jy).
+
+    Parameters
+    ----------
+    flux_limit_jy : float
+        The flux limit of the sources (Jy), a whole number of mJy.
+
+    Returns
+    -------
+    psng.simulation.simulate.SimJob
+        The job of patch 0 of the fit set's ``high`` zone, in the case of that flux limit.
+    """
     return SimJob(SET_FIT, case_label(flux_limit_jy), "high", range(1))
 
 
 def example_skies(files, channels, instrument: dict, noise_models: dict, patch: FlatPatch) -> list[tuple[Channel, SkyInputs]]:
-    """Each channel and its sky, from the rule's input files (``files``: ``cl``, and in channel
-    order ``scales`` and ``counts`` per channel, ``noise`` the rms-map pools of the channels whose
-    noise model is ``scanning`` only, ``foregrounds`` one pool per channel or none);
-    ``instrument`` and ``noise_models``: per channel, its ``instrument`` slice and noise model."""
+    """Each channel and its sky, from the rule's input files.
+
+    Parameters
+    ----------
+    files : snakemake.io.InputFiles or object
+        ``cl``, and in channel order ``scales`` and ``counts`` per channel, ``noise`` the rms-map
+        pools of the channels whose noise model is ``scanning`` only, ``foregrounds`` one pool
+        per channel or none.
+    channels : sequence of str
+        The channels' names, in order.
+    instrument : dict
+        Channel -> its ``instrument`` slice (``fwhm_arcmin`` in arcmin, ``frequency_ghz`` in
+        GHz, ``noise_rms`` in Delta T / T, ...).
+    noise_models : dict
+        Channel -> its noise model, ``"uniform"`` or ``"scanning"``.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    list of tuple of (psng.sky.instrument.Channel, psng.simulation.simulate.SkyInputs)
+        Each channel and what its patches are drawn from, in channel order.
+    """
     pools = iter(files.noise)
     out = []
     for row, name in enumerate(channels):
@@ -54,11 +86,28 @@ def example_skies(files, channels, instrument: dict, noise_models: dict, patch: 
 
 
 def example_patches_figure(skies: list[tuple[Channel, SkyInputs]], patch: FlatPatch, seed: int, flux_limit_jy: float):
-    """The figure: a row per channel of :func:`example_skies`, the :data:`EXAMPLE_PANELS` of its
-    example patch (:func:`example_job`; ``seed``, the workflow's) in 1e-6 Delta T / T, each on a
-    symmetric colour scale to the 99.5th percentile of its absolute values (a panel whose map the
-    job has not, such as foregrounds when disabled, left blank).  Prints each map's rms and
-    skewness.  Returns the matplotlib figure."""
+    """The figure: a row per channel, the :data:`EXAMPLE_PANELS` of its example patch.
+
+    Each panel in 1e-6 Delta T / T, on a symmetric colour scale to the 99.5th percentile of its
+    absolute values (a panel whose map the job has not, such as foregrounds when disabled, left
+    blank).  Prints each map's rms and skewness.
+
+    Parameters
+    ----------
+    skies : list of tuple of (psng.sky.instrument.Channel, psng.simulation.simulate.SkyInputs)
+        The channels and their skies, :func:`example_skies`.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry (the axes in deg).
+    seed : int
+        The workflow's seed.
+    flux_limit_jy : float
+        The flux limit of the sources (Jy), :func:`example_job`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -99,7 +99,25 @@ DWT_BANDS = ("h", "v", "d")
 
 
 def dwt_levels(npix: int, wavelet: str) -> int:
-    """Levels of a periodic DWT of an ``npix``-wide map: as many as PyWavelets allows."""
+    """Levels of a periodic DWT of an ``npix``-wide map: as many as PyWavelets allows.
+
+    Parameters
+    ----------
+    npix : int
+        The side of the map (pixels).
+    wavelet : str
+        A PyWavelets Daubechies wavelet (``"db2"``: 4 taps, ``"db4"``: 8).
+
+    Returns
+    -------
+    int
+        ``pywt.dwt_max_level`` of the side for the wavelet's filter length (0: none).
+
+    Raises
+    ------
+    ValueError
+        If PyWavelets knows no such wavelet.
+    """
     import pywt
 
     try:
@@ -111,10 +129,24 @@ def dwt_levels(npix: int, wavelet: str) -> int:
 
 @dataclass(frozen=True)
 class SkyInputs:
-    """What a channel's patches are drawn from, loaded once per job: the lensed C_l
-    (:func:`psng.sky.spectra.read_cl`), the optimal and fit scales of MHW1-3 (rule
-    optimal_scales), the noise model, and, where the job has them, the counts model and the
-    Galactic-foreground region pool."""
+    """What a channel's patches are drawn from, loaded once per job.
+
+    Parameters
+    ----------
+    cl : numpy.ndarray
+        The lensed CMB C_l for l = 0, 1, ... ((Delta T / T)^2 sr,
+        :func:`psng.sky.spectra.read_cl`).
+    scales : dict
+        The optimal and fit scales of MHW1-3 as rule optimal_scales writes them: ``"mhwN"`` ->
+        ``scale_arcmin`` (R_opt, arcmin) and ``fit_scales_arcmin`` (arcmin), among others.
+    noise : psng.sky.noise.NoiseModel
+        The noise model (per-pixel rms maps, Delta T / T).
+    counts : psng.sky.counts.SourceCounts, optional
+        The counts model (dn/dS in Jy^-1 sr^-1), for jobs with sources (default None).
+    foregrounds : psng.sky.foregrounds.ForegroundPool, optional
+        The channel's Galactic-foreground region pool (Delta T / T), for jobs with foregrounds
+        (default None).
+    """
 
     cl: np.ndarray
     scales: dict
@@ -126,9 +158,32 @@ class SkyInputs:
     def from_files(
         cls, *, cl, scales, channel: Channel, noise_model: str, patch: FlatPatch, counts=None, noise_pool=None, foregrounds=None
     ) -> SkyInputs:
-        """From the workflow's files: ``cl`` (rule cmb_spectrum), ``scales`` (optimal_scales),
-        ``counts`` (counts_model), ``noise_pool`` (rms_pool; for ``noise_model`` scanning) and
-        ``foregrounds`` (foreground_pool); the last three may be None."""
+        """A channel's sky inputs read from the workflow's files.
+
+        Parameters
+        ----------
+        cl : str or pathlib.Path
+            The C_l file (rule cmb_spectrum, :func:`psng.sky.spectra.read_cl`).
+        scales : str or pathlib.Path
+            The JSON file of the optimal scales (rule optimal_scales).
+        channel : psng.sky.instrument.Channel
+            The channel (its zone rms for uniform noise).
+        noise_model : str
+            ``"uniform"`` or ``"scanning"``.
+        patch : psng.flatsky.FlatPatch
+            The patch geometry.
+        counts : str or pathlib.Path, optional
+            The JSON file of the counts model (rule counts_model; default None: no sources).
+        noise_pool : str or pathlib.Path, optional
+            The rms-map pool (rule rms_pool), for ``noise_model`` scanning (default None).
+        foregrounds : str or pathlib.Path, optional
+            The foreground pool (rule foreground_pool; default None: no foregrounds).
+
+        Returns
+        -------
+        SkyInputs
+            The inputs, loaded.
+        """
         import json
 
         from psng.sky.counts import from_json_dict
@@ -150,8 +205,30 @@ class SkyInputs:
 
     @classmethod
     def load(cls, files, channel: Channel, noise_model: str, patch: FlatPatch) -> SkyInputs:
-        """From a rule's input files (``snakemake.input``: ``cl``, ``scales`` and, each a
-        file or a list of zero or one file, ``counts``, ``noise``, ``foregrounds``)."""
+        """A channel's sky inputs from a rule's input files (:meth:`from_files`).
+
+        Parameters
+        ----------
+        files : snakemake.io.InputFiles or object
+            ``snakemake.input``: ``cl``, ``scales`` and, each a file or a list of zero or one
+            file (or absent), ``counts``, ``noise`` (the rms-map pool), ``foregrounds``.
+        channel : psng.sky.instrument.Channel
+            The channel.
+        noise_model : str
+            ``"uniform"`` or ``"scanning"``.
+        patch : psng.flatsky.FlatPatch
+            The patch geometry.
+
+        Returns
+        -------
+        SkyInputs
+            The inputs, loaded.
+
+        Raises
+        ------
+        ValueError
+            If ``counts``, ``noise`` or ``foregrounds`` lists more than one file.
+        """
 
         def one(name):
             found = getattr(files, name, None) or []
@@ -174,11 +251,26 @@ class SkyInputs:
 
 @dataclass(frozen=True)
 class SimJob:
-    """One simulation job's share of the Monte Carlo: set, case (its flux limit, if any), noise
-    zone and patch indices; the patches of half sky h are ``h * half_sky_size ...`` (fit set);
-    ``stream_purpose`` replaces the set in the stream key (default: the set itself), for checks
-    that need a sky of their own; ``case`` None: the set's background, shared by its cases
-    (:func:`simulate_background`)."""
+    """One simulation job's share of the Monte Carlo: set, case, noise zone and patch indices.
+
+    Parameters
+    ----------
+    sim_set : str
+        The simulation set (:data:`psng.labels.SIM_SETS`).
+    case : str or None
+        The case (``gaussian``, ``nosources`` or a flux limit such as ``400mJy``); None: the
+        set's background, shared by its cases (:func:`simulate_background`).
+    zone : str
+        The noise zone.
+    patches : range
+        The patch indices, within the (set, zone).
+    half_sky_size : int, optional
+        Patches per half sky of the zone (fit set): the patches of half sky h are
+        ``h * half_sky_size ...`` (default None: no half skies).
+    stream_purpose : str, optional
+        Replaces the set in the stream key, for checks that need a sky of their own (default
+        None: the set itself).
+    """
 
     sim_set: str
     case: str | None
@@ -189,12 +281,29 @@ class SimJob:
 
     @property
     def flux_limit_jy(self) -> float | None:
+        """The case's flux limit (Jy); None for a case without sources or the background."""
         return None if self.case is None else case_flux_limit(self.case)
 
 
 @dataclass(frozen=True)
 class Product:
-    """One statistic row per patch: a component under a filter at a scale."""
+    """One statistic row per patch: a component under a filter at a scale.
+
+    Parameters
+    ----------
+    component : str
+        ``total``, ``cmb``, ``noise``, ``foregrounds`` or ``sources``.
+    filter : str
+        ``pixel``, ``beam``, ``mhw1`` ... ``mhw3`` or a Daubechies wavelet (``db2`` ...).
+    scale_arcmin : float, optional
+        The wavelet scale R (arcmin); None for ``pixel``, ``beam`` and DWT rows.
+    scale_offset_arcmin : float, optional
+        R - R_opt (arcmin), 0 at the optimal scale; None where there is no scale.
+    dwt_level : int, optional
+        The DWT level, 1 the finest; None but for DWT rows.
+    dwt_band : str, optional
+        The DWT detail band, ``h``, ``v`` or ``d``; None but for DWT rows.
+    """
 
     component: str
     filter: str
@@ -205,17 +314,21 @@ class Product:
 
     @property
     def is_dwt(self) -> bool:
+        """Whether the row is a DWT level and band of the observed total map."""
         return self.dwt_level is not None
 
     @property
     def in_fourier(self) -> bool:
-        """Computed by a Fourier transfer and an inverse FFT; the rest are real-space maps
-        (every "pixel" row, the noise "beam" row, which is the noise as drawn, and the DWT
-        rows, computed from the observed total map)."""
+        """Whether the row is computed by a Fourier transfer and an inverse FFT.
+
+        The rest are real-space maps (every "pixel" row, the noise "beam" row, which is the
+        noise as drawn, and the DWT rows, computed from the observed total map).
+        """
         return self.filter != "pixel" and not self.is_dwt and not (self.component == "noise" and self.filter == "beam")
 
     @property
     def mhw_order(self) -> int | None:
+        """The order n of an MHWn row (1, 2 or 3); None for the other filters."""
         return mhw_order(self.filter) if self.filter.startswith("mhw") else None
 
 
@@ -228,12 +341,41 @@ def products_for(
     npix: int | None = None,
     outputs: dict | None = None,
 ) -> list[Product]:
-    """The rows recorded per patch in ``sim_set`` (``outputs``: component -> scales, as in
-    :data:`OUTPUTS`, replaces the set's own, for a job that needs fewer rows).
+    """The rows recorded per patch in ``sim_set``.
 
-    ``scales`` maps "mhw1".."mhw3" to ``{"scale_arcmin": R_opt, "fit_scales_arcmin": [...]}``
-    as written by the optimal-scale rule; ``daubechies`` names the DWT wavelets of the
-    :data:`DWT_SETS` (``npix`` sets their number of levels).
+    Per component (sources and foregrounds only where the job has them), its ``pixel`` and
+    ``beam`` rows and the MHW1-3 rows at the scales :data:`OUTPUTS` names; in the
+    :data:`DWT_SETS`, the total's DWT rows of each wavelet, level and band.
+
+    Parameters
+    ----------
+    sim_set : str
+        The simulation set, a key of :data:`OUTPUTS`.
+    has_sources : bool
+        Whether the job has sources (a flux limit).
+    scales : dict
+        ``"mhw1"`` .. ``"mhw3"`` -> ``{"scale_arcmin": R_opt, "fit_scales_arcmin": [...]}``
+        (arcmin), as written by the optimal-scale rule.
+    has_foregrounds : bool, optional
+        Whether the job has Galactic foregrounds (default False).
+    daubechies : sequence of str, optional
+        The DWT wavelets of the :data:`DWT_SETS` (PyWavelets names; default none).
+    npix : int, optional
+        The patch side (pixels), which sets the DWTs' number of levels; needed with
+        ``daubechies`` in a DWT set.
+    outputs : dict, optional
+        Component -> scales (``None``, ``"optimal"`` or ``"fit"``), as in :data:`OUTPUTS`:
+        replaces the set's own, for a job that needs fewer rows (default the set's).
+
+    Returns
+    -------
+    list of Product
+        The rows, in the order of the job's table.
+
+    Raises
+    ------
+    ValueError
+        If ``sim_set`` is unknown, or a wavelet is unknown (:func:`dwt_levels`).
     """
     if sim_set not in OUTPUTS:
         raise ValueError(f"unknown sim_set {sim_set!r} (known: {SIM_SETS})")
@@ -257,11 +399,24 @@ def products_for(
 
 
 def fft_count(products: list[Product]) -> dict:
-    """The real 2-D FFTs that one patch of a job with these rows costs (:func:`simulate_chunk`):
-    ``forward``, the CMB's white noise, the noise map and the sources' map; ``inverse``, the CMB
-    pixel map and one per Fourier row, less the foreground rows (the maps of the pool are
-    transformed once per job, not per patch).  ``*_per_case``: those that depend on the case
-    (the sources and the total), the rest being the same in every case of a set."""
+    """The real 2-D FFTs that one patch of a job with these rows costs (:func:`simulate_chunk`).
+
+    ``forward``: the CMB's white noise, the noise map and the sources' map; ``inverse``: the
+    CMB pixel map and one per Fourier row, less the foreground rows (the maps of the pool are
+    transformed once per job, not per patch).
+
+    Parameters
+    ----------
+    products : list of Product
+        The job's rows (:func:`products_for`).
+
+    Returns
+    -------
+    dict
+        ``forward`` and ``inverse`` (FFTs per patch), and ``forward_per_case`` and
+        ``inverse_per_case``: those that depend on the case (the sources and the total), the
+        rest being the same in every case of a set.
+    """
     components = {p.component for p in products}
     has_sources = "sources" in components
     inverse_case = sum(p.in_fourier for p in products if p.component in ("total", "sources"))
@@ -295,13 +450,46 @@ def simulate_chunk(
 
     Components are drawn from the streams of :func:`psng.seeds.stream` keyed by
     (seed, sim_set, channel, component, zone, patch), so a patch is identical in every
-    case of its set and in every chunking.  ``daubechies``: the DWT wavelets of the
-    :data:`DWT_SETS`; ``border``: pixels left out at each edge of the statistics;
-    ``timings``, if given, accumulates seconds spent in "generation", "filtering" and
-    "statistics"; ``outputs`` (component -> scales) replaces the set's :data:`OUTPUTS`.
-    ``background``: the case-independent part of the same patches (set, channel, zone), as
-    :func:`simulate_background` wrote it; without it, each patch's is drawn here.  Either way
-    the rows are the same numbers (tests/test_simulate.py).
+    case of its set and in every chunking.  With ``background``, the case-independent part
+    is read instead of drawn; either way the rows are the same numbers
+    (tests/test_simulate.py).
+
+    Parameters
+    ----------
+    job : SimJob
+        The set, case, zone and patches.
+    channel : psng.sky.instrument.Channel
+        The channel (beam FWHM in arcmin, frequency in GHz).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    sky : SkyInputs
+        What the patches are drawn from.
+    seed : int
+        The workflow's seed.
+    daubechies : sequence of str, optional
+        The DWT wavelets of the :data:`DWT_SETS` (default none).
+    border : int, optional
+        Pixels left out at each edge of the statistics (default 0).
+    timings : dict, optional
+        If given, accumulates the seconds spent in "generation", "filtering" and "statistics".
+    outputs : dict, optional
+        Component -> scales; replaces the set's :data:`OUTPUTS` (default the set's).
+    background : psng.simulation.background.BackgroundFiles, optional
+        The case-independent part of the same patches (set, channel, zone), as
+        :func:`simulate_background` wrote it; default None: each patch's is drawn here.
+
+    Returns
+    -------
+    pyarrow.Table
+        One row per patch and :class:`Product`, in :data:`psng.outputs.io.PATCH_SCHEMA`: k2,
+        k3, k4 ((Delta T / T)^2, ^3, ^4), skewness and kurtosis (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If the case has a flux limit but no counts model, or a flux limit above the model's
+        S_max; if the gaussian set is given foregrounds; or if ``background`` is not this
+        job's (:meth:`psng.simulation.background.BackgroundFiles.check`).
     """
     sim_set, case, flux_limit_jy = job.sim_set, job.case, job.flux_limit_jy
     counts, foregrounds = sky.counts, sky.foregrounds
@@ -348,14 +536,39 @@ def simulate_background(
     border: int = 0,
     timings: dict | None = None,
 ) -> None:
-    """Write the case-independent part of the patches of ``job`` (its set, zone and patches;
-    its case is not used) for :func:`simulate_chunk` of every case of the set: per patch, the
-    observed spectrum of CMB + noise + foregrounds, the rows of those components
-    (:data:`BACKGROUND_COMPONENTS`), and what the total ``pixel`` row needs of their pixel-level
-    sum (its mean and central moments, and its values at the pixels of the patch's sources:
-    :func:`total_pixel_moments`), in the files ``spectra_path`` and ``rows_path``
-    (:mod:`psng.simulation.background`).  ``sky.counts`` is the set's counts model (the sources
-    are drawn, uncut, only for their pixels; None: no sources in the set)."""
+    """Write the case-independent part of the patches of ``job`` for every case of the set.
+
+    For :func:`simulate_chunk` of every case of the set, per patch: the observed spectrum of
+    CMB + noise + foregrounds, the rows of those components (:data:`BACKGROUND_COMPONENTS`),
+    and what the total ``pixel`` row needs of their pixel-level sum (its mean and central
+    moments, and its values at the pixels of the patch's sources:
+    :func:`total_pixel_moments`), in the files of :mod:`psng.simulation.background`.
+
+    Parameters
+    ----------
+    job : SimJob
+        The set, zone and patches (its case is not used).
+    channel : psng.sky.instrument.Channel
+        The channel.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    sky : SkyInputs
+        What the patches are drawn from; ``sky.counts`` is the set's counts model (the sources
+        are drawn, uncut, only for their pixels; None: no sources in the set).
+    seed : int
+        The workflow's seed.
+    spectra_path, rows_path : str or pathlib.Path
+        The two files written (:data:`psng.config.plan.BACKGROUND_FILES`).
+    border : int, optional
+        Pixels left out at each edge of the statistics (default 0).
+    timings : dict, optional
+        If given, accumulates the seconds spent per stage.
+
+    Raises
+    ------
+    ValueError
+        If the job is of the gaussian set (one case: its jobs draw their own background).
+    """
     if job.sim_set == "gaussian":
         raise ValueError("the gaussian set has one case: its jobs draw their own background")
     products = products_for(job.sim_set, sky.counts is not None, sky.scales, sky.foregrounds is not None, (), patch.npix)
@@ -372,11 +585,34 @@ def simulate_background(
 
 
 def background_identity(job: SimJob, channel: Channel, seed: int, rows: list[str], border: int, counts: SourceCounts | None) -> dict:
-    """What the files of a background job are (the ``meta`` of :func:`psng.simulation.background.write_background`),
-    which a flux limit's job checks before it reads them (:meth:`~psng.simulation.background.BackgroundFiles.check`):
-    set, channel, zone, seed and patches of ``job``, the background rows' labels ``rows``, the
-    ``border`` (pixels), the maps' precision, the moments kernel and the counts model
-    (:func:`~psng.simulation.background.counts_identity`; None: no sources)."""
+    """What the files of a background job are, which a flux limit's job checks before it reads them.
+
+    The ``meta`` of :func:`psng.simulation.background.write_background`, checked by
+    :meth:`~psng.simulation.background.BackgroundFiles.check`.
+
+    Parameters
+    ----------
+    job : SimJob
+        The job (its set, zone and patches).
+    channel : psng.sky.instrument.Channel
+        The channel (its name).
+    seed : int
+        The workflow's seed.
+    rows : list of str
+        The background rows' labels.
+    border : int
+        Pixels left out at each edge of the statistics.
+    counts : psng.sky.counts.SourceCounts or None
+        The counts model of the sources (None: no sources).
+
+    Returns
+    -------
+    dict
+        ``sim_set``, ``channel``, ``zone``, ``seed``, ``patches`` (list of int), ``rows``,
+        ``border`` (pixels), ``map_dtype`` (:data:`MAP_DTYPE`'s name), ``moments_kernel``
+        (:data:`psng.filters.statistics.KERNEL`) and ``counts``
+        (:func:`~psng.simulation.background.counts_identity`): JSON values.
+    """
     return dict(
         sim_set=job.sim_set,
         channel=channel.name,
@@ -394,10 +630,36 @@ def background_identity(job: SimJob, channel: Channel, seed: int, rows: list[str
 def chunk_job(
     job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, *, daubechies=(), border: int = 0, background_files=()
 ) -> pa.Table:
-    """:func:`simulate_chunk` as a workflow job runs it (rule simulate_chunk): the patches'
-    case-independent part read from ``background_files`` (the set's background job's,
-    ``[spectra, rows]`` as :data:`psng.config.plan.BACKGROUND_FILES` names them; empty: drawn
-    here), and a line on stdout with the job's wall time per patch."""
+    """:func:`simulate_chunk` as a workflow job runs it (rule simulate_chunk).
+
+    The patches' case-independent part is read from ``background_files`` where given, and a
+    line on stdout says the job's wall time per patch.
+
+    Parameters
+    ----------
+    job : SimJob
+        The set, case, zone and patches.
+    channel : psng.sky.instrument.Channel
+        The channel.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    sky : SkyInputs
+        What the patches are drawn from.
+    seed : int
+        The workflow's seed.
+    daubechies : sequence of str, optional
+        The DWT wavelets of the :data:`DWT_SETS` (default none).
+    border : int, optional
+        Pixels left out at each edge of the statistics (default 0).
+    background_files : sequence of str or pathlib.Path, optional
+        The set's background job's files, ``[spectra, rows]`` as
+        :data:`psng.config.plan.BACKGROUND_FILES` names them (default empty: drawn here).
+
+    Returns
+    -------
+    pyarrow.Table
+        The rows of :func:`simulate_chunk`.
+    """
     t0 = time.perf_counter()
     background = BackgroundFiles.of(background_files)
     try:
@@ -416,8 +678,27 @@ def chunk_job(
 def background_job(
     job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, spectra_path, rows_path, *, border: int = 0
 ) -> None:
-    """:func:`simulate_background` as a workflow job runs it (rule simulate_background), with a
-    line on stdout with its wall time per patch."""
+    """:func:`simulate_background` as a workflow job runs it (rule simulate_background).
+
+    A line on stdout says its wall time per patch.
+
+    Parameters
+    ----------
+    job : SimJob
+        The set, zone and patches.
+    channel : psng.sky.instrument.Channel
+        The channel.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    sky : SkyInputs
+        What the patches are drawn from.
+    seed : int
+        The workflow's seed.
+    spectra_path, rows_path : str or pathlib.Path
+        The two files written.
+    border : int, optional
+        Pixels left out at each edge of the statistics (default 0).
+    """
     t0 = time.perf_counter()
     simulate_background(job, channel, patch, sky, seed, spectra_path, rows_path, border=border)
     seconds, n = time.perf_counter() - t0, len(job.patches)
@@ -425,10 +706,24 @@ def background_job(
 
 
 def job_record(params, sky: SkyInputs | None = None, **cell) -> dict:
-    """The provenance a simulation job writes into its Parquet file's metadata
-    (:func:`psng.outputs.io.write_table`): the rule's ``params`` (a mapping, or Snakemake's
-    params with ``items()``), the job's ``cell`` (set, channel, case, zone, ...) and, given
-    ``sky``, the scales of MHW1-3 it filtered at (``scales``)."""
+    """The provenance a simulation job writes into its Parquet file's metadata.
+
+    For :func:`psng.outputs.io.write_table`.
+
+    Parameters
+    ----------
+    params : mapping
+        The rule's params (a mapping, or Snakemake's params with ``items()``).
+    sky : SkyInputs, optional
+        The job's sky: its scales of MHW1-3 are recorded under ``scales`` (default None: not).
+    **cell
+        The job's cell (set, channel, case, zone, ...).
+
+    Returns
+    -------
+    dict
+        The params, then the cell, then ``scales`` (``"mhwN"`` -> its entry, arcmin).
+    """
     record = dict(params.items())
     record.update(cell)
     if sky is not None:
@@ -441,17 +736,37 @@ def _stream_key(job: SimJob, seed: int, channel: Channel, index) -> dict:
 
 
 def total_pixel_moments(summary, at_sources, source_values, inside, n: int) -> np.ndarray:
-    """mu2, mu3, mu4 of the pixel-level total b + s over ``n`` pixels, from the background b
-    alone (``summary``: its mean m and central moments M2, M3, M4 over those pixels) and the
-    sparse sources s: ``at_sources`` and ``source_values`` are b and s at the pixels that hold
-    sources, ``inside`` which of them are among the n.  With d = sum(s) / n and y = b - m - d,
+    """mu2, mu3, mu4 of the pixel-level total b + s over ``n`` pixels, from b's summary and the sparse sources s.
+
+    The background b enters through its mean m and central moments M2, M3, M4 over the ``n``
+    pixels, and its values at the pixels that hold sources.  With d = sum(s) / n and
+    y = b - m - d,
 
         n mu_p = sum over all pixels of (b - m - d)^p + sum over the sources' pixels of ((y + s)^p - y^p),
 
     the first sum from M2..M4 by the binomial theorem (sum (b - m) = 0), the second written so
     that nothing cancels: s (2y + s), s (3y^2 + 3ys + s^2), s (4y^3 + 6y^2 s + 4y s^2 + s^3).
     Exact to rounding (tests/test_simulate.py against a two-pass sum in long double); without
-    sources, M2..M4 as they are."""
+    sources, M2..M4 as they are.
+
+    Parameters
+    ----------
+    summary : sequence of float
+        m, M2, M3, M4 of the background over the ``n`` pixels (Delta T / T and its powers).
+    at_sources : array_like
+        b (Delta T / T) at the distinct pixels that hold sources.
+    source_values : array_like
+        s (Delta T / T) at those pixels, the sources below the flux limit summed per pixel.
+    inside : numpy.ndarray
+        Bool, per such pixel: whether it is among the ``n`` pixels (not in the border).
+    n : int
+        The number of pixels of the statistics.
+
+    Returns
+    -------
+    numpy.ndarray
+        mu2, mu3, mu4 of b + s ((Delta T / T)^2, ^3, ^4), shape (3,).
+    """
     mean, m2, m3, m4 = (float(v) for v in summary)
     s = np.asarray(source_values, dtype=np.float64)[inside]
     if s.size == 0:
@@ -610,9 +925,24 @@ def _label(p: Product) -> str:
 
 
 def dwt_moments(sky_map: np.ndarray, wavelet: str) -> dict:
-    """Central moments mu2, mu3, mu4 of the detail coefficients of a periodic 2-D DWT of
-    ``sky_map`` (PyWavelets' ``wavedec2``, as many levels as :func:`dwt_levels`), per
-    (level, band): level 1 is the finest, bands :data:`DWT_BANDS` (cH, cV, cD)."""
+    """Central moments mu2, mu3, mu4 of the detail coefficients of a periodic 2-D DWT of ``sky_map``.
+
+    PyWavelets' ``wavedec2`` in ``periodization`` mode, as many levels as :func:`dwt_levels`.
+
+    Parameters
+    ----------
+    sky_map : numpy.ndarray
+        A square map (Delta T / T), shape (npix, npix).
+    wavelet : str
+        A PyWavelets Daubechies wavelet (``"db2"`` ...).
+
+    Returns
+    -------
+    dict
+        (level, band) -> mu2, mu3, mu4 of the band's coefficients (the transform is orthonormal:
+        (Delta T / T)^2, ^3, ^4), shape (3,); level 1 is the finest, bands :data:`DWT_BANDS`
+        (cH, cV, cD).
+    """
     import pywt
 
     coeffs = pywt.wavedec2(sky_map, wavelet, mode="periodization", level=dwt_levels(sky_map.shape[0], wavelet))
@@ -676,9 +1006,31 @@ def _draw_background(key, patch, sky: _Draws, work):
 
 
 def example_maps(job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int) -> dict:
-    """The maps of the first patch of ``job`` as the workflow simulates it: each component as
-    observed (sky beam-convolved, noise as drawn), the total and the total filtered with MHW2
-    at its optimal scale; Delta T / T."""
+    """The maps of the first patch of ``job`` as the workflow simulates it.
+
+    Each component as observed (sky beam-convolved, noise as drawn), the total and the total
+    filtered with MHW2 at its optimal scale.
+
+    Parameters
+    ----------
+    job : SimJob
+        The set, case (its flux limit, if any) and zone; its first patch is drawn.
+    channel : psng.sky.instrument.Channel
+        The channel.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    sky : SkyInputs
+        What the patch is drawn from.
+    seed : int
+        The workflow's seed.
+
+    Returns
+    -------
+    dict
+        ``cmb``, ``noise``, ``foregrounds`` (where the sky has them), ``sources`` (where the
+        case has a flux limit), ``total`` and ``total_mhw2`` -> the map (Delta T / T), shape
+        (npix, npix).
+    """
     beam = channel.beam_transfer(patch).astype(MAP_DTYPE)
     drawn = _Draws(beam, np.sqrt(cl_on_grid(sky.cl, patch.ell)), sky.noise, sky.counts, job.flux_limit_jy, sky.foregrounds)
     work = _Workspace(patch)

@@ -59,8 +59,29 @@ FOREGROUND_ROWS = [("component", "==", "foregrounds"), ("filter", "==", "beam")]
 
 
 def table2_row(table: pd.DataFrame, frequency_ghz: float, source: str | Path = "Table 2") -> pd.Series:
-    """The foreground row (:data:`TABLE2_FOREGROUNDS`) of the paper's Table 2 at ``frequency_ghz``
-    (``table``: the CSV as read; ``source``: its name, for the error)."""
+    """The foreground row (:data:`TABLE2_FOREGROUNDS`) of the paper's Table 2 at ``frequency_ghz``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The paper's Table 2 CSV as read (columns ``component``, ``channel_ghz`` in GHz,
+        ``k3_mean``, ``k4_mean`` ...).
+    frequency_ghz : float
+        The channel's frequency (GHz), matched with ``numpy.isclose``.
+    source : str or pathlib.Path, optional
+        The table's name, for the error (default ``"Table 2"``).
+
+    Returns
+    -------
+    pandas.Series
+        The row: K3, K4 of the foregrounds after the beam ((Delta T / T)^3, ^4), mean and rms
+        over half skies.
+
+    Raises
+    ------
+    ValueError
+        If the table has not exactly one foreground row at the frequency.
+    """
     rows = table[(table.component == TABLE2_FOREGROUNDS) & np.isclose(table.channel_ghz, frequency_ghz)]
     if len(rows) != 1:
         raise ValueError(f"{source}: expected one {TABLE2_FOREGROUNDS!r} row at {frequency_ghz:g} GHz, found {len(rows)}")
@@ -68,14 +89,48 @@ def table2_row(table: pd.DataFrame, frequency_ghz: float, source: str | Path = "
 
 
 def read_table2_target(path: str | Path, frequency_ghz: float) -> tuple[float, float]:
-    """The paper's foreground (K3, K4) at ``frequency_ghz`` from its Table 2 CSV."""
+    """The paper's foreground (K3, K4) at ``frequency_ghz`` from its Table 2 CSV.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The Table 2 CSV (``#`` comments).
+    frequency_ghz : float
+        The channel's frequency (GHz).
+
+    Returns
+    -------
+    k3, k4 : float
+        The foreground row's mean K3 and K4 after the beam ((Delta T / T)^3, ^4).
+
+    Raises
+    ------
+    ValueError
+        If the table has not exactly one foreground row at the frequency (:func:`table2_row`).
+    """
     row = table2_row(pd.read_csv(path, comment="#"), frequency_ghz, path)
     return float(row.k3_mean), float(row.k4_mean)
 
 
 def pool_cumulants(maps: np.ndarray, weights: np.ndarray, beam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """K2, K3, K4 of each map after the beam (``beam``: the transfer on the patch's half-plane
-    grid), shape (n_maps, 3), and their expectation over patches (weighted mean), shape (3,)."""
+    """K2, K3, K4 of each map after the beam, and their expectation over patches (weighted mean).
+
+    Parameters
+    ----------
+    maps : numpy.ndarray
+        Shape (n_maps, npix, npix): the region maps (Delta T / T, pixel level).
+    weights : numpy.ndarray
+        Shape (n_maps,): each map's probability (summing to 1).
+    beam : numpy.ndarray
+        The beam's transfer on the patch's half-plane grid (dimensionless).
+
+    Returns
+    -------
+    per_map : numpy.ndarray
+        Shape (n_maps, 3): K2, K3, K4 of each map after the beam ((Delta T / T)^2, ^3, ^4).
+    expectation : numpy.ndarray
+        Shape (3,): their weighted mean, the expectation over patches.
+    """
     npix = maps.shape[-1]
     per_map = cumulants(inverse(beam * forward(maps), npix))[:, :3]
     return per_map, np.asarray(weights, dtype=float) @ per_map
@@ -83,8 +138,38 @@ def pool_cumulants(maps: np.ndarray, weights: np.ndarray, beam: np.ndarray) -> t
 
 @dataclass(frozen=True)
 class ForegroundCalibration:
-    """The fitted ``contrast`` and ``amplitude_factor`` of one channel, the targets, and
-    what the calibrated pool gives (expectation over patches after the beam)."""
+    """The fitted contrast and amplitude factor of one channel, the targets, and what the pool gives.
+
+    What the calibrated pool gives is its expectation over patches after the beam
+    (:func:`pool_cumulants`).  K3 are in (Delta T / T)^3, K4 in (Delta T / T)^4.
+
+    Parameters
+    ----------
+    frequency_ghz : float
+        The channel's frequency (GHz).
+    contrast : float
+        The fitted contrast c, sigma_I / <I> of every component (dimensionless).
+    amplitude_factor : float
+        The fitted factor a of every component's map (dimensionless).
+    target_k3, target_k4 : float
+        The paper's Table 2 foreground K3 and K4.
+    k3, k4 : float
+        The calibrated pool's K3 and K4.
+    rms_uk : float
+        The calibrated pool's rms, sqrt(K2) (uK).
+    literature_k3, literature_k4 : float
+        K3 and K4 of the pool of the components as configured (uncalibrated).
+    literature_rms_uk : float
+        Its rms (uK).
+    region_k3_min, region_k3_max, region_k4_min, region_k4_max : float
+        The range of K3 and K4 over the calibrated pool's region maps.
+    exact : bool
+        Whether a contrast within the bounds gives the target ratio (|K3| and K4 on target).
+    roots : tuple of float
+        The contrasts within the bounds that give it (empty where not exact).
+    k3_sign : str
+        Whether the pool's sign of K3 matches the paper's (the sign is not fitted).
+    """
 
     frequency_ghz: float
     contrast: float
@@ -106,6 +191,13 @@ class ForegroundCalibration:
     k3_sign: str
 
     def to_dict(self) -> dict:
+        """The fields, as a dict (``dataclasses.asdict``).
+
+        Returns
+        -------
+        dict
+            Field name -> value, in the units of the fields.
+        """
         return asdict(self)
 
 
@@ -124,11 +216,40 @@ def calibrate(
     *,
     k3_tolerance: float,
 ) -> ForegroundCalibration:
-    """Contrast and amplitude factor with which the pool of ``fields`` at ``frequency_ghz``
-    has the target K4 and |K3| after the beam (module docstring).  Where no contrast within
-    the bounds gives the target ratio |K3| / K4^(3/4), the closest one is taken (K4 still on
-    target) if it puts |K3| within a factor ``k3_tolerance`` (>= 1) of its target.  Raises
-    ValueError, naming the value, for a target K4 <= 0 or K3 = 0, or a ratio beyond that."""
+    """Contrast and amplitude factor with which the pool of ``fields`` has the target K4 and |K3| after the beam.
+
+    The method is the module docstring's.  Where no contrast within the bounds gives the target
+    ratio |K3| / K4^(3/4), the closest one is taken (K4 still on target) if it puts |K3| within
+    a factor ``k3_tolerance`` of its target.
+
+    Parameters
+    ----------
+    fields : psng.sky.foregrounds.RegionFields
+        The region fields.
+    frequency_ghz : float
+        The channel's frequency (GHz).
+    beam : numpy.ndarray
+        The channel's beam transfer on the patch's half-plane grid (dimensionless).
+    target_k3, target_k4 : float
+        The paper's Table 2 foreground K3 ((Delta T / T)^3, not 0) and K4 ((Delta T / T)^4,
+        > 0).
+    contrast_bounds : tuple of float
+        (low, high): the contrasts scanned, 0 < low < high (dimensionless).
+    k3_tolerance : float
+        The factor (>= 1) within which |K3| must come of its target where no contrast is exact.
+
+    Returns
+    -------
+    ForegroundCalibration
+        The fit and what the calibrated pool gives.
+
+    Raises
+    ------
+    ValueError
+        Naming the value: for invalid bounds or tolerance, a target K4 <= 0 or K3 = 0, bounds
+        in which no contrast gives the pool a K4 > 0, or a ratio not reached within the
+        tolerance.
+    """
     lo, hi = (float(b) for b in contrast_bounds)
     if not 0 < lo < hi:
         raise ValueError(f"contrast_bounds must satisfy 0 < low < high, got {list(contrast_bounds)}")
@@ -213,14 +334,36 @@ def calibrate(
 
 
 def pool_check(pool: ForegroundPool, beam: np.ndarray, sims: pd.DataFrame, paper: pd.DataFrame, frequency_ghz: float) -> pd.DataFrame:
-    """The foreground check of one channel (rule foreground_check): K3 and K4 after the beam,
-    one row each (``statistic``), from the pool itself (:func:`pool_cumulants`: its
-    expectation over patches and the range over its region maps), from the simulated patches
-    (``sims``: the fit set's ``foregrounds`` / ``beam`` rows of the channel; mean over the
+    """The foreground check of one channel (rule foreground_check): K3 and K4 after the beam.
+
+    One row each (``statistic``), from the pool itself (:func:`pool_cumulants`: its expectation
+    over patches and the range over its region maps), from the simulated patches (mean over the
     patches of each half sky, then mean and rms over the half skies, as in Table 2) and from
-    the paper's Table 2 (``paper``, its foreground row at ``frequency_ghz``; NaN, no paper
-    value, at a frequency the paper did not simulate), with the pool's expectation over the
-    paper's mean and the pool's rms (uK, from its expectation of K2)."""
+    the paper's Table 2 (NaN, no paper value, at a frequency the paper did not simulate), with
+    the pool's expectation over the paper's mean and the pool's rms.
+
+    Parameters
+    ----------
+    pool : psng.sky.foregrounds.ForegroundPool
+        The channel's region pool (Delta T / T).
+    beam : numpy.ndarray
+        The channel's beam transfer on the patch's half-plane grid (dimensionless).
+    sims : pandas.DataFrame
+        The fit set's ``foregrounds`` / ``beam`` rows of the channel (columns ``half_sky``,
+        ``k3``, ``k4``).
+    paper : pandas.DataFrame
+        The paper's Table 2.
+    frequency_ghz : float
+        The channel's frequency (GHz).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Rows ``k3`` and ``k4`` (``statistic``), columns ``pool_expectation``,
+        ``pool_region_min``, ``pool_region_max``, ``sim_half_sky_mean``, ``sim_half_sky_rms``,
+        ``n_half_skies``, ``paper_mean``, ``paper_rms`` (K3 in (Delta T / T)^3, K4 in
+        (Delta T / T)^4), ``ratio_to_paper`` (dimensionless) and ``pool_rms_uk`` (uK).
+    """
     per_map, expectation = pool_cumulants(pool.maps, pool.weights, beam)
     has_row = ((paper.component == TABLE2_FOREGROUNDS) & np.isclose(paper.channel_ghz, frequency_ghz)).any()
     ref = (
@@ -251,9 +394,9 @@ def pool_check(pool: ForegroundPool, beam: np.ndarray, sims: pd.DataFrame, paper
 
 
 def channel_calibration(fields: RegionFields, channel, patch, target_file, calibration: dict) -> dict:
-    """The paper_table2 calibration of one channel as rule foreground_calibration writes it:
-    :func:`calibrate` of ``fields`` after the channel's beam on the channel's Table 2 row,
-    logged.
+    """The paper_table2 calibration of one channel as rule foreground_calibration writes it, logged.
+
+    :func:`calibrate` of ``fields`` after the channel's beam on the channel's Table 2 row.
 
     Parameters
     ----------
@@ -263,7 +406,7 @@ def channel_calibration(fields: RegionFields, channel, patch, target_file, calib
         The channel (its frequency and beam).
     patch : psng.flatsky.FlatPatch
         The patch geometry.
-    target_file : path
+    target_file : str or pathlib.Path
         The paper's Table 2 (``foregrounds.calibration.target``).
     calibration : dict
         ``foregrounds.calibration``: ``contrast_bounds`` and ``k3_tolerance``.
@@ -296,8 +439,9 @@ def channel_calibration(fields: RegionFields, channel, patch, target_file, calib
 
 
 def model_pool(fields: RegionFields, frequency_ghz: float, model: str, calibration_files=()) -> ForegroundPool:
-    """The region pool of one channel under its foreground model (rule foreground_pool), each
-    region map's pixel rms and shape logged.
+    """The region pool of one channel under its foreground model (rule foreground_pool), logged.
+
+    Each region map's pixel rms and shape are logged.
 
     Parameters
     ----------
@@ -308,8 +452,9 @@ def model_pool(fields: RegionFields, frequency_ghz: float, model: str, calibrati
     model : str
         ``literature`` (the components as configured) or ``paper_table2`` (every component
         with the channel's calibrated contrast and amplitude factor).
-    calibration_files : list of path
-        The channel's calibration (:func:`channel_calibration`; model paper_table2), or none.
+    calibration_files : sequence of str or pathlib.Path, optional
+        The channel's calibration JSON (:func:`channel_calibration`; model paper_table2), or
+        none (default).
 
     Returns
     -------
@@ -346,7 +491,7 @@ def foreground_check(channels, instrument: dict, models: dict, pool_files, rows:
     models : dict
         Channel -> the foreground model it uses (``paper_table2``, or ``literature`` where the
         channel has no Table 2 row).
-    pool_files : list of path
+    pool_files : list of str or pathlib.Path
         Each channel's region pool (:func:`model_pool`).
     rows : pandas.DataFrame
         The fit set's :data:`FOREGROUND_ROWS` of every channel.

@@ -68,9 +68,36 @@ class ScanStrategy:
 
     ``step_hours`` and ``samples_per_ring`` only set the coarse sampling of ``hit_map``;
     ``repointing_hours`` and ``spin_rpm`` are the physical scan of ``patch_hits``.
-    ``ring_phase``: the sub-sample phase of each pointing period's sample grid, ``random``
-    (independent per pointing period: the sample clock is not synchronised to the
-    spin phase at repointing) or ``synchronous`` (the same grid for every period)."""
+
+    Parameters
+    ----------
+    duration_days : float, optional
+        The mission's length (days; default 426, 14 months).
+    step_hours : float, optional
+        The coarse map's time step between spin-axis positions (hours; default 1).
+    samples_per_ring : int, optional
+        The coarse map's points per scan circle (default 8192).
+    opening_angle_deg : float, optional
+        The coarse map's boresight angle from the spin axis (deg; default 85).
+    cycloid_amplitude_deg : float, optional
+        The spin axis's excursion about the anti-Sun point (deg; default 7).
+    cycloid_period_days : float, optional
+        The period of that excursion (days; default half a year).
+    repointing_hours : float, optional
+        The pointing period (hours; default 1).
+    spin_rpm : float, optional
+        The spin rate (revolutions per minute; default 1).
+    ring_phase : str, optional
+        The sub-sample phase of each pointing period's sample grid: ``"random"`` (default;
+        independent per pointing period: the sample clock is not synchronised to the spin
+        phase at repointing) or ``"synchronous"`` (the same grid for every period).
+
+    Raises
+    ------
+    ValueError
+        If ``ring_phase`` is unknown, or a pointing period is not a whole number (>= 1) of
+        spins.
+    """
 
     duration_days: float = 426.0  # 14 months
     step_hours: float = 1.0
@@ -84,8 +111,24 @@ class ScanStrategy:
 
     @classmethod
     def from_config(cls, block: dict) -> ScanStrategy:
-        """From the strategy's keys of the ``noise.scanning`` block (some of
-        :data:`STRATEGY_KEYS`; those it lacks take their defaults); any other key is an error."""
+        """The strategy of the ``noise.scanning`` block's keys.
+
+        Parameters
+        ----------
+        block : dict
+            Some of :data:`STRATEGY_KEYS` (those it lacks take their defaults), in the units of
+            the fields.
+
+        Returns
+        -------
+        ScanStrategy
+            The strategy.
+
+        Raises
+        ------
+        ValueError
+            If ``block`` has a key that is not a field, or a value is invalid.
+        """
         unknown = sorted(set(block) - set(cls.__dataclass_fields__))
         if unknown:
             raise ValueError(f"not keys of the scanning strategy: {unknown}")
@@ -104,7 +147,19 @@ class ScanStrategy:
         return round(self.repointing_hours * 60.0 * self.spin_rpm)
 
     def axes(self, step_hours: float) -> np.ndarray:
-        """Unit vectors (ecliptic) of the spin axis every ``step_hours``, shape (n, 3)."""
+        """Unit vectors (ecliptic) of the spin axis every ``step_hours`` of the mission.
+
+        Parameters
+        ----------
+        step_hours : float
+            The time step (hours).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n, 3): the spin axis's unit vectors (ecliptic Cartesian, dimensionless) at
+            t = 0, step, ... < ``duration_days``.
+        """
         t = np.arange(0.0, self.duration_days, step_hours / 24.0)
         lon0 = 2 * np.pi * t / DAYS_PER_YEAR + np.pi  # anti-Sun longitude
         phase = 2 * np.pi * t / self.cycloid_period_days
@@ -114,11 +169,23 @@ class ScanStrategy:
         return np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=1)
 
     def spin_axes(self) -> np.ndarray:
-        """Spin axis at each coarse time step of ``hit_map``, shape (n, 3)."""
+        """Spin axis at each coarse time step of ``hit_map``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n, 3): unit vectors (ecliptic), one per ``step_hours``.
+        """
         return self.axes(self.step_hours)
 
     def pointing_axes(self) -> np.ndarray:
-        """Spin axis of each pointing period, shape (n_pointings, 3)."""
+        """Spin axis of each pointing period.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n_pointings, 3): unit vectors (ecliptic), one per ``repointing_hours``.
+        """
         return self.axes(self.repointing_hours)
 
 
@@ -140,9 +207,20 @@ HIT_MAP_KEYS = (
 
 @dataclass(frozen=True)
 class Horn:
-    """One feed horn: its angle from the spin axis (the radius of its scan circle), its
-    phase along the circle relative to the line of sight, and the number of detectors
-    (radiometers or bolometers) behind it, which share its beam centre."""
+    """One feed horn: the radius of its scan circle, its phase along it and its detectors.
+
+    Parameters
+    ----------
+    ring_radius_deg : float
+        Its angle from the spin axis (deg): the radius of its scan circle.
+    phase_deg : float, optional
+        Its phase along the circle relative to the line of sight (deg; default 0).
+    detectors : int, optional
+        The number of detectors (radiometers or bolometers) behind it, which share its beam
+        centre (default 1).
+    name : str, optional
+        Its label (default ``""``).
+    """
 
     ring_radius_deg: float
     phase_deg: float = 0.0
@@ -152,22 +230,55 @@ class Horn:
 
 @dataclass(frozen=True)
 class FocalPlane:
-    """The horns of one channel and its sample rate."""
+    """The horns of one channel and its sample rate.
+
+    Parameters
+    ----------
+    sample_rate_hz : float
+        Samples per second of each detector (Hz).
+    horns : tuple of Horn, optional
+        The channel's horns (default none).
+    """
 
     sample_rate_hz: float
     horns: tuple = field(default_factory=tuple)
 
     @classmethod
     def from_config(cls, scan: dict) -> FocalPlane:
-        """From an ``instrument.<channel>.scan`` block."""
+        """The focal plane of an ``instrument.<channel>.scan`` block.
+
+        Parameters
+        ----------
+        scan : dict
+            ``sample_rate_hz`` (Hz) and ``horns``: per horn ``ring_radius_deg``, ``phase_deg``
+            (deg), ``detectors`` and ``name``.
+
+        Returns
+        -------
+        FocalPlane
+            The channel's horns and sample rate.
+        """
         horns = tuple(Horn(float(h["ring_radius_deg"]), float(h["phase_deg"]), int(h["detectors"]), str(h["name"])) for h in scan["horns"])
         return cls(float(scan["sample_rate_hz"]), horns)
 
     @property
     def n_detectors(self) -> int:
+        """The number of detectors of the channel, all horns."""
         return sum(h.detectors for h in self.horns)
 
     def samples_per_spin(self, strategy: ScanStrategy) -> float:
+        """The samples of a detector per spin of the satellite.
+
+        Parameters
+        ----------
+        strategy : ScanStrategy
+            The scan (its ``spin_rpm``).
+
+        Returns
+        -------
+        float
+            sample_rate_hz x 60 / spin_rpm (samples per spin; not necessarily whole).
+        """
         return self.sample_rate_hz * 60.0 / strategy.spin_rpm
 
 
@@ -182,8 +293,22 @@ def _ring_bases(axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class ScanRings:
-    """The pointing periods of one channel's scan: spin axes, ring bases and the sub-sample
-    phase (in samples, [0, 1)) of each period's sample grid."""
+    """The pointing periods of one channel's scan: spin axes, ring bases and sub-sample phases.
+
+    Parameters
+    ----------
+    strategy : ScanStrategy
+        The scan.
+    focal_plane : FocalPlane
+        The channel's horns and sample rate.
+    axes : numpy.ndarray
+        Shape (n, 3): the spin axis of each pointing period (unit vectors, ecliptic).
+    u, v : numpy.ndarray
+        Shape (n, 3): an orthonormal basis perpendicular to each spin axis; the spin phase is
+        measured from u (along the ecliptic) towards v.
+    sample_phase : numpy.ndarray
+        Shape (n,): the sub-sample phase of each period's sample grid (in samples, [0, 1)).
+    """
 
     strategy: ScanStrategy
     focal_plane: FocalPlane
@@ -194,7 +319,28 @@ class ScanRings:
 
     @classmethod
     def build(cls, strategy: ScanStrategy, focal_plane: FocalPlane, rng: np.random.Generator | None = None) -> ScanRings:
-        """The mission's pointing periods; ``rng`` draws the sub-sample phases (``random``)."""
+        """The mission's pointing periods, with their sub-sample phases.
+
+        Parameters
+        ----------
+        strategy : ScanStrategy
+            The scan.
+        focal_plane : FocalPlane
+            The channel's horns and sample rate.
+        rng : numpy.random.Generator, optional
+            Draws the sub-sample phases, one uniform number per period; needed for the
+            ``random`` ring phase (unused for ``synchronous``, whose phases are 0).
+
+        Returns
+        -------
+        ScanRings
+            One ring per pointing period (:meth:`ScanStrategy.pointing_axes`).
+
+        Raises
+        ------
+        ValueError
+            If the ring phase is ``random`` and no ``rng`` is given.
+        """
         axes = strategy.pointing_axes()
         if strategy.ring_phase == "random":
             if rng is None:
@@ -206,15 +352,50 @@ class ScanRings:
 
     @classmethod
     def from_axes(cls, strategy: ScanStrategy, focal_plane: FocalPlane, axes: np.ndarray, sample_phase: np.ndarray) -> ScanRings:
-        """Given pointing periods: spin axes (n, 3) and sub-sample phases (n,) in [0, 1)."""
+        """The rings of given pointing periods.
+
+        Parameters
+        ----------
+        strategy : ScanStrategy
+            The scan.
+        focal_plane : FocalPlane
+            The channel's horns and sample rate.
+        axes : numpy.ndarray
+            Shape (n, 3): the spin axes (unit vectors, ecliptic).
+        sample_phase : numpy.ndarray
+            Shape (n,): the sub-sample phases (in samples, [0, 1)).
+
+        Returns
+        -------
+        ScanRings
+            The rings, with their bases (u, v).
+        """
         axes = np.atleast_2d(np.asarray(axes, dtype=np.float64))
         u, v = _ring_bases(axes)
         return cls(strategy, focal_plane, axes, u, v, np.asarray(sample_phase, dtype=np.float64))
 
 
 def hit_map(strategy: ScanStrategy, nside: int, batch: int = 64) -> np.ndarray:
-    """Coarse hits per HEALPix pixel (ecliptic coordinates, RING ordering) of the whole
-    mission, single boresight (Figure 1 and the noise zones)."""
+    """Coarse hits per HEALPix pixel of the whole mission, single boresight (Figure 1, the zones).
+
+    One spin-axis position per ``step_hours``, ``samples_per_ring`` points of the boresight
+    ``opening_angle_deg`` from it on each circle.
+
+    Parameters
+    ----------
+    strategy : ScanStrategy
+        The scan (its coarse sampling).
+    nside : int
+        The HEALPix resolution of the map.
+    batch : int, optional
+        Spin-axis positions projected at a time (default 64; memory only).
+
+    Returns
+    -------
+    numpy.ndarray
+        Hits (samples, float) per HEALPix pixel, ecliptic coordinates, RING ordering, shape
+        (12 nside^2,).
+    """
     import healpy as hp
 
     axes = strategy.spin_axes()
@@ -233,24 +414,68 @@ def hit_map(strategy: ScanStrategy, nside: int, batch: int = 64) -> np.ndarray:
 
 
 def zone_masks(hits: np.ndarray, low_zone_fraction: float) -> dict:
-    """Boolean pixel masks of the two noise zones: ``low`` is the ``low_zone_fraction`` of
-    the sky with most hits (the deep ring of Figure 1), ``high`` the rest."""
+    """Boolean pixel masks of the two noise zones of a hit map.
+
+    ``low`` is the ``low_zone_fraction`` of the sky with most hits (the deep ring of Figure
+    1), ``high`` the rest.
+
+    Parameters
+    ----------
+    hits : numpy.ndarray
+        Hits per pixel (e.g. :func:`hit_map`).
+    low_zone_fraction : float
+        The fraction of the pixels in the low-noise zone, in [0, 1].
+
+    Returns
+    -------
+    dict
+        ``"low"`` and ``"high"`` -> bool array of the shape of ``hits``.
+    """
     threshold = np.quantile(hits, 1.0 - low_zone_fraction)
     return {"low": hits >= threshold, "high": hits < threshold}
 
 
 def patch_projection(lon_deg: float, lat_deg: float, patch: FlatPatch):
-    """The gnomonic projection of a patch centred on (lon, lat) (healpy ``GnomonicProj``,
-    the convention of the patch grid: pixel [row, col] has its centre at
-    x = (col + 1/2) l - L/2, y = (row + 1/2) l - L/2 in the tangent plane)."""
+    """The gnomonic projection of a patch centred on (lon, lat) (healpy ``GnomonicProj``).
+
+    The convention of the patch grid: pixel [row, col] has its centre at
+    x = (col + 1/2) l - L/2, y = (row + 1/2) l - L/2 in the tangent plane.
+
+    Parameters
+    ----------
+    lon_deg, lat_deg : float
+        The patch's centre (deg), in the map's coordinates.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry (``npix`` pixels of ``pixel_arcmin``).
+
+    Returns
+    -------
+    healpy.projector.GnomonicProj
+        The projection, ``npix`` x ``npix`` pixels of ``pixel_arcmin`` arcmin.
+    """
     import healpy as hp
 
     return hp.projector.GnomonicProj(rot=(lon_deg, lat_deg, 0.0), xsize=patch.npix, ysize=patch.npix, reso=patch.pixel_arcmin)
 
 
 def pixel_index(proj, vec: np.ndarray, patch: FlatPatch) -> np.ndarray:
-    """Flat pixel index (row * npix + col) of unit vectors ``vec`` (n, 3) in the patch, -1
-    outside it."""
+    """Flat pixel index (row * npix + col) of unit vectors in the patch, -1 outside it.
+
+    Parameters
+    ----------
+    proj : healpy.projector.GnomonicProj
+        The patch's projection (:func:`patch_projection`).
+    vec : numpy.ndarray
+        Shape (n, 3): unit vectors.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n,), int64: each vector's pixel, -1 outside the patch (or behind the tangent
+        plane).
+    """
     return _pixel_index_xyz(proj, vec[:, 0], vec[:, 1], vec[:, 2], patch)
 
 
@@ -315,8 +540,23 @@ def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float
 
 
 def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatch) -> np.ndarray:
-    """Hits (samples x spins, all detectors of the channel) in each 3' pixel of the patch
-    centred on (lon, lat), shape (npix, npix), integer."""
+    """Hits in each pixel of the patch centred on (lon, lat), from the channel's own samples.
+
+    Parameters
+    ----------
+    rings : ScanRings
+        The channel's pointing periods.
+    lon_deg, lat_deg : float
+        The patch's centre (deg, ecliptic).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (npix, npix), int64: the hits (samples x spins, all detectors of the channel) in
+        each pixel.
+    """
     import healpy as hp
 
     proj = patch_projection(lon_deg, lat_deg, patch)
@@ -333,8 +573,30 @@ def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatc
 
 
 def hit_pool(rings: ScanRings, coarse_hits: np.ndarray, zone: np.ndarray, n_maps: int, patch: FlatPatch, rng: np.random.Generator):
-    """Hit maps of ``n_maps`` patches centred at random pixels of ``zone`` (a mask of the
-    coarse hit map), shape (n_maps, npix, npix), and the centres (lon, lat) in degrees."""
+    """Hit maps of ``n_maps`` patches centred at random pixels of ``zone``, and their centres.
+
+    Parameters
+    ----------
+    rings : ScanRings
+        The channel's pointing periods.
+    coarse_hits : numpy.ndarray
+        The coarse hit map (:func:`hit_map`; its size gives the nside).
+    zone : numpy.ndarray
+        A bool mask of the coarse map's pixels (:func:`zone_masks`).
+    n_maps : int
+        The number of patches, at most the zone's pixels (drawn without replacement).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    rng : numpy.random.Generator
+        Draws the centres.
+
+    Returns
+    -------
+    maps : numpy.ndarray
+        Shape (n_maps, npix, npix), int64: the hits per pixel (:func:`patch_hits`).
+    centres : numpy.ndarray
+        Shape (n_maps, 2): the centres (lon, lat; deg, ecliptic).
+    """
     import healpy as hp
 
     nside = hp.npix2nside(coarse_hits.size)
@@ -345,8 +607,27 @@ def hit_pool(rings: ScanRings, coarse_hits: np.ndarray, zone: np.ndarray, n_maps
 
 
 def rms_from_hits(hits: np.ndarray, mean_rms: float) -> np.ndarray:
-    """rms maps proportional to 1 / sqrt(hits), scaled so that their mean rms per pixel is
-    ``mean_rms``.  A pixel with no hit has no measurement: it is an error."""
+    """rms maps proportional to 1 / sqrt(hits), scaled so that their mean rms per pixel is ``mean_rms``.
+
+    A pixel with no hit has no measurement: it is an error.
+
+    Parameters
+    ----------
+    hits : numpy.ndarray
+        Hits per pixel, any shape (e.g. (n_maps, npix, npix)), all > 0.
+    mean_rms : float
+        The mean rms per pixel over all of ``hits`` (Delta T / T).
+
+    Returns
+    -------
+    numpy.ndarray
+        The rms per pixel (Delta T / T, float64), the shape of ``hits``.
+
+    Raises
+    ------
+    ValueError
+        If a pixel has no hit.
+    """
     n_zero = int((hits <= 0).sum())
     if n_zero:
         raise ValueError(f"{n_zero} pixels of the pool have no hit (unobserved); their noise rms is undefined")
@@ -355,14 +636,27 @@ def rms_from_hits(hits: np.ndarray, mean_rms: float) -> np.ndarray:
 
 
 def pool_k4(rms_maps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The unfiltered noise K4 that each rms map of a pool gives its patch (the noise rows of
-    Table 2), and that K4 over sigma^4: white noise n = sigma(x) g, g unit Gaussian, has over
-    the pixels of a map <n^2> = <sigma^2> and <n^4> = 3 <sigma^4>, so
+    """The unfiltered noise K4 that each rms map of a pool gives its patch, and K4 / sigma^4.
+
+    The noise rows of Table 2: white noise n = sigma(x) g, g unit Gaussian, has over the pixels
+    of a map <n^2> = <sigma^2> and <n^4> = 3 <sigma^4>, so
 
         K4 = <n^4> - 3 <n^2>^2 = 3 Var(sigma^2),   sigma^4 = <sigma^2>^2
 
-    (averages and variance over the map's pixels; zero for a uniform rms).  ``rms_maps``:
-    shape (..., npix, npix); returns two arrays of shape (...)."""
+    (averages and variance over the map's pixels; zero for a uniform rms).
+
+    Parameters
+    ----------
+    rms_maps : numpy.ndarray
+        Shape (..., npix, npix): rms maps (Delta T / T).
+
+    Returns
+    -------
+    k4 : numpy.ndarray
+        Shape (...): K4 of each map's noise ((Delta T / T)^4).
+    ratio : numpy.ndarray
+        Shape (...): K4 / sigma^4 (dimensionless).
+    """
     var = np.asarray(rms_maps, dtype=np.float64) ** 2
     k4 = 3 * var.var(axis=(-2, -1))
     return k4, k4 / var.mean(axis=(-2, -1)) ** 2
@@ -370,25 +664,84 @@ def pool_k4(rms_maps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class RmsMapPool:
-    """Noise model drawing each patch's rms map from a pool per zone (``pools``: zone ->
-    array (n, npix, npix)); the choice comes from the patch's own noise stream."""
+    """Noise model drawing each patch's rms map from a pool per zone.
+
+    A :class:`psng.sky.noise.NoiseModel`; the choice comes from the patch's own noise stream.
+
+    Parameters
+    ----------
+    pools : mapping
+        Zone -> array (n, npix, npix) of rms maps (Delta T / T).
+    """
 
     pools: dict
 
     def rms_map(self, zone: str, rng: np.random.Generator) -> np.ndarray:
+        """The rms map of one patch of ``zone``, drawn from the zone's pool.
+
+        Parameters
+        ----------
+        zone : str
+            A zone of ``pools``.
+        rng : numpy.random.Generator
+            The patch's noise stream (one integer drawn).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (npix, npix): the rms of each pixel (Delta T / T), a map of the pool (not a
+            copy).
+
+        Raises
+        ------
+        ValueError
+            If ``zone`` is not a key of ``pools``.
+        """
         if zone not in self.pools:
             raise ValueError(f"unknown noise zone {zone!r} (known: {sorted(self.pools)})")
         pool = self.pools[zone]
         return pool[rng.integers(pool.shape[0])]
 
     def mean_rms(self, zone: str) -> float:
+        """The mean rms per pixel of ``zone``'s pool.
+
+        Parameters
+        ----------
+        zone : str
+            A zone of ``pools``.
+
+        Returns
+        -------
+        float
+            The rms (Delta T / T), over all the pool's maps and pixels.
+        """
         return float(self.pools[zone].mean())
 
     @classmethod
     def load(cls, path, zones) -> RmsMapPool:
-        """The pool of the file of rule rms_pool, each of ``zones`` read (and widened to float64)
-        when first drawn from: a job reads only its own zone's maps, and a job whose noise comes
-        from elsewhere (the background files of psng.simulation.simulate) none of them."""
+        """The pool of the file of rule rms_pool, each zone read when first drawn from.
+
+        Each of ``zones`` is read (and widened to float64) when first drawn from: a job reads
+        only its own zone's maps, and a job whose noise comes from elsewhere (the background
+        files of psng.simulation.simulate) none of them.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The ``.npz`` file of rule rms_pool (:func:`rms_pools`).
+        zones : sequence of str
+            The zones the file must hold.
+
+        Returns
+        -------
+        RmsMapPool
+            The pool (rms maps in Delta T / T).
+
+        Raises
+        ------
+        ValueError
+            If the file has no rms maps for one of ``zones`` (raised here, when it is opened).
+        """
         return cls(_PoolZones(Path(path), tuple(zones)))
 
 
@@ -448,8 +801,17 @@ def coarse_hit_map(scanning: dict) -> np.ndarray:
 
 
 def hits_figure(hits: np.ndarray, path) -> None:
-    """Figure 1: log10 of the coarse hits (:func:`coarse_hit_map`, a pixel with none drawn as
-    one) on a Mollweide view in ecliptic coordinates, written to ``path`` (PNG, 120 dpi)."""
+    """Figure 1: log10 of the coarse hits on a Mollweide view in ecliptic coordinates.
+
+    A pixel with no hit is drawn as one.
+
+    Parameters
+    ----------
+    hits : numpy.ndarray
+        The coarse hit map (:func:`coarse_hit_map`).
+    path : str or pathlib.Path
+        The file written (PNG, 120 dpi).
+    """
     import healpy as hp
     import matplotlib.pyplot as plt
 
@@ -469,10 +831,12 @@ def rms_pools(
     low_zone_fraction: float,
     pool_size: int,
 ) -> dict:
-    """The rms-map pools of one channel (rule rms_pool), per noise zone: ``pool_size`` patches
-    centred at random pixels of the zone (:func:`zone_masks` of the coarse hit map), each one's
-    hits from the channel's own scan samples binned in its pixels (:func:`hit_pool`, no
-    interpolation) and turned into rms maps of the zone's mean rms (:func:`rms_from_hits`).
+    """The rms-map pools of one channel (rule rms_pool), per noise zone.
+
+    Per zone, ``pool_size`` patches centred at random pixels of the zone (:func:`zone_masks` of
+    the coarse hit map), each one's hits from the channel's own scan samples binned in its
+    pixels (:func:`hit_pool`, no interpolation) and turned into rms maps of the zone's mean rms
+    (:func:`rms_from_hits`).
     Random streams (:func:`psng.seeds.stream`): the sub-sample phases of the pointing periods
     (purpose ``scan``, component ``ring_phase``, zone ``all``) and each zone's centres
     (purpose ``noise_pool``, component ``noise``, the zone).  Logs the focal plane, the hits
@@ -504,6 +868,12 @@ def rms_pools(
         shape (pool_size, npix, npix)), ``centres_<zone>`` their centres (lon, lat; deg),
         ``hit_quantiles_<zone>`` the :data:`HIT_QUANTILES` and the hits per 3' pixel there,
         ``zero_hits_<zone>`` the number of pixels without a hit.
+
+    Raises
+    ------
+    ValueError
+        If ``scan`` is None (the message names the key), or a pixel of a pool has no hit
+        (:func:`rms_from_hits`).
     """
     import time
 

@@ -1,5 +1,7 @@
-"""HEALPix maps on the sphere: a user's map, its pixel window, the patch tiling of the kept
-sky, the gnomonic projection of patches, and the Gaussian full-sky skies of the map's null.
+"""HEALPix maps on the sphere: a user's map, its pixel window, the tiling, the projection, the null.
+
+A user's map, its pixel window, the patch tiling of the kept sky, the gnomonic projection of
+patches, and the Gaussian full-sky skies of the map's null.
 
 A map analysed by the workflow (config ``maps``) went through three steps that the flat
 simulations never see: its own HEALPix pixel window (a pixel is the mean of the sky over
@@ -40,6 +42,8 @@ __all__ = [
     "gaussian_alm",
     "beam_window",
     "Tiling",
+    "tiling_centres",
+    "keep_mask",
     "tiling_of",
     "tile_pixels",
     "project",
@@ -60,7 +64,15 @@ _UNSEEN = -1.6375e30
 
 
 class MapFileError(ValueError):
-    """A map file that cannot be analysed (not found, not HEALPix): ``path: reason``."""
+    """A map file that cannot be analysed (not found, not HEALPix): ``path: reason``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    reason : str
+        What is wrong with it.
+    """
 
     def __init__(self, path, reason: str):
         super().__init__(f"{path}: {reason}")
@@ -68,8 +80,26 @@ class MapFileError(ValueError):
 
 
 def read_header(path: str | Path) -> dict:
-    """``nside``, ``ordering`` (RING / NESTED), ``coordsys`` and ``npix`` of a HEALPix FITS
-    map, from its header only (astropy), without reading the data."""
+    """The HEALPix header of a FITS map, read without the data (astropy).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The FITS file.
+
+    Returns
+    -------
+    dict
+        ``nside`` (int), ``ordering`` (``"RING"`` or ``"NESTED"``), ``coordsys`` (``COORDSYS``,
+        upper case; ``"G"`` where absent) and ``explicit`` (bool: an explicit, partial-sky
+        index scheme) of the first HEALPix extension.
+
+    Raises
+    ------
+    MapFileError
+        If the file is not found, is not FITS, has no HEALPix extension, or its ordering or
+        nside is invalid.
+    """
     from astropy.io import fits
 
     path = Path(path)
@@ -95,7 +125,25 @@ def read_header(path: str | Path) -> dict:
 
 
 def to_delta_t_over_t(values: np.ndarray, units: str) -> np.ndarray:
-    """Delta T / T from ``units`` (:data:`UNITS`), T_CMB = :data:`psng.units.T_CMB_K`."""
+    """Delta T / T from ``units`` (:data:`UNITS`), T_CMB = :data:`psng.units.T_CMB_K`.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Map values in ``units``.
+    units : str
+        ``"K_CMB"`` (CMB thermodynamic kelvin) or ``"dT_T"`` (Delta T / T already).
+
+    Returns
+    -------
+    numpy.ndarray
+        The values in Delta T / T (``values`` itself for ``"dT_T"``).
+
+    Raises
+    ------
+    ValueError
+        If ``units`` is not one of :data:`UNITS`.
+    """
     if units == "K_CMB":
         return values / T_CMB_K
     if units == "dT_T":
@@ -104,9 +152,29 @@ def to_delta_t_over_t(values: np.ndarray, units: str) -> np.ndarray:
 
 
 def read_map(path: str | Path, units: str | None = None) -> np.ndarray:
-    """The first field of a HEALPix FITS map in RING order (a NESTED map is reordered as its
-    header says), float64, unobserved pixels (UNSEEN, NaN) as NaN; in Delta T / T when
-    ``units`` is given."""
+    """The first field of a HEALPix FITS map in RING order, unobserved pixels as NaN.
+
+    A NESTED map is reordered as its header says; unobserved pixels (UNSEEN, NaN) become NaN.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The FITS file.
+    units : str, optional
+        The map's units (:data:`UNITS`), converted to Delta T / T; default None: as stored.
+
+    Returns
+    -------
+    numpy.ndarray
+        The map, float64, RING, shape (12 nside^2,): Delta T / T where ``units`` is given.
+
+    Raises
+    ------
+    MapFileError
+        If the file is not a HEALPix FITS map (:func:`read_header`).
+    ValueError
+        If ``units`` is unknown (:func:`to_delta_t_over_t`).
+    """
     import healpy as hp
 
     read_header(path)
@@ -116,14 +184,36 @@ def read_map(path: str | Path, units: str | None = None) -> np.ndarray:
 
 
 def nside_of(sky: np.ndarray) -> int:
-    """The nside of a full-sky HEALPix array (healpy refuses a size that is none)."""
+    """The nside of a full-sky HEALPix array (healpy refuses a size that is none).
+
+    Parameters
+    ----------
+    sky : array_like
+        A full-sky map, 12 nside^2 pixels.
+
+    Returns
+    -------
+    int
+        Its nside.
+    """
     import healpy as hp
 
     return int(hp.npix2nside(np.asarray(sky).size))
 
 
 def pixel_side_arcmin(nside: int) -> float:
-    """The side sqrt(4 pi / N_pix) of a HEALPix pixel, arcmin."""
+    """The side sqrt(4 pi / N_pix) of a HEALPix pixel, arcmin.
+
+    Parameters
+    ----------
+    nside : int
+        The HEALPix resolution.
+
+    Returns
+    -------
+    float
+        The pixel side (arcmin).
+    """
     return float(np.degrees(np.sqrt(4.0 * np.pi / (12 * nside * nside))) * 60.0)
 
 
@@ -139,6 +229,22 @@ def pixel_window(nside: int, lmax: int | None = None, sub_level: int = 3, n_samp
     pixels spread evenly in RING order (so over every ring), and w_l = sqrt(mean_p w_l(p)^2),
     the definition of healpy's tables.  The pair angles are histogrammed finely (10^4 bins up
     to four pixel sides) before the Legendre sums.
+
+    Parameters
+    ----------
+    nside : int
+        The HEALPix resolution.
+    lmax : int, optional
+        The highest multipole (default 3 nside - 1).
+    sub_level : int, optional
+        k of the finer sub-pixelisation, nside 2^k nside (default 3; >= 1).
+    n_sample : int, optional
+        The number of pixels averaged over (default 16384; all where the map has fewer).
+
+    Returns
+    -------
+    numpy.ndarray
+        w_l, l = 0 ... lmax (dimensionless).
     """
     import healpy as hp
 
@@ -172,8 +278,9 @@ def pixel_window(nside: int, lmax: int | None = None, sub_level: int = 3, n_samp
 
 
 def pixel_window_record(nside: int) -> tuple[np.ndarray, str]:
-    """The pixel window of ``nside`` as rule pixel_window writes it (:func:`pixel_window`),
-    logged with its time and a few values.
+    """The pixel window of ``nside`` as rule pixel_window writes it, logged.
+
+    :func:`pixel_window`, logged with its time and a few values.
 
     Parameters
     ----------
@@ -198,16 +305,45 @@ def pixel_window_record(nside: int) -> tuple[np.ndarray, str]:
 
 
 def beam_window(fwhm_arcmin: float, lmax: int) -> np.ndarray:
-    """The circular Gaussian beam b_l = exp(-l (l + 1) gamma^2 / 2) on the sphere (healpy)."""
+    """The circular Gaussian beam b_l = exp(-l (l + 1) gamma^2 / 2) on the sphere (healpy).
+
+    Parameters
+    ----------
+    fwhm_arcmin : float
+        The beam's FWHM (arcmin); gamma = FWHM / sqrt(8 ln 2).
+    lmax : int
+        The highest multipole.
+
+    Returns
+    -------
+    numpy.ndarray
+        b_l, l = 0 ... lmax (dimensionless).
+    """
     import healpy as hp
 
     return hp.gauss_beam(np.radians(fwhm_arcmin / 60.0), lmax=lmax)
 
 
 def gaussian_alm(rng: np.random.Generator, cl: np.ndarray, lmax: int) -> np.ndarray:
-    """a_lm of an isotropic Gaussian sky with power ``cl`` (l = 0..lmax; healpy's layout),
-    drawn from ``rng``: a_l0 real of variance C_l, real and imaginary parts of a_lm (m > 0)
-    each of variance C_l / 2."""
+    """a_lm of an isotropic Gaussian sky with power ``cl``, in healpy's layout.
+
+    a_l0 real of variance C_l, real and imaginary parts of a_lm (m > 0) each of variance
+    C_l / 2.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The stream drawn from (two standard normals per a_lm).
+    cl : numpy.ndarray
+        C_l for l = 0 ... at least lmax ((Delta T / T)^2 sr).
+    lmax : int
+        The highest multipole.
+
+    Returns
+    -------
+    numpy.ndarray
+        The a_lm, complex, healpy's ``Alm`` layout of ``lmax`` (Delta T / T sr^1/2).
+    """
     import healpy as hp
 
     ell, m = hp.Alm.getlm(lmax)
@@ -220,8 +356,17 @@ def gaussian_alm(rng: np.random.Generator, cl: np.ndarray, lmax: int) -> np.ndar
 
 @dataclass(frozen=True)
 class Tiling:
-    """Patch centres (Galactic lon, lat in degrees) on rings of latitude |b| >= b_min, and
-    for each tile the fraction of its pixels that the mask keeps and whether it is used."""
+    """Patch centres on rings of latitude |b| >= b_min, each tile's kept fraction and use.
+
+    Parameters
+    ----------
+    lon_deg, lat_deg : numpy.ndarray
+        Shape (n_tiles,): the tiles' centres (Galactic longitude, latitude; deg).
+    kept_fraction : numpy.ndarray
+        Shape (n_tiles,): the fraction of each tile's pixels that the mask keeps.
+    used : numpy.ndarray
+        Shape (n_tiles,), bool: whether the tile is used.
+    """
 
     lon_deg: np.ndarray
     lat_deg: np.ndarray
@@ -230,6 +375,7 @@ class Tiling:
 
     @property
     def n_tiles(self) -> int:
+        """The number of tiles, used or not."""
         return int(self.lon_deg.size)
 
 
@@ -250,8 +396,23 @@ def _ring_latitudes(b_min_deg: float, patch: FlatPatch) -> list[float]:
 
 
 def tiling_centres(b_min_deg: float, patch: FlatPatch) -> tuple[np.ndarray, np.ndarray]:
-    """(lon, lat) of the tiles, north then south, each ring with as many patches as fit a
-    patch side apart along its centre latitude (at least one), evenly spaced from lon 0."""
+    """(lon, lat) of the tiles, north then south, rings of patches a patch side apart.
+
+    Each ring has as many patches as fit a patch side apart along its centre latitude (at least
+    one), evenly spaced from lon 0; the rings start where the patches reach |b| = b_min.
+
+    Parameters
+    ----------
+    b_min_deg : float
+        The lowest Galactic latitude |b| of the tiling (deg).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry (its side).
+
+    Returns
+    -------
+    lon, lat : numpy.ndarray
+        Shape (n_tiles,): the centres (Galactic longitude, latitude; deg).
+    """
     lon, lat = [], []
     for sign in (1.0, -1.0):
         for b in _ring_latitudes(b_min_deg, patch):
@@ -262,9 +423,25 @@ def tiling_centres(b_min_deg: float, patch: FlatPatch) -> tuple[np.ndarray, np.n
 
 
 def tile_pixels(lon_deg, lat_deg, patch: FlatPatch, nside: int) -> np.ndarray:
-    """RING index of the HEALPix pixel under each patch pixel centre, (n_tiles, npix, npix):
-    the gnomonic projection of :func:`psng.sky.scanning.patch_projection` (pixel [row, col] at
-    x = (col + 1/2) l - L/2, y = (row + 1/2) l - L/2 in the tangent plane)."""
+    """RING index of the HEALPix pixel under each patch pixel centre, per tile.
+
+    The gnomonic projection of :func:`psng.sky.scanning.patch_projection` (pixel [row, col] at
+    x = (col + 1/2) l - L/2, y = (row + 1/2) l - L/2 in the tangent plane).
+
+    Parameters
+    ----------
+    lon_deg, lat_deg : sequence of float
+        The tiles' centres (deg).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    nside : int
+        The HEALPix resolution.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n_tiles, npix, npix), int64: RING pixel indices.
+    """
     import healpy as hp
 
     from psng.sky.scanning import patch_projection
@@ -280,8 +457,24 @@ def tile_pixels(lon_deg, lat_deg, patch: FlatPatch, nside: int) -> np.ndarray:
 
 
 def keep_mask(nside: int, b_min_deg: float, mask: np.ndarray | None = None, valid: np.ndarray | None = None) -> np.ndarray:
-    """Pixels analysed: |b| >= b_min (pixel centre), the user's mask > 1/2 where given, and the
-    map observed there (``valid``)."""
+    """Pixels analysed: |b| >= b_min (pixel centre), the user's mask > 1/2, the map observed.
+
+    Parameters
+    ----------
+    nside : int
+        The HEALPix resolution.
+    b_min_deg : float
+        The lowest Galactic latitude |b| kept (deg).
+    mask : numpy.ndarray, optional
+        The user's mask (RING; kept where > 1/2, NaN as 0); default none.
+    valid : numpy.ndarray, optional
+        Bool (RING): where the map is observed; default everywhere.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (12 nside^2,), bool: the pixels kept.
+    """
     import healpy as hp
 
     _, lat = hp.pix2ang(nside, np.arange(12 * nside * nside), lonlat=True)
@@ -294,8 +487,30 @@ def keep_mask(nside: int, b_min_deg: float, mask: np.ndarray | None = None, vali
 
 
 def tiling_of(nside: int, b_min_deg: float, patch: FlatPatch, keep: np.ndarray, max_masked_fraction: float) -> tuple[Tiling, np.ndarray]:
-    """The tiling of the kept sky and the pixel indices of its tiles (:func:`tile_pixels`):
-    a tile is used where at most ``max_masked_fraction`` of its pixels fall outside ``keep``."""
+    """The tiling of the kept sky and the pixel indices of its tiles (:func:`tile_pixels`).
+
+    A tile is used where at most ``max_masked_fraction`` of its pixels fall outside ``keep``.
+
+    Parameters
+    ----------
+    nside : int
+        The HEALPix resolution.
+    b_min_deg : float
+        The lowest Galactic latitude |b| of the tiling (deg).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    keep : numpy.ndarray
+        Bool (RING): the pixels kept (:func:`keep_mask`).
+    max_masked_fraction : float
+        The largest fraction of a used tile's pixels outside ``keep``, in [0, 1].
+
+    Returns
+    -------
+    tiling : Tiling
+        The tiles, with their kept fractions and use.
+    pixels : numpy.ndarray
+        Shape (n_tiles, npix, npix): every tile's RING pixel indices.
+    """
     lon, lat = tiling_centres(b_min_deg, patch)
     pixels = tile_pixels(lon, lat, patch, nside)
     kept = keep[pixels].reshape(len(lon), -1).mean(axis=1)
@@ -303,9 +518,25 @@ def tiling_of(nside: int, b_min_deg: float, patch: FlatPatch, keep: np.ndarray, 
 
 
 def project(sky: np.ndarray, pixels: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """Patches (n, npix, npix) of a RING map at ``pixels`` (:func:`tile_pixels` of the used
-    tiles); a pixel outside ``keep`` takes the mean of the patch's kept pixels, so that masked
-    holes add no step to the filtered maps (the null is projected the same way)."""
+    """Patches of a RING map at ``pixels``, masked pixels filled with the patch's mean.
+
+    A pixel outside ``keep`` takes the mean of the patch's kept pixels, so that masked holes
+    add no step to the filtered maps (the null is projected the same way).
+
+    Parameters
+    ----------
+    sky : numpy.ndarray
+        A full-sky RING map (e.g. Delta T / T).
+    pixels : numpy.ndarray
+        Shape (n, npix, npix): :func:`tile_pixels` of the used tiles.
+    keep : numpy.ndarray
+        Bool (RING): the pixels kept.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n, npix, npix): the patches, in the map's units.
+    """
     out = sky[pixels]
     inside = keep[pixels]
     for patch_map, ok in zip(out, inside, strict=True):
@@ -315,9 +546,31 @@ def project(sky: np.ndarray, pixels: np.ndarray, keep: np.ndarray) -> np.ndarray
 
 
 def zone_rms_map(hits_ecliptic: np.ndarray, low_zone_fraction: float, noise_rms: dict, nside: int, pixel_arcmin: float) -> np.ndarray:
-    """The channel's two noise zones as an rms per HEALPix pixel of a Galactic map: the zones
-    of the coarse hit map (ecliptic; :func:`psng.sky.scanning.zone_masks`), each with its mean rms
-    per ``pixel_arcmin`` pixel scaled to the HEALPix pixel (white noise: rms x side constant)."""
+    """The channel's two noise zones as an rms per HEALPix pixel of a Galactic map.
+
+    The zones of the coarse hit map (ecliptic; :func:`psng.sky.scanning.zone_masks`), each with
+    its mean rms per ``pixel_arcmin`` pixel scaled to the HEALPix pixel (white noise: rms x side
+    constant).
+
+    Parameters
+    ----------
+    hits_ecliptic : numpy.ndarray
+        The coarse hit map (ecliptic, RING; :func:`psng.sky.scanning.coarse_hit_map`).
+    low_zone_fraction : float
+        The fraction of the sky in the low-noise zone.
+    noise_rms : dict
+        ``"high"`` and ``"low"`` -> the zone's noise rms per ``pixel_arcmin`` pixel
+        (Delta T / T).
+    nside : int
+        The HEALPix resolution of the map.
+    pixel_arcmin : float
+        The side of the pixel ``noise_rms`` is for (arcmin).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (12 nside^2,): the noise rms per HEALPix pixel (Delta T / T), Galactic, RING.
+    """
     import healpy as hp
 
     from psng.sky.scanning import zone_masks
@@ -334,9 +587,26 @@ def zone_rms_map(hits_ecliptic: np.ndarray, low_zone_fraction: float, noise_rms:
 def null_sky(
     rng_cmb: np.random.Generator, rng_noise: np.random.Generator, cl_observed: np.ndarray, nside: int, rms: np.ndarray
 ) -> np.ndarray:
-    """One Gaussian full sky as the map saw it, Delta T / T, RING: CMB with ``cl_observed`` =
-    C_l b_l^2 w_l^2 (l up to its length - 1) at ``nside``, plus white noise of rms ``rms`` per
-    HEALPix pixel."""
+    """One Gaussian full sky as the map saw it: CMB with C_l b_l^2 w_l^2 plus white noise.
+
+    Parameters
+    ----------
+    rng_cmb : numpy.random.Generator
+        The CMB's stream (:func:`gaussian_alm`).
+    rng_noise : numpy.random.Generator
+        The noise's stream (one standard normal per pixel).
+    cl_observed : numpy.ndarray
+        C_l b_l^2 w_l^2 for l = 0 ... lmax, its length - 1 ((Delta T / T)^2 sr).
+    nside : int
+        The HEALPix resolution.
+    rms : numpy.ndarray or float
+        The noise rms per HEALPix pixel (Delta T / T), RING.
+
+    Returns
+    -------
+    numpy.ndarray
+        The sky (Delta T / T), RING, shape (12 nside^2,).
+    """
     import healpy as hp
 
     lmax = cl_observed.size - 1
@@ -348,18 +618,64 @@ def null_sky(
 def powerlaw_fluxes(
     rng: np.random.Generator, amplitude: float, alpha: float, s_min: float, s_max: float, solid_angle_sr: float
 ) -> np.ndarray:
-    """Poisson fluxes (Jy) of dn/dS = A S^-alpha (Jy^-1 sr^-1) between s_min and s_max over
-    ``solid_angle_sr`` (inverse CDF)."""
+    """Poisson fluxes of dn/dS = A S^-alpha between s_min and s_max over a solid angle (inverse CDF).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The stream (one Poisson number, then one uniform number per source).
+    amplitude : float
+        A (Jy^(alpha-1) sr^-1).
+    alpha : float
+        The slope (dimensionless), != 1.
+    s_min, s_max : float
+        The flux range (Jy).
+    solid_angle_sr : float
+        The solid angle (sr).
+
+    Returns
+    -------
+    numpy.ndarray
+        The fluxes S (Jy), one per source.
+    """
     expected = amplitude / (alpha - 1.0) * (s_min ** (1 - alpha) - s_max ** (1 - alpha)) * solid_angle_sr
     u = rng.uniform(size=rng.poisson(expected))
     return (s_min ** (1 - alpha) - u * (s_min ** (1 - alpha) - s_max ** (1 - alpha))) ** (1.0 / (1 - alpha))
 
 
 def synthetic_sky(cl, window, fwhm_arcmin, frequency_ghz, nside, seed, *, rms_per_3arcmin, powerlaw=None) -> tuple[np.ndarray, int]:
-    """A HEALPix map to try the analysis on (Delta T / T, RING) and its number of sources: CMB
-    with C_l b_l^2 w_l^2 (``window``: :func:`pixel_window`), point sources of dn/dS = A S^-alpha
-    (``powerlaw`` = (A, alpha, s_min, s_lim) or None) injected at pixel centres before the beam,
-    and white noise of ``rms_per_3arcmin`` per 3' pixel (scaled to the HEALPix pixel)."""
+    """A HEALPix map to try the analysis on, and its number of sources.
+
+    CMB with C_l b_l^2 w_l^2, point sources of dn/dS = A S^-alpha injected at pixel centres
+    before the beam, and white noise per 3' pixel (scaled to the HEALPix pixel).
+
+    Parameters
+    ----------
+    cl : numpy.ndarray
+        The CMB C_l for l = 0 ... at least 3 nside - 1 ((Delta T / T)^2 sr).
+    window : numpy.ndarray
+        The pixel window w_l (:func:`pixel_window`), to at least 3 nside - 1.
+    fwhm_arcmin : float
+        The beam's FWHM (arcmin).
+    frequency_ghz : float
+        The channel's frequency (GHz), for the sources' Delta T / T.
+    nside : int
+        The HEALPix resolution.
+    seed : int
+        The seed of ``numpy.random.default_rng``, the one stream of the map.
+    rms_per_3arcmin : float
+        The noise rms per 3' pixel (Delta T / T).
+    powerlaw : tuple of float, optional
+        (A in Jy^(alpha-1) sr^-1, alpha, s_min in Jy, s_lim in Jy) of the sources; default None:
+        no sources.
+
+    Returns
+    -------
+    sky : numpy.ndarray
+        The map (Delta T / T), RING, shape (12 nside^2,).
+    n_sources : int
+        The number of sources injected.
+    """
     import healpy as hp
 
     rng = np.random.default_rng(seed)
@@ -381,7 +697,24 @@ def synthetic_sky(cl, window, fwhm_arcmin, frequency_ghz, nside, seed, *, rms_pe
 
 
 def write_map(path, sky: np.ndarray, *, units: str = "K_CMB", nest: bool = False):
-    """Write a Delta T / T RING map as a Galactic HEALPix FITS file in ``units`` and ordering."""
+    """Write a Delta T / T RING map as a Galactic HEALPix FITS file in ``units`` and ordering.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file written (its directory created; an existing file overwritten).
+    sky : numpy.ndarray
+        The map (Delta T / T), RING.
+    units : str, optional
+        The file's units, ``"K_CMB"`` (default) or ``"dT_T"``.
+    nest : bool, optional
+        Whether the file is NESTED (default False: RING).
+
+    Returns
+    -------
+    str or pathlib.Path
+        ``path``.
+    """
     import healpy as hp
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -393,9 +726,35 @@ def write_map(path, sky: np.ndarray, *, units: str = "K_CMB", nest: bool = False
 
 
 def map_header(config: dict, name: str, entry: dict | None = None, root: str | Path = ".") -> dict:
-    """Check the ``maps.<name>`` entry against the other keys and the headers of its files
-    (read without the data) and return the map's header (:func:`psng.sphere.healpix.read_header`);
-    raise :class:`ConfigError` naming the key."""
+    """Check the ``maps.<name>`` entry against the other keys and its files' headers, and return the map's header.
+
+    The headers of its files are read without the data.
+
+    Parameters
+    ----------
+    config : dict
+        The configuration (``maps``, ``instrument``, ``channels``, ``source_counts``, ``patch``,
+        ``noise``).
+    name : str
+        The map's name, a key of ``maps``.
+    entry : dict, optional
+        The entry (default ``config["maps"][name]``).
+    root : str or pathlib.Path, optional
+        The directory the entry's paths are relative to (default the working directory).
+
+    Returns
+    -------
+    dict
+        The map's header (:func:`read_header`).
+
+    Raises
+    ------
+    ConfigError
+        Naming the key: a reserved name, a channel not defined or not simulated, a flux limit
+        above S_max, a border that leaves no pixels, a file that is not a HEALPix map, an
+        nside below :data:`MIN_NSIDE`, non-Galactic coordinates, a mask or rms map of another
+        nside, or no rms map without ``noise.scanning``.
+    """
     entry = config["maps"][name] if entry is None else entry
     key = f"maps.{name}"
     if name == "pixel_window":

@@ -104,7 +104,35 @@ MAP_SCHEMA = pa.schema(
 
 @dataclass(frozen=True)
 class MapEntry:
-    """One ``maps.<name>`` entry (keys as in config/README.md)."""
+    """One ``maps.<name>`` entry (keys as in config/README.md).
+
+    Parameters
+    ----------
+    name : str
+        The entry's name.
+    path : str
+        The HEALPix FITS map.
+    units : str
+        ``"K_CMB"`` or ``"dT_T"``, the map's and its rms map's (:data:`psng.sphere.healpix.UNITS`).
+    channel : str
+        The channel of ``channels`` the map is analysed as.
+    flux_limit_jy : float
+        The flux limit above which sources are taken as removed from the map (Jy).
+    mask : str or None
+        A HEALPix mask at the map's nside (kept where > 1/2), or None.
+    rms : str or None
+        A HEALPix map of the noise rms per pixel (in ``units``), or None: the channel's zones.
+    b_min_deg : float
+        The lowest Galactic latitude |b| of the patches (deg).
+    max_masked_fraction : float
+        The largest fraction of a used patch's pixels outside the kept sky.
+    null_realisations : int
+        The Gaussian full skies of the map's null.
+    realisations_per_job : int
+        The full skies per ``map_null`` job.
+    border_pixels : int
+        Pixels left out at each side of the MHW statistics of the patches.
+    """
 
     name: str
     path: str
@@ -121,18 +149,53 @@ class MapEntry:
 
     @classmethod
     def from_config(cls, name: str, block: dict) -> MapEntry:
+        """The entry of a ``maps.<name>`` block.
+
+        Parameters
+        ----------
+        name : str
+            The entry's name.
+        block : dict
+            ``maps.<name>``, validated (every field but ``name``; other keys ignored).
+
+        Returns
+        -------
+        MapEntry
+            The entry.
+        """
         return cls(name, **{k: block[k] for k in cls.__dataclass_fields__ if k != "name"})
 
     @property
     def null_chunks(self) -> list[range]:
-        """The realisations of each null job (consecutive, as :func:`psng.config.plan.chunks`
-        cuts a set's patches; the layer of the configuration is above this one)."""
+        """The realisations of each null job: consecutive ranges of ``realisations_per_job``.
+
+        Cut as :func:`psng.config.plan.chunks` cuts a set's patches (the layer of the
+        configuration is above this one).
+        """
         n, k = self.null_realisations, self.realisations_per_job
         return [range(i, min(i + k, n)) for i in range(0, n, k)]
 
 
 def map_products(scales: dict, daubechies, npix: int) -> list[Product]:
-    """The rows of each map patch: the fit set's rows of the observed total map."""
+    """The rows of each map patch: the fit set's rows of the observed total map.
+
+    The map itself (``beam``), MHW1-3 at each fit scale, and the DWT bands of each wavelet.
+
+    Parameters
+    ----------
+    scales : dict
+        ``"mhw1"`` .. ``"mhw3"`` -> ``scale_arcmin`` (R_opt) and ``fit_scales_arcmin`` (arcmin),
+        the channel's optimal scales (:func:`read_scales`).
+    daubechies : sequence of str
+        The Daubechies wavelets of the tests (PyWavelets names).
+    npix : int
+        The patch side (pixels), which sets the DWTs' number of levels.
+
+    Returns
+    -------
+    list of psng.simulation.simulate.Product
+        The rows, in order.
+    """
     out = [Product("total", "beam")]
     for n in MHW_ORDERS:
         entry = scales[f"mhw{n}"]
@@ -145,10 +208,29 @@ def map_products(scales: dict, daubechies, npix: int) -> list[Product]:
 
 
 def patch_statistics(patches: np.ndarray, products: list[Product], patch: FlatPatch, border: int) -> np.ndarray:
-    """k2, k3, k4, skewness, kurtosis (n, rows, 5) of each projected patch (n, npix, npix):
-    the map (``beam``) and its MHW maps with ``border`` pixels left out per side (the patches
+    """k2, k3, k4, skewness, kurtosis of each row of each projected patch.
+
+    The map (``beam``) and its MHW maps with ``border`` pixels left out per side (the patches
     are not periodic: the filters wrap at their edges), the DWT bands whole (as the map's null,
-    which is processed the same way, so the thresholds account for the edges)."""
+    which is processed the same way, so the thresholds account for the edges).
+
+    Parameters
+    ----------
+    patches : numpy.ndarray
+        Shape (n, npix, npix): the projected patches (Delta T / T).
+    products : list of psng.simulation.simulate.Product
+        The rows (:func:`map_products`).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    border : int
+        Pixels left out at each side of the map and MHW statistics.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n, rows, 5): k2, k3, k4 ((Delta T / T)^2, ^3, ^4), skewness and kurtosis
+        (dimensionless), :data:`psng.filters.statistics.STATISTICS`.
+    """
     transfers = {
         i: mhw_transfer(patch.ell, p.mhw_order, float(arcmin_to_rad(p.scale_arcmin))) for i, p in enumerate(products) if p.mhw_order
     }
@@ -181,9 +263,42 @@ def rows_table(
     realisation: np.ndarray | None = None,
     n_tiles: int | None = None,
 ) -> pa.Table:
-    """The rows of :func:`patch_statistics` in :data:`MAP_SCHEMA`.  ``patch`` is the tile for
-    the map and realisation x ``n_tiles`` (the tiling's size) + tile for the null (unique per
-    set)."""
+    """The rows of :func:`patch_statistics` in :data:`MAP_SCHEMA`.
+
+    ``patch`` is the tile for the map and realisation x ``n_tiles`` (the tiling's size) + tile
+    for the null (unique per set).
+
+    Parameters
+    ----------
+    products : list of psng.simulation.simulate.Product
+        The rows of each patch.
+    stats : numpy.ndarray
+        Shape (n, rows, 5): :func:`patch_statistics`.
+    entry : MapEntry
+        The map.
+    sim_set : str
+        :data:`MAP_SET` or :data:`NULL_SET`.
+    tiles : numpy.ndarray
+        Shape (n,): each patch's tile.
+    lon_deg, lat_deg : numpy.ndarray
+        Shape (n,): each patch's centre (Galactic; deg).
+    kept_fraction : numpy.ndarray
+        Shape (n,): the fraction of each patch's pixels inside the kept sky.
+    realisation : numpy.ndarray, optional
+        Shape (n,): the null's full sky of each patch (default None: the map's rows).
+    n_tiles : int, optional
+        The tiling's size, needed with ``realisation``.
+
+    Returns
+    -------
+    pyarrow.Table
+        Patch-major rows in :data:`MAP_SCHEMA`.
+
+    Raises
+    ------
+    ValueError
+        If ``realisation`` is given without ``n_tiles``.
+    """
     n_patch, n_prod = stats.shape[:2]
     n = n_patch * n_prod
 
@@ -232,15 +347,48 @@ def rows_table(
 
 
 def effective_channel(channel: Channel, nside: int) -> Channel:
-    """The channel with the beam the map's patches saw: gamma_eff^2 = gamma^2 + a^2 / 6, a the
-    HEALPix pixel side (the pixel's top hat and the nearest-pixel projection's, a^2 / 12 each)."""
+    """The channel with the beam the map's patches saw: gamma_eff^2 = gamma^2 + a^2 / 6.
+
+    a is the HEALPix pixel side (the pixel's top hat and the nearest-pixel projection's,
+    a^2 / 12 each).
+
+    Parameters
+    ----------
+    channel : psng.sky.instrument.Channel
+        The channel as configured.
+    nside : int
+        The map's nside.
+
+    Returns
+    -------
+    psng.sky.instrument.Channel
+        The channel with ``fwhm_arcmin`` = gamma_eff sqrt(8 ln 2) (arcmin).
+    """
     a = pixel_side_arcmin(nside)
     gamma_eff = math.sqrt(channel.gamma_arcmin**2 + a * a / 6.0)
     return replace(channel, fwhm_arcmin=gamma_eff * math.sqrt(8.0 * math.log(2.0)))
 
 
 def nearest_flux_limit(flux_limits, flux_limit_jy: float) -> float:
-    """The simulated flux limit nearest ``flux_limit_jy`` (the lower one on a tie)."""
+    """The simulated flux limit nearest ``flux_limit_jy`` (the lower one on a tie).
+
+    Parameters
+    ----------
+    flux_limits : iterable of float
+        The simulated flux limits (Jy).
+    flux_limit_jy : float
+        The map's flux limit (Jy).
+
+    Returns
+    -------
+    float
+        The nearest of ``flux_limits`` (Jy).
+
+    Raises
+    ------
+    ValueError
+        If ``flux_limits`` is empty.
+    """
     fluxes = np.unique(np.asarray(list(flux_limits), dtype=float))
     if fluxes.size == 0:
         raise ValueError("no simulated flux limit to train the combined statistic on")
@@ -248,9 +396,27 @@ def nearest_flux_limit(flux_limits, flux_limit_jy: float) -> float:
 
 
 def train_combined(flat_null_rows: pd.DataFrame, flat_fit_rows: pd.DataFrame, flux_limit_jy: float) -> tuple[FisherDiscriminant, float]:
-    """Table 1's combined statistic for a map: the discriminant between the channel's flat
-    gaussian set and its fit set at the simulated flux limit nearest ``flux_limit_jy``
-    (returned with it)."""
+    """Table 1's combined statistic for a map, trained on the channel's flat sets.
+
+    The discriminant between the channel's flat gaussian set and its fit set at the simulated
+    flux limit nearest ``flux_limit_jy``.
+
+    Parameters
+    ----------
+    flat_null_rows : pandas.DataFrame
+        The total rows of the channel's flat gaussian set.
+    flat_fit_rows : pandas.DataFrame
+        The total rows of its fit set (column ``flux_limit_jy``, Jy).
+    flux_limit_jy : float
+        The map's flux limit (Jy).
+
+    Returns
+    -------
+    fisher : psng.analysis.power.FisherDiscriminant
+        The discriminant (of the MHW skewness and kurtosis at the optimal scales).
+    trained_at : float
+        The flux limit it was trained at (Jy), :func:`nearest_flux_limit`.
+    """
     trained_at = nearest_flux_limit(flat_fit_rows["flux_limit_jy"].dropna(), flux_limit_jy)
     null = test_statistics(flat_null_rows)
     alt = test_statistics(flat_fit_rows[np.isclose(flat_fit_rows["flux_limit_jy"], trained_at)])
@@ -259,15 +425,38 @@ def train_combined(flat_null_rows: pd.DataFrame, flat_fit_rows: pd.DataFrame, fl
 
 
 def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: float, combined=None) -> pd.DataFrame:
-    """Per test (filter, DWT level and band, statistic): patches, patches above the null's
+    """The tests on a map's patches: per test, the patches above the null's threshold and their p-value.
+
+    Per test (filter, DWT level and band, statistic): patches, patches above the null's
     1 - significance quantile, the binomial probability of at least that many (``p_value``),
-    and ``detected`` (p_value < significance); ``combined``: (discriminant, trained_at) of
-    :func:`train_combined` adds the combined statistic's row.  ``null_count_sd``: the spread of
-    the count above the threshold over the null's full skies, beside the binomial one
+    and ``detected`` (p_value < significance).  ``null_count_sd``: the spread of the count
+    above the threshold over the null's full skies, beside the binomial one
     (``binomial_sd``): where it is larger, neighbouring patches are correlated and the
     binomial p-value is too small.  The null's ``patch`` is realisation x tiles + tile, as
-    :func:`rows_table` numbers it; ``null_rows`` without a ``realisation``
-    column (e.g. a flat set) give no ``null_count_sd``."""
+    :func:`rows_table` numbers it.
+
+    Parameters
+    ----------
+    map_rows : pandas.DataFrame
+        The map's rows (:data:`GAUSSIANITY_COLUMNS`).
+    null_rows : pandas.DataFrame
+        The null's rows; without a ``realisation`` column (e.g. a flat set) they give no
+        ``null_count_sd``.
+    significance : float
+        The tests' size, in (0, 1).
+    combined : tuple, optional
+        (discriminant, trained_at) of :func:`train_combined`: adds the combined statistic's
+        row (default None: none).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per test, MHW1-3 first and the combined statistic last: ``filter``,
+        ``dwt_level``, ``dwt_band``, ``statistic``, ``n_patches``, ``n_above``,
+        ``expected_above``, ``threshold`` (the statistic's units, dimensionless),
+        ``n_null``, ``null_count_sd``, ``binomial_sd``, ``p_value``, ``detected`` and
+        ``trained_at_jy`` (Jy; NaN but for the combined statistic).
+    """
     from scipy.stats import binom
 
     wide_map, wide_null = test_statistics(map_rows), test_statistics(null_rows)
@@ -321,15 +510,44 @@ def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: f
 def fit_cumulants(
     map_rows: pd.DataFrame, null_rows: pd.DataFrame, scales: dict, channel: Channel, patch: FlatPatch, flux_limit_jy: float
 ) -> pd.DataFrame:
-    """K3, K4 of the map's sources (GLS of eqs 24-25 per patch, C, D and the subtracted mean
-    from the null; the estimate is the mean over patches), then alpha and A (eqs 32-34) at
-    ``flux_limit_jy`` from the mean K3, K4.  ``channel``: :func:`effective_channel`.
+    """K3, K4 of the map's sources (eqs 24-25), then alpha and A (eqs 32-34) from their means.
+
+    GLS of eqs 24-25 per patch, C, D and the subtracted mean from the null; the estimate is
+    the mean over patches; then alpha and A at ``flux_limit_jy`` from the mean K3, K4.
 
     Errors: delete-one jackknife over the patches (for the K means, the patch scatter over
     sqrt(n)), so patch-to-patch correlations of the sky are not assumed away beyond what a
     jackknife does; for K3, K4 the error of the null's mean, common to every patch, is added
-    in quadrature.  Columns ``quantity``, ``estimate``, ``error``, ``n_patches``, plus the
-    parts of the error and the flux limit."""
+    in quadrature.
+
+    Parameters
+    ----------
+    map_rows : pandas.DataFrame
+        The map's rows.
+    null_rows : pandas.DataFrame
+        Its null's rows.
+    scales : dict
+        The channel's optimal scales (:func:`read_scales`).
+    channel : psng.sky.instrument.Channel
+        The channel with the beam the patches saw, :func:`effective_channel`.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    flux_limit_jy : float
+        The map's flux limit S_lim (Jy).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Rows (``quantity``) ``k3`` ((Delta T / T)^3), ``k4`` ((Delta T / T)^4), ``alpha``
+        (dimensionless) and ``a`` (A, Jy^(alpha-1) sr^-1; alpha and A NaN where K3 or K4 <= 0
+        or alpha >= 4); columns ``estimate``, ``error``, ``n_patches``, ``jackknife_error``,
+        ``null_mean_error`` and ``flux_limit_jy`` (Jy).
+
+    Raises
+    ------
+    ValueError
+        If the null has too few patches for the covariance of the fit's columns.
+    """
     null_total = null_rows[null_rows["component"] == "total"]
     columns = tuple(fit_columns(null_total))
     per_patch, null_error = {}, {}
@@ -387,7 +605,24 @@ def fit_cumulants(
 
 
 def null_observed_cl(cl: np.ndarray, fwhm_arcmin: float, window: np.ndarray, nside: int) -> np.ndarray:
-    """C_l b_l^2 w_l^2 of the null's CMB, l up to min(3 nside - 1, the C_l's and the window's)."""
+    """C_l b_l^2 w_l^2 of the null's CMB, l up to min(3 nside - 1, the C_l's and the window's).
+
+    Parameters
+    ----------
+    cl : numpy.ndarray
+        The CMB C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
+    fwhm_arcmin : float
+        The channel's beam FWHM (arcmin).
+    window : numpy.ndarray
+        The pixel window w_l (:func:`psng.sphere.healpix.pixel_window`).
+    nside : int
+        The map's nside.
+
+    Returns
+    -------
+    numpy.ndarray
+        C_l b_l^2 w_l^2, l = 0 ... lmax ((Delta T / T)^2 sr).
+    """
     from psng.sphere.healpix import beam_window
 
     lmax = min(3 * nside - 1, cl.size - 1, window.size - 1)
@@ -395,8 +630,31 @@ def null_observed_cl(cl: np.ndarray, fwhm_arcmin: float, window: np.ndarray, nsi
 
 
 def read_null(files, entry: MapEntry, columns=None) -> pd.DataFrame:
-    """The null rows of a map from its job files, refusing a file that does not hold the
-    realisations of its chunk (or a realisation twice): the error names the file."""
+    """The null rows of a map from its job files, each checked to hold its chunk's realisations.
+
+    A file that does not hold the realisations of a chunk (or holds a realisation twice) is
+    refused: the error names the file.
+
+    Parameters
+    ----------
+    files : iterable of str or pathlib.Path
+        The map's null job files (Parquet, :data:`MAP_SCHEMA`).
+    entry : MapEntry
+        The map (its name and :attr:`MapEntry.null_chunks`).
+    columns : sequence of str, optional
+        The columns read (with ``realisation`` and ``map``; default all).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of every file, in the order of ``files``.
+
+    Raises
+    ------
+    ValueError
+        If a file is unreadable, is not a null chunk of the map, repeats a realisation, or a
+        realisation is missing.
+    """
     import pyarrow.parquet as pq
 
     frames, seen = [], {}
@@ -426,8 +684,27 @@ def read_null(files, entry: MapEntry, columns=None) -> pd.DataFrame:
 
 
 def tile_map(entry: MapEntry, sky: np.ndarray, mask: np.ndarray | None, patch: FlatPatch) -> tuple[pd.DataFrame, np.ndarray]:
-    """The tiling of the map's kept sky (columns tile, lon_deg, lat_deg, kept_fraction, used)
-    and the pixels analysed (|b| >= b_min, the mask, the map's observed pixels)."""
+    """The tiling of the map's kept sky and the pixels analysed.
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map (``b_min_deg``, ``max_masked_fraction``).
+    sky : numpy.ndarray
+        The map (RING; NaN where unobserved).
+    mask : numpy.ndarray or None
+        The user's mask (RING), or None.
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    tiling : pandas.DataFrame
+        Columns ``tile``, ``lon_deg``, ``lat_deg`` (Galactic; deg), ``kept_fraction`` and
+        ``used``.
+    keep : numpy.ndarray
+        Bool (RING): the pixels analysed (|b| >= b_min, the mask, the map's observed pixels).
+    """
     from psng.sphere.healpix import keep_mask, tiling_of
 
     nside = nside_of(sky)
@@ -471,7 +748,30 @@ def _patch_rows(entry, sky, patch, scales, daubechies, tiling, keep, sim_set, re
 def map_rows(
     entry: MapEntry, sky: np.ndarray, patch: FlatPatch, scales: dict, daubechies, tiling: pd.DataFrame, keep: np.ndarray
 ) -> pa.Table:
-    """The rows of the map's used tiles (``sky``: Delta T / T, RING; :func:`tile_map`)."""
+    """The rows of the map's used tiles.
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map.
+    sky : numpy.ndarray
+        The map (Delta T / T, RING).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    scales : dict
+        The channel's optimal scales (:func:`read_scales`).
+    daubechies : sequence of str
+        The Daubechies wavelets of the tests.
+    tiling : pandas.DataFrame
+        The tiling (:func:`tile_map`).
+    keep : numpy.ndarray
+        Bool (RING): the pixels analysed (:func:`tile_map`).
+
+    Returns
+    -------
+    pyarrow.Table
+        The rows (:data:`MAP_SCHEMA`, ``sim_set`` :data:`MAP_SET`).
+    """
     return _patch_rows(entry, sky, patch, scales, daubechies, tiling, keep, MAP_SET)
 
 
@@ -489,9 +789,44 @@ def simulate_null(
     realisations,
     log=None,
 ) -> pa.Table:
-    """The null rows of ``realisations``: each a Gaussian full sky (:func:`psng.sphere.healpix.null_sky`,
-    streams keyed by (seed, map_null, channel, cmb | noise, map name, realisation)) through the
-    map's tiling, mask and projection."""
+    """The null rows of ``realisations``: each a Gaussian full sky through the map's tiling, mask and projection.
+
+    Each sky is :func:`psng.sphere.healpix.null_sky`, streams keyed by (seed, map_null,
+    channel, cmb | noise, map name, realisation).
+
+    Parameters
+    ----------
+    entry : MapEntry
+        The map.
+    channel : psng.sky.instrument.Channel
+        Its channel (its name, in the streams' key).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    scales : dict
+        The channel's optimal scales (:func:`read_scales`).
+    daubechies : sequence of str
+        The Daubechies wavelets of the tests.
+    tiling : pandas.DataFrame
+        The map's tiling (:func:`tile_map`).
+    keep : numpy.ndarray
+        Bool (RING): the pixels analysed; its size gives the nside.
+    cl_observed : numpy.ndarray
+        C_l b_l^2 w_l^2 of the CMB ((Delta T / T)^2 sr), :func:`null_observed_cl`.
+    rms : numpy.ndarray
+        The noise rms per HEALPix pixel (Delta T / T, RING), :func:`null_rms`.
+    seed : int
+        The workflow's seed.
+    realisations : iterable of int
+        The full skies drawn.
+    log : callable, optional
+        Called with a line per realisation (default None: silent).
+
+    Returns
+    -------
+    pyarrow.Table
+        The rows (:data:`MAP_SCHEMA`, ``sim_set`` :data:`NULL_SET`), realisation after
+        realisation.
+    """
     import time
 
     from psng.seeds import stream
@@ -512,8 +847,19 @@ def simulate_null(
 
 
 def read_scales(path) -> dict:
-    """The optimal scales of a channel (the file of rule optimal_scales,
-    :func:`psng.config.models.scales_record`)."""
+    """The optimal scales of a channel (the file of rule optimal_scales).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The JSON file (:func:`psng.config.models.scales_record`).
+
+    Returns
+    -------
+    dict
+        The record: ``"mhwN"`` -> ``scale_arcmin``, ``fit_scales_arcmin`` (arcmin) ..., and the
+        channel's beam and noise.
+    """
     import json
 
     with open(path) as f:
@@ -521,14 +867,15 @@ def read_scales(path) -> dict:
 
 
 def tile_map_files(entry: MapEntry, map_file, mask_file, patch: FlatPatch) -> tuple[pd.DataFrame, np.ndarray]:
-    """:func:`tile_map` of the map's files (rule map_tiling), logged; fewer than two patches to
-    use is an error naming ``maps.<name>.max_masked_fraction``.
+    """:func:`tile_map` of the map's files (rule map_tiling), logged.
+
+    Fewer than two patches to use is an error naming ``maps.<name>.max_masked_fraction``.
 
     Parameters
     ----------
     entry : MapEntry
         The map.
-    map_file, mask_file : path
+    map_file, mask_file : str or pathlib.Path
         The map, and its mask (None: ``entry.mask`` is not given).
     patch : psng.flatsky.FlatPatch
         The patch geometry.
@@ -539,6 +886,11 @@ def tile_map_files(entry: MapEntry, map_file, mask_file, patch: FlatPatch) -> tu
         The tiles (:func:`tile_map`: tile, lon_deg, lat_deg in degrees, kept_fraction, used).
     keep : numpy.ndarray
         The pixels analysed (bool, RING).
+
+    Raises
+    ------
+    ConfigError
+        If fewer than two tiles are used.
     """
     from psng.sphere.healpix import read_map
 
@@ -563,16 +915,16 @@ def map_patch_rows(entry: MapEntry, map_file, patch: FlatPatch, scales_file, dau
     ----------
     entry : MapEntry
         The map.
-    map_file : path
+    map_file : str or pathlib.Path
         The map (in ``entry.units``).
     patch : psng.flatsky.FlatPatch
         The patch geometry.
-    scales_file : path
+    scales_file : str or pathlib.Path
         The channel's optimal scales (:func:`read_scales`).
     daubechies : list of str
         The Daubechies wavelets of the tests.
-    tiling_file, keep_file : path
-        The map's tiling and kept pixels (:func:`tile_map_files`).
+    tiling_file, keep_file : str or pathlib.Path
+        The map's tiling (Parquet) and kept pixels (``.npy``), :func:`tile_map_files`.
 
     Returns
     -------
@@ -597,9 +949,10 @@ def map_patch_rows(entry: MapEntry, map_file, patch: FlatPatch, scales_file, dau
 def null_rms(
     entry: MapEntry, channel: Channel, nside: int, patch: FlatPatch, rms_file=None, hits_file=None, low_zone_fraction=None
 ) -> np.ndarray:
-    """The noise rms per HEALPix pixel of a map's null (rule map_null), logged: the map's rms
-    map where the entry gives one (unobserved pixels 0), else the channel's two noise zones
-    (:func:`psng.sphere.healpix.zone_rms_map` of the coarse hit map ``hits_file``).
+    """The noise rms per HEALPix pixel of a map's null (rule map_null), logged.
+
+    The map's rms map where the entry gives one (unobserved pixels 0), else the channel's two
+    noise zones (:func:`psng.sphere.healpix.zone_rms_map` of the coarse hit map ``hits_file``).
 
     Parameters
     ----------
@@ -611,9 +964,9 @@ def null_rms(
         The map's nside.
     patch : psng.flatsky.FlatPatch
         The patch geometry (the pixel the zones' rms is given for).
-    rms_file : path, optional
+    rms_file : str or pathlib.Path, optional
         The entry's rms map (in ``entry.units``).
-    hits_file : path, optional
+    hits_file : str or pathlib.Path, optional
         The coarse hit map (rule hit_map), where the entry gives no rms map.
     low_zone_fraction : float, optional
         ``noise.scanning.low_zone_fraction``, with ``hits_file``.
@@ -635,9 +988,24 @@ def null_rms(
 
 
 def map_provenance(params: dict, entry: MapEntry, nside: int, realisations=None) -> dict:
-    """What a map's rows file records of its job (``psng.params`` of
-    :func:`psng.outputs.io.write_table`): the job's ``params`` with the map's name, its nside and
-    (null) the realisations."""
+    """What a map's rows file records of its job (``psng.params`` of :func:`psng.outputs.io.write_table`).
+
+    Parameters
+    ----------
+    params : dict
+        The job's params.
+    entry : MapEntry
+        The map (its name).
+    nside : int
+        The map's nside.
+    realisations : iterable of int, optional
+        The null job's realisations (default None: the map's own rows).
+
+    Returns
+    -------
+    dict
+        ``params`` with ``map``, ``nside`` and, for a null job, ``realisations`` (list).
+    """
     identity = {"map": entry.name, "nside": nside}
     if realisations is not None:
         identity["realisations"] = list(realisations)
@@ -647,7 +1015,8 @@ def map_provenance(params: dict, entry: MapEntry, nside: int, realisations=None)
 def map_gaussianity(
     entry: MapEntry, on_map: pd.DataFrame, null: pd.DataFrame, flat_null: pd.DataFrame, flat_fit: pd.DataFrame, significance: float
 ) -> pd.DataFrame:
-    """The section 3 tests on a map's patches, thresholds from its null (rule map_gaussianity):
+    """The section 3 tests on a map's patches, thresholds from its null (rule map_gaussianity).
+
     :func:`gaussianity`, with the combined statistic trained on the channel's flat sets
     (:func:`train_combined`).
 
@@ -661,7 +1030,7 @@ def map_gaussianity(
         Those of the channel's flat gaussian set and of its fit set (the case nearest the map's
         flux limit), :data:`TOTAL_ROWS`.
     significance : float
-        The tests' significance.
+        The tests' significance, in (0, 1).
 
     Returns
     -------
@@ -677,8 +1046,9 @@ def map_gaussianity(
 def map_cumulants(
     entry: MapEntry, on_map: pd.DataFrame, null: pd.DataFrame, scales: dict, channel: Channel, patch: FlatPatch, nside: int
 ) -> pd.DataFrame:
-    """The source cumulants K3, K4 of a map (eqs 24-25) and its counts' alpha, A (eqs 32-34)
-    (rule map_cumulants): :func:`fit_cumulants` with the beam the map's patches saw
+    """The source cumulants K3, K4 of a map (eqs 24-25) and its counts' alpha, A (eqs 32-34).
+
+    Rule map_cumulants: :func:`fit_cumulants` with the beam the map's patches saw
     (:func:`effective_channel`, logged).
 
     Parameters
@@ -709,20 +1079,22 @@ def map_cumulants(
 
 
 def map_figure(name: str, patches_file, gaussianity_file, patch: FlatPatch, path) -> None:
-    """A map's kept patches on a Mollweide view (nside 128), coloured by MHW2 kurtosis, those
-    above the null's threshold (:func:`gaussianity`) marked; written to ``path`` (120 dpi).
+    """A map's kept patches on a Mollweide view (nside 128), coloured by MHW2 kurtosis.
+
+    Those above the null's threshold (:func:`gaussianity`) are marked; written to ``path``
+    (120 dpi).
 
     Parameters
     ----------
     name : str
         The map's name (``maps.<name>``).
-    patches_file : path
-        Its rows (:func:`map_rows`).
-    gaussianity_file : path
-        Its tests (:func:`map_gaussianity`).
+    patches_file : str or pathlib.Path
+        Its rows (:func:`map_rows`, Parquet).
+    gaussianity_file : str or pathlib.Path
+        Its tests (:func:`map_gaussianity`, CSV).
     patch : psng.flatsky.FlatPatch
         The patch geometry.
-    path : path
+    path : str or pathlib.Path
         The figure's file.
     """
     import healpy as hp
