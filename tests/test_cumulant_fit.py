@@ -7,7 +7,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.analysis.cumulant_fit import fit_inputs, gls_estimate, half_sky_summary, powerlaw_half_skies
+from psng.analysis.cumulant_fit import (
+    FitInputs,
+    design_report,
+    fit_inputs,
+    fit_inputs_report,
+    gls_error,
+    gls_estimate,
+    half_sky_summary,
+    powerlaw_half_skies,
+)
 from psng.analysis.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
 from psng.config.schema import load as load_config
 from psng.units import flux_to_temperature_factor
@@ -39,6 +48,17 @@ def test_gls_matches_the_closed_form():
     assert ks.std() == pytest.approx(sigma, rel=0.03)
     with pytest.raises(ValueError, match="shapes"):
         gls_estimate(c[:3], g, cov)
+    assert gls_error(g, cov) == sigma
+
+
+def test_fit_inputs_report_gives_each_zones_gls_error():
+    """The log of a channel's fit: with C = 4 I over two columns and g = (1, 1), the GLS error
+    of one patch is (g^T C^-1 g)^-1/2 = (2 / 4)^-1/2 = 1.41 and the condition number 1."""
+    cov = {("high", 3): 4.0 * np.eye(2)}
+    inputs = FitInputs((("mhw1", 0.0), ("mhw2", 0.0)), {}, cov, {3: np.ones(2)}, {"high": 10}, {})
+    text = fit_inputs_report("70GHz", inputs)
+    assert text.splitlines()[1] == "  high K3: covariance condition number 1, GLS error 1.41"
+    assert design_report(pd.DataFrame(dict(ratio=[0.99, 1.02]))) == "design vs simulation: ratio 0.9900 - 1.0200"
 
 
 def test_eqs_32_to_34_round_trip():

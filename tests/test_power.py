@@ -20,7 +20,14 @@ from psng.analysis.power import (
     threshold,
     thresholds,
 )
-from psng.analysis.power_table import detection_limits, headline, paper_comparison, power_table
+from psng.analysis.power_table import (
+    detection_limits,
+    headline,
+    paper_comparison,
+    paper_differences,
+    paper_example_detection,
+    power_table,
+)
 from psng.config.schema import load as load_config
 from psng.sky.instrument import Channel
 
@@ -80,6 +87,7 @@ def test_half_sky_matches_the_papers_example():
     cfg = load_config(Path(__file__).parents[1] / "config/config.yaml")["tests"]
     p = float(half_sky_detection(PAPER_EXAMPLE_POWER, 126, cfg["significance"], cfg["significance"], cfg["half_sky_rule"]))
     assert p >= cfg["half_sky_detection_probability"] and p < 0.95
+    assert paper_example_detection(126, cfg["significance"], cfg["half_sky_rule"]) == pytest.approx(p, rel=1e-15)
     # the strict rule keeps the false alarm at or below alpha
     c = half_sky_critical_count(126, 0.05, 0.05, rule="strict")
     assert c == 11 and sps.binom.sf(c, 126, 0.05) <= 0.05 < sps.binom.sf(c - 1, 126, 0.05)
@@ -212,3 +220,13 @@ def test_paper_comparison_reads_the_paper_layout():
     assert r.mc_halfwidth_pct == pytest.approx(2.0)
     renamed = paper_comparison(ours.assign(channel="lfi70"), paper, [Channel("lfi70", 70.0, 14.0)])
     assert list(renamed.channel) == ["lfi70"] and renamed.paper_pct.iloc[0] == 55.0
+
+
+def test_paper_differences_in_combined_monte_carlo_errors():
+    """Two Monte Carlos of the same size: the error of their difference is sqrt 2 times one's.
+    A half-width of 2 points gives sigma 2.83: a difference of 5 points is within 2 sigma
+    (5.66), one of 6 beyond; a row without a paper value is not beyond."""
+    comp = pd.DataFrame(dict(diff_pct=[5.0, -6.0, np.nan], mc_halfwidth_pct=[2.0, 2.0, 2.0]))
+    got = paper_differences(comp)
+    assert got.combined_sigma_pct.to_numpy() == pytest.approx([2 * np.sqrt(2)] * 3)
+    assert list(got.abs_diff_pct[:2]) == [5.0, 6.0] and list(got.beyond_2_sigma) == [False, True, False]

@@ -60,6 +60,7 @@ The vocabulary (imported by everything, importing nothing of the package but eac
 
 - :mod:`psng.outputs.io`        the Parquet layout of per-patch results, logs, figures
 - :mod:`psng.outputs.markdown`  Markdown tables and number formatting
+- :mod:`psng.outputs.tables`    Tables 1-5 (CSV, Parquet, the paper-layout pages) and Figures 2, 3
 - :mod:`psng.outputs.summary`   ``results/summary.md``
 """
 

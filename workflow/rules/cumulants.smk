@@ -18,8 +18,9 @@ rule cumulant_fit:
     conda:
         "../../envs/psng.yaml"
     params:
+        patch_plan=lambda w: patch_plan_of([SET_GAUSSIAN, SET_FIT], w.channel),
         instrument=lambda w: instrument(w.channel, BEAM),
-        patch=config["patch"],
+        patch=patch_geometry(),
     script:
         "../scripts/cumulant_fit.py"
 
@@ -44,7 +45,7 @@ rule table2:
     conda:
         "../../envs/psng.yaml"
     params:
-        channels=config["channels"],
+        patch_plan=patch_plan_of([SET_FIT]),
         instrument=instruments(BEAM),
         flux_limits_jy=config["reporting"]["flux_limits_jy"],
     script:
@@ -78,6 +79,7 @@ rule table3:
         instrument=instruments(BEAM),
         estimator=config["cumulant_fit"]["estimator"],
         models=channel_models(),
+        half_sky_patches=plan.half_sky_patches(config),
     script:
         "../scripts/table3.py"
 
@@ -89,10 +91,8 @@ rule table4:
         half_skies=expand(
             rules.cumulant_fit.output.half_skies, channel=config["channels"]
         ),
-        paper=[
-            paper_table("table3"),
-            paper_table("table4"),
-        ],
+        paper3=paper_table("table3"),
+        paper4=paper_table("table4"),
     output:
         csv=report(
             "results/tables/table4_counts_models.csv",
@@ -153,7 +153,7 @@ rule table5:
     params:
         channels=config["channels"],
         instrument=instruments(BEAM),
-        patch=config["patch"],
+        patch=patch_geometry(),
         estimator=config["cumulant_fit"]["estimator"],
     script:
         "../scripts/table5.py"
@@ -215,6 +215,7 @@ rule powerlaw_check:
     conda:
         "../../envs/psng.yaml"
     params:
+        patch_plan=lambda w: patch_plan_of([SET_GAUSSIAN], w.channel),
         patch=patch_geometry(),
         instrument=lambda w: instrument(w.channel, BEAM),
         check={

@@ -29,8 +29,10 @@ rule table1:
     conda:
         "../../envs/psng.yaml"
     params:
+        patch_plan=patch_plan_of([SET_GAUSSIAN, SET_POWER, SET_FIT]),
         tests=config["tests"],
         half_sky_patches=plan.half_sky_patches(config),
+        null_zones=plan.patch_counts(config, SET_GAUSSIAN),
         instrument=instruments(BEAM),
         models=channel_models(),
     script:
@@ -57,5 +59,6 @@ rule fig2:
     params:
         channels=config["channels"],
         instrument=instruments(BEAM),
+        tests={k: config["tests"][k] for k in ("significance", "confidence")},
     script:
         "../scripts/fig2_power.py"

@@ -38,16 +38,22 @@ __all__ = [
     "mean_rms",
     "ESTIMATORS",
     "gls_estimate",
+    "gls_error",
     "fit_design",
     "fit_columns",
     "fit_matrix",
     "design_against_sources",
     "FitInputs",
     "fit_inputs",
+    "read_fit_inputs",
+    "fit_inputs_report",
+    "design_report",
     "estimate_patches",
     "half_sky_summary",
     "fit_bias",
     "estimator_order",
+    "COMPONENT_COLUMNS",
+    "COMPONENT_ROWS",
     "component_cumulants",
     "powerlaw_half_skies",
 ]
@@ -73,6 +79,25 @@ def gls_estimate(values: np.ndarray, design: np.ndarray, covariance: np.ndarray)
     if not info > 0:
         raise ValueError(f"GLS information g^T C^-1 g = {info} is not positive: covariance not positive definite?")
     return values @ w / info, 1.0 / np.sqrt(info)
+
+
+def gls_error(design: np.ndarray, covariance: np.ndarray) -> float:
+    """The standard error of the GLS amplitude (eqs 24-25), 1 / sqrt(g^T C^-1 g).
+
+    Parameters
+    ----------
+    design : numpy.ndarray
+        g (or h), shape (p,): the eq. 14 factors of the fit columns (dimensionless).
+    covariance : numpy.ndarray
+        C (or D), shape (p, p): the covariance of the filtered K3 (K4) over the gaussian set
+        ((Delta T / T)^6 or ^8).
+
+    Returns
+    -------
+    float
+        The error of one patch's K3 (K4) estimate, in the units of K3 (K4) of the pixel map.
+    """
+    return gls_estimate(np.zeros((1, np.size(design))), design, covariance)[1]
 
 
 def fit_columns(rows: pd.DataFrame) -> list[tuple[str, float]]:
@@ -140,6 +165,75 @@ def fit_inputs(null_rows: pd.DataFrame, scales: dict, channel: Channel, pixel_ra
             n_null[zone] = t.shape[0]
     design = {m: fit_design(m, scales, channel, pixel_rad, columns) for m in _ORDER}
     return FitInputs(columns, offset, covariance, design, n_null, offset_cov)
+
+
+def read_fit_inputs(null_files, scales_file, channel: Channel, pixel_rad: float, expected: dict | None = None) -> FitInputs:
+    """:func:`fit_inputs` from the workflow's files: the gaussian set's patch files of the
+    channel and its optimal-scale file (rule optimal_scales).
+
+    Parameters
+    ----------
+    null_files : list of str
+        The gaussian set's patch files of the channel.
+    scales_file : str
+        The channel's optimal-scale JSON.
+    channel : Channel
+        The channel.
+    pixel_rad : float
+        The pixel side (radians).
+    expected : dict, optional
+        The plan the patch files are checked against (:func:`psng.outputs.io.read_patches`).
+
+    Returns
+    -------
+    FitInputs
+    """
+    import json
+
+    from psng.outputs.io import read_patches
+
+    with open(scales_file) as f:
+        scales = json.load(f)
+    return fit_inputs(read_patches(null_files, expected=expected), scales, channel, pixel_rad)
+
+
+def fit_inputs_report(channel: str, inputs: FitInputs) -> str:
+    """The log lines of a channel's fit inputs: patches per zone and fit columns, and per zone
+    and order the covariance's condition number and the GLS error of one patch (:func:`gls_error`).
+
+    Parameters
+    ----------
+    channel : str
+        The channel's name.
+    inputs : FitInputs
+        :func:`fit_inputs` of the channel.
+
+    Returns
+    -------
+    str
+        One line per (zone, order m) after a header line.
+    """
+    lines = [f"{channel}: gaussian patches per zone {inputs.n_null}; fit columns {inputs.columns}"]
+    for (zone, m), cov in sorted(inputs.covariance.items()):
+        error = gls_error(inputs.design[m], cov)
+        lines.append(f"  {zone} K{m}: covariance condition number {np.linalg.cond(cov):.3g}, GLS error {error:.3g}")
+    return "\n".join(lines)
+
+
+def design_report(design: pd.DataFrame) -> str:
+    """One log line: the range of the ratios of :func:`design_against_sources` (1 where eq. 14 holds).
+
+    Parameters
+    ----------
+    design : pandas.DataFrame
+        :func:`design_against_sources` (column ``ratio``, dimensionless).
+
+    Returns
+    -------
+    str
+        ``"design vs simulation: ratio <min> - <max>"``.
+    """
+    return f"design vs simulation: ratio {design.ratio.min():.4f} - {design.ratio.max():.4f}"
 
 
 def design_against_sources(fit_rows: pd.DataFrame, inputs: FitInputs) -> pd.DataFrame:
@@ -254,6 +348,12 @@ def estimator_order(default: str):
         return (col != default).astype(int) if col.name == "estimator" else col
 
     return key
+
+
+#: The patch columns that :func:`component_cumulants` reads (Table 2).
+COMPONENT_COLUMNS = ("channel", "case", "flux_limit_jy", "zone", "patch", "half_sky", "component", "filter", "k3", "k4")
+#: The rows it reads, as a filter of the Parquet readers: the pixel (unfiltered) and beam rows.
+COMPONENT_ROWS = [("filter", "in", ["pixel", "beam"])]
 
 
 def component_cumulants(fit_rows: pd.DataFrame, flux_limits) -> pd.DataFrame:

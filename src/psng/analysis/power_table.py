@@ -18,7 +18,15 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from psng.analysis.power import FisherDiscriminant, binomial_interval, exceeds, half_sky_critical_count, half_sky_detection, thresholds
+from psng.analysis.power import (
+    PAPER_EXAMPLE_POWER,
+    FisherDiscriminant,
+    binomial_interval,
+    exceeds,
+    half_sky_critical_count,
+    half_sky_detection,
+    thresholds,
+)
 from psng.labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, case_label
 from psng.outputs.io import pivot_unique
 
@@ -31,6 +39,9 @@ __all__ = [
     "power_table",
     "headline",
     "paper_comparison",
+    "PAPER_SIMULATIONS",
+    "paper_differences",
+    "paper_example_detection",
     "detection_limits",
 ]
 
@@ -259,6 +270,57 @@ def paper_comparison(table: pd.DataFrame, paper: pd.DataFrame, channels) -> pd.D
                     )
     columns = ["channel", "case", "flux_limit_jy", "filter", "statistic", "ours_pct", "paper_pct", "diff_pct", "mc_halfwidth_pct"]
     return pd.DataFrame(rows, columns=columns)
+
+
+#: the size of the paper's Monte Carlo behind each power of its Table 1 (section 3: about 1000
+#: simulations per case)
+PAPER_SIMULATIONS = 1000
+
+
+def paper_differences(comparison: pd.DataFrame) -> pd.DataFrame:
+    """How far each of our powers is from the paper's, in Monte Carlo errors.
+
+    The difference of two Monte Carlo powers of the same size has about sqrt 2 times the error
+    of one: ``combined_sigma_pct`` is our 68% half-width (``mc_halfwidth_pct``) times sqrt 2,
+    taking the paper's Monte Carlo (:data:`PAPER_SIMULATIONS`) as the size of ours.
+
+    Parameters
+    ----------
+    comparison : pandas.DataFrame
+        :func:`paper_comparison` (columns ``diff_pct``, ``mc_halfwidth_pct``, in percentage points).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``comparison`` with ``abs_diff_pct`` = |ours - paper| and ``combined_sigma_pct`` (percentage
+        points), and ``beyond_2_sigma`` (bool: the difference exceeds twice that sigma; False where
+        the paper has no value).
+    """
+    d = comparison.diff_pct.abs()
+    sigma = comparison.mc_halfwidth_pct * np.sqrt(2)  # ours and the paper's, each about one Monte Carlo of our size
+    return comparison.assign(abs_diff_pct=d, combined_sigma_pct=sigma, beyond_2_sigma=d > 2 * sigma)
+
+
+def paper_example_detection(half_sky_patches: int, significance: float, rule: str) -> float:
+    """The paper's half-sky example under our rule: the probability that a half sky of
+    ``half_sky_patches`` patches detects a case of per-patch power :data:`~psng.analysis.power.PAPER_EXAMPLE_POWER`
+    (section 3: 70 GHz, 0.4 Jy, MHW2 kurtosis; the paper quotes 0.95 for its 126 patches).
+
+    Parameters
+    ----------
+    half_sky_patches : int
+        Patches of one half sky.
+    significance : float
+        The tests' false-alarm rate, also the half sky's (``tests.significance``).
+    rule : str
+        The critical count's rule (``tests.half_sky_rule``: ``nearest`` or ``strict``).
+
+    Returns
+    -------
+    float
+        P(X > c), X ~ Binomial(half_sky_patches, 0.13) (:func:`~psng.analysis.power.half_sky_detection`).
+    """
+    return float(half_sky_detection(PAPER_EXAMPLE_POWER, half_sky_patches, significance, significance, rule))
 
 
 def detection_limits(table: pd.DataFrame) -> pd.DataFrame:

@@ -35,7 +35,15 @@ from psng.units import flux_to_temperature_factor
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["powerlaw_counts", "powerlaw_job", "simulate_powerlaw", "judge_powerlaw", "powerlaw_recovery", "judge_recovery"]
+__all__ = [
+    "powerlaw_counts",
+    "powerlaw_job",
+    "simulate_powerlaw",
+    "judge_powerlaw",
+    "recovery_report",
+    "powerlaw_recovery",
+    "judge_recovery",
+]
 
 #: The purpose of the check's random streams: a sky of its own, apart from the fit set's.
 STREAM_PURPOSE = "powerlaw_check"
@@ -104,6 +112,25 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
     out = judge_recovery(pl, truth, tolerance, floor)
     out.insert(0, "channel", channel.name)
     return out
+
+
+def recovery_report(result: pd.DataFrame) -> str:
+    """The check's verdicts as text for the job's log, 200 characters wide.
+
+    Parameters
+    ----------
+    result : pandas.DataFrame
+        :func:`judge_powerlaw`.
+
+    Returns
+    -------
+    str
+        Every row, every column.
+    """
+    import pandas as pd
+
+    with pd.option_context("display.width", 200):
+        return result.to_string()
 
 
 def powerlaw_recovery(

@@ -6,7 +6,9 @@ import math
 
 import pandas as pd
 
-__all__ = ["markdown_table", "fmt", "plus_minus"]
+__all__ = ["markdown_table", "fmt", "plus_minus", "plus_minus_e", "number_words"]
+
+_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven", "twelve")
 
 
 def fmt(value, digits: int = 3) -> str:
@@ -27,6 +29,39 @@ def plus_minus(mean, rms) -> str:
     if mean is None or (isinstance(mean, float) and math.isnan(mean)):
         return ""
     return f"{mean:.3g} +- {rms:.2g}"
+
+
+def plus_minus_e(mean, rms) -> str:
+    """ "mean +- rms" in exponent notation, the mean to 2 decimals and the rms to 1 (Table 2's cells).
+
+    Parameters
+    ----------
+    mean, rms : float
+        A value and its scatter (any units).
+
+    Returns
+    -------
+    str
+        e.g. ``"1.22e-15 +- 1.5e-15"`` (``nan`` where a value is missing).
+    """
+    return f"{mean:.2e} +- {rms:.1e}"
+
+
+def number_words(n: int) -> str:
+    """A count in words up to twelve, in digits above ("ten half skies", "126 patches").
+
+    Parameters
+    ----------
+    n : int
+        The count.
+
+    Returns
+    -------
+    str
+        ``"ten"`` for 10, ``"126"`` for 126.
+    """
+    n = int(n)
+    return _WORDS[n] if 0 <= n < len(_WORDS) else str(n)
 
 
 def markdown_table(frame: pd.DataFrame, digits: int = 3) -> str:
