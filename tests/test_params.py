@@ -114,6 +114,8 @@ def test_beam_reaches_the_scales(touched):
 
 def test_tests_block_and_estimator_rerun_only_their_tables(touched):
     assert rules(rerun(touched, {"tests": {"significance": 0.1}})) == {"table1", "fig2", "summary", "report_pages"}
+    # the intervals' confidence: Table 1, Figure 2's bands and the summary's text (their own params), nothing simulated
+    assert rules(rerun(touched, {"tests": {"confidence": 0.9}})) == {"table1", "fig2", "summary", "report_pages"}
     estimator = rerun(touched, {"cumulant_fit": {"estimator": "noise_only"}})
     assert rules(estimator) == {"table3", "table4", "table5", "fig3", "summary", "report_pages"}
 

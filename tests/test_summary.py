@@ -1,19 +1,59 @@
 """results/summary.md (psng.outputs.summary): the calibrated/predicted classification is the one the
-docs show, and the run's cost is read correctly from benchmark records."""
+docs show, the run's numbers in it come from the run, and the run's cost is read correctly from
+benchmark records."""
+
+import os
 
 import pandas as pd
 
-from psng.outputs.summary import PUBLISHED_NUMBERS, published_numbers_table, run_cost
+from psng.config.plan import half_sky_patches
+from psng.outputs.summary import PUBLISHED_NUMBERS, published_numbers_table, read_benchmarks, run_cost, table1_section
+from psng.sky.instrument import Channel
 
 from .conftest import REPO
 
 
-def test_docs_show_the_same_calibrated_and_predicted_table():
-    """docs/models.md repeats the table that the summary rule writes: one definition
-    (psng.outputs.summary.PUBLISHED_NUMBERS), and the docs must not drift from it."""
-    assert published_numbers_table() in (REPO / "docs" / "models.md").read_text()
+def test_docs_show_the_same_calibrated_and_predicted_table(paper_config):
+    """docs/models.md repeats the table that the summary rule writes for the paper's
+    configuration: one definition (psng.outputs.summary.PUBLISHED_NUMBERS), and the docs must
+    not drift from it."""
+    table = published_numbers_table(
+        paper_config["sets"]["fit"]["half_skies"], half_sky_patches(paper_config), paper_config["patch"]["pixel_arcmin"]
+    )
+    assert table in (REPO / "docs" / "models.md").read_text()
+    assert "ten half skies of 126 patches" in table and "hits per 3' pixel" in table
     statuses = {status for _, status, _ in PUBLISHED_NUMBERS}
     assert statuses == {"calibrated", "predicted"}
+
+
+def test_the_summary_names_the_runs_numbers():
+    """Another configuration's half skies, patches and pixels appear as they are; Table 1's
+    section names the half sky's patches and the intervals' confidence it is given."""
+    table = published_numbers_table(2, 6, 1.5)
+    assert "two half skies of 6 patches" in table and "hits per 1.5' pixel" in table and "126" not in table
+    paper = pd.read_csv(REPO / "data" / "paper" / "table1_power.csv", comment="#")
+    power = pd.DataFrame(
+        [
+            dict(channel="70GHz", case="1000mJy", flux_limit_jy=1.0, filter=f, statistic=s, dwt_level=float("nan"))
+            | dict(power=0.5, power_lo=0.45, power_hi=0.55, half_sky_detects=True, half_sky_detection_prob=0.99)
+            for f in ("mhw1", "mhw2", "mhw3")
+            for s in ("skewness", "kurtosis")
+        ]
+    )
+    text = table1_section(power, paper, [Channel("70GHz", 70.0, 14.0)], half_sky_patches=6, confidence=0.9)
+    assert "a half sky (6 patches) detects" in text and "our 90 % half-width" in text
+
+
+def test_benchmark_records_are_read_with_their_end_time(tmp_path):
+    """Every benchmark TSV under the folder, with its file time; the summary's own record (from an
+    earlier run) left out."""
+    (tmp_path / "simulate").mkdir()
+    for path in (tmp_path / "simulate" / "a.tsv", tmp_path / "table1.tsv", tmp_path / "summary.tsv"):
+        path.write_text("s\tcpu_time\tmax_rss\n1.5\t1.0\t100\n")
+    records = read_benchmarks(tmp_path)
+    assert sorted(os.path.basename(p) for p in records) == ["a.tsv", "table1.tsv"]
+    frame = records[str(tmp_path / "table1.tsv")]
+    assert frame.s.iloc[0] == 1.5 and frame.mtime.iloc[0] == os.path.getmtime(tmp_path / "table1.tsv")
 
 
 def test_run_cost_from_benchmark_records():

@@ -44,5 +44,10 @@ rule summary:
         estimator=config["cumulant_fit"]["estimator"],
         instrument=instruments(BEAM),
         models=channel_models(),
+        patch_plan=patch_plan_of(SIM_SETS),
+        half_skies=config["sets"][SET_FIT]["half_skies"],
+        half_sky_patches=plan.half_sky_patches(config),
+        pixel_arcmin=config["patch"]["pixel_arcmin"],
+        confidence=config["tests"]["confidence"],
     script:
         "../scripts/summary.py"

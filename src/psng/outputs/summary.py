@@ -1,23 +1,33 @@
 """``results/summary.md``: every comparison with the paper, generated from ``results/``.
 
 Each function takes the workflow's own outputs (tables, checks, scales, benchmark records)
-and returns a Markdown section; nothing here is typed by hand but the classification of
-the paper's numbers into *calibrated inputs* and *predictions* (:data:`PUBLISHED_NUMBERS`),
-which ``docs/models.md`` repeats (a test keeps the two identical).
+and returns a Markdown section; :func:`summary_page` puts them together.  Nothing here is
+typed by hand but the classification of the paper's numbers into *calibrated inputs* and
+*predictions* (:data:`PUBLISHED_NUMBERS`), which ``docs/models.md`` repeats for the paper's
+configuration (a test keeps the two identical); the numbers of the run in it (half skies,
+pixel size) come from the caller.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import glob
+import json
+import os
+from pathlib import Path
+
 import pandas as pd
 
-from psng.analysis.power_table import detection_limits, paper_comparison
+from psng.analysis.power_table import detection_limits, paper_comparison, paper_differences
 from psng.labels import CASE_NOSOURCES, MHW_FILTERS
-from psng.outputs.markdown import markdown_table
+from psng.outputs.markdown import markdown_table, number_words
+from psng.outputs.tables import channels_of, fallback_reasons, read_all
+from psng.paper import read_paper_table
 
 __all__ = [
     "PUBLISHED_NUMBERS",
     "published_numbers_table",
+    "read_benchmarks",
+    "read_scales",
     "run_cost",
     "models_section",
     "table1_section",
@@ -27,10 +37,13 @@ __all__ = [
     "recovery_section",
     "scales_section",
     "eq14_section",
+    "summary_page",
 ]
 
 #: Which of the paper's published numbers the workflow is calibrated on (so that they are no
-#: longer a test of it) and which it predicts.  (published number, status, why)
+#: longer a test of it) and which it predicts.  (published number, status, why); ``why`` may
+#: name the run's ``{half_skies}`` (in words), ``{half_sky_patches}`` and ``{pixel_arcmin}``
+#: (:func:`published_numbers_table`).
 PUBLISHED_NUMBERS = (
     ("Table 3 K3_ps, K4_ps (De Zotti counts)", "calibrated", "the default counts `paper_fit` are fitted to them (eqs 27, 29)"),
     ("Table 2 point-source rows", "calibrated", "the same counts, through the beam (eq. 13)"),
@@ -40,18 +53,83 @@ PUBLISHED_NUMBERS = (
     ("Table 1 thresholds, powers and false-alarm rows", "predicted", "Monte Carlo of the calibrated sky"),
     ("Table 3 K3, K4 (the MHWF fit), their errors and bias", "predicted", "GLS fit (eqs 24-25) against the gaussian set"),
     ("Table 5 alpha, A (from the MHWF fit) and their scatter", "predicted", "eqs 32-34 of the fitted K3, K4"),
-    ("every Monte Carlo rms (half-sky scatter) of Tables 2-5", "predicted", "ten half skies of 126 patches"),
-    ("Table 2 noise rows", "predicted", "the simulated scan (hits per 3' pixel); only the zones' mean rms is the paper's"),
+    ("every Monte Carlo rms (half-sky scatter) of Tables 2-5", "predicted", "{half_skies} half skies of {half_sky_patches} patches"),
+    (
+        "Table 2 noise rows",
+        "predicted",
+        "the simulated scan (hits per {pixel_arcmin}' pixel); only the zones' mean rms is the paper's",
+    ),
     ("Table 2 CMB rows", "predicted", "CAMB spectrum of the WMAP-1 model, the beam"),
     ("optimal scales R_opt and amplifications", "predicted", "eqs 6-7 on the observed background"),
     ("skewness and kurtosis factors (eqs 18-23)", "predicted", "eqs 6, 7, 13, 14"),
 )
 
 
-def published_numbers_table() -> str:
-    """:data:`PUBLISHED_NUMBERS` as a Markdown table."""
-    frame = pd.DataFrame(PUBLISHED_NUMBERS, columns=["published number", "status", "why"])
-    return markdown_table(frame)
+def published_numbers_table(half_skies: int, half_sky_patches: int, pixel_arcmin: float) -> str:
+    """:data:`PUBLISHED_NUMBERS` as a Markdown table, with the run's numbers.
+
+    Parameters
+    ----------
+    half_skies : int
+        Half skies of the fit set (``sets.fit.half_skies``; written in words up to twelve).
+    half_sky_patches : int
+        Patches of one half sky (:func:`psng.config.plan.half_sky_patches`).
+    pixel_arcmin : float
+        The patch's pixel side (arcmin).
+
+    Returns
+    -------
+    str
+        The table.
+    """
+    numbers = dict(half_skies=number_words(half_skies), half_sky_patches=half_sky_patches, pixel_arcmin=f"{pixel_arcmin:g}")
+    rows = [(number, status, why.format(**numbers)) for number, status, why in PUBLISHED_NUMBERS]
+    return markdown_table(pd.DataFrame(rows, columns=["published number", "status", "why"]))
+
+
+def read_benchmarks(benchmark_dir, exclude: str = "summary.tsv") -> dict:
+    """Every ``benchmark:`` record under ``benchmark_dir`` (Snakemake's one-row TSVs), with the
+    file's modification time (the job's end) as column ``mtime``, for :func:`run_cost`.
+
+    Parameters
+    ----------
+    benchmark_dir : str or path
+        ``results/benchmarks``.
+    exclude : str
+        A file name to leave out: the summary rule's own record, necessarily from an earlier run.
+
+    Returns
+    -------
+    dict
+        Path -> DataFrame, in sorted path order.
+    """
+    out = {}
+    for path in sorted(glob.glob(os.path.join(benchmark_dir, "**", "*.tsv"), recursive=True)):
+        if os.path.basename(path) == exclude:
+            continue
+        out[path] = pd.read_csv(path, sep="\t").assign(mtime=os.path.getmtime(path))
+    return out
+
+
+def read_scales(files) -> dict:
+    """The optimal-scale files (rule optimal_scales), by the channel each names.
+
+    Parameters
+    ----------
+    files : list of str or path
+        The JSON files.
+
+    Returns
+    -------
+    dict
+        Channel -> the file's dict (per filter ``scale_arcmin``, ``amplification``, ...).
+    """
+    scales = {}
+    for path in files:
+        with open(path) as f:
+            entry = json.load(f)
+        scales[entry["channel"]] = entry
+    return scales
 
 
 def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
@@ -116,25 +194,43 @@ def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
     return out
 
 
-def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels) -> str:
+def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels, *, half_sky_patches=None, confidence=None) -> str:
     """Table 1: how far our MHW powers are from the paper's, the false-alarm rows, and the
-    lowest flux limit a half sky detects (``channels``: ours, :class:`psng.sky.instrument.Channel`,
-    matched to the paper's rows by frequency)."""
+    lowest flux limit a half sky detects.
+
+    Parameters
+    ----------
+    power : pandas.DataFrame
+        Table 1 (``results/tables/table1_power.csv``; powers as fractions).
+    paper : pandas.DataFrame
+        The paper's Table 1.
+    channels : list of Channel
+        Ours (:class:`psng.sky.instrument.Channel`), matched to the paper's rows by frequency.
+    half_sky_patches : int, optional
+        Patches of one half sky (named in the text where given).
+    confidence : float, optional
+        The confidence of our intervals (``tests.confidence``; named in the text where given).
+
+    Returns
+    -------
+    str
+        The section.
+    """
     full = paper_comparison(power, paper, channels)
-    comp = full.dropna(subset=["paper_pct"])  # the channels the paper simulated
+    comp = paper_differences(full.dropna(subset=["paper_pct"]))  # the channels the paper simulated
     unmatched = [c for c in full.channel.unique() if c not in set(comp.channel)]
-    d = comp.diff_pct.abs()
-    sigma = comp.mc_halfwidth_pct * np.sqrt(2)  # ours and the paper's, each about 1000 simulations
+    d = comp.abs_diff_pct
+    interval = "our" if confidence is None else f"our {100 * confidence:g} %"
     lines = []
     if len(comp):
         per = (
-            comp.assign(ad=d, beyond=d > 2 * sigma)
+            comp.assign(ad=d, beyond=comp.beyond_2_sigma)
             .groupby("channel")
             .agg(cells=("ad", "size"), mean_abs_diff=("ad", "mean"), largest=("ad", "max"), beyond_2_sigma_pct=("beyond", "mean"))
         )
         per["beyond_2_sigma_pct"] *= 100
         lines += [
-            "Our MHW powers minus the paper's, in percentage points (sigma: our 68 % half-width times sqrt 2, for the paper's "
+            f"Our MHW powers minus the paper's, in percentage points (sigma: {interval} half-width times sqrt 2, for the paper's "
             "Monte Carlo of the same size):",
             "",
             markdown_table(per.reset_index()),
@@ -153,7 +249,8 @@ def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels) -> str:
             f"{100 * fa.power.max():.1f} % (paper <= 6 %).",
             "",
         ]
-    lines += ["Lowest flux limit a half sky (126 patches) detects:", "", markdown_table(detection_limits(power))]
+    half_sky = "a half sky" if half_sky_patches is None else f"a half sky ({half_sky_patches} patches)"
+    lines += [f"Lowest flux limit {half_sky} detects:", "", markdown_table(detection_limits(power))]
     return "\n".join(lines)
 
 
@@ -164,7 +261,7 @@ def models_section(models: dict) -> str:
         dict(channel=ch, counts_model=m["counts_model"], foreground_model=m["foreground_model"], noise_model=m["noise_model"])
         for ch, m in models.items()
     ]
-    reasons = [r for m in models.values() for r in (m["counts_model_reason"], m["foreground_model_reason"]) if r]
+    reasons = fallback_reasons(models)
     text = markdown_table(pd.DataFrame(rows))
     if reasons:
         text += "\nFallbacks (the paper has no row to calibrate on at these frequencies):\n\n" + "".join(f"- {r}\n" for r in reasons)
@@ -242,3 +339,124 @@ def eq14_section(check: pd.DataFrame, design: pd.DataFrame) -> str:
         "flux limit share their sources):\n\n" + markdown_table(view) + "\nEq. 14 alone (filtered over pixel cumulants of the "
         "same source maps, over the eq. 14 coefficient), per channel and order m:\n\n" + markdown_table(alone)
     )
+
+
+def summary_page(
+    *,
+    scales,
+    table1,
+    paper_table1,
+    table2,
+    table3,
+    table5,
+    recovery,
+    checks,
+    eq14,
+    design,
+    benchmarks: dict,
+    plan: dict,
+    seed: int,
+    counts_model: str,
+    foreground_model: str,
+    noise_model: str,
+    estimator: str,
+    instrument: dict,
+    models: dict,
+    half_skies: int,
+    half_sky_patches: int,
+    pixel_arcmin: float,
+    confidence: float,
+) -> str:
+    """``results/summary.md``: every section, from the workflow's outputs.
+
+    Parameters
+    ----------
+    scales : list of str
+        The optimal-scale files (rule optimal_scales).
+    table1, table2, table3, table5 : str
+        The tables' CSVs.
+    paper_table1 : str
+        The paper's Table 1 (its directory is named as where the paper's values come from).
+    recovery : list of str
+        The known-answer check's CSVs (rule powerlaw_check).
+    checks : list of str
+        Check CSVs shown whole, each under its file name.
+    eq14 : str
+        The eq. 14 check (rule eq14_check).
+    design : list of str
+        The eq. 14 designs of rule cumulant_fit.
+    benchmarks : dict
+        :func:`read_benchmarks`.
+    plan : dict
+        The Monte Carlo's plan (:func:`psng.config.plan.patch_plan`).
+    seed, counts_model, foreground_model, noise_model, estimator
+        The configuration the page names.
+    instrument : dict
+        Channel -> ``frequency_ghz``, ``fwhm_arcmin``.
+    models : dict
+        Channel -> :func:`psng.config.models.channel_models`.
+    half_skies, half_sky_patches : int
+        The fit set's half skies and their patches.
+    pixel_arcmin : float
+        The patch's pixel side (arcmin).
+    confidence : float
+        The confidence of Table 1's intervals.
+
+    Returns
+    -------
+    str
+        The page.
+    """
+    paper_dir = os.path.dirname(str(paper_table1)) + "/"
+    sections = [
+        "# Summary of the run: every comparison with the paper",
+        "",
+        "Generated by the `summary` rule from `results/` (do not edit). Configuration: "
+        f"seed {seed}, counts `{counts_model}`, foregrounds `{foreground_model}`, noise `{noise_model}`, "
+        f"cumulant-fit estimator `{estimator}`. Paper values from `{paper_dir}`.",
+        "",
+        "## What is calibrated and what is predicted",
+        "",
+        "A published number that a model is fitted to is no longer a test of the project: every comparison below with a "
+        "*calibrated* number checks only that the calibration worked.",
+        "",
+        published_numbers_table(half_skies, half_sky_patches, pixel_arcmin),
+        "## Models of each channel",
+        "",
+        models_section(models),
+        "## Run cost",
+        "",
+        run_cost(benchmarks, plan),
+        "## Optimal scales (eqs 6-7)",
+        "",
+        scales_section(read_scales(scales)),
+        "## Table 1: power of the tests (predicted)",
+        "",
+        table1_section(
+            pd.read_csv(table1),
+            read_paper_table(paper_table1),
+            channels_of(instrument),
+            half_sky_patches=half_sky_patches,
+            confidence=confidence,
+        ),
+        "## Table 2: cumulants of each component (noise, CMB predicted; sources, foregrounds calibrated)",
+        "",
+        table2_section(pd.read_csv(table2)),
+    ]
+    for path in checks:
+        sections += [f"### Check `{Path(path).stem}`", "", markdown_table(pd.read_csv(path)), ""]
+    sections += [
+        "### Check `eq14_sources`: eqs 13, 14, 27, 29 against the source-only maps",
+        "",
+        eq14_section(pd.read_csv(eq14), read_all(design, pd.read_csv)),
+        "## Table 3: the MHWF cumulant fit (K predicted; K_ps calibrated)",
+        "",
+        table3_section(pd.read_csv(table3)),
+        "## Table 5: the power-law fit (alpha, A predicted; alpha_ps, A_ps calibrated)",
+        "",
+        table5_section(pd.read_csv(table5)),
+        "## Known answer: an exact power law through the whole chain",
+        "",
+        recovery_section(read_all(recovery, pd.read_csv), estimator),
+    ]
+    return "\n".join(sections)
