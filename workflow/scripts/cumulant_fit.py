@@ -5,9 +5,9 @@ from psng.analysis.cumulant_fit import (
     design_against_sources,
     design_report,
     estimate_patches,
+    fit_inputs,
     fit_inputs_report,
     half_sky_summary,
-    read_fit_inputs,
 )
 from psng.flatsky import FlatPatch
 from psng.outputs.io import log_to, read_patches
@@ -20,7 +20,7 @@ def main(snakemake):
     p, w = snakemake.params, snakemake.wildcards
     channel = Channel.from_config(w.channel, p.instrument)
     pixel_rad = FlatPatch.from_config(p.patch).pixel_rad
-    inputs = read_fit_inputs(snakemake.input.null, snakemake.input.scales, channel, pixel_rad, expected=p.patch_plan)
+    inputs = fit_inputs(read_patches(snakemake.input.null, expected=p.patch_plan), snakemake.input.scales, channel, pixel_rad)
     print(fit_inputs_report(w.channel, inputs))
     fit = read_patches(snakemake.input.fit, expected=p.patch_plan)
     patches = estimate_patches(fit, inputs)

@@ -1,7 +1,7 @@
 """Known answer: an exact power-law sky through the cumulant fit and eqs 32-34 (psng.analysis.recovery):
 the rows of the channel's simulate_powerlaw jobs fitted with the gaussian set's C and D."""
 
-from psng.analysis.cumulant_fit import read_fit_inputs
+from psng.analysis.cumulant_fit import fit_inputs
 from psng.analysis.recovery import judge_powerlaw, recovery_report
 from psng.flatsky import FlatPatch
 from psng.outputs.io import log_to, read_patches
@@ -14,7 +14,8 @@ def main(snakemake):
     p, w = snakemake.params, snakemake.wildcards
     patch = FlatPatch.from_config(p.patch)
     channel = Channel.from_config(w.channel, p.instrument)
-    inputs = read_fit_inputs(snakemake.input.null, snakemake.input.scales, channel, patch.pixel_rad, expected=p.patch_plan)
+    null = read_patches(snakemake.input.null, expected=p.patch_plan)
+    inputs = fit_inputs(null, snakemake.input.scales, channel, patch.pixel_rad)
     rows = read_patches(snakemake.input.rows)  # flux limits descending, zones high then low (the rule's order)
     check = p.check
     result = judge_powerlaw(

@@ -45,7 +45,6 @@ __all__ = [
     "design_against_sources",
     "FitInputs",
     "fit_inputs",
-    "read_fit_inputs",
     "fit_inputs_report",
     "design_report",
     "estimate_patches",
@@ -142,9 +141,30 @@ class FitInputs:
     offset_covariance: dict  # (estimator, zone, m) -> (p, p): of the mean subtracted (a Monte Carlo estimate too)
 
 
-def fit_inputs(null_rows: pd.DataFrame, scales: dict, channel: Channel, pixel_rad: float) -> FitInputs:
+def fit_inputs(null_rows: pd.DataFrame, scales, channel: Channel, pixel_rad: float) -> FitInputs:
     """C, D and the mean contributions to subtract (every estimator) from the gaussian set of
-    one channel."""
+    one channel.
+
+    Parameters
+    ----------
+    null_rows : pandas.DataFrame
+        The gaussian set's patch rows of the channel.
+    scales : dict or str or path
+        The channel's optimal scales (rule optimal_scales): the file's dict, or the JSON file.
+    channel : Channel
+        The channel (its beam, gamma of eq. 4).
+    pixel_rad : float
+        The pixel side (radians).
+
+    Returns
+    -------
+    FitInputs
+    """
+    if not isinstance(scales, dict):
+        import json
+
+        with open(scales) as f:
+            scales = json.load(f)
     columns = tuple(fit_columns(null_rows[null_rows["component"] == "total"]))
     offset, offset_cov, covariance, n_null = {}, {}, {}, {}
     for m, stat in _ORDER.items():
@@ -165,36 +185,6 @@ def fit_inputs(null_rows: pd.DataFrame, scales: dict, channel: Channel, pixel_ra
             n_null[zone] = t.shape[0]
     design = {m: fit_design(m, scales, channel, pixel_rad, columns) for m in _ORDER}
     return FitInputs(columns, offset, covariance, design, n_null, offset_cov)
-
-
-def read_fit_inputs(null_files, scales_file, channel: Channel, pixel_rad: float, expected: dict | None = None) -> FitInputs:
-    """:func:`fit_inputs` from the workflow's files: the gaussian set's patch files of the
-    channel and its optimal-scale file (rule optimal_scales).
-
-    Parameters
-    ----------
-    null_files : list of str
-        The gaussian set's patch files of the channel.
-    scales_file : str
-        The channel's optimal-scale JSON.
-    channel : Channel
-        The channel.
-    pixel_rad : float
-        The pixel side (radians).
-    expected : dict, optional
-        The plan the patch files are checked against (:func:`psng.outputs.io.read_patches`).
-
-    Returns
-    -------
-    FitInputs
-    """
-    import json
-
-    from psng.outputs.io import read_patches
-
-    with open(scales_file) as f:
-        scales = json.load(f)
-    return fit_inputs(read_patches(null_files, expected=expected), scales, channel, pixel_rad)
 
 
 def fit_inputs_report(channel: str, inputs: FitInputs) -> str:
