@@ -185,7 +185,7 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
 
 #: What a simulation job imports before its first patch: Snakemake's script preamble unpickles the
 #: job's ``snakemake`` object (snakemake.script), then workflow/scripts/simulate_chunk.py's imports.
-JOB_IMPORTS = "import pickle, snakemake.script, psng.outputs.io, psng.simulation.simulate, pywt"
+JOB_IMPORTS = "import pickle, snakemake.script, psng.io, psng.simulation.simulate, pywt"
 
 
 def job_start_s(repeat: int = 5) -> float:

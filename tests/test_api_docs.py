@@ -28,7 +28,7 @@ NUMPYDOC_MODULES = (
     "psng.paper",
     "psng.filters.wavelets",
     "psng.filters.statistics",
-    "psng.analysis.theory",
+    "psng.theory",
     "psng.analysis.power",
     "psng.sky.counts",
     "psng.sky.spectra",

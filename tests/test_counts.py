@@ -5,12 +5,12 @@ import pandas as pd
 import pytest
 from scipy import integrate
 
-from psng.analysis.theory import source_pixel_cumulant
 from psng.filters.statistics import cumulants, from_moments
 from psng.flatsky import FlatPatch
 from psng.seeds import stream
 from psng.sky.counts import from_table, power_law
 from psng.sky.sources import draw_point_sources
+from psng.theory import source_pixel_cumulant
 from psng.units import flux_to_temperature_factor
 
 from .conftest import REPO, sem

@@ -17,8 +17,8 @@ from psng.analysis.cumulant_fit import (
     half_sky_summary,
     powerlaw_half_skies,
 )
-from psng.analysis.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
 from psng.config.schema import load as load_config
+from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
 from psng.units import flux_to_temperature_factor
 
 from .conftest import simulate

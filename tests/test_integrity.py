@@ -13,7 +13,7 @@ import pytest
 
 from psng.config.plan import patch_plan
 from psng.config.schema import load, validate
-from psng.outputs.io import PATCH_SCHEMA, PatchFileError, read_patches, verify_patches, write_table
+from psng.io import PATCH_SCHEMA, PatchFileError, read_patches, verify_patches, write_table
 
 from .conftest import REPO
 
@@ -181,7 +181,7 @@ def test_every_chunk_reader_of_the_workflow_verifies_its_inputs():
 
 
 def test_a_figure_saved_at_another_time_is_the_same_bytes(tmp_path, monkeypatch):
-    """psng.outputs.io.save_figure: a PDF drawn from the same numbers at another time is the same
+    """psng.io.save_figure: a PDF drawn from the same numbers at another time is the same
     file (results reproducible bit for bit).  matplotlib's default, the deliberately wrong
     variant, stamps the time in it (SOURCE_DATE_EPOCH stands in for the clock)."""
     import matplotlib
@@ -189,7 +189,7 @@ def test_a_figure_saved_at_another_time_is_the_same_bytes(tmp_path, monkeypatch)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from psng.outputs.io import save_figure
+    from psng.io import save_figure
 
     fig, ax = plt.subplots()
     ax.plot([0, 1], [1, 0])
@@ -206,12 +206,12 @@ def test_a_figure_saved_at_another_time_is_the_same_bytes(tmp_path, monkeypatch)
 
 
 def test_columns_from_buffers_equal_pyarrows_own_conversion():
-    """psng.outputs.io.column and string_column (the per-patch tables' columns, built from numpy
+    """psng.io.column and string_column (the per-patch tables' columns, built from numpy
     buffers) hold the same values and nulls as pa.array of the same values; a wrong mask, the
     deliberately wrong variant, does not."""
     import numpy as np
 
-    from psng.outputs.io import column, string_column
+    from psng.io import column, string_column
 
     values = np.array([0.5, -1.25, 3.0, 7.0, 1e-300, 2.0, 4.0, 8.0, 9.0])
     valid = np.array([True, False, True, True, False, True, True, True, False])
@@ -232,7 +232,7 @@ def test_a_simulation_job_never_imports_pandas(tmp_path):
 
     code = f"""
 import sys
-from psng.outputs.io import write_table
+from psng.io import write_table
 from psng.simulation.simulate import _rows_table, products_for
 import numpy as np
 scales = {{f"mhw{{n}}": {{"scale_arcmin": 5.0, "fit_scales_arcmin": [4.0, 5.0, 6.0]}} for n in (1, 2, 3)}}
@@ -250,7 +250,7 @@ assert "pyarrow.compute" not in sys.modules, "pyarrow.compute was imported (a ca
 @pytest.mark.parametrize("script", ["simulate_chunk", "simulate_background", "simulate_powerlaw"])
 def test_the_imports_of_a_simulation_job_load_neither_pandas_nor_scipy(script):
     """Each of the grid's ~100 simulation jobs pays its imports at start-up: pandas costs
-    about 0.3 s there and scipy (its integrate, through psng.analysis.theory) as much, against a few
+    about 0.3 s there and scipy (its integrate, through psng.theory) as much, against a few
     seconds of simulation per job; the judging modules import them where they run.  The
     script's own top-level imports are run in a fresh interpreter."""
     import ast

@@ -162,7 +162,7 @@ def test_the_read_filter_keeps_every_row_the_tests_use(setup70, patch, tmp_path)
     power patches (non-optimal scales, pixel and beam rows, other components, DWT rows), read
     with the filter and without, give the same wide table; a filter that drops the Daubechies
     rows, the deliberately wrong variant, does not."""
-    from psng.outputs.io import write_table
+    from psng.io import write_table
 
     from .conftest import simulate
 

@@ -7,9 +7,9 @@ import pytest
 
 from psng.analysis.cumulant_fit import fit_inputs
 from psng.analysis.recovery import judge_powerlaw, powerlaw_counts, powerlaw_job, powerlaw_recovery, simulate_powerlaw
-from psng.analysis.theory import source_pixel_cumulant
-from psng.outputs.io import read_metadata, read_patches, write_table
+from psng.io import read_metadata, read_patches, write_table
 from psng.simulation.simulate import SimJob
+from psng.theory import source_pixel_cumulant
 from psng.units import flux_to_temperature_factor
 
 from .conftest import simulate
@@ -33,7 +33,7 @@ def test_a_job_is_the_fit_sets_layout_on_streams_of_its_own():
 
 
 def test_the_workflow_steps_give_the_in_memory_check(tmp_path, setup100, patch, null_inputs):
-    # Rule simulate_powerlaw writes one Parquet file per flux limit and zone (psng.outputs.io.write_table);
+    # Rule simulate_powerlaw writes one Parquet file per flux limit and zone (psng.io.write_table);
     # rule powerlaw_check reads them (flux limits descending, zones high then low) and judges:
     # the result is that of powerlaw_recovery, which does both in memory, to the last bit.
     channel, sky = setup100

@@ -8,10 +8,10 @@ import pandas as pd
 import pyarrow as pa
 import pytest
 
-from psng.analysis.theory import mhw_cumulant_factor, source_pixel_cumulant
+from psng.io import PATCH_SCHEMA
 from psng.labels import case_label, mhw_order
-from psng.outputs.io import PATCH_SCHEMA
 from psng.simulation.simulate import SimJob, example_maps, simulate_chunk
+from psng.theory import mhw_cumulant_factor, source_pixel_cumulant
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 from .conftest import sem, simulate

@@ -5,10 +5,9 @@ import pytest
 
 from psng.filters.statistics import cumulants
 from psng.filters.wavelets import beam_transfer
-from psng.flatsky import forward, inverse
+from psng.flatsky import cl_on_grid, forward, inverse
 from psng.seeds import stream
 from psng.sky.noise import noise_map
-from psng.sky.spectra import cl_on_grid
 from psng.units import arcmin_to_rad
 
 from .conftest import sem

@@ -98,10 +98,12 @@ def test_the_package_import_graph_has_no_cycle():
 
 
 #: The layers of the package, lowest first (docs/architecture.md): a module imports only from its own
-#: layer or lower ones.  Entry points (``__main__``) stand above every layer.
+#: layer or lower ones.  Entry points (``__main__``) stand above every layer.  The plan of the Monte
+#: Carlo (which jobs and files exist) is vocabulary, below the rest of psng.config.
 LAYERS = (
-    ("vocabulary", ("psng", "psng.labels", "psng.units", "psng.seeds", "psng.flatsky", "psng.paper", "psng.io")),
+    ("vocabulary", ("psng", "psng.labels", "psng.units", "psng.seeds", "psng.flatsky", "psng.paper", "psng.config.plan")),
     ("filters", ("psng.filters",)),
+    ("io", ("psng.io",)),
     ("theory", ("psng.theory",)),
     ("sky", ("psng.sky",)),
     ("simulation", ("psng.simulation",)),

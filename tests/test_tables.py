@@ -8,7 +8,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.analysis.theory import powerlaw_k3, powerlaw_k4
 from psng.flatsky import FlatPatch
 from psng.outputs.markdown import number_words
 from psng.outputs.tables import (
@@ -22,6 +21,7 @@ from psng.outputs.tables import (
     table3_markdown,
     zone_mix,
 )
+from psng.theory import powerlaw_k3, powerlaw_k4
 from psng.units import flux_to_temperature_factor
 
 from .conftest import REPO

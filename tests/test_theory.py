@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import integrate, special
 
-from psng.analysis import theory
+from psng import theory
 from psng.filters.wavelets import mhw_real, mhw_transfer, peak_ratio
 from psng.labels import MHW_ORDERS
 

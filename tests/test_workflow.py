@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 import psng.filters.statistics
-from psng.outputs.io import PATCH_SCHEMA, read_metadata
+from psng.io import PATCH_SCHEMA, read_metadata
 
 from .conftest import copy_workflow
 
@@ -191,7 +191,7 @@ def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_run, tmp_path):
     import numpy as np
     import yaml
 
-    from psng.outputs.io import PATCH_SCHEMA
+    from psng.io import PATCH_SCHEMA
     from psng.sky.spectra import read_cl
     from psng.sphere.healpix import pixel_window, synthetic_sky, write_map
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from psng.units import arcmin_to_rad
 
-__all__ = ["FlatPatch", "forward", "inverse"]
+__all__ = ["FlatPatch", "forward", "inverse", "cl_on_grid"]
 
 
 def forward(maps: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -232,3 +232,34 @@ class FlatPatch:
         spectrum = forward(white, out=out)
         spectrum *= sqrt_power / np.sqrt(self.pixel_area_sr)
         return spectrum
+
+
+def cl_on_grid(cl: np.ndarray, ell_grid: np.ndarray) -> np.ndarray:
+    """C_l interpolated linearly in l onto the patch's |k| grid; zero at l < 2.
+
+    Raises if the grid reaches beyond the tabulated l: the spectrum must be computed to
+    the corner of the Fourier grid (``FlatPatch.ell_max``).
+
+    Parameters
+    ----------
+    cl : numpy.ndarray
+        C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
+    ell_grid : numpy.ndarray
+        Multipoles |k| (rad^-1), e.g. :attr:`psng.flatsky.FlatPatch.ell`.
+
+    Returns
+    -------
+    numpy.ndarray
+        P(k) = C_|k| on the grid ((Delta T / T)^2 sr), the shape of ``ell_grid``.
+
+    Raises
+    ------
+    ValueError
+        If ``ell_grid`` reaches beyond the last tabulated l.
+    """
+    lmax = cl.size - 1
+    if ell_grid.max() > lmax:
+        raise ValueError(f"C_l tabulated to l = {lmax}, the patch grid reaches l = {ell_grid.max():.0f}")
+    out = np.interp(ell_grid, np.arange(cl.size), cl)
+    out[ell_grid < 2] = 0.0
+    return out

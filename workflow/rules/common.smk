@@ -75,7 +75,7 @@ def channel_patch_files(sim_set, channel):
 
 def patch_plan_of(sim_sets, channel=None):
     """The plan entries (psng.config.plan.patch_plan) of the sets' patch files, of one channel
-    or all: what a reader checks its input files against (psng.outputs.io.read_patches).
+    or all: what a reader checks its input files against (psng.io.read_patches).
     Passed through params, so that a change of the plan reruns the reader."""
     return {
         path: entry

@@ -1,7 +1,7 @@
 """Lensed TT C_l from CAMB, to the corner of the patch's Fourier grid (rule cmb_spectrum)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sky.spectra import patch_spectrum, write_cl
 
 

@@ -6,7 +6,7 @@ import pandas as pd
 
 from psng.analysis.validation import counts_check
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 
 
 def main(snakemake):

@@ -5,7 +5,7 @@ import json
 
 from psng.config.models import counts_model_record
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 
 
 def main(snakemake):

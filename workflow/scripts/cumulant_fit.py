@@ -10,7 +10,7 @@ from psng.analysis.cumulant_fit import (
     half_sky_summary,
 )
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 from psng.outputs.tables import save_table
 from psng.sky.instrument import Channel
 

@@ -5,7 +5,7 @@ import pandas as pd
 
 from psng.analysis.validation import SOURCE_ROWS, source_cumulant_checks
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 
 
 def main(snakemake):

@@ -2,7 +2,7 @@
 (psng.simulation.examples)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, save_figure
+from psng.io import log_to, save_figure
 from psng.simulation.examples import example_patches_figure, example_skies
 
 

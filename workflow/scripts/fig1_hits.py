@@ -3,7 +3,7 @@
 import matplotlib
 import numpy as np
 
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sky.scanning import hits_figure
 
 

@@ -3,7 +3,7 @@ the Daubechies wavelets (best band), with the paper's Table 1 as markers (psng.o
 
 import pandas as pd
 
-from psng.outputs.io import log_to, save_figure
+from psng.io import log_to, save_figure
 from psng.outputs.tables import figure2
 from psng.paper import read_paper_table
 

@@ -4,7 +4,7 @@ source-only cumulants, 0.01-1 Jy (psng.outputs.tables.figure3)."""
 
 import pandas as pd
 
-from psng.outputs.io import log_to, save_figure
+from psng.io import log_to, save_figure
 from psng.outputs.tables import figure3
 
 

@@ -5,7 +5,7 @@ import json
 
 from psng.config.models import region_fields_of
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sky.foreground_calibration import channel_calibration
 from psng.sky.instrument import Channel
 

@@ -8,7 +8,7 @@ and rms over the half skies, as in Table 2).
 """
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 from psng.paper import read_paper_table
 from psng.sky.foreground_calibration import FOREGROUND_ROWS, foreground_check
 

@@ -4,7 +4,7 @@ model as configured, or (paper_table2) with the channel's calibrated contrast an
 
 from psng.config.models import region_fields_of
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sky.foreground_calibration import model_pool
 
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sky.scanning import coarse_hit_map
 
 

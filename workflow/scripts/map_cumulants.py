@@ -4,7 +4,7 @@ map_cumulants; psng.sphere.maps.map_cumulants)."""
 import pandas as pd
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sky.instrument import Channel
 from psng.sphere.maps import MapEntry, map_cumulants, read_null, read_scales
 

@@ -4,7 +4,7 @@ threshold marked (rule map_figure; psng.sphere.maps.map_figure)."""
 import matplotlib
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sphere.maps import map_figure
 
 

@@ -3,7 +3,7 @@ map_gaussianity; psng.sphere.maps.map_gaussianity)."""
 
 import pandas as pd
 
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 from psng.sphere.maps import GAUSSIANITY_COLUMNS, TOTAL_ROWS, MapEntry, map_gaussianity, read_null
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, write_table
+from psng.io import log_to, write_table
 from psng.sky.instrument import Channel
 from psng.sky.spectra import read_cl
 from psng.sphere.healpix import nside_of

@@ -2,7 +2,7 @@
 psng.sphere.maps.map_patch_rows)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, write_table
+from psng.io import log_to, write_table
 from psng.sphere.maps import MAP_SCHEMA, MapEntry, map_patch_rows, map_provenance
 
 

@@ -3,7 +3,7 @@ psng.sphere.healpix.pixel_window_record)."""
 
 import numpy as np
 
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sphere.healpix import pixel_window_record
 
 

@@ -5,7 +5,7 @@ psng.sphere.maps.tile_map_files)."""
 import numpy as np
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sphere.maps import MapEntry, tile_map_files
 
 

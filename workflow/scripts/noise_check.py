@@ -2,7 +2,7 @@
 per 3' pixel (rule noise_check; psng.analysis.validation.noise_check)."""
 
 from psng.analysis.validation import NOISE_ROWS, noise_check
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 from psng.paper import read_paper_table
 
 

@@ -4,7 +4,7 @@ the rows of the channel's simulate_powerlaw jobs fitted with the gaussian set's 
 from psng.analysis.cumulant_fit import fit_inputs
 from psng.analysis.recovery import judge_powerlaw, recovery_report
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 from psng.outputs.tables import save_table
 from psng.sky.instrument import Channel
 

@@ -1,7 +1,7 @@
 """The report's inline pages (rule report_pages): the tables, the checks, the optimal scales and
 the summary as small self-contained HTML files (psng.outputs.report)."""
 
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.outputs.report import write_report_pages
 
 

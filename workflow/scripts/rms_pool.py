@@ -4,7 +4,7 @@ scan samples binned in the 3' pixels of each patch (no interpolation; psng.sky.s
 import numpy as np
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.sky.scanning import rms_pools
 
 

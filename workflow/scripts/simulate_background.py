@@ -3,7 +3,7 @@ and noise zone, for the jobs of every flux limit of the set (psng.simulation.sim
 the files: psng.simulation.background)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.simulation.simulate import SimJob, SkyInputs, background_job
 from psng.sky.instrument import Channel
 

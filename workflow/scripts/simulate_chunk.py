@@ -2,7 +2,7 @@
 (psng.simulation.simulate.chunk_job)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to, write_table
+from psng.io import log_to, write_table
 from psng.simulation.simulate import SimJob, SkyInputs, chunk_job, job_record
 from psng.sky.instrument import Channel
 

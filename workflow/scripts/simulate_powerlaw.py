@@ -3,8 +3,8 @@ zone, with sources from the exact power law dn/dS = A S^-alpha (psng.analysis.re
 
 from psng.analysis.recovery import powerlaw_counts, powerlaw_job, simulate_powerlaw
 from psng.flatsky import FlatPatch
+from psng.io import log_to, write_table
 from psng.labels import case_flux_limit
-from psng.outputs.io import log_to, write_table
 from psng.simulation.simulate import SkyInputs, job_record
 from psng.sky.instrument import Channel
 

@@ -1,6 +1,6 @@
 """results/summary.md: every comparison with the paper, generated from results/ (psng.outputs.summary)."""
 
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.outputs.summary import read_benchmarks, summary_page
 from psng.outputs.tables import write_page
 

@@ -2,7 +2,7 @@
 paper-layout Markdown with the paper's values beside ours; psng.outputs.tables)."""
 
 from psng.analysis.power_table import TEST_COLUMNS, TEST_ROWS, headline, power_table
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 from psng.outputs.tables import daubechies_bands, print_fallbacks, save_table, table1_frame, table1_markdown, write_page
 from psng.paper import read_paper_table
 

@@ -2,7 +2,7 @@
 paper's (psng.analysis.cumulant_fit.component_cumulants, psng.outputs.tables)."""
 
 from psng.analysis.cumulant_fit import COMPONENT_COLUMNS, COMPONENT_ROWS
-from psng.outputs.io import log_to, read_patches
+from psng.io import log_to, read_patches
 from psng.outputs.tables import save_table, table2_frame, table2_markdown, write_page
 from psng.paper import read_paper_table
 

@@ -3,7 +3,7 @@
 
 import pandas as pd
 
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.outputs.tables import print_fallbacks, read_all, read_by_channel, save_table, table3_frame, table3_markdown, write_page
 from psng.paper import read_paper_table
 

@@ -2,7 +2,7 @@
 simulate_source_counts, mean +- rms over half skies), and how well one half sky's MHWF
 estimates tell each pair of models apart (psng.analysis.validation, psng.outputs.tables)."""
 
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.outputs.tables import SEPARATION_FLOAT_FORMAT, read_by_channel, save_table, table4_frames, table4_markdown, write_page
 from psng.paper import read_paper_table
 

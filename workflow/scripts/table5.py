@@ -3,7 +3,7 @@ estimates and from the source-only cumulants (psng.analysis.cumulant_fit.powerla
 psng.outputs.tables)."""
 
 from psng.flatsky import FlatPatch
-from psng.outputs.io import log_to
+from psng.io import log_to
 from psng.outputs.tables import read_by_channel, save_table, table5_frames, table5_markdown, write_page
 from psng.paper import read_paper_table
 

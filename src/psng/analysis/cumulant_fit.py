@@ -28,10 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from psng.analysis.theory import mhw_cumulant_factor, powerlaw_from_cumulants
+from psng.io import pivot_unique
 from psng.labels import MHW_FILTERS, NOISE_ZONES, TABLE2_CMB, TABLE2_FOREGROUNDS, mhw_order, table2_noise_row, table2_sources_row
-from psng.outputs.io import pivot_unique
 from psng.sky.instrument import Channel
+from psng.theory import mhw_cumulant_factor, powerlaw_from_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = [

@@ -27,8 +27,8 @@ from psng.analysis.power import (
     half_sky_detection,
     thresholds,
 )
+from psng.io import pivot_unique
 from psng.labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, case_label
-from psng.outputs.io import pivot_unique
 
 __all__ = [
     "TEST_STATISTICS",

@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from psng.analysis.theory import beam_cumulant_factor, mhw_cumulant_factor, source_pixel_cumulant
 from psng.labels import mhw_order
+from psng.theory import beam_cumulant_factor, mhw_cumulant_factor, source_pixel_cumulant
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = [

@@ -1,6 +1,6 @@
 """The plan of the Monte Carlo: which simulation jobs exist, the patches each holds and the
 files it writes.  The workflow's file lists (``workflow/rules/common.smk``) and the readers'
-check of the patch files (:func:`psng.outputs.io.verify_patches`) both come from here.
+check of the patch files (:func:`psng.io.verify_patches`) both come from here.
 """
 
 from __future__ import annotations
@@ -119,7 +119,7 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
     """Every per-job Parquet file of the Monte Carlo and what it holds, in the workflow's order:
     ``results/patches/<set>/<channel>/<case>/<zone>/chunkNNN.parquet`` -> ``sim_set``,
     ``channel``, ``case``, ``zone`` and ``patches`` ([start, stop)).  The workflow's file list
-    (``patch_files`` in ``common.smk``) and the readers' check (:func:`psng.outputs.io.verify_patches`)
+    (``patch_files`` in ``common.smk``) and the readers' check (:func:`psng.io.verify_patches`)
     both come from here."""
     plan = {}
     for sim_set in SIM_SETS if sim_sets is None else sim_sets:

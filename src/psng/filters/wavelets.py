@@ -282,9 +282,9 @@ def channel_optimal_scales(patch, cl, gamma_arcmin: float, noise_variance: float
     ValueError
         If a fit scale is not positive, if the amplification peaks at an edge of the search
         (:func:`optimal_scale`), or if ``cl`` does not reach the corner of the grid
-        (:func:`psng.sky.spectra.cl_on_grid`).
+        (:func:`psng.flatsky.cl_on_grid`).
     """
-    from psng.sky.spectra import cl_on_grid
+    from psng.flatsky import cl_on_grid
 
     gamma_rad = float(arcmin_to_rad(gamma_arcmin))
     background = cl_on_grid(cl, patch.ell) * beam_transfer(patch.ell, gamma_rad) ** 2 + noise_variance * patch.pixel_area_sr

@@ -25,8 +25,8 @@ from psng.analysis.power_table import (
     paper_example_detection,
 )
 from psng.analysis.validation import model_separation, source_only_half_skies, table4_counts_models
+from psng.io import pivot_unique
 from psng.labels import MHW_FILTERS, case_flux_limit
-from psng.outputs.io import pivot_unique
 from psng.outputs.markdown import fmt, markdown_table, number_words, plus_minus, plus_minus_e
 from psng.sky.instrument import Channel
 

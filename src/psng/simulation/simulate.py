@@ -41,9 +41,9 @@ import pyarrow as pa
 
 from psng.filters.statistics import KERNEL, STATISTICS, crop_border, from_moments, moments, moments_of_each
 from psng.filters.wavelets import mhw_transfer
-from psng.flatsky import FlatPatch, forward, inverse
+from psng.flatsky import FlatPatch, cl_on_grid, forward, inverse
+from psng.io import PATCH_SCHEMA, column, string_column
 from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
-from psng.outputs.io import PATCH_SCHEMA, column, string_column
 from psng.seeds import stream
 from psng.simulation.background import Background, BackgroundFiles, counts_identity, write_background
 from psng.sky.counts import SourceCounts
@@ -51,7 +51,6 @@ from psng.sky.foregrounds import ForegroundPool
 from psng.sky.instrument import Channel
 from psng.sky.noise import NoiseModel, noise_map
 from psng.sky.sources import PointSources, draw_point_sources
-from psng.sky.spectra import cl_on_grid
 from psng.units import arcmin_to_rad
 
 __all__ = [
@@ -426,7 +425,7 @@ def background_job(
 
 def job_record(params, sky: SkyInputs | None = None, **cell) -> dict:
     """The provenance a simulation job writes into its Parquet file's metadata
-    (:func:`psng.outputs.io.write_table`): the rule's ``params`` (a mapping, or Snakemake's
+    (:func:`psng.io.write_table`): the rule's ``params`` (a mapping, or Snakemake's
     params with ``items()``), the job's ``cell`` (set, channel, case, zone, ...) and, given
     ``sky``, the scales of MHW1-3 it filtered at (``scales``)."""
     record = dict(params.items())
@@ -739,8 +738,8 @@ class _Clock:
 
 
 def _rows_table(products, stats, n_sources, sim_set, channel, case, flux_limit_jy, zone, patch_indices, half_sky_size) -> pa.Table:
-    """The rows of :data:`psng.outputs.io.PATCH_SCHEMA`, patch by patch and, within a patch, product by
-    product; built from numpy buffers (:func:`psng.outputs.io.column`: no pandas import in the job)."""
+    """The rows of :data:`psng.io.PATCH_SCHEMA`, patch by patch and, within a patch, product by
+    product; built from numpy buffers (:func:`psng.io.column`: no pandas import in the job)."""
     n_patch, n_prod = stats.shape[:2]
     n = n_patch * n_prod
     product = np.tile(np.arange(n_prod), n_patch)  # each row's product

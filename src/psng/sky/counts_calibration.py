@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from psng.analysis.theory import source_pixel_cumulant
 from psng.sky.counts import SourceCounts, log_parabola
+from psng.theory import source_pixel_cumulant
 
 __all__ = ["read_paper_cumulants", "model_cumulants", "fit_log_parabola"]
 

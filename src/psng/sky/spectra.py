@@ -23,7 +23,7 @@ import numpy as np
 
 from psng.units import T_CMB_K
 
-__all__ = ["WMAP1_A_TO_AS", "camb_lensed_tt", "patch_spectrum", "write_cl", "read_cl", "cl_on_grid"]
+__all__ = ["WMAP1_A_TO_AS", "camb_lensed_tt", "patch_spectrum", "write_cl", "read_cl"]
 
 #: Delta^2_R(k = 0.05 / Mpc) per unit of the WMAP-1 amplitude A (Verde et al. 2003).
 WMAP1_A_TO_AS = 2.95e-9
@@ -148,34 +148,3 @@ def read_cl(path: str | Path) -> np.ndarray:
     if not np.array_equal(ell, np.arange(ell.size)):
         raise ValueError(f"{path}: the l column must be 0, 1, 2, ...")
     return data[:, 1]
-
-
-def cl_on_grid(cl: np.ndarray, ell_grid: np.ndarray) -> np.ndarray:
-    """C_l interpolated linearly in l onto the patch's |k| grid; zero at l < 2.
-
-    Raises if the grid reaches beyond the tabulated l: the spectrum must be computed to
-    the corner of the Fourier grid (``FlatPatch.ell_max``).
-
-    Parameters
-    ----------
-    cl : numpy.ndarray
-        C_l for l = 0, 1, ... ((Delta T / T)^2 sr).
-    ell_grid : numpy.ndarray
-        Multipoles |k| (rad^-1), e.g. :attr:`psng.flatsky.FlatPatch.ell`.
-
-    Returns
-    -------
-    numpy.ndarray
-        P(k) = C_|k| on the grid ((Delta T / T)^2 sr), the shape of ``ell_grid``.
-
-    Raises
-    ------
-    ValueError
-        If ``ell_grid`` reaches beyond the last tabulated l.
-    """
-    lmax = cl.size - 1
-    if ell_grid.max() > lmax:
-        raise ValueError(f"C_l tabulated to l = {lmax}, the patch grid reaches l = {ell_grid.max():.0f}")
-    out = np.interp(ell_grid, np.arange(cl.size), cl)
-    out[ell_grid < 2] = 0.0
-    return out

@@ -34,15 +34,16 @@ import pyarrow as pa
 from psng.analysis.cumulant_fit import fit_columns, fit_design, fit_matrix, gls_estimate
 from psng.analysis.power import FisherDiscriminant, threshold
 from psng.analysis.power_table import COMBINED, COMBINED_STATISTIC, TEST_COLUMNS, combined_columns, test_statistics
-from psng.analysis.theory import powerlaw_from_cumulants
+from psng.config.plan import chunks
 from psng.filters.statistics import STATISTICS, cumulants, from_moments
 from psng.filters.wavelets import mhw_transfer
 from psng.flatsky import FlatPatch, forward, inverse
+from psng.io import PATCH_SCHEMA
 from psng.labels import CASE_GAUSSIAN, MHW_ORDERS, ConfigError
-from psng.outputs.io import PATCH_SCHEMA
 from psng.simulation.simulate import DWT_BANDS, Product, dwt_levels, dwt_moments
 from psng.sky.instrument import Channel
 from psng.sphere.healpix import nside_of, pixel_side_arcmin
+from psng.theory import powerlaw_from_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = [
@@ -125,10 +126,9 @@ class MapEntry:
 
     @property
     def null_chunks(self) -> list[range]:
-        """The realisations of each null job (consecutive, as :func:`psng.config.plan.chunks`
-        cuts a set's patches; the layer of the configuration is above this one)."""
-        n, k = self.null_realisations, self.realisations_per_job
-        return [range(i, min(i + k, n)) for i in range(0, n, k)]
+        """The realisations of each null job: :func:`psng.config.plan.chunks` of the null's
+        realisations, as a set's patches are cut into jobs."""
+        return chunks(self.null_realisations, self.realisations_per_job)
 
 
 def map_products(scales: dict, daubechies, npix: int) -> list[Product]:
@@ -636,7 +636,7 @@ def null_rms(
 
 def map_provenance(params: dict, entry: MapEntry, nside: int, realisations=None) -> dict:
     """What a map's rows file records of its job (``psng.params`` of
-    :func:`psng.outputs.io.write_table`): the job's ``params`` with the map's name, its nside and
+    :func:`psng.io.write_table`): the job's ``params`` with the map's name, its nside and
     (null) the realisations."""
     identity = {"map": entry.name, "nside": nside}
     if realisations is not None:

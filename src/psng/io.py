@@ -204,7 +204,7 @@ def _read_identity(path: str):
     except (KeyError, TypeError, ValueError) as err:
         raise PatchFileError(f"{path}: no psng.params metadata of a simulate_chunk job ({err!r} missing): {_fix(path)}") from err
     if schema.remove_metadata().names != PATCH_SCHEMA.names:
-        raise PatchFileError(f"{path}: columns {schema.names} are not those of psng.outputs.io.PATCH_SCHEMA: {_fix(path)}")
+        raise PatchFileError(f"{path}: columns {schema.names} are not those of psng.io.PATCH_SCHEMA: {_fix(path)}")
     return held, span, np.unique(patches)
 
 
