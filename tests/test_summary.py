@@ -100,3 +100,31 @@ def test_run_cost_per_patch_and_case_of_each_set():
     row = next(line for line in run_cost(records, plan).splitlines() if line.startswith("| fit |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[1:3] == ["2", "750"] and cells[-4:] == ["1", "3", "24", "18.7"]
+
+
+def test_the_monte_carlo_section_is_the_plan_of_the_config(tmp_path):
+    """The summary's Monte Carlo table counts what psng.config.plan plans for config/test.yaml:
+    the sets' patches per case and zone as in its ``sets`` block and one row per planned job; the
+    background files are every (power, fit) x channel x zone x chunk pair of files, and their size
+    per patch is measured from the files given (two files of 3 KiB and 1 KiB for 4 patches: 1 KiB)."""
+    from psng.config.plan import BACKGROUND_FILES, background_plan, patch_plan, zone_chunks
+    from psng.config.schema import load, merge, validate
+    from psng.outputs.summary import monte_carlo_section
+
+    config = validate(merge(load(REPO / "config" / "config.yaml"), load(REPO / "config" / "test.yaml")))
+    plan = patch_plan(config)
+    text = monte_carlo_section(plan)
+    gaussian = config["sets"]["gaussian"]
+    assert f"| gaussian | gaussian | {len(config['channels'])} | {gaussian['high']} high + {gaussian['low']} low | " in text
+    assert sum(int(line.rsplit("|", 2)[1]) for line in text.splitlines() if line.startswith("| ") and "sim_set" not in line) == len(plan)
+    assert "Background files: none" in text
+    files = background_plan(config)
+    n_chunks = sum(len(zone_chunks(config, s, z)) for s in ("power", "fit") for z in ("high", "low"))
+    assert len(files) == len(BACKGROUND_FILES) * len(config["channels"]) * n_chunks == len(set(files))
+    one = tmp_path / "results" / "background" / "fit" / "70GHz" / "high"
+    one.mkdir(parents=True)
+    (one / "chunk000.spectra.npy").write_bytes(b"x" * 3072)
+    (one / "chunk000.rows.npz").write_bytes(b"x" * 1024)
+    tiny = {"a": {"sim_set": "fit", "channel": "70GHz", "case": "500mJy", "zone": "high", "patches": [0, 4]}}
+    text = monte_carlo_section(tiny, [one / "chunk000.spectra.npy", one / "chunk000.rows.npz", one / "absent.npy"])
+    assert "2 files, 0 MiB, 1 KiB per patch (4 patches of fit)" in text

@@ -45,6 +45,7 @@ rule summary:
         instrument=instruments(BEAM),
         models=channel_models(),
         patch_plan=patch_plan_of(SIM_SETS),
+        background_files=plan.background_plan(config),
         half_skies=config["sets"][SET_FIT]["half_skies"],
         half_sky_patches=plan.half_sky_patches(config),
         pixel_arcmin=config["patch"]["pixel_arcmin"],

@@ -32,6 +32,7 @@ def main(snakemake):
         half_sky_patches=p.half_sky_patches,
         pixel_arcmin=p.pixel_arcmin,
         confidence=p.confidence,
+        background_files=p.background_files,
     )
     write_page(snakemake.output[0], text)
 

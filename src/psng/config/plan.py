@@ -32,6 +32,7 @@ __all__ = [
     "zone_chunks",
     "chunk_patches",
     "patch_plan",
+    "background_plan",
     "foregrounds_in",
 ]
 #: One simulation job's Parquet file (the output of rule simulate_chunk; ``chunk`` is 3 digits).
@@ -130,6 +131,21 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
                         path = PATCH_FILE.format(sim_set=sim_set, channel=channel, case=case, zone=zone, chunk=chunk_label(i))
                         plan[path] = {"sim_set": sim_set, "channel": channel, "case": case, "zone": zone, "patches": [r.start, r.stop]}
     return plan
+
+
+def background_plan(config: dict) -> list[str]:
+    """Every file of the background jobs (rule simulate_background) whose patches the plan's
+    simulate_chunk jobs read (:func:`shares_background`), in the workflow's order."""
+    out = []
+    for sim_set in SIM_SETS:
+        if not any(shares_background(config, sim_set, case) for case in cases_of(config, sim_set)):
+            continue
+        for channel in config["channels"]:
+            for zone in NOISE_ZONES:
+                for i in range(len(zone_chunks(config, sim_set, zone))):
+                    chunk = chunk_label(i)
+                    out += [p.format(sim_set=sim_set, channel=channel, zone=zone, chunk=chunk) for p in BACKGROUND_FILES]
+    return out
 
 
 def foregrounds_in(config: dict, sim_set: str) -> bool:

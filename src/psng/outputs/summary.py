@@ -29,6 +29,7 @@ __all__ = [
     "read_benchmarks",
     "read_scales",
     "run_cost",
+    "monte_carlo_section",
     "models_section",
     "table1_section",
     "table2_section",
@@ -192,6 +193,57 @@ def run_cost(benchmarks: dict, plan: dict | None = None) -> str:
                 + markdown_table(per_set.drop(columns="background_cpu_s").reset_index().round(2))
             )
     return out
+
+
+def monte_carlo_section(plan: dict, background_files=()) -> str:
+    """The run's Monte Carlo: per set its cases, the patches of a case per zone and the jobs,
+    from the plan; and the size of the background files on disk (rule simulate_background).
+
+    Parameters
+    ----------
+    plan : dict
+        The Monte Carlo's plan, path -> entry (:func:`psng.config.plan.patch_plan`).
+    background_files : iterable of str or pathlib.Path
+        The background jobs' files (absent ones are skipped: ``share_background: false``).
+
+    Returns
+    -------
+    str
+        A Markdown table and a line on the background files.
+    """
+    rows = {}
+    for entry in plan.values():
+        row = rows.setdefault(entry["sim_set"], {"cases": [], "channels": set(), "patches": {}, "jobs": 0})
+        if entry["case"] not in row["cases"]:
+            row["cases"].append(entry["case"])
+        row["channels"].add(entry["channel"])
+        key = (entry["case"], entry["channel"], entry["zone"])
+        row["patches"][key] = row["patches"].get(key, 0) + entry["patches"][1] - entry["patches"][0]
+        row["jobs"] += 1
+    table = []
+    for sim_set, row in rows.items():
+        case, channel = row["cases"][0], sorted(row["channels"])[0]
+        per_zone = {zone: n for (c, ch, zone), n in row["patches"].items() if c == case and ch == channel}
+        table.append(
+            {
+                "sim_set": sim_set,
+                "cases": ", ".join(row["cases"]),
+                "channels": len(row["channels"]),
+                "patches_per_case_and_channel": " + ".join(f"{n} {zone}" for zone, n in per_zone.items()),
+                "jobs": row["jobs"],
+            }
+        )
+    out = markdown_table(pd.DataFrame(table))
+    present = [Path(f) for f in background_files if Path(f).exists()]
+    if not present:
+        return out + "\nBackground files: none (`share_background: false`, or not written yet).\n"
+    size = sum(f.stat().st_size for f in present)
+    # the patches they hold: one case's patches of every channel and zone of the sets that have them
+    sets = {f.parts[f.parts.index("background") + 1] for f in present if "background" in f.parts}
+    patches = sum(n for s in sets for (case, _, _), n in rows[s]["patches"].items() if case == rows[s]["cases"][-1])
+    per_patch = f", {size / patches / 2**10:.0f} KiB per patch ({patches} patches of {', '.join(sorted(sets))})" if patches else ""
+    files = f"{len(present)} files, {size / 2**20:.0f} MiB{per_patch}"
+    return out + f"\nBackground files (`results/background/`, rule simulate_background): {files}.\n"
 
 
 def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels, *, half_sky_patches=None, confidence=None) -> str:
@@ -366,6 +418,7 @@ def summary_page(
     half_sky_patches: int,
     pixel_arcmin: float,
     confidence: float,
+    background_files=(),
 ) -> str:
     """``results/summary.md``: every section, from the workflow's outputs.
 
@@ -401,6 +454,8 @@ def summary_page(
         The patch's pixel side (arcmin).
     confidence : float
         The confidence of Table 1's intervals.
+    background_files : iterable of str
+        The background jobs' files, measured where they exist (:func:`monte_carlo_section`).
 
     Returns
     -------
@@ -421,6 +476,9 @@ def summary_page(
         "*calibrated* number checks only that the calibration worked.",
         "",
         published_numbers_table(half_skies, half_sky_patches, pixel_arcmin),
+        "## The Monte Carlo",
+        "",
+        monte_carlo_section(plan, background_files),
         "## Models of each channel",
         "",
         models_section(models),
