@@ -1,7 +1,7 @@
 """The plan of the Monte Carlo: the simulation jobs, the patches each holds and the files it writes.
 
 The workflow's file lists (``workflow/rules/common.smk``) and the readers' check of the patch
-files (:func:`psng.outputs.io.verify_patches`) both come from here.
+files (:func:`psng.io.verify_patches`) both come from here.
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ __all__ = [
     "zone_chunks",
     "chunk_patches",
     "patch_plan",
+    "background_plan",
     "foregrounds_in",
 ]
 #: One simulation job's Parquet file (the output of rule simulate_chunk; ``chunk`` is 3 digits).
@@ -268,7 +269,7 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
     """Every per-job Parquet file of the Monte Carlo and what it holds, in the workflow's order.
 
     The workflow's file list (``patch_files`` in ``common.smk``) and the readers' check
-    (:func:`psng.outputs.io.verify_patches`) both come from here.
+    (:func:`psng.io.verify_patches`) both come from here.
 
     Parameters
     ----------
@@ -292,6 +293,36 @@ def patch_plan(config: dict, sim_sets=None) -> dict[str, dict]:
                         path = PATCH_FILE.format(sim_set=sim_set, channel=channel, case=case, zone=zone, chunk=chunk_label(i))
                         plan[path] = {"sim_set": sim_set, "channel": channel, "case": case, "zone": zone, "patches": [r.start, r.stop]}
     return plan
+
+
+def background_plan(config: dict) -> list[str]:
+    """Every file of the background jobs (rule simulate_background) that the plan's jobs read.
+
+    The files of the sets with a case whose simulate_chunk jobs read their patches' background
+    (:func:`shares_background`), in the workflow's order.
+
+    Parameters
+    ----------
+    config : dict
+        The validated configuration (``channels``, ``flux_limits_jy``, ``share_background``,
+        ``sets``, ``chunk_size``).
+
+    Returns
+    -------
+    list of str
+        The paths, two per background job (:data:`BACKGROUND_FILES`), set by set, channel by
+        channel, zone by zone and chunk by chunk.
+    """
+    out = []
+    for sim_set in SIM_SETS:
+        if not any(shares_background(config, sim_set, case) for case in cases_of(config, sim_set)):
+            continue
+        for channel in config["channels"]:
+            for zone in NOISE_ZONES:
+                for i in range(len(zone_chunks(config, sim_set, zone))):
+                    chunk = chunk_label(i)
+                    out += [p.format(sim_set=sim_set, channel=channel, zone=zone, chunk=chunk) for p in BACKGROUND_FILES]
+    return out
 
 
 def foregrounds_in(config: dict, sim_set: str) -> bool:

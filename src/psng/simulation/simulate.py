@@ -41,9 +41,9 @@ import pyarrow as pa
 
 from psng.filters.statistics import KERNEL, STATISTICS, crop_border, from_moments, moments, moments_of_each
 from psng.filters.wavelets import mhw_transfer
-from psng.flatsky import FlatPatch, forward, inverse
+from psng.flatsky import FlatPatch, cl_on_grid, forward, inverse
+from psng.io import PATCH_SCHEMA, column, string_column
 from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
-from psng.outputs.io import PATCH_SCHEMA, column, string_column
 from psng.seeds import stream
 from psng.simulation.background import Background, BackgroundFiles, counts_identity, write_background
 from psng.sky.counts import SourceCounts
@@ -51,7 +51,6 @@ from psng.sky.foregrounds import ForegroundPool
 from psng.sky.instrument import Channel
 from psng.sky.noise import NoiseModel, noise_map
 from psng.sky.sources import PointSources, draw_point_sources
-from psng.sky.spectra import cl_on_grid
 from psng.units import arcmin_to_rad
 
 __all__ = [
@@ -481,7 +480,7 @@ def simulate_chunk(
     Returns
     -------
     pyarrow.Table
-        One row per patch and :class:`Product`, in :data:`psng.outputs.io.PATCH_SCHEMA`: k2,
+        One row per patch and :class:`Product`, in :data:`psng.io.PATCH_SCHEMA`: k2,
         k3, k4 ((Delta T / T)^2, ^3, ^4), skewness and kurtosis (dimensionless).
 
     Raises
@@ -708,7 +707,7 @@ def background_job(
 def job_record(params, sky: SkyInputs | None = None, **cell) -> dict:
     """The provenance a simulation job writes into its Parquet file's metadata.
 
-    For :func:`psng.outputs.io.write_table`.
+    For :func:`psng.io.write_table`.
 
     Parameters
     ----------
@@ -1091,8 +1090,8 @@ class _Clock:
 
 
 def _rows_table(products, stats, n_sources, sim_set, channel, case, flux_limit_jy, zone, patch_indices, half_sky_size) -> pa.Table:
-    """The rows of :data:`psng.outputs.io.PATCH_SCHEMA`, patch by patch and, within a patch, product by
-    product; built from numpy buffers (:func:`psng.outputs.io.column`: no pandas import in the job)."""
+    """The rows of :data:`psng.io.PATCH_SCHEMA`, patch by patch and, within a patch, product by
+    product; built from numpy buffers (:func:`psng.io.column`: no pandas import in the job)."""
     n_patch, n_prod = stats.shape[:2]
     n = n_patch * n_prod
     product = np.tile(np.arange(n_prod), n_patch)  # each row's product
