@@ -49,6 +49,11 @@ The vocabulary (imported by everything, importing nothing of the package but eac
 - :mod:`psng.sphere.healpix`  a user's HEALPix map, its header, pixel window, tiling and
                               Gaussian full-sky null (``python -m psng.sphere`` writes a synthetic map)
 - :mod:`psng.sphere.maps`     the tests and the fit on a user's map
+- :mod:`psng.sphere.filters`  the MHW family on the sphere: one l-space kernel (filter x beam x
+                              pixel window), harmonic filtering, optimal scales (eqs 6-7) and
+                              the eq. 14 factors on the sphere
+- :mod:`psng.sphere.sources`  point sources on HEALPix maps: exact positions, pixel-averaged or
+                              at pixel centres
 
 :mod:`psng.config`: the workflow's configuration
 

@@ -1,0 +1,251 @@
+"""The MHW family on the sphere (psng.sphere.filters), measured: optimal scales on the sphere
+beside the flat ones, the eq. 14 factors on the sphere and their quadrature's convergence, the
+filtered cumulants of simulated source-only maps against the prediction, and the cost of one
+filtering.
+
+    python benchmarks/sphere_filters.py [--nside 1024 2048] [--channels 70GHz 100GHz]
+        [--realisations 4 2] [--sources 200000] [--sub-level 2 1] [--threads 1] [--cl FILE]
+
+For each nside and channel of config/config.yaml:
+
+1. the optimal scales of MHW1-3 (eqs 6-7) on the sphere, the background C_l b_l^2 w_l^2 + N_l
+   (N_l = sigma^2 x (3')^2: the zones' rms per 3' pixel mixed as scales.noise_zone_weights; the
+   same N_l for any pixel of the same depth), l <= 3 nside - 1, beside the flat optimal scales
+   of the same channel (psng.filters.wavelets.channel_optimal_scales, the 3' patch);
+2. int K^m dOmega (m = 2, 3, 4) by Gauss-Legendre in cos theta at (m lmax + 1) / 2 nodes and at
+   fewer and more nodes, and by the trapezoid rule on a uniform theta grid (convergence);
+3. source-only maps: ``--realisations`` skies of ``--sources`` sources of one flux (1 Jy) at
+   uniform random directions (exact positions: their a_lm by ducc0's non-uniform transform, to
+   the l where the beam falls to 1e-8), beam in harmonic space, then the map made two ways:
+   (a) pixel-averaged: the mean of the beam-convolved sky over each pixel, Richardson from the
+   sky at the 4^k and 4^(k-1) sub-pixel centres (k = ``--sub-level``; the k - 1 version is printed
+   too: their difference bounds the error of the averaging); (b) at pixel centres: the
+   beam-convolved sky sampled at the pixel centres.  Each map filtered (analysis with 3 Jacobi
+   iterations, f_l, synthesis) by MHW1-3 at the sphere's optimal scales; the sample K2, K3, K4
+   over the whole sky / (N / 4 pi) g^m int K^m dOmega, with the kernel f_l b_l w_l for (a) and
+   f_l b_l for (b) (and the other one, "wrong kernel", to show what the pixel window does), the
+   mean over skies +- the error of that mean.  (c) "binned" (each flux in the pixel that holds it,
+   then the beam in harmonic space, psng.sphere.healpix.synthetic_sky's way) is printed beside;
+4. the seconds of one filtering (one kernel: analysis, f_l, synthesis) with ducc0 (this module)
+   and with healpy (map2alm iter=3, almxfl, alm2map), one thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):  # one thread unless --threads
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+KINDS = ("pixel_averaged", "pixel_centres", "binned")
+
+
+def spectrum(config: dict, lmax: int, path: str | None):
+    """C_l to lmax: from ``path`` (psng.sky.spectra.write_cl format) where given and long enough,
+    else from CAMB."""
+    from psng.sky.spectra import camb_lensed_tt, read_cl
+
+    if path:
+        cl = read_cl(path)
+        if cl.size > lmax:
+            return cl[: lmax + 1]
+        print(f"# {path} stops at l = {cl.size - 1} < {lmax}: CAMB")
+    t0 = time.perf_counter()
+    cl = camb_lensed_tt(config["cosmology"], lmax)
+    print(f"# CAMB lensed TT to l = {lmax}: {time.perf_counter() - t0:.1f} s")
+    return cl
+
+
+def noise_power(config: dict, channel: str) -> float:
+    """N_l (sr) of the channel's zones mixed as the flat optimal scales mix them."""
+    from psng.filters.wavelets import mixed_noise_variance
+    from psng.sphere.filters import white_noise_power
+    from psng.units import arcmin_to_rad
+
+    inst = config["instrument"][channel]
+    variance = mixed_noise_variance(inst["noise_rms"], config["scales"]["noise_zone_weights"])
+    return white_noise_power(np.sqrt(variance), float(arcmin_to_rad(config["patch"]["pixel_arcmin"])) ** 2)
+
+
+def flat_scales(config: dict, channel: str, cl) -> dict:
+    from psng.filters.wavelets import beam_sigma_arcmin, channel_optimal_scales, mixed_noise_variance
+    from psng.flatsky import FlatPatch
+
+    inst = config["instrument"][channel]
+    patch = FlatPatch.from_config(config["patch"])
+    variance = mixed_noise_variance(inst["noise_rms"], config["scales"]["noise_zone_weights"])
+    return channel_optimal_scales(patch, cl, beam_sigma_arcmin(inst["fwhm_arcmin"]), variance, [0.0], decimals=3)
+
+
+def convergence(kernel) -> None:
+    """int K^m dOmega by Gauss-Legendre at several node counts and by a uniform theta grid."""
+    lmax = kernel.lmax
+    ell = np.arange(lmax + 1)
+    power = (2 * ell + 1) * kernel.k_l**2
+    width = 1.0 / np.sqrt(np.sum(ell * (ell + 1) * power) / np.sum(power))  # 1 / rms multipole of the kernel, radians
+    print(f"#   int K^m dOmega, MHW{kernel.n} R = {kernel.scale_arcmin:.3f}': relative to Gauss-Legendre at (m lmax + 1) / 2 nodes")
+    for m in (2, 3, 4):
+        exact = kernel.cumulant_factor(m)
+        n0 = (m * lmax) // 2 + 1
+        gl = {f: kernel.cumulant_factor(m, int(n0 * f)) / exact - 1 for f in (0.5, 0.8, 0.95, 1.5, 2.0)}
+        row = "  ".join(f"GL x{f}: {v:+.1e}" for f, v in gl.items())
+        grid = []
+        for per_width in (8, 16, 32):
+            theta = np.linspace(0.0, 60 * width, int(60 * per_width) + 1)
+            values = kernel.profile(theta) ** m * np.sin(theta)
+            grid.append(2 * np.pi * np.trapezoid(values, theta))
+        # the trapezoid's error is h^2 (f'(0) - f'(end)) / 12 + O(h^4) (Euler-Maclaurin): Richardson of the two finest
+        grid = [v / exact - 1 for v in (*grid, (4 * grid[2] - grid[1]) / 3)]
+        parseval = (np.sum((2 * np.arange(lmax + 1) + 1) / (4 * np.pi) * kernel.k_l**2) / exact - 1) if m == 2 else None
+        extra = f"  Parseval: {parseval:+.1e}" if parseval is not None else ""
+        print(
+            f"#   m={m}: {exact:.6e} sr^{1 - m}; {row};  uniform theta (0..60 w, w = {np.degrees(width) * 60:.2f}'), "
+            f"8/16/32 points per w: {grid[0]:+.1e} {grid[1]:+.1e} {grid[2]:+.1e}, Richardson {grid[3]:+.1e}{extra}"
+        )
+
+
+def time_filtering(nside: int, kernel, nthreads: int) -> dict:
+    import healpy as hp
+
+    from psng.sphere.filters import filter_map
+
+    sky = np.random.default_rng(0).standard_normal(12 * nside * nside)
+    out = {}
+    t0 = time.perf_counter()
+    filter_map(sky, kernel, nthreads=nthreads)
+    out["ducc0"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    hp.alm2map(hp.almxfl(hp.map2alm(sky, lmax=kernel.lmax, iter=3), kernel.filter_l), nside, lmax=kernel.lmax)
+    out["healpy"] = time.perf_counter() - t0
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--nside", type=int, nargs="+", default=[1024, 2048])
+    parser.add_argument("--channels", nargs="+", default=["70GHz", "100GHz"])
+    parser.add_argument("--realisations", type=int, nargs="+", default=[4, 2], help="skies per nside (one value: all)")
+    parser.add_argument("--sources", type=int, default=200_000)
+    parser.add_argument("--sub-level", type=int, nargs="+", default=[2, 1], help="sub-pixel level per nside (one value: all)")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=2025)
+    parser.add_argument("--cl", default=None, help="C_l file (default: CAMB)")
+    parser.add_argument("--no-timing", action="store_true")
+    parser.add_argument("--scales-only", action="store_true", help="optimal scales and quadrature only (no maps)")
+    parser.add_argument("--kinds", nargs="+", default=["pixel_averaged", "pixel_centres", "binned"], help="map kinds to make")
+    args = parser.parse_args()
+
+    import healpy as hp
+
+    from psng.config.schema import load, validate
+    from psng.filters.statistics import cumulants
+    from psng.labels import MHW_ORDERS
+    from psng.sphere.filters import SphereKernel, channel_optimal_scales, filter_map, map_window
+    from psng.sphere.healpix import beam_window, pixel_side_arcmin, pixel_window
+    from psng.sphere.sources import beam_lmax, point_source_alm, richardson, source_map, subpixel_means, uniform_directions
+    from psng.units import flux_to_temperature_factor
+
+    def per_nside(values, i):
+        return values[i] if len(values) > 1 else values[0]
+
+    config = validate(load(REPO / "config" / "config.yaml"))
+    cl = spectrum(config, max(3 * max(args.nside) - 1, 5200), args.cl)
+    print(f"# load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; ducc0 threads {args.threads}")
+    for i, nside in enumerate(args.nside):
+        lmax = 3 * nside - 1
+        n_sky, sub_level = per_nside(args.realisations, i), per_nside(args.sub_level, i)
+        t0 = time.perf_counter()
+        pw = pixel_window(nside)
+        print(
+            f"\n## nside {nside} (pixel side {pixel_side_arcmin(nside):.3f}', lmax {lmax}); "
+            f"pixel window in {time.perf_counter() - t0:.1f} s"
+        )
+        for channel in args.channels:
+            inst = config["instrument"][channel]
+            fwhm = inst["fwhm_arcmin"]
+            g = float(flux_to_temperature_factor(inst["frequency_ghz"]))
+            sphere = channel_optimal_scales(cl, fwhm, noise_power(config, channel), lmax, pw)
+            flat = flat_scales(config, channel, cl)
+            print(f"\n### {channel}: FWHM {fwhm}', optimal scales R (arcmin), R / gamma and lambda (eq. 6)")
+            print("# filter  sphere: R  R/gamma  lambda   | flat 3' patch: R  R/gamma  lambda  | R sphere / flat")
+            for n in MHW_ORDERS:
+                s, f = sphere[f"mhw{n}"], flat[f"mhw{n}"]
+                print(
+                    f"  MHW{n}   {s['scale_arcmin']:7.3f} {s['r_over_gamma']:7.4f} {s['amplification']:7.4f}   |   "
+                    f"{f['scale_arcmin']:7.3f} {f['r_over_gamma']:7.4f} {f['amplification']:7.4f}     | "
+                    f"{s['scale_arcmin'] / f['scale_arcmin']:.4f}"
+                )
+            windows = {"with w_l": map_window(fwhm, lmax, pw), "no w_l": map_window(fwhm, lmax)}
+            kernels = {(n, w): SphereKernel.mhw(n, sphere[f"mhw{n}"]["scale_arcmin"], windows[w]) for n in MHW_ORDERS for w in windows}
+            convergence(kernels[(2, "with w_l")])
+            if args.scales_only:
+                continue
+            factors = {key: {m: k.cumulant_factor(m) for m in (2, 3, 4)} for key, k in kernels.items()}
+            rng = np.random.default_rng([args.seed, nside, int(inst["frequency_ghz"])])
+            ratios: dict = {}
+            t_make = t_filter = 0.0
+            for _ in range(n_sky):
+                theta, phi = uniform_directions(rng, args.sources)
+                amplitude = np.full(args.sources, g * 1.0)  # one flux, 1 Jy
+                t0 = time.perf_counter()
+                lsky = beam_lmax(fwhm)
+                alm = hp.almxfl(point_source_alm(theta, phi, amplitude, lsky, args.threads), beam_window(fwhm, lsky))
+                means = subpixel_means(alm, nside, lsky, tuple(range(sub_level + 1)), args.threads)
+                maps = {}
+                if "pixel_averaged" in args.kinds:
+                    maps["pixel_averaged"] = richardson(means[sub_level], means[sub_level - 1])
+                    if sub_level >= 2:  # the averaging one level coarser: the difference bounds its error
+                        maps[f"pixel_averaged k={sub_level - 1}"] = richardson(means[sub_level - 1], means[sub_level - 2])
+                if "pixel_centres" in args.kinds:
+                    maps["pixel_centres"] = means[0]
+                if "binned" in args.kinds:
+                    maps["binned"] = source_map(theta, phi, amplitude, nside, fwhm, "binned", nthreads=args.threads)
+                t_make += time.perf_counter() - t0
+                flux_moment = {m: args.sources * (g * 1.0) ** m / (4 * np.pi) for m in (2, 3, 4)}
+                for kind, sky in maps.items():
+                    t0 = time.perf_counter()
+                    filtered = filter_map(sky, [kernels[(n, "with w_l")] for n in MHW_ORDERS], nthreads=args.threads)
+                    t_filter += time.perf_counter() - t0
+                    for j, n in enumerate(MHW_ORDERS):
+                        k2, k3, k4 = cumulants(filtered[j].reshape(1, -1))[:3]
+                        for w in windows:
+                            for m, value in zip((2, 3, 4), (k2, k3, k4), strict=True):
+                                ratios.setdefault((kind, n, w, m), []).append(value / (flux_moment[m] * factors[(n, w)][m]))
+            print(
+                f"#   {n_sky} skies x {args.sources} sources of 1 Jy (g = {g:.4e} sr/Jy); sky l <= {beam_lmax(fwhm)}; "
+                f"making maps {t_make / n_sky:.0f} s, filtering {t_filter / n_sky:.0f} s per sky"
+            )
+            print(
+                "# map kind                 kernel    filter   K2/pred            K3/pred            K4/pred"
+                "   (mean over skies +- its error)"
+            )
+            for kind in maps:
+                right = "no w_l" if kind in ("pixel_centres", "binned") else "with w_l"
+                for w in (right, *(x for x in windows if x != right)):
+                    for n in MHW_ORDERS:
+                        cells = []
+                        for m in (2, 3, 4):
+                            v = np.array(ratios[(kind, n, w, m)])
+                            err = v.std(ddof=1) / np.sqrt(v.size) if v.size > 1 else float("nan")
+                            cells.append(f"{v.mean():.4f} +- {err:.4f}")
+                        tag = "" if w == right else "  (wrong kernel)"
+                        print(f"  {kind:24s} {w:8s}  MHW{n}   " + "   ".join(cells) + tag)
+        if not (args.no_timing or args.scales_only):
+            kernel = kernels[(2, "with w_l")]
+            t = time_filtering(nside, kernel, args.threads)
+            t1 = time_filtering(nside, kernel, args.threads)
+            print(
+                f"\n# one filtering at nside {nside} (analysis iter 3 + f_l + synthesis, lmax {lmax}, {args.threads} thread): "
+                f"ducc0 {min(t['ducc0'], t1['ducc0']):.2f} s, healpy {min(t['healpy'], t1['healpy']):.2f} s "
+                f"(best of 2; load average {os.getloadavg()[0]:.1f})"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,430 @@
+"""The Mexican Hat Wavelet Family on the sphere: the MHWn in harmonic space on HEALPix maps,
+its optimal scales (eqs 6-7) and the filtered cumulants of point sources (eqs 12-14).
+
+Everything here derives from one l-space kernel, :class:`SphereKernel`: the filter f_l
+applied to the map and the window W_l of everything the map saw (beam b_l x HEALPix pixel
+window w_l, or b_l alone for a map sampled at pixel centres), so that a point source of flux
+S at direction n_0 appears in the filtered map as g S K(n . n_0), with the real-space profile
+
+    K(theta) = sum_l (2l + 1) / (4 pi) k_l P_l(cos theta),   k_l = f_l W_l     (sr^-1).
+
+- The MHWn on the sphere (the "Mexican needlets" of Geller & Mayeli 2009, used on WMAP and
+  Planck maps by Scodeller et al. 2011) is the flat transform of eqs 3 and 5,
+  psi_n^(L R) = (L R)^2n exp(-(L R)^2 / 2) / (2^n n!) (:func:`psng.filters.wavelets.mhw_transfer`,
+  the same normalisation), at the multipole variable L = sqrt(l (l + 1)).  L^2 = l (l + 1) is
+  minus the eigenvalue of the Laplacian on the sphere, so the sphere's MHWn is still
+  (-1)^n / (2^n n!) R^2n Laplacian^n of a Gaussian (eq. 1), and the Gaussian beam of healpy
+  (b_l = exp(-l (l + 1) gamma^2 / 2)) times the MHWn is exp(-l (l + 1) (R^2 + gamma^2) / 2)
+  (L R)^2n: the algebra behind eqs 7 and 14 holds with L in place of the flat wavenumber.  The
+  choice of l or sqrt(l (l + 1)) changes the filter by a relative O(n / l) (< 0.3 % at the
+  l ~ 1000 where it acts).  Scodeller et al. (and the ``mtneedlet`` package) write
+  (l / B^j)^2n exp(-(l / B^j)^2), with l: that is n! times ours at R = sqrt(2) B^-j.
+- eq. 6 on the sphere: lambda = (I_w / sigma_w) / (I_g / sigma_g), with the source's peak
+  I_w = K(0) = sum_l (2l + 1) / (4 pi) f_l W_l after the filter and I_g = sum_l (2l + 1) / (4 pi) W_l
+  before it (from the kernel, not the flat closed form of eq. 7, which has no pixel window and
+  no largest multipole), and sigma^2 = sum_l (2l + 1) / (4 pi) f_l^2 P_l of the background
+  P_l = C_l b_l^2 w_l^2 + N_l (white noise of per-pixel variance sigma_p^2 on pixels of area
+  A_p: N_l = sigma_p^2 A_p, :func:`white_noise_power`).
+- eqs 12-14 on the sphere: Poisson sources of counts dn/dS (Jy^-1 sr^-1) give the filtered map
+  the cumulants K_m = (int S^m dn/dS dS) g^m int K^m dOmega (g = g(x) of eq. 28 in sr / Jy,
+  :func:`psng.units.flux_to_temperature_factor`), the sphere's form of eq. 12
+  (K^f_m = K_m A_p^(m-1) int phi^m d^2x with the pixel map's K_m = A_p^(1-m) g^m int S^m dn/dS).
+  :meth:`SphereKernel.cumulant_factor` is int K^m dOmega (sr^(1-m)): K^m is a polynomial of
+  degree m l_max in cos theta, so Gauss-Legendre quadrature in cos theta with
+  (m l_max + 1) / 2 nodes integrates it exactly (the profile on the nodes by Bonnet's
+  recursion, :func:`legendre_series`).
+
+Filtering is in harmonic space (ducc0.sht, the transforms of healpy's map2alm / alm2map with
+the same Jacobi iterations; :func:`filter_map`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from psng.filters.wavelets import mhw_transfer
+from psng.labels import MHW_ORDERS
+from psng.units import arcmin_to_rad
+
+__all__ = [
+    "multipole_variable",
+    "mhw_window",
+    "map_window",
+    "white_noise_power",
+    "legendre_series",
+    "SphereKernel",
+    "healpix_geometry",
+    "synthesis",
+    "analysis",
+    "filter_map",
+    "filtered_source_cumulant",
+    "optimal_scale",
+    "channel_optimal_scales",
+]
+
+
+def multipole_variable(lmax: int) -> np.ndarray:
+    """L = sqrt(l (l + 1)) for l = 0 ... lmax, the sphere's wavenumber (L^2: minus the Laplacian's
+    eigenvalue), dimensionless."""
+    ell = np.arange(int(lmax) + 1, dtype=float)
+    return np.sqrt(ell * (ell + 1.0))
+
+
+def mhw_window(n: int, scale_rad: float, lmax: int) -> np.ndarray:
+    """The MHWn on the sphere, f_l = psi_n^(L R) of eqs 3 and 5 at L = sqrt(l (l + 1)).
+
+    Parameters
+    ----------
+    n : int
+        Order of the wavelet (1, 2, 3: MHW1-3; 0 is a Gaussian of dispersion R).
+    scale_rad : float
+        Scale R, radians.
+    lmax : int
+        Largest multipole.
+
+    Returns
+    -------
+    numpy.ndarray
+        f_l, l = 0 ... lmax, dimensionless: (L R)^2n exp(-(L R)^2 / 2) / (2^n n!), the
+        normalisation of :func:`psng.filters.wavelets.mhw_transfer` (f_0 = 0 for n >= 1).
+    """
+    return mhw_transfer(multipole_variable(lmax), n, scale_rad)
+
+
+def map_window(fwhm_arcmin: float, lmax: int, pixel_window: np.ndarray | None = None) -> np.ndarray:
+    """W_l, what a map saw of a multipole l of the sky: the Gaussian beam b_l = exp(-l (l + 1) gamma^2 / 2)
+    (gamma = FWHM / sqrt(8 ln 2), eq. 4), times the HEALPix pixel window w_l where given
+    (:func:`psng.sphere.healpix.pixel_window`: a map whose pixels average the sky; None for a map
+    that samples the beam-convolved sky at pixel centres).
+
+    Parameters
+    ----------
+    fwhm_arcmin : float
+        Beam FWHM, arcmin.
+    lmax : int
+        Largest multipole.
+    pixel_window : numpy.ndarray, optional
+        w_l for l = 0 ... lmax at least.
+
+    Returns
+    -------
+    numpy.ndarray
+        W_l, l = 0 ... lmax, dimensionless.
+    """
+    from psng.sphere.healpix import beam_window
+
+    window = beam_window(fwhm_arcmin, int(lmax))
+    if pixel_window is not None:
+        if pixel_window.size < lmax + 1:
+            raise ValueError(f"pixel window tabulated to l = {pixel_window.size - 1}, lmax is {lmax}")
+        window = window * pixel_window[: lmax + 1]
+    return window
+
+
+def white_noise_power(rms: float, pixel_area_sr: float) -> float:
+    """N_l = sigma_p^2 A_p (sr), the angular power of white noise of rms ``rms`` (Delta T / T)
+    per pixel of area ``pixel_area_sr``: the same for any pixel size when rms x side is fixed
+    (an rms per 3' pixel gives the N_l of a HEALPix map of the same depth)."""
+    return float(rms) ** 2 * float(pixel_area_sr)
+
+
+def legendre_series(coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """sum_l c_l P_l(x) for l = 0 ... len(c) - 1, by Bonnet's recursion
+    (l + 1) P_(l+1) = (2l + 1) x P_l - l P_(l-1), which is stable for |x| <= 1 (the P_l stay
+    in [-1, 1]; rounding grows like sqrt(l)).
+
+    Parameters
+    ----------
+    coefficients : numpy.ndarray
+        c_l, l = 0 ... lmax.
+    x : numpy.ndarray
+        Points in [-1, 1] (cos theta).
+
+    Returns
+    -------
+    numpy.ndarray
+        The series at ``x``, float64, the shape of ``x``.
+    """
+    c = np.asarray(coefficients, dtype=float)
+    x = np.asarray(x, dtype=float)
+    out = np.full(x.shape, c[0])
+    if c.size == 1:
+        return out
+    p_prev, p_curr = np.ones_like(x), x.copy()
+    out += c[1] * p_curr
+    scratch = np.empty_like(x)
+    for ell in range(1, c.size - 1):
+        np.multiply(p_curr, x, out=scratch)
+        scratch *= (2 * ell + 1) / (ell + 1)
+        p_prev *= ell / (ell + 1)
+        scratch -= p_prev
+        p_prev, p_curr, scratch = p_curr, scratch, p_prev
+        out += c[ell + 1] * p_curr
+    return out
+
+
+@dataclass(frozen=True)
+class SphereKernel:
+    """The one l-space kernel of a filtered map: the filter ``filter_l`` (f_l, applied to the
+    map) and the map's window ``window_l`` (W_l = b_l w_l: what the map itself saw), l = 0 ... lmax.
+
+    A point source of flux S (Jy) appears in the filtered map (Delta T / T) as g S K(theta),
+    K the real-space profile (:meth:`profile`) of k_l = f_l W_l.  Every quantity of the
+    filter (the filtered map, the peak, the amplification of eq. 6, the cumulant factors of
+    eq. 14) is derived from this object.
+
+    Examples
+    --------
+    >>> from psng.sphere.filters import SphereKernel, map_window
+    >>> k = SphereKernel.mhw(2, scale_arcmin=5.0, window_l=map_window(9.5, 3071))
+    >>> round(k.scale_arcmin, 2), k.lmax
+    (5.0, 3071)
+    """
+
+    filter_l: np.ndarray
+    window_l: np.ndarray
+    n: int | None = None
+    scale_arcmin: float | None = None
+
+    def __post_init__(self):
+        if self.filter_l.shape != self.window_l.shape or self.filter_l.ndim != 1:
+            raise ValueError(f"filter_l {self.filter_l.shape} and window_l {self.window_l.shape} must be 1-D of one length")
+
+    @classmethod
+    def mhw(cls, n: int, scale_arcmin: float, window_l: np.ndarray) -> SphereKernel:
+        """MHWn at scale R (arcmin) on a map of window ``window_l`` (:func:`map_window`), to
+        the window's lmax."""
+        lmax = window_l.size - 1
+        return cls(mhw_window(n, float(arcmin_to_rad(scale_arcmin)), lmax), np.asarray(window_l, dtype=float), n, float(scale_arcmin))
+
+    @classmethod
+    def window_only(cls, window_l: np.ndarray) -> SphereKernel:
+        """No filter (f_l = 1): the map as it is, the "g" of eq. 6."""
+        window_l = np.asarray(window_l, dtype=float)
+        return cls(np.ones_like(window_l), window_l)
+
+    @property
+    def lmax(self) -> int:
+        return self.filter_l.size - 1
+
+    @property
+    def k_l(self) -> np.ndarray:
+        """k_l = f_l W_l, dimensionless: the response of the filtered map to a multipole of the sky."""
+        return self.filter_l * self.window_l
+
+    def _weights(self) -> np.ndarray:
+        return (2.0 * np.arange(self.lmax + 1) + 1.0) / (4.0 * np.pi)
+
+    def profile(self, theta_rad: np.ndarray) -> np.ndarray:
+        """K(theta) = sum_l (2l + 1) / (4 pi) k_l P_l(cos theta) (sr^-1) at angular distances
+        ``theta_rad`` (radians) from the source (:func:`legendre_series`)."""
+        return legendre_series(self._weights() * self.k_l, np.cos(np.asarray(theta_rad, dtype=float)))
+
+    @property
+    def peak(self) -> float:
+        """K(0) = sum_l (2l + 1) / (4 pi) k_l (sr^-1): the source's peak after the filter, per
+        unit g S (P_l(1) = 1), the I_w of eqs 6-7."""
+        return float(self._weights() @ self.k_l)
+
+    def filtered_variance(self, power_l: np.ndarray) -> float:
+        """sigma^2 = sum_l (2l + 1) / (4 pi) f_l^2 P_l of a map of angular power ``power_l``
+        (P_l, sr; l = 0 ... lmax at least) after the filter: the sigma_w^2 of eq. 6 (with
+        f_l = 1, :meth:`window_only`, the sigma_g^2)."""
+        p = np.asarray(power_l, dtype=float)
+        if p.size < self.lmax + 1:
+            raise ValueError(f"power tabulated to l = {p.size - 1}, the kernel's lmax is {self.lmax}")
+        return float(self._weights() @ (self.filter_l**2 * p[: self.lmax + 1]))
+
+    def amplification(self, background_power: np.ndarray) -> float:
+        """lambda of eq. 6 on the sphere: (I_w / sigma_w) / (I_g / sigma_g), with I_w = K(0),
+        I_g the peak of the map's window alone, sigma^2 of the background ``background_power``
+        (P_l = C_l b_l^2 w_l^2 + N_l, sr) with and without the filter."""
+        unfiltered = SphereKernel.window_only(self.window_l)
+        sigma_w = np.sqrt(self.filtered_variance(background_power))
+        sigma_g = np.sqrt(unfiltered.filtered_variance(background_power))
+        return float((self.peak / sigma_w) / (unfiltered.peak / sigma_g))
+
+    def quadrature(self, m: int, n_nodes: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Gauss-Legendre nodes theta (radians) and weights (sr, the 2 pi of the azimuth
+        included) that integrate K^m over the sphere exactly: K^m is a polynomial of degree
+        m lmax in cos theta, so (m lmax + 1) / 2 nodes (rounded up) suffice; ``n_nodes``
+        overrides (convergence checks).  The nodes of ducc0 (their weights near the poles,
+        where K is concentrated, are exact to rounding; scipy's roots_legendre loses ~1e-8
+        relative there at n ~ 10^3)."""
+        import ducc0
+
+        n_nodes = (m * self.lmax) // 2 + 1 if n_nodes is None else int(n_nodes)
+        return ducc0.misc.GL_thetas(n_nodes), ducc0.misc.GL_weights(n_nodes, 1)
+
+    def cumulant_factor(self, m: int, n_nodes: int | None = None) -> float:
+        """int K^m dOmega = 2 pi int_-1^1 K(x)^m dx (sr^(1-m)): the m-th cumulant of the
+        filtered map per unit g^m int S^m dn/dS dS of Poisson sources (the sphere's eq. 12, and
+        so its eq. 14 for the MHWn), by Gauss-Legendre quadrature in x = cos theta
+        (:meth:`quadrature`: exact for the band-limited K).  m = 1 gives k_0, m = 2 the
+        Parseval sum sum_l (2l + 1) / (4 pi) k_l^2."""
+        theta, w = self.quadrature(m, n_nodes)
+        return float(w @ self.profile(theta) ** m)
+
+
+def filtered_source_cumulant(m: int, kernel: SphereKernel, flux_moment: float, g_sr_per_jy: float) -> float:
+    """K_m of the filtered map (Delta T / T)^m of Poisson sources: (int S^m dn/dS dS) g^m int K^m dOmega.
+
+    Parameters
+    ----------
+    m : int
+        Order of the cumulant (2, 3, 4).
+    kernel : SphereKernel
+        The filter and the map's window.
+    flux_moment : float
+        int S^m dn/dS dS, Jy^m sr^-1 (for N sources of fluxes S_i on the whole sky:
+        sum S_i^m / (4 pi)).
+    g_sr_per_jy : float
+        g(x) of eq. 28 (:func:`psng.units.flux_to_temperature_factor`), sr / Jy.
+
+    Returns
+    -------
+    float
+        K_m, (Delta T / T)^m.
+    """
+    return float(flux_moment) * float(g_sr_per_jy) ** m * kernel.cumulant_factor(m)
+
+
+# --- harmonic transforms of HEALPix maps (ducc0.sht) ---------------------------------
+
+
+def healpix_geometry(nside: int) -> dict:
+    """The ring geometry of a RING-ordered HEALPix map for ducc0.sht: ``theta``, ``phi0``,
+    ``nphi``, ``ringstart``."""
+    import ducc0
+
+    return ducc0.healpix.Healpix_Base(int(nside), "RING").sht_info()
+
+
+def synthesis(alm: np.ndarray, nside: int, lmax: int, nthreads: int = 1) -> np.ndarray:
+    """The RING map sum_lm a_lm Y_lm at the pixel centres of ``nside`` (healpy's alm2map),
+    from a_lm in healpy's layout (mmax = lmax); lmax may exceed 3 nside - 1 (the band-limited
+    function is evaluated exactly at the centres)."""
+    import ducc0
+
+    out = ducc0.sht.synthesis(
+        alm=np.asarray(alm, dtype=np.complex128)[None, :], lmax=int(lmax), spin=0, nthreads=nthreads, **healpix_geometry(nside)
+    )
+    return out[0]
+
+
+def analysis(sky: np.ndarray, lmax: int, iterations: int = 3, nthreads: int = 1) -> np.ndarray:
+    """a_lm (healpy's layout) of a RING map: the quadrature (4 pi / N_pix) sum_p x_p Y*_lm(p)
+    refined by ``iterations`` Jacobi steps a += A^T (x - A a) (healpy's map2alm with its
+    default iter=3)."""
+    import ducc0
+
+    nside = int(np.sqrt(sky.size / 12))
+    geometry = healpix_geometry(nside)
+    weight = 4.0 * np.pi / sky.size
+    x = np.asarray(sky, dtype=np.float64)[None, :]
+
+    def adjoint(values):
+        return ducc0.sht.adjoint_synthesis(map=values, lmax=int(lmax), spin=0, nthreads=nthreads, **geometry) * weight
+
+    alm = adjoint(x)
+    for _ in range(int(iterations)):
+        residual = x - ducc0.sht.synthesis(alm=alm, lmax=int(lmax), spin=0, nthreads=nthreads, **geometry)
+        alm += adjoint(residual)
+    return alm[0]
+
+
+def filter_map(sky: np.ndarray, filters: SphereKernel | list, iterations: int = 3, nthreads: int = 1) -> np.ndarray:
+    """The map filtered in harmonic space by each kernel's f_l: one analysis
+    (:func:`analysis`, to the kernels' common lmax), then per kernel a_lm f_l and a synthesis at
+    the map's nside.
+
+    Parameters
+    ----------
+    sky : numpy.ndarray
+        RING map (any units; the filtered maps are in the same).
+    filters : SphereKernel or list of SphereKernel
+        Kernels of one lmax (the map's window W_l is not applied: the map already has it).
+    iterations : int
+        Jacobi iterations of the analysis (healpy's ``iter``).
+    nthreads : int
+        Threads of ducc0.
+
+    Returns
+    -------
+    numpy.ndarray
+        The filtered map (N_pix,), or (len(filters), N_pix) for a list.
+    """
+    import healpy as hp
+
+    single = isinstance(filters, SphereKernel)
+    kernels = [filters] if single else list(filters)
+    lmax = kernels[0].lmax
+    if any(k.lmax != lmax for k in kernels):
+        raise ValueError("the kernels must share one lmax")
+    nside = int(np.sqrt(sky.size / 12))
+    alm = analysis(sky, lmax, iterations, nthreads)
+    out = np.stack([synthesis(hp.almxfl(alm, k.filter_l), nside, lmax, nthreads) for k in kernels])
+    return out[0] if single else out
+
+
+# --- optimal scales (eqs 6-7) --------------------------------------------------------
+
+
+def optimal_scale(n: int, window_l: np.ndarray, background_power: np.ndarray, gamma_arcmin: float, beta_range=(0.05, 5.0)) -> dict:
+    """The scale R_n (arcmin) that maximises lambda of eq. 6 on the sphere for MHWn on a map of
+    window ``window_l`` and background ``background_power`` (P_l, sr, l = 0 ... lmax at least).
+
+    Returns ``scale_arcmin``, ``r_over_gamma`` and ``amplification``; the maximum is bracketed
+    on a log grid of beta = R / gamma in ``beta_range`` and refined by Brent's method (as the
+    flat :func:`psng.filters.wavelets.optimal_scale`); a maximum on the edge of the range is an error.
+    """
+    from scipy import optimize
+
+    def lam(beta):
+        return SphereKernel.mhw(n, beta * gamma_arcmin, window_l).amplification(background_power)
+
+    betas = np.geomspace(*beta_range, 60)
+    values = np.array([lam(b) for b in betas])
+    i = int(np.argmax(values))
+    if i in (0, betas.size - 1):
+        raise ValueError(f"MHW{n}: amplification peaks at the edge of beta range {beta_range}")
+    res = optimize.minimize_scalar(lambda b: -lam(b), bracket=(betas[i - 1], betas[i], betas[i + 1]), tol=1e-8)
+    beta = float(res.x)
+    return {"scale_arcmin": beta * gamma_arcmin, "r_over_gamma": beta, "amplification": float(lam(beta))}
+
+
+def channel_optimal_scales(
+    cl: np.ndarray, fwhm_arcmin: float, noise_power_sr: float, lmax: int, pixel_window: np.ndarray | None = None
+) -> dict:
+    """Optimal scales of MHW1-3 on the sphere for a channel (eqs 6-7).
+
+    Parameters
+    ----------
+    cl : numpy.ndarray
+        CMB C_l, (Delta T / T)^2, l = 0 ... lmax at least.
+    fwhm_arcmin : float
+        Beam FWHM, arcmin.
+    noise_power_sr : float
+        N_l of white noise (:func:`white_noise_power`), sr.
+    lmax : int
+        Largest multipole of the filtering (3 nside - 1 for a HEALPix map).
+    pixel_window : numpy.ndarray, optional
+        w_l of the map's pixels (None: a map sampled at pixel centres).
+
+    Returns
+    -------
+    dict
+        ``mhw1`` ... ``mhw3``: ``scale_arcmin``, ``r_over_gamma``, ``amplification`` (as
+        :func:`optimal_scale`), the background P_l = C_l b_l^2 w_l^2 + N_l.
+    """
+    from psng.filters.wavelets import beam_sigma_arcmin
+
+    cl = np.asarray(cl, dtype=float)
+    if cl.size < lmax + 1:
+        raise ValueError(f"C_l tabulated to l = {cl.size - 1}, lmax is {lmax}")
+    window = map_window(fwhm_arcmin, lmax, pixel_window)
+    background = cl[: lmax + 1] * window**2 + noise_power_sr
+    gamma = beam_sigma_arcmin(fwhm_arcmin)
+    return {f"mhw{n}": optimal_scale(n, window, background, gamma) for n in MHW_ORDERS}
