@@ -5,6 +5,12 @@ filtering.
 
     python benchmarks/sphere_filters.py [--nside 1024 2048] [--channels 70GHz 100GHz]
         [--realisations 4 2] [--sources 200000] [--sub-level 2 1] [--threads 1] [--cl FILE]
+        [--kinds pixel_averaged pixel_centres binned] [--scales-only | --timing-only | --no-timing]
+
+The figures of the report (issue #25, item 1) came from
+    python benchmarks/sphere_filters.py --nside 1024 --realisations 4 --sub-level 2
+    python benchmarks/sphere_filters.py --nside 2048 --realisations 2 --sub-level 1 --kinds pixel_averaged pixel_centres
+(about 45 and 80 minutes on a shared 2-core machine; the transforms dominate).
 
 For each nside and channel of config/config.yaml:
 
@@ -24,8 +30,12 @@ For each nside and channel of config/config.yaml:
    iterations, f_l, synthesis) by MHW1-3 at the sphere's optimal scales; the sample K2, K3, K4
    over the whole sky / (N / 4 pi) g^m int K^m dOmega, with the kernel f_l b_l w_l for (a) and
    f_l b_l for (b) (and the other one, "wrong kernel", to show what the pixel window does), the
-   mean over skies +- the error of that mean.  (c) "binned" (each flux in the pixel that holds it,
-   then the beam in harmonic space, psng.sphere.healpix.synthetic_sky's way) is printed beside;
+   mean over skies +- the error of that mean.  Beside them: the "exact field" of the same
+   sources (their a_lm x k_l, synthesised at pixel centres; its K_m is (N / 4 pi) int K^m dOmega
+   in expectation), and each map's K_m / the exact field's (paired on the same sources, so
+   nearly free of the sampling noise of the sky: it isolates the map making and filtering).
+   (c) "binned" (each flux in the pixel that holds it, then the beam in harmonic space,
+   psng.sphere.healpix.synthetic_sky's way) is printed beside;
 4. the seconds of one filtering (one kernel: analysis, f_l, synthesis) with ducc0 (this module)
    and with healpy (map2alm iter=3, almxfl, alm2map), one thread.
 """
@@ -110,19 +120,31 @@ def convergence(kernel) -> None:
         )
 
 
+def right_kernel(kind: str) -> str:
+    """The window a map kind's prediction uses: with the pixel window for pixel-averaged maps."""
+    return "with w_l" if kind.startswith("pixel_averaged") else "no w_l"
+
+
 def time_filtering(nside: int, kernel, nthreads: int) -> dict:
+    """Wall and CPU seconds of one filtering of a map by ``kernel``, with this module (ducc0)
+    and with healpy, the best of two."""
     import healpy as hp
 
     from psng.sphere.filters import filter_map
 
     sky = np.random.default_rng(0).standard_normal(12 * nside * nside)
+    calls = {
+        "ducc0": lambda: filter_map(sky, kernel, nthreads=nthreads),
+        "healpy": lambda: hp.alm2map(hp.almxfl(hp.map2alm(sky, lmax=kernel.lmax, iter=3), kernel.filter_l), nside, lmax=kernel.lmax),
+    }
     out = {}
-    t0 = time.perf_counter()
-    filter_map(sky, kernel, nthreads=nthreads)
-    out["ducc0"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    hp.alm2map(hp.almxfl(hp.map2alm(sky, lmax=kernel.lmax, iter=3), kernel.filter_l), nside, lmax=kernel.lmax)
-    out["healpy"] = time.perf_counter() - t0
+    for name, call in calls.items():
+        best = (np.inf, np.inf)
+        for _ in range(2):
+            w0, c0 = time.perf_counter(), time.process_time()
+            call()
+            best = min(best, (time.perf_counter() - w0, time.process_time() - c0))
+        out[name] = best
     return out
 
 
@@ -138,6 +160,7 @@ def main():
     parser.add_argument("--cl", default=None, help="C_l file (default: CAMB)")
     parser.add_argument("--no-timing", action="store_true")
     parser.add_argument("--scales-only", action="store_true", help="optimal scales and quadrature only (no maps)")
+    parser.add_argument("--timing-only", action="store_true", help="optimal scales, quadrature and the timing (no maps)")
     parser.add_argument("--kinds", nargs="+", default=["pixel_averaged", "pixel_centres", "binned"], help="map kinds to make")
     args = parser.parse_args()
 
@@ -146,7 +169,7 @@ def main():
     from psng.config.schema import load, validate
     from psng.filters.statistics import cumulants
     from psng.labels import MHW_ORDERS
-    from psng.sphere.filters import SphereKernel, channel_optimal_scales, filter_map, map_window
+    from psng.sphere.filters import SphereKernel, channel_optimal_scales, filter_map, map_window, resize_alm, synthesis
     from psng.sphere.healpix import beam_window, pixel_side_arcmin, pixel_window
     from psng.sphere.sources import beam_lmax, point_source_alm, richardson, source_map, subpixel_means, uniform_directions
     from psng.units import flux_to_temperature_factor
@@ -184,12 +207,13 @@ def main():
             windows = {"with w_l": map_window(fwhm, lmax, pw), "no w_l": map_window(fwhm, lmax)}
             kernels = {(n, w): SphereKernel.mhw(n, sphere[f"mhw{n}"]["scale_arcmin"], windows[w]) for n in MHW_ORDERS for w in windows}
             convergence(kernels[(2, "with w_l")])
-            if args.scales_only:
+            if args.scales_only or args.timing_only:
                 continue
             factors = {key: {m: k.cumulant_factor(m) for m in (2, 3, 4)} for key, k in kernels.items()}
             rng = np.random.default_rng([args.seed, nside, int(inst["frequency_ghz"])])
             ratios: dict = {}
-            t_make = t_filter = 0.0
+            paired: dict = {}
+            t_make = t_filter = t_exact = 0.0
             for _ in range(n_sky):
                 theta, phi = uniform_directions(rng, args.sources)
                 amplitude = np.full(args.sources, g * 1.0)  # one flux, 1 Jy
@@ -208,6 +232,18 @@ def main():
                     maps["binned"] = source_map(theta, phi, amplitude, nside, fwhm, "binned", nthreads=args.threads)
                 t_make += time.perf_counter() - t0
                 flux_moment = {m: args.sources * (g * 1.0) ** m / (4 * np.pi) for m in (2, 3, 4)}
+                # the exact filtered field of these sources through each kernel, at pixel centres
+                truncated = resize_alm(alm, lmax)
+                exact = {}
+                t0 = time.perf_counter()
+                for (n, w), kernel in kernels.items():
+                    field = synthesis(
+                        hp.almxfl(truncated, kernel.filter_l * (pw[: lmax + 1] if w == "with w_l" else 1.0)), nside, lmax, args.threads
+                    )
+                    exact[(n, w)] = cumulants(field.reshape(1, -1))[:3]
+                    for m, value in zip((2, 3, 4), exact[(n, w)], strict=True):
+                        ratios.setdefault(("exact field", n, w, m), []).append(value / (flux_moment[m] * factors[(n, w)][m]))
+                t_exact += time.perf_counter() - t0
                 for kind, sky in maps.items():
                     t0 = time.perf_counter()
                     filtered = filter_map(sky, [kernels[(n, "with w_l")] for n in MHW_ORDERS], nthreads=args.threads)
@@ -217,16 +253,19 @@ def main():
                         for w in windows:
                             for m, value in zip((2, 3, 4), (k2, k3, k4), strict=True):
                                 ratios.setdefault((kind, n, w, m), []).append(value / (flux_moment[m] * factors[(n, w)][m]))
+                        right = right_kernel(kind)
+                        for i_m, (m, value) in enumerate(zip((2, 3, 4), (k2, k3, k4), strict=True)):
+                            paired.setdefault((kind, n, m), []).append(value / exact[(n, right)][i_m])
             print(
                 f"#   {n_sky} skies x {args.sources} sources of 1 Jy (g = {g:.4e} sr/Jy); sky l <= {beam_lmax(fwhm)}; "
-                f"making maps {t_make / n_sky:.0f} s, filtering {t_filter / n_sky:.0f} s per sky"
+                f"making maps {t_make / n_sky:.0f} s, filtering {t_filter / n_sky:.0f} s, exact fields {t_exact / n_sky:.0f} s per sky"
             )
             print(
                 "# map kind                 kernel    filter   K2/pred            K3/pred            K4/pred"
                 "   (mean over skies +- its error)"
             )
-            for kind in maps:
-                right = "no w_l" if kind in ("pixel_centres", "binned") else "with w_l"
+            for kind in ("exact field", *maps):
+                right = right_kernel(kind)
                 for w in (right, *(x for x in windows if x != right)):
                     for n in MHW_ORDERS:
                         cells = []
@@ -235,15 +274,24 @@ def main():
                             err = v.std(ddof=1) / np.sqrt(v.size) if v.size > 1 else float("nan")
                             cells.append(f"{v.mean():.4f} +- {err:.4f}")
                         tag = "" if w == right else "  (wrong kernel)"
+                        if kind == "exact field":
+                            tag = "  (its own kernel)"
                         print(f"  {kind:24s} {w:8s}  MHW{n}   " + "   ".join(cells) + tag)
-        if not (args.no_timing or args.scales_only):
+            print("# paired: the map's K_m / the exact field's of the same sources through the map's kernel (mean, scatter over skies)")
+            for kind in maps:
+                for n in MHW_ORDERS:
+                    cells = []
+                    for m in (2, 3, 4):
+                        v = np.array(paired[(kind, n, m)])
+                        cells.append(f"{v.mean():.5f} ({v.std(ddof=1) if v.size > 1 else float('nan'):.5f})")
+                    print(f"  {kind:24s} {right_kernel(kind):8s}  MHW{n}   " + "   ".join(cells))
+        if args.timing_only or not (args.no_timing or args.scales_only):
             kernel = kernels[(2, "with w_l")]
             t = time_filtering(nside, kernel, args.threads)
-            t1 = time_filtering(nside, kernel, args.threads)
             print(
-                f"\n# one filtering at nside {nside} (analysis iter 3 + f_l + synthesis, lmax {lmax}, {args.threads} thread): "
-                f"ducc0 {min(t['ducc0'], t1['ducc0']):.2f} s, healpy {min(t['healpy'], t1['healpy']):.2f} s "
-                f"(best of 2; load average {os.getloadavg()[0]:.1f})"
+                f"\n# one filtering at nside {nside} (analysis iter 3 + f_l + synthesis, lmax {lmax}, {args.threads} thread), "
+                f"wall / CPU seconds, best of 2: ducc0 {t['ducc0'][0]:.2f} / {t['ducc0'][1]:.2f}, "
+                f"healpy {t['healpy'][0]:.2f} / {t['healpy'][1]:.2f} (load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
             )
 
 

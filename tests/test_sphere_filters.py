@@ -22,6 +22,7 @@ from psng.sphere.filters import (
     mhw_window,
     multipole_variable,
     optimal_scale,
+    resize_alm,
     synthesis,
 )
 from psng.sphere.healpix import beam_window, pixel_side_arcmin, pixel_window
@@ -105,7 +106,7 @@ def test_cumulant_factor_quadrature_is_exact_for_a_band_limited_kernel(window256
 def test_transforms_match_healpy_and_the_source_alm_is_conjugate_ylm():
     # The ducc0 analysis (quadrature + 3 Jacobi iterations) is healpy's map2alm(iter=3), the
     # synthesis its alm2map (rounding: 1e-10); a source's a_lm is Y*_lm(n_0) (the non-uniform
-    # transform's epsilon, 1e-10).
+    # transform's epsilon, 1e-10); resize_alm keeps the l <= lmax entries.
     import healpy as hp
     from scipy.special import sph_harm_y
 
@@ -114,6 +115,9 @@ def test_transforms_match_healpy_and_the_source_alm_is_conjugate_ylm():
     alm = hp.map2alm(sky, lmax=lmax, iter=3)
     np.testing.assert_allclose(analysis(sky, lmax, 3), alm, rtol=0, atol=1e-10 * np.abs(alm).max())
     np.testing.assert_allclose(synthesis(alm, nside, lmax), hp.alm2map(alm, nside, lmax=lmax), rtol=0, atol=1e-10)
+    small = resize_alm(alm, 40)  # to a smaller lmax and back: the l <= 40 entries kept, zeros beyond
+    np.testing.assert_array_equal(hp.alm2cl(small), hp.alm2cl(alm)[:41])
+    assert np.all(resize_alm(small, lmax)[hp.Alm.getlm(lmax)[0] > 40] == 0)
     theta, phi = np.array([0.7, 2.1]), np.array([1.3, 5.0])
     source = point_source_alm(theta, phi, np.array([1.0, 0.5]), lmax)
     for ell, m in ((0, 0), (10, 3), (150, 77), (191, 191)):
@@ -190,7 +194,7 @@ def source_skies(window256):
         theta, phi = uniform_directions(rng, SOURCES)
         if sky < MAP_SKIES:  # the sky to where the beam is 1e-8, for the maps
             alm = point_source_alm(theta, phi, np.ones(SOURCES), lsky)
-            truncated = alm[_lm_index(lsky, lmax)]
+            truncated = resize_alm(alm, lmax)
             means = subpixel_means(_almxfl(alm, beam), NSIDE, lsky, (0, 1, 2))
             maps = {"pixel_averaged": richardson(means[2], means[1]), "pixel_centres": means[0]}
             for kind, sky_map in maps.items():
@@ -207,14 +211,6 @@ def source_skies(window256):
         "exact": {k: np.array(v) for k, v in exact.items()},
         "prediction": {k: density * f for k, f in factors.items()},  # (filter, m)
     }
-
-
-def _lm_index(lmax_from: int, lmax_to: int) -> np.ndarray:
-    """Indices into an a_lm array of lmax_from of the entries l, m <= lmax_to (healpy's layout)."""
-    import healpy as hp
-
-    ell, m = hp.Alm.getlm(lmax_to)
-    return hp.Alm.getidx(lmax_from, ell, m)
 
 
 def _almxfl(alm, fl):

@@ -17,8 +17,11 @@ S at direction n_0 appears in the filtered map as g S K(n . n_0), with the real-
   (b_l = exp(-l (l + 1) gamma^2 / 2)) times the MHWn is exp(-l (l + 1) (R^2 + gamma^2) / 2)
   (L R)^2n: the algebra behind eqs 7 and 14 holds with L in place of the flat wavenumber.  The
   choice of l or sqrt(l (l + 1)) changes the filter by a relative O(n / l) (< 0.3 % at the
-  l ~ 1000 where it acts).  Scodeller et al. (and the ``mtneedlet`` package) write
-  (l / B^j)^2n exp(-(l / B^j)^2), with l: that is n! times ours at R = sqrt(2) B^-j.
+  l ~ 1000 where it acts).  Scodeller et al. write (l / B^j)^2n exp(-(l / B^j)^2), with l;
+  the ``mtneedlet`` package (javicarron/mtneedlet, needlets.mexicanneedlet) now takes
+  u = l (l + 1) / B^2j, u^n exp(-u), our variable: both are n! times ours at R = sqrt(2) B^-j
+  (and mtneedlet divides its filtered map by sqrt(N_pix), needlet coefficients; ours is the
+  map filtered, in the map's units, like the flat filters).
 - eq. 6 on the sphere: lambda = (I_w / sigma_w) / (I_g / sigma_g), with the source's peak
   I_w = K(0) = sum_l (2l + 1) / (4 pi) f_l W_l after the filter and I_g = sum_l (2l + 1) / (4 pi) W_l
   before it (from the kernel, not the flat closed form of eq. 7, which has no pixel window and
@@ -56,6 +59,7 @@ __all__ = [
     "legendre_series",
     "SphereKernel",
     "healpix_geometry",
+    "resize_alm",
     "synthesis",
     "analysis",
     "filter_map",
@@ -300,6 +304,19 @@ def healpix_geometry(nside: int) -> dict:
     import ducc0
 
     return ducc0.healpix.Healpix_Base(int(nside), "RING").sht_info()
+
+
+def resize_alm(alm: np.ndarray, lmax: int) -> np.ndarray:
+    """a_lm (healpy's layout, mmax = lmax) to a new lmax: the entries l <= lmax kept, zeros
+    where the new lmax is beyond the old one."""
+    import healpy as hp
+
+    old = hp.Alm.getlmax(np.asarray(alm).size)
+    ell, m = hp.Alm.getlm(int(lmax))
+    out = np.zeros(ell.size, dtype=np.complex128)
+    keep = ell <= old
+    out[keep] = np.asarray(alm)[hp.Alm.getidx(old, ell[keep], m[keep])]
+    return out
 
 
 def synthesis(alm: np.ndarray, nside: int, lmax: int, nthreads: int = 1) -> np.ndarray:
