@@ -9,7 +9,6 @@ from math import factorial
 import numpy as np
 import pytest
 
-from psng.analysis.theory import mhw_cumulant_factor
 from psng.filters.statistics import cumulants
 from psng.filters.wavelets import beam_sigma_arcmin, mhw_transfer, peak_ratio
 from psng.labels import MHW_ORDERS
@@ -27,6 +26,7 @@ from psng.sphere.filters import (
 )
 from psng.sphere.healpix import beam_window, pixel_side_arcmin, pixel_window
 from psng.sphere.sources import beam_lmax, point_source_alm, richardson, source_map, subpixel_means, uniform_directions
+from psng.theory import mhw_cumulant_factor
 from psng.units import arcmin_to_rad
 
 
@@ -69,7 +69,7 @@ def test_profile_is_the_legendre_sum():
 def test_flat_limit_peak_is_eq7_and_cumulant_factors_are_eq14(n):
     # A small beam and filter (gamma = 4.03', the 100 GHz beam; R = 1.25 gamma) with no pixel
     # window and lmax far beyond the beam (b_l < 1e-12): the sphere's I_w / I_g is eq. 7 and
-    # int K^m dOmega is eq. 14's K^w_m / K_m (psng.analysis.theory.mhw_cumulant_factor with a
+    # int K^m dOmega is eq. 14's K^w_m / K_m (psng.theory.mhw_cumulant_factor with a
     # unit pixel: A_p^(m-1) = 1).  The sphere differs from the plane by O((R^2 + gamma^2) / 3)
     # (~1e-6 sr) and the sum over l from the integral over k by O(1 / l^2): 1e-4.
     gamma_arcmin = beam_sigma_arcmin(9.5)
