@@ -20,6 +20,7 @@ include: "workflow/rules/simulation.smk"
 include: "workflow/rules/checks.smk"
 include: "workflow/rules/power.smk"
 include: "workflow/rules/cumulants.smk"
+include: "workflow/rules/sphere.smk"
 include: "workflow/rules/summary.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/maps.smk"
@@ -54,6 +55,17 @@ rule checks:
         foreground_outputs(),
         expand(rules.powerlaw_check.output[0], channel=config["channels"]),
         expand(rules.cumulant_fit.output.design, channel=config["channels"]),
+
+
+# `snakemake --cores 2 sphere`: the Monte Carlo on the whole sphere (workflow/rules/sphere.smk;
+# not part of `all`), its tables and the flat-vs-sphere section of results/summary.md.
+
+
+rule sphere:
+    input:
+        rules.sphere_tables.output,
+        rules.sphere_comparison.output,
+        rules.summary.output,
 
 
 # `snakemake --cores 2 maps`: every entry of `maps` (users' HEALPix maps; not part of `all`).

@@ -74,6 +74,15 @@ powerlaw_check:     # known answer: sources from dn/dS = A S^-alpha through the 
   tolerance_errors: 3.0            # means within this many errors of the mean (rms / sqrt(half skies)) of the truth:
                                    # 0.3 % false failures per quantity (32 of them), yet a 10 % alpha bias at 100 GHz fails
 
+sphere:             # beyond the paper: the Monte Carlo on the whole sphere, `snakemake sphere --cores 2` (not in `all`)
+  nside: 1024       # 3.4' pixels (the paper's scale); 2048 supported
+  skies: 2          # full skies per channel, each with every case; config/cluster.yaml: the paper's 1000
+  b_min_deg: 30.0   # the kept sky |b| >= 30 deg: half the sphere (the paper's half sky)
+  region_nside: 4   # regions: the 80 nside-4 superpixels wholly in the kept sky, 214.9 deg^2 each
+  fit_offsets_arcmin: [-1.0, 0.0, 1.0]   # cumulant fit on the sphere: R_opt + these, as scales.fit_offsets_arcmin
+  foregrounds: true # in nosources and the flux-limit cases
+  iterations: 3     # Jacobi iterations of map analyses (healpy's map2alm default)
+
 cumulant_fit:       # section 4.1: what is subtracted from the filtered cumulants before the GLS fit (eqs 24-25)
   estimator: gaussian_total        # the gaussian set's mean total K3, K4 (unbiased); noise_only: the paper's
 

@@ -2,20 +2,6 @@
 # `maps`), against Gaussian full skies processed like each map.  `snakemake --cores 2 maps`.
 wildcard_constraints:
     map_name="|".join(MAPS) if MAPS else "^$",
-    nside=r"\d+",
-
-
-rule pixel_window:
-    output:
-        "results/maps/pixel_window/nside{nside}.txt",
-    log:
-        "results/logs/maps/pixel_window/nside{nside}.log",
-    benchmark:
-        "results/benchmarks/maps/pixel_window/nside{nside}.tsv"
-    conda:
-        "../../envs/psng.yaml"
-    script:
-        "../scripts/map_pixel_window.py"
 
 
 rule map_tiling:

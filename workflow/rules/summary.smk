@@ -15,6 +15,7 @@ rule summary:
         + [rules.counts_check.output[0]],
         eq14=rules.eq14_check.output[0],
         design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
+        sphere=sphere_section(),
         products=[
             rules.table4.output.csv,
             rules.fig2.output[0],

@@ -253,6 +253,30 @@ properties:
         type: number
         exclusiveMinimum: 0
         description: "a mean over half skies passes within this many errors of the mean (half-sky rms / sqrt(half skies)) of the truth"
+  sphere:
+    type: object
+    additionalProperties: false
+    description: "beyond the paper: the Monte Carlo on the whole sphere (snakemake sphere; not in all)"
+    required: [nside, skies, b_min_deg, region_nside, fit_offsets_arcmin, foregrounds, iterations]
+    properties:
+      nside:
+        enum: [1024, 2048]
+        default: 1024
+        description: "HEALPix resolution of the simulated maps (1024: 3.4' pixels, the paper's scale; the MHW optimum needs the beam resolved, lmax = 3 nside - 1)"
+      skies: {type: integer, minimum: 2, maximum: 100000, description: "full skies per channel, each with every case (gaussian, nosources, each flux limit)"}
+      b_min_deg: {type: number, minimum: 0, exclusiveMaximum: 80, description: "Galactic mask: pixels at |b| < b_min_deg are not used by any statistic"}
+      region_nside:
+        enum: [2, 4, 8, 16]
+        default: 4
+        description: "the regions are the superpixels of this nside wholly in the kept sky (4: 214.9 deg^2, 14.7 deg on a side)"
+      fit_offsets_arcmin:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, minimum: -5, maximum: 5}
+        description: "scales of the cumulant fit, R_opt + offset (arcmin); must include 0 (the tests' scale)"
+      foregrounds: {type: boolean, description: "Galactic foregrounds in the nosources and flux-limit cases (never in gaussian)"}
+      iterations: {type: integer, minimum: 0, maximum: 10, description: "Jacobi iterations of the analysis of pixel maps (healpy's map2alm iter)"}
   cumulant_fit:
     type: object
     additionalProperties: false

@@ -33,6 +33,7 @@ def main(snakemake):
         pixel_arcmin=p.pixel_arcmin,
         confidence=p.confidence,
         background_files=p.background_files,
+        sphere=inp.sphere,
     )
     write_page(snakemake.output[0], text)
 

@@ -419,6 +419,7 @@ def summary_page(
     pixel_arcmin: float,
     confidence: float,
     background_files=(),
+    sphere=(),
 ) -> str:
     """``results/summary.md``: every section, from the workflow's outputs.
 
@@ -456,6 +457,9 @@ def summary_page(
         The confidence of Table 1's intervals.
     background_files : iterable of str
         The background jobs' files, measured where they exist (:func:`monte_carlo_section`).
+    sphere : iterable of str
+        The flat-vs-sphere section (rule sphere_comparison), appended as it is; empty when
+        the run did not build the sphere.
 
     Returns
     -------
@@ -517,4 +521,5 @@ def summary_page(
         "",
         recovery_section(read_all(recovery, pd.read_csv), estimator),
     ]
+    sections += [Path(path).read_text() for path in sphere]
     return "\n".join(sections)

@@ -1,0 +1,419 @@
+"""The paper's Monte Carlo on the whole sphere: one full sky of a channel, every case of it.
+
+A job is one channel and one sky (a seed).  Its sky is the paper's, on a HEALPix map of
+``nside`` (Galactic, RING), everything the map saw in its window W_l = b_l w_l (Gaussian beam
+x HEALPix pixel window, :func:`psng.sphere.filters.map_window`), band-limited at
+lmax = 3 nside - 1:
+
+- **CMB**: a Gaussian a_lm of the CAMB C_l (:func:`psng.sphere.healpix.gaussian_alm`), times W_l.
+  Its stream depends on the sky only, so every channel sees the same CMB.
+- **Noise**: white noise per pixel of rms sigma_p, the map of the channel's scan
+  (:mod:`psng.sphere.noise`: hits of the channel's own samples, each zone normalised to the
+  paper's rms); its a_lm by the analysis of the pixel map (3 Jacobi iterations, healpy's
+  ``map2alm``).
+- **Galactic foregrounds** (cases other than ``gaussian``): the project's foreground model on
+  the sphere (:mod:`psng.sphere.foregrounds`), its a_lm by analysis, times W_l.
+- **Point sources** (flux-limit cases): Poisson-placed at uniform random directions over the
+  whole sphere, fluxes from the counts model between S_min and S_max, drawn once per sky and
+  cut at each flux limit.  A source of flux S at n_0 is g S delta(n, n_0) (eq. 28), and its
+  harmonic coefficients g S Y*_lm(n_0) are exact at its position: the faint sources (below
+  the lowest flux limit, ~10^5 over the sky) by ducc0's non-uniform transform
+  (:func:`psng.sphere.sources.point_source_alm`), times W_l.  The bright ones (between the
+  lowest and the highest flux limit, ~10^3) are added where they are: their filtered map is
+  g S K(n . n_0), the real-space profile of the kernel k_l = f_l W_l
+  (:meth:`psng.sphere.filters.SphereKernel.profile`), the same band-limited field that
+  f_l W_l Y*_lm(n_0) synthesised gives, evaluated within :func:`profile_radius` of the source.
+
+The map is the synthesis of these a_lm at the pixel centres plus the noise.  Its filtered maps
+(MHW1-3 at the sphere's optimal scales and at the fit's offsets) are the syntheses of
+a_lm f_l: the signal's a_lm are used as they are (the analysis of a band-limited map gives
+them back up to the error of the HEALPix quadrature, which the map does not need: the
+simulated map *is* its a_lm), the noise's come from its pixels.  So the statistics are those
+of the field whose eq.-14 factors are int K^m dOmega of k_l = f_l W_l, exactly.
+
+The statistics (k2, k3, k4, skewness, kurtosis) are taken over each region of about the
+paper's patch area and over the whole kept sky |b| >= b_min (:mod:`psng.sphere.regions`),
+for every case: ``gaussian`` (CMB + noise, the null), ``nosources`` (CMB + noise +
+foregrounds) and each flux limit (all of it + sources below the limit), with the components
+(``cmb``, ``noise``; ``foregrounds``; ``sources``) beside the totals.  The cases share the
+sky (as the flat Monte Carlo's ``share_background``): the filtering of what they share is
+most of the cost, and the comparison between cases is then paired.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyarrow as pa
+
+from psng.filters.statistics import STATISTICS
+from psng.io import PATCH_SCHEMA
+from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_ORDERS, case_label
+from psng.seeds import stream
+from psng.sphere.filters import SphereKernel, analysis, map_window, synthesis
+from psng.sphere.healpix import gaussian_alm
+from psng.sphere.regions import WHOLE_SKY, WHOLE_SKY_ZONE, Regions, region_statistics
+from psng.sphere.sources import point_source_alm, uniform_directions
+from psng.units import flux_to_temperature_factor
+
+__all__ = [
+    "SET_SPHERE",
+    "SPHERE_SCHEMA",
+    "SPHERE_STREAM",
+    "FilterColumn",
+    "filter_columns",
+    "profile_radius",
+    "SourceProfiles",
+    "SphereSky",
+    "simulate_sky",
+]
+
+#: The ``sim_set`` of the rows of the full-sky Monte Carlo.
+SET_SPHERE = "sphere"
+#: The ``purpose`` of its random streams (independent of the flat sets').
+SPHERE_STREAM = "sphere"
+#: The stream label standing for "every channel" (CMB and foreground fields are one sky).
+ALL_CHANNELS = "all"
+
+#: The per-region rows: the flat contract (:data:`psng.io.PATCH_SCHEMA`) plus the region
+#: (its NESTED superpixel of ``region_nside``, -1 the whole kept sky), the sky (the job's
+#: seed index; ``half_sky`` is the same: a sky's kept sky is the paper's half sky), nside
+#: and the number of pixels the statistics are over.
+SPHERE_SCHEMA = pa.schema(
+    list(PATCH_SCHEMA)
+    + [
+        pa.field("region", pa.int32(), nullable=False),
+        pa.field("sky", pa.int32(), nullable=False),
+        pa.field("nside", pa.int32(), nullable=False),
+        pa.field("n_pixels", pa.int64(), nullable=False),
+    ]
+)
+
+
+@dataclass(frozen=True)
+class FilterColumn:
+    """One filter of the job: MHWn at scale R = R_opt + offset (arcmin), and its kernel."""
+
+    filter: str
+    scale_arcmin: float
+    offset_arcmin: float
+    kernel: SphereKernel = field(compare=False, repr=False)
+
+
+def filter_columns(scales: dict, offsets, window_l: np.ndarray) -> list[FilterColumn]:
+    """The MHW1-3 of the job at R_opt + each offset (the cumulant fit's columns, the tests' at 0).
+
+    Parameters
+    ----------
+    scales : dict
+        ``mhw1`` ... ``mhw3`` -> the optimal scale R_opt on the sphere (arcmin).
+    offsets : sequence of float
+        R - R_opt (arcmin); 0 must be among them (the tests' scale).
+    window_l : numpy.ndarray
+        W_l = b_l w_l of the map, l = 0 ... lmax.
+
+    Returns
+    -------
+    list of FilterColumn
+        Ordered by filter, then offset.
+
+    Raises
+    ------
+    ValueError
+        If 0 is not an offset or a scale R_opt + offset is not positive.
+    """
+    offsets = [float(o) for o in offsets]
+    if 0.0 not in offsets:
+        raise ValueError(f"the offsets {offsets} must include 0 (the optimal scale of the tests)")
+    out = []
+    for n in MHW_ORDERS:
+        name = f"mhw{n}"
+        for off in offsets:
+            r = float(scales[name]) + off
+            if not r > 0:
+                raise ValueError(f"{name}: R_opt {scales[name]} + offset {off} arcmin is not a positive scale")
+            out.append(FilterColumn(name, r, off, SphereKernel.mhw(n, r, window_l)))
+    return out
+
+
+def profile_radius(kernel: SphereKernel, tolerance: float = 1e-7, n_grid: int = 4096) -> float:
+    """The radius (rad) within which a source's filtered profile K(theta) holds all but
+    ``tolerance`` of int K^2 dOmega (the Parseval sum sum_l (2l + 1) / (4 pi) k_l^2).
+
+    The profile is evaluated on ``n_grid`` angles up to 40 times the kernel's width
+    (sqrt(R^2 + gamma^2) from the band of k_l) and the cumulative int K^2 2 pi sin theta dtheta
+    read off; K^3 and K^4, more concentrated, converge within the same radius.
+
+    Parameters
+    ----------
+    kernel : SphereKernel
+        The filter and the map's window.
+    tolerance : float, optional
+        The fraction of int K^2 dOmega allowed outside (default 1e-7).
+    n_grid : int, optional
+        Angles of the search (default 4096).
+
+    Returns
+    -------
+    float
+        The radius (rad).
+    """
+    ell = np.arange(kernel.lmax + 1)
+    k2 = (2 * ell + 1) / (4 * np.pi) * kernel.k_l**2
+    total = float(k2.sum())
+    l_mean = max(float((k2 * ell).sum() / total), 1.0)
+    theta = np.linspace(0.0, min(np.pi, 40.0 / l_mean), n_grid)
+    k = kernel.profile(theta)
+    inner = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] ** 2 * np.sin(theta[1:]) + k[:-1] ** 2 * np.sin(theta[:-1])) * np.diff(theta))])
+    inner *= 2.0 * np.pi
+    reached = np.flatnonzero(inner >= (1.0 - tolerance) * total)
+    return float(theta[reached[0]] if reached.size else theta[-1])
+
+
+class SourceProfiles:
+    """Bright sources added to filtered maps where they are: g S K_j(n . n_0) for each filter j.
+
+    K_j on a fine grid of angles (spacing ``radius`` / ``n_grid``; linear interpolation, a
+    relative error below 1e-6 of the peak at the default grid) up to the largest
+    :func:`profile_radius` of the filters; the kept pixels within that radius of each source
+    by ``healpy.query_disc``, their exact angles from the pixel centres' vectors.  The
+    (source, pixel) pairs are found once and serve every filter; a filter's map of a run of
+    sources is one ``numpy.bincount`` (a fixed order of summation: bit-reproducible).
+
+    Parameters
+    ----------
+    kernels : sequence of SphereKernel
+        The filters (with the map's window).
+    regions : Regions
+        The kept sky (pixels outside it are not evaluated).
+    theta, phi : numpy.ndarray
+        The sources' colatitudes and longitudes (rad), in the order their runs are taken.
+    tolerance : float, optional
+        :func:`profile_radius`'s tolerance.
+    n_grid : int, optional
+        Angles of the tabulated profiles.
+    """
+
+    def __init__(self, kernels, regions: Regions, theta, phi, tolerance: float = 1e-7, n_grid: int = 20000):
+        import healpy as hp
+
+        self.n_kept = regions.n_kept
+        self.radius = max(profile_radius(k, tolerance) for k in kernels)
+        self.grid = np.linspace(0.0, self.radius, n_grid)
+        self.profiles = np.stack([k.profile(self.grid) for k in kernels])
+        kept_index = regions.kept_index()
+        where, angle, start = [], [], [0]
+        for vec in hp.ang2vec(np.asarray(theta, dtype=float), np.asarray(phi, dtype=float)).reshape(-1, 3):
+            pix = hp.query_disc(regions.nside, vec, self.radius)
+            index = kept_index[pix]
+            inside = index >= 0
+            pix, index = pix[inside], index[inside]
+            cos = np.clip(np.array(hp.pix2vec(regions.nside, pix)).T @ vec, -1.0, 1.0) if pix.size else np.empty(0)
+            where.append(index)
+            angle.append(np.arccos(cos))
+            start.append(start[-1] + index.size)
+        self.where = np.concatenate(where) if where else np.empty(0, dtype=np.int64)
+        self.angle = np.concatenate(angle) if angle else np.empty(0)
+        self.start = np.asarray(start, dtype=np.int64)
+
+    @property
+    def pairs(self) -> int:
+        """The number of (source, kept pixel) pairs evaluated."""
+        return int(self.where.size)
+
+    def field(self, j: int, first: int, stop: int, amplitude: np.ndarray) -> np.ndarray:
+        """The filtered map (kept pixels) of sources ``first`` ... ``stop`` - 1 through filter j:
+        sum_i amplitude_i K_j(theta_i), ``amplitude`` g S of those sources (sr)."""
+        lo, hi = int(self.start[first]), int(self.start[stop])
+        counts = np.diff(self.start[first : stop + 1])
+        weights = np.repeat(np.asarray(amplitude, dtype=float), counts) * np.interp(self.angle[lo:hi], self.grid, self.profiles[j])
+        return np.bincount(self.where[lo:hi], weights=weights, minlength=self.n_kept)
+
+
+@dataclass
+class SphereSky:
+    """What a job of the full-sky Monte Carlo needs (module docstring).
+
+    Attributes
+    ----------
+    channel : psng.sky.instrument.Channel
+        The channel (beam, frequency).
+    nside : int
+        The map's resolution; lmax = 3 nside - 1.
+    cl : numpy.ndarray
+        CMB C_l to at least lmax ((Delta T / T)^2 sr).
+    pixel_window : numpy.ndarray or None
+        w_l of the map's pixels to at least lmax (None: sampled at pixel centres).
+    rms : numpy.ndarray
+        Noise rms per RING pixel (Delta T / T).
+    regions : Regions
+        The kept sky and its regions.
+    columns : list of FilterColumn
+        The filters (:func:`filter_columns`).
+    counts : psng.sky.counts.SourceCounts or None
+        The source counts (None: no flux-limit case).
+    flux_limits_jy : sequence of float
+        The flux limits S_lim (Jy).
+    foregrounds : callable or None
+        sky index -> the channel's foreground map before the beam (RING, Delta T / T); None:
+        no foregrounds (the ``nosources`` case is then CMB + noise).
+    iterations : int
+        Jacobi iterations of the analyses (3, healpy's default).
+    """
+
+    channel: object
+    nside: int
+    cl: np.ndarray
+    pixel_window: np.ndarray | None
+    rms: np.ndarray
+    regions: Regions
+    columns: list
+    counts: object | None
+    flux_limits_jy: tuple
+    foregrounds: object | None = None
+    iterations: int = 3
+
+    @property
+    def lmax(self) -> int:
+        return 3 * self.nside - 1
+
+    @property
+    def window_l(self) -> np.ndarray:
+        return map_window(self.channel.fwhm_arcmin, self.lmax, None if self.pixel_window is None else self.pixel_window[: self.lmax + 1])
+
+
+def _rows(
+    stats: np.ndarray, case: str, flux_limit, component: str, column: FilterColumn, channel: str, regions: Regions, sky: int, n_sources
+) -> dict:
+    n = regions.n_regions
+    out = {
+        "sim_set": [SET_SPHERE] * (n + 1),
+        "channel": [channel] * (n + 1),
+        "case": [case] * (n + 1),
+        "flux_limit_jy": [flux_limit] * (n + 1),
+        "zone": list(regions.zones) + [WHOLE_SKY_ZONE],
+        "patch": list(range(n + 1)),
+        "half_sky": [sky] * (n + 1),
+        "component": [component] * (n + 1),
+        "filter": [column.filter] * (n + 1),
+        "scale_arcmin": [column.scale_arcmin] * (n + 1),
+        "scale_offset_arcmin": [column.offset_arcmin] * (n + 1),
+        "dwt_level": [None] * (n + 1),
+        "dwt_band": [None] * (n + 1),
+        "n_sources": [n_sources] * (n + 1),
+        "region": [int(r) for r in regions.superpixels] + [WHOLE_SKY],
+        "sky": [sky] * (n + 1),
+        "nside": [regions.nside] * (n + 1),
+        "n_pixels": [regions.region_pixels] * n + [regions.n_kept],
+    }
+    for i, name in enumerate(STATISTICS):
+        out[name] = stats[:, i]
+    return out
+
+
+def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None) -> pa.Table:
+    """Every case of one full sky of one channel: the rows of each region and of the kept sky.
+
+    Parameters
+    ----------
+    job : SphereSky
+        The channel, map and model inputs.
+    seed : int
+        The run's master seed.
+    sky : int
+        The sky's index (>= 0): its streams are ``SeedSequence(seed, (sphere, channel or all,
+        component, "sky", sky))`` (:func:`psng.seeds.stream`).
+    clock : dict, optional
+        Filled with the seconds spent in ``generate``, ``transforms`` and ``statistics``.
+
+    Returns
+    -------
+    pyarrow.Table
+        Rows of :data:`SPHERE_SCHEMA`: per case, component, filter and region (and the whole
+        kept sky, ``region`` -1).
+    """
+    import healpy as hp
+
+    clock = {} if clock is None else clock
+    for key in ("generate", "transforms", "statistics"):
+        clock.setdefault(key, 0.0)
+    t = time.perf_counter()
+
+    def tick(key):
+        nonlocal t
+        now = time.perf_counter()
+        clock[key] += now - t
+        t = now
+
+    nside, lmax, name = job.nside, job.lmax, job.channel.name
+    window = job.window_l
+    g = float(flux_to_temperature_factor(job.channel.frequency_ghz))
+    regions = job.regions
+    # --- generate: the sky's a_lm (CMB, sources) and pixel maps (noise, foregrounds) ---
+    a_cmb = hp.almxfl(gaussian_alm(stream(seed, SPHERE_STREAM, ALL_CHANNELS, "cmb", "sky", sky), job.cl, lmax), window)
+    noise = job.rms * stream(seed, SPHERE_STREAM, name, "noise", "sky", sky).standard_normal(job.rms.size)
+    limits = sorted(float(s) for s in job.flux_limits_jy) if job.counts is not None else []
+    if limits:
+        rng = stream(seed, SPHERE_STREAM, name, "sources", "sky", sky)
+        flux = job.counts.sample(rng, 4.0 * np.pi)
+        theta, phi = uniform_directions(rng, flux.size)
+        faint = flux < limits[0]
+    fg_map = job.foregrounds(sky) if job.foregrounds is not None else None
+    tick("generate")
+    a_noise = analysis(noise, lmax, job.iterations)
+    del noise
+    a_fg = hp.almxfl(analysis(fg_map, lmax, job.iterations), window) if fg_map is not None else None
+    del fg_map
+    a_faint = hp.almxfl(point_source_alm(theta[faint], phi[faint], g * flux[faint], lmax), window) if limits else None
+    tick("transforms")
+    if limits:
+        bright = np.flatnonzero(~faint & (flux < limits[-1]))
+        bright = bright[np.argsort(flux[bright], kind="stable")]  # increasing flux: each limit a leading run
+        runs = np.searchsorted(flux[bright], limits, side="left")  # bright sources below each limit
+        profiles = SourceProfiles([c.kernel for c in job.columns], regions, theta[bright], phi[bright])
+        print(f"{name} sky {sky}: {flux.size} sources, {int(faint.sum())} below {limits[0]} Jy (harmonic),", end=" ")
+        print(
+            f"{bright.size} up to {limits[-1]} Jy (profiles within {np.degrees(profiles.radius) * 60:.1f}', {profiles.pairs} pixel pairs)"
+        )
+    tick("generate")
+
+    tables = []
+
+    def filtered(alm, f):
+        return regions.kept(synthesis(hp.almxfl(alm, f), nside, lmax))
+
+    for j, column in enumerate(job.columns):
+        f = column.kernel.filter_l
+
+        cmb, noi = filtered(a_cmb, f), filtered(a_noise, f)
+        fgs = filtered(a_fg, f) if a_fg is not None else None
+        src = filtered(a_faint, f) if limits else None
+        tick("transforms")
+
+        def add(stats_of, case, flux_limit, component, n_sources=None, column=column):
+            rows = _rows(region_statistics(stats_of, regions), case, flux_limit, component, column, name, regions, sky, n_sources)
+            tables.append(pa.Table.from_pydict(rows).select(SPHERE_SCHEMA.names).cast(SPHERE_SCHEMA))
+
+        gauss = cmb + noi
+        add(gauss, CASE_GAUSSIAN, None, "total")
+        add(cmb, CASE_GAUSSIAN, None, "cmb")
+        add(noi, CASE_GAUSSIAN, None, "noise")
+        background = gauss if fgs is None else gauss + fgs
+        add(background, CASE_NOSOURCES, None, "total")
+        if fgs is not None:
+            add(fgs, CASE_NOSOURCES, None, "foregrounds")
+        tick("statistics")
+        if limits:
+            sources = src.copy()
+            done = 0
+            for s_lim, upto in zip(limits, runs, strict=True):
+                if upto > done:
+                    sources += profiles.field(j, done, int(upto), g * flux[bright[done:upto]])
+                    done = int(upto)
+                n_src = int(np.count_nonzero(flux < s_lim))
+                add(background + sources, case_label(s_lim), s_lim, "total", n_src)
+                add(sources, case_label(s_lim), s_lim, "sources", n_src)
+            tick("statistics")
+    return pa.concat_tables(tables)

@@ -1,0 +1,184 @@
+"""The regions of a full-sky map where the statistics are taken: the kept sky and its superpixels.
+
+The paper's statistics are taken on 12.8 x 12.8 deg patches (163.8 deg^2).  On the sphere the
+kept sky is the part of the map outside the Galactic mask |b| < ``b_min_deg`` (30 deg, the
+paper's "b > 30 deg"): with b_min = 30 deg exactly half the sky, the paper's "half sky" of
+section 4.  It is cut into regions of about the paper's area: the HEALPix pixels of
+``region_nside`` (4: 192 superpixels of 214.9 deg^2, 14.7 deg on a side) that lie wholly in
+the kept sky (80 of them at b_min = 30 deg, 40 per hemisphere; the 32 that straddle |b| = 30
+deg are left out of the regions but kept in the whole-sky statistics).  A HEALPix superpixel
+is exactly the union of its 4^k NESTED children, so every region holds the same number of
+pixels, (nside / region_nside)^2 (65536 at nside 1024), and the regions do not overlap.
+
+The pixels of the kept sky are held in one order (:attr:`Regions.order`, RING indices):
+region by region (regions in increasing superpixel number, each region's pixels in NESTED
+order), then the kept pixels outside any region.  A map's kept values in that order,
+reshaped (n_regions, side, side), are the regions as a stack for
+:func:`psng.filters.statistics.moments`, the moments kernel of the flat patches.
+
+Each region belongs to the noise zone that holds most of its pixels (the zones of
+:func:`psng.sky.scanning.zone_masks`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from psng.filters.statistics import from_moments, moments
+from psng.labels import NOISE_ZONES
+
+__all__ = ["WHOLE_SKY", "WHOLE_SKY_ZONE", "Regions", "region_statistics"]
+
+#: The ``region`` of the rows of the whole kept sky.
+WHOLE_SKY = -1
+#: The ``zone`` of the rows of the whole kept sky (it holds both noise zones).
+WHOLE_SKY_ZONE = "all"
+
+
+@dataclass(frozen=True)
+class Regions:
+    """The kept sky of a RING map of ``nside`` and its regions.
+
+    Attributes
+    ----------
+    nside : int
+        The map's HEALPix resolution.
+    region_nside : int
+        The resolution whose pixels are the regions (a power of 2, <= nside).
+    b_min_deg : float
+        The Galactic mask: pixels with |b| < b_min_deg (degrees) are not kept.
+    order : numpy.ndarray
+        RING indices of the kept pixels, region by region then the rest (module docstring).
+    superpixels : numpy.ndarray
+        The NESTED superpixel number (of ``region_nside``) of each region, increasing.
+    zones : tuple of str
+        The noise zone of each region (most of its pixels).
+    """
+
+    nside: int
+    region_nside: int
+    b_min_deg: float
+    order: np.ndarray
+    superpixels: np.ndarray
+    zones: tuple
+
+    @classmethod
+    def build(cls, nside: int, b_min_deg: float, region_nside: int = 4, low_zone: np.ndarray | None = None) -> Regions:
+        """The regions of a Galactic RING map of ``nside`` outside |b| < ``b_min_deg``.
+
+        Parameters
+        ----------
+        nside : int
+            The map's resolution (a power of 2).
+        b_min_deg : float
+            Galactic latitude cut (degrees, 0 <= b_min < 90): a pixel is kept if |b| >= b_min
+            at its centre.
+        region_nside : int, optional
+            Resolution of the regions (default 4: 214.9 deg^2 each).
+        low_zone : numpy.ndarray, optional
+            Bool per RING pixel: in the low-noise zone (None: every region ``high``).
+
+        Returns
+        -------
+        Regions
+
+        Raises
+        ------
+        ValueError
+            If ``region_nside`` is not a power of 2 at most ``nside``, or no region lies wholly
+            in the kept sky.
+        """
+        import healpy as hp
+
+        nside, region_nside = int(nside), int(region_nside)
+        if region_nside < 1 or region_nside & (region_nside - 1) or region_nside > nside or nside & (nside - 1):
+            raise ValueError(f"region_nside {region_nside} must be a power of 2 at most nside {nside} (a power of 2)")
+        shift = 2 * (int(np.log2(nside)) - int(np.log2(region_nside)))
+        npix = 12 * nside * nside
+        nest = np.arange(npix, dtype=np.int64)
+        ring = hp.nest2ring(nside, nest)
+        z = hp.pix2vec(nside, ring)[2]  # Galactic map: z = sin b
+        kept_nest = np.abs(z) >= np.sin(np.radians(b_min_deg))
+        parent = nest >> shift
+        children = 1 << shift
+        whole = kept_nest.reshape(-1, children).all(axis=1)
+        superpixels = np.flatnonzero(whole)
+        if superpixels.size == 0:
+            raise ValueError(f"no superpixel of nside {region_nside} lies wholly at |b| >= {b_min_deg} deg")
+        in_region = whole[parent]
+        order = np.concatenate([ring[in_region], ring[kept_nest & ~in_region]])
+        if low_zone is None:
+            zones = (NOISE_ZONES[0],) * superpixels.size
+        else:
+            low = np.asarray(low_zone, dtype=bool)
+            if low.shape != (npix,):
+                raise ValueError(f"low_zone has {low.shape} pixels, the map {npix}")
+            share = low[ring[in_region]].reshape(superpixels.size, children).mean(axis=1)
+            zones = tuple("low" if s > 0.5 else "high" for s in share)
+        return cls(nside, region_nside, float(b_min_deg), order, superpixels, zones)
+
+    @property
+    def n_regions(self) -> int:
+        """The number of regions."""
+        return int(self.superpixels.size)
+
+    @property
+    def region_pixels(self) -> int:
+        """Pixels per region, (nside / region_nside)^2."""
+        return (self.nside // self.region_nside) ** 2
+
+    @property
+    def n_kept(self) -> int:
+        """Pixels of the kept sky."""
+        return int(self.order.size)
+
+    @property
+    def kept_fraction(self) -> float:
+        """The kept sky's share of the sphere."""
+        return self.n_kept / (12.0 * self.nside**2)
+
+    @property
+    def region_area_deg2(self) -> float:
+        """The area of one region (deg^2)."""
+        return float(4.0 * np.pi / (12 * self.region_nside**2) * np.degrees(1.0) ** 2)
+
+    def kept(self, sky: np.ndarray) -> np.ndarray:
+        """The kept pixels of a RING map, in :attr:`order` (a copy, float64)."""
+        sky = np.asarray(sky)
+        if sky.shape[-1] != 12 * self.nside**2:
+            raise ValueError(f"map of {sky.shape[-1]} pixels, the regions are for nside {self.nside}")
+        return np.ascontiguousarray(sky[..., self.order], dtype=np.float64)
+
+    def kept_index(self) -> np.ndarray:
+        """Per RING pixel its position in :attr:`order`, or -1 outside the kept sky (int64)."""
+        index = np.full(12 * self.nside**2, -1, dtype=np.int64)
+        index[self.order] = np.arange(self.order.size)
+        return index
+
+
+def region_statistics(kept: np.ndarray, regions: Regions) -> np.ndarray:
+    """k2, k3, k4, skewness (eq. 8) and kurtosis (eq. 9) of each region and of the whole kept sky.
+
+    Parameters
+    ----------
+    kept : numpy.ndarray
+        A map's kept values in :attr:`Regions.order` (:meth:`Regions.kept`), in units u
+        (here Delta T / T).
+    regions : Regions
+        The regions.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n_regions + 1, 5): each region in order, then the whole kept sky; the
+        columns of :func:`psng.filters.statistics.from_moments` (u^2, u^3, u^4, 1, 1).
+    """
+    kept = np.asarray(kept, dtype=np.float64)
+    if kept.shape != (regions.n_kept,):
+        raise ValueError(f"{kept.shape} kept values, the regions hold {regions.n_kept}")
+    side = regions.nside // regions.region_nside
+    stack = kept[: regions.n_regions * side * side].reshape(regions.n_regions, side, side)
+    central = np.concatenate([moments(stack), moments(kept.reshape(1, 1, -1))])
+    return from_moments(central)

@@ -1,0 +1,263 @@
+"""Tables 1, 3 and 5 of the paper on the sphere, from the rows of the full-sky Monte Carlo.
+
+- **Table 1** (:func:`power_table`): the power of the one-sided skewness and kurtosis tests of
+  MHW1-3 at the optimal scale on the regions (:mod:`psng.sphere.regions`), the threshold the
+  (1 - significance) quantile of the ``gaussian`` case's regions pooled over skies and zones
+  (as the flat default, ``per_zone_thresholds: false``); ``nosources`` is the false alarm with
+  foregrounds.  The half-sky detection probability is the paper's: a sky's kept sky (|b| >= 30
+  deg, half the sphere) is declared non-Gaussian when more of its regions than the critical
+  count exceed the threshold (:func:`psng.analysis.power.half_sky_detection`, n = the regions
+  of a sky), computed from the power, and beside it the share of simulated skies that did.
+- **Table 3** (:func:`cumulant_table`): K3 and K4 of the point sources per sky from the whole
+  kept sky, the GLS fit of section 4.1 (eqs 24-25) over MHW1-3 at R_opt + the offsets: the
+  filtered K_m of each column less what the Gaussian sky gives it (``gaussian_total``: the
+  mean over skies of the ``gaussian`` case's total; ``noise_only``: of its noise component,
+  the paper's), against the design d = A_p^(m-1) int K^m dOmega (the sphere's eq. 14 in the
+  paper's units: the K_ps of a map of 3' pixels, A_p = (3')^2, so that the numbers compare
+  with the paper's Table 3), with the covariance of the columns from the ``gaussian`` regions
+  scaled to the kept sky (regions of the filtered maps are independent: their correlation
+  length, a few R, is far below a region's 14.7 deg).  The truth is the counts model's
+  A_p^(1-m) g^m int_0^S_lim S^m dn/dS dS.
+- **Table 5** (:func:`powerlaw_table`): alpha and A of dn/dS = A S^-alpha from each sky's K3,
+  K4 (eqs 32-34, :func:`psng.theory.powerlaw_from_cumulants`), their mean, scatter over skies
+  and error of the mean.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from psng.analysis.cumulant_fit import gls_error, gls_estimate
+from psng.analysis.power import binomial_interval, half_sky_critical_count, half_sky_detection, threshold
+from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS
+from psng.sphere.regions import WHOLE_SKY
+from psng.theory import powerlaw_from_cumulants
+from psng.units import arcmin_to_rad, flux_to_temperature_factor
+
+__all__ = ["ESTIMATORS", "power_table", "design_matrix", "cumulant_table", "powerlaw_table"]
+
+#: What is subtracted from the filtered K_m before the fit (module docstring).
+ESTIMATORS = {"gaussian_total": "total", "noise_only": "noise"}
+STATISTICS = ("skewness", "kurtosis")
+
+
+def _optimal(rows: pd.DataFrame) -> pd.DataFrame:
+    return rows[(rows["scale_offset_arcmin"] == 0.0) & rows["filter"].isin(MHW_FILTERS) & (rows["component"] == "total")]
+
+
+def power_table(
+    rows: pd.DataFrame, significance: float, confidence: float, interval: str, rule: str, detection_probability: float
+) -> pd.DataFrame:
+    """Table 1 on the sphere (module docstring).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of :data:`psng.sphere.montecarlo.SPHERE_SCHEMA` of one or more channels.
+    significance : float
+        The tests' size (the threshold's quantile is 1 - significance; the half-sky test's
+        false-alarm probability aimed at).
+    confidence : float
+        Of the binomial interval of each power.
+    interval : str
+        ``wilson`` or ``clopper-pearson``.
+    rule : str
+        The half-sky critical count's rule (``nearest``, the paper's, or ``strict``).
+    detection_probability : float
+        A case is detected (``half_sky_detects``) when its half-sky detection probability
+        reaches this (the paper's 0.95, config ``tests.half_sky_detection_probability``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per channel, case (``nosources`` and each flux limit), filter and statistic:
+        ``threshold``, ``n_null``, ``n_regions``, ``n_exceed``, ``power`` (+ interval),
+        ``skies``, ``regions_per_sky``, ``half_sky_critical_count``,
+        ``half_sky_detection_prob`` and ``skies_detected`` (the share of skies whose count
+        exceeded the critical count).
+
+    Raises
+    ------
+    ValueError
+        If a channel has no ``gaussian`` regions, or a statistic is not finite.
+    """
+    regions = _optimal(rows[rows["region"] != WHOLE_SKY])
+    out = []
+    for (channel, filt), cell in regions.groupby(["channel", "filter"], sort=True):
+        null = cell[cell["case"] == CASE_GAUSSIAN]
+        if null.empty:
+            raise ValueError(f"{channel} {filt}: no gaussian regions to take the threshold from")
+        per_sky = int(null.groupby("sky").size().iloc[0])
+        critical = half_sky_critical_count(per_sky, significance, significance, rule)
+        for stat in STATISTICS:
+            t = threshold(null[stat].to_numpy(), significance)
+            for case, alt in cell[cell["case"] != CASE_GAUSSIAN].groupby("case", sort=False):
+                values = alt[stat].to_numpy()
+                if not np.all(np.isfinite(values)):
+                    raise ValueError(f"{channel} {case} {filt} {stat}: {int(np.sum(~np.isfinite(values)))} regions not finite")
+                above = values > t
+                n, k = values.size, int(above.sum())
+                lo, hi = binomial_interval(k, n, confidence, interval)
+                counts = alt.assign(above=above).groupby("sky")["above"].sum()
+                power = k / n
+                out.append(
+                    {
+                        "channel": channel,
+                        "case": case,
+                        "flux_limit_jy": alt["flux_limit_jy"].iloc[0],
+                        "filter": filt,
+                        "statistic": stat,
+                        "threshold": t,
+                        "n_null": int(null.shape[0]),
+                        "n_regions": n,
+                        "n_exceed": k,
+                        "power": power,
+                        "power_lo": float(lo),
+                        "power_hi": float(hi),
+                        "skies": int(counts.size),
+                        "regions_per_sky": per_sky,
+                        "half_sky_critical_count": critical,
+                        "half_sky_detection_prob": float(half_sky_detection(power, per_sky, significance, significance, rule)),
+                        "skies_detected": float(np.mean(counts.to_numpy() > critical)),
+                        "half_sky_detects": bool(
+                            half_sky_detection(power, per_sky, significance, significance, rule) >= detection_probability
+                        ),
+                    }
+                )
+    table = pd.DataFrame(out)
+    order = {CASE_NOSOURCES: -1.0}
+    table["_order"] = [order.get(c, f) for c, f in zip(table["case"], table["flux_limit_jy"].fillna(-1.0), strict=True)]
+    return table.sort_values(["channel", "_order", "filter", "statistic"]).drop(columns="_order").reset_index(drop=True)
+
+
+def design_matrix(columns: pd.DataFrame, kernels: dict, pixel_arcmin: float) -> pd.DataFrame:
+    """The design d_c = A_p^(m-1) int K_c^m dOmega of each fit column c for m = 3, 4.
+
+    Parameters
+    ----------
+    columns : pandas.DataFrame
+        ``filter``, ``scale_arcmin`` of each column, in the fit's order.
+    kernels : dict
+        (filter, scale_arcmin) -> :class:`psng.sphere.filters.SphereKernel`.
+    pixel_arcmin : float
+        The side of the paper's pixel the K_ps are for (arcmin).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``d3``, ``d4`` per column (sr^0: A_p^(m-1) sr^(1-m)).
+    """
+    area = float(arcmin_to_rad(pixel_arcmin)) ** 2
+    d = {
+        m: [area ** (m - 1) * kernels[(f, s)].cumulant_factor(m) for f, s in zip(columns["filter"], columns["scale_arcmin"], strict=True)]
+        for m in (3, 4)
+    }
+    return columns.assign(d3=d[3], d4=d[4])
+
+
+def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: float, pixel_arcmin: float) -> pd.DataFrame:
+    """Table 3 on the sphere for one channel: K3, K4 of the sources per sky (module docstring).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The channel's rows of :data:`psng.sphere.montecarlo.SPHERE_SCHEMA`.
+    kernels : dict
+        (filter, scale_arcmin) -> the column's kernel (:class:`psng.sphere.filters.SphereKernel`).
+    counts : psng.sky.counts.SourceCounts
+        The counts the skies were drawn from (the truth).
+    frequency_ghz : float
+        The channel's frequency (g of eq. 28).
+    pixel_arcmin : float
+        The paper's pixel (the K_ps' units).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per estimator, flux limit and sky: ``k3``, ``k4`` (fitted), ``k3_error``,
+        ``k4_error`` (GLS), ``k3_true``, ``k4_true``, ``alpha``, ``amplitude`` (eqs 32-34)
+        and the fit's ``chi2_k3``, ``chi2_k4``, ``n_columns``.
+    """
+    sky = rows[(rows["region"] == WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
+    regions = rows[(rows["region"] != WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
+    cols = sky[["filter", "scale_arcmin"]].drop_duplicates().sort_values(["filter", "scale_arcmin"]).reset_index(drop=True)
+    design = design_matrix(cols, kernels, pixel_arcmin)
+    key = list(zip(cols["filter"], cols["scale_arcmin"], strict=True))
+    g = float(flux_to_temperature_factor(frequency_ghz))
+    area = float(arcmin_to_rad(pixel_arcmin)) ** 2
+    null = regions[(regions["case"] == CASE_GAUSSIAN) & (regions["component"] == "total")]
+    n_kept_over_region = _kept_over_region(rows)
+    out = []
+    for m in (3, 4):
+        wide = null.pivot_table(index=["sky", "patch"], columns=["filter", "scale_arcmin"], values=f"k{m}")[key]
+        cov = np.cov(wide.to_numpy(), rowvar=False) / n_kept_over_region
+        d = design[f"d{m}"].to_numpy()
+        for estimator, component in ESTIMATORS.items():
+            base = sky[(sky["case"] == CASE_GAUSSIAN) & (sky["component"] == component)]
+            offset = base.pivot_table(index="sky", columns=["filter", "scale_arcmin"], values=f"k{m}")[key].mean().to_numpy()
+            cases = sky[sky["flux_limit_jy"].notna() & (sky["component"] == "total")]
+            for (s_lim, k), cell in cases.groupby(["flux_limit_jy", "sky"]):
+                values = cell.set_index(["filter", "scale_arcmin"])[f"k{m}"].reindex(key).to_numpy() - offset
+                est, chi2 = gls_estimate(values, d, cov)
+                out.append(
+                    {
+                        "estimator": estimator,
+                        "flux_limit_jy": float(s_lim),
+                        "sky": int(k),
+                        "m": m,
+                        "k": float(est),
+                        "error": float(gls_error(d, cov)),
+                        "true": area ** (1 - m) * g**m * counts.moment(float(m), float(s_lim)),
+                        "chi2": float(chi2),
+                        "n_columns": len(key),
+                    }
+                )
+    long = pd.DataFrame(out)
+    wide = long.pivot_table(index=["estimator", "flux_limit_jy", "sky", "n_columns"], columns="m", values=["k", "error", "true", "chi2"])
+    wide.columns = [f"{name}{m}" if name == "k" else f"k{m}_{name}" if name != "chi2" else f"chi2_k{m}" for name, m in wide.columns]
+    wide = wide.reset_index()
+    alpha, amplitude = powerlaw_from_cumulants(wide["k3"].to_numpy(), wide["k4"].to_numpy(), wide["flux_limit_jy"].to_numpy(), g, area)
+    return wide.assign(alpha=alpha, amplitude=amplitude)
+
+
+def _kept_over_region(rows: pd.DataFrame) -> float:
+    """Pixels of the kept sky over pixels of a region: the covariance of a whole-sky K_m is a
+    region's over this (``n_pixels`` of the rows)."""
+    whole = rows.loc[rows["region"] == WHOLE_SKY, "n_pixels"].unique()
+    part = rows.loc[rows["region"] != WHOLE_SKY, "n_pixels"].unique()
+    if whole.size != 1 or part.size != 1:
+        raise ValueError(f"rows of one map size expected: kept sky {whole.tolist()} and region {part.tolist()} pixels")
+    return float(whole[0]) / float(part[0])
+
+
+def powerlaw_table(per_sky: pd.DataFrame) -> pd.DataFrame:
+    """Table 3 and 5 on the sphere: per estimator and flux limit, the mean over skies of K3, K4,
+    alpha, A, their scatter (rms over skies) and the error of the mean (rms / sqrt(skies)),
+    beside the truth of K3, K4 and the mean GLS error.
+
+    Parameters
+    ----------
+    per_sky : pandas.DataFrame
+        :func:`cumulant_table`'s rows (one or more channels, a ``channel`` column).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per channel, estimator and flux limit.
+    """
+    out = []
+    for (channel, estimator, s_lim), cell in per_sky.groupby(["channel", "estimator", "flux_limit_jy"], sort=True):
+        n = int(cell.shape[0])
+        row = {"channel": channel, "estimator": estimator, "flux_limit_jy": s_lim, "skies": n}
+        for q in ("k3", "k4", "alpha", "amplitude"):
+            x = cell[q].to_numpy(dtype=float)
+            row[f"{q}_mean"] = float(np.mean(x))
+            row[f"{q}_rms"] = float(np.std(x, ddof=1)) if n > 1 else float("nan")
+            row[f"{q}_error_of_mean"] = row[f"{q}_rms"] / np.sqrt(n)
+        for m in (3, 4):
+            row[f"k{m}_true"] = float(cell[f"k{m}_true"].iloc[0])
+            row[f"k{m}_gls_error"] = float(cell[f"k{m}_error"].mean())
+            row[f"k{m}_bias_in_errors"] = (row[f"k{m}_mean"] - row[f"k{m}_true"]) / row[f"k{m}_error_of_mean"]
+        out.append(row)
+    return pd.DataFrame(out)

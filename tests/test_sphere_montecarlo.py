@@ -1,0 +1,187 @@
+"""The full-sky Monte Carlo (psng.sphere.regions, psng.sphere.montecarlo, psng.sphere.tables).
+
+The sky maps here are small (nside 64-128) with a wide made-up beam (FWHM 60-90') so that the
+beam is resolved well inside lmax = 3 nside - 1, as the real channels are at nside 1024: the
+relations checked do not depend on the resolution.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from psng.filters.statistics import from_moments
+from psng.sky.counts import power_law
+from psng.sky.instrument import Channel
+from psng.sphere.filters import SphereKernel, map_window, synthesis
+from psng.sphere.montecarlo import SPHERE_SCHEMA, SourceProfiles, SphereSky, filter_columns, profile_radius, simulate_sky
+from psng.sphere.regions import Regions, region_statistics
+from psng.sphere.sources import point_source_alm, uniform_directions
+from psng.units import flux_to_temperature_factor
+
+NSIDE = 128
+FWHM = 76.0  # arcmin: sigma lmax = 3.6 at nside 128, as the 100 GHz beam at nside 1024 (b_l at lmax 1.5e-3)
+
+
+def test_regions_partition_the_kept_sky_into_equal_superpixels():
+    """At b_min = 30 deg, 80 of the 192 nside-4 superpixels lie wholly at |b| >= 30 deg (a
+    count of the HEALPix grid: 40 per hemisphere, the polar caps and the rings above 30 deg),
+    each of (nside / 4)^2 pixels, all at |b| >= 30; the kept sky is the |b| >= 30 deg half of the
+    pixels (to the pixels whose centres straddle the cut: 1 / nside)."""
+    import healpy as hp
+
+    regions = Regions.build(NSIDE, 30.0, 4)
+    assert regions.n_regions == 80
+    assert regions.region_pixels == (NSIDE // 4) ** 2
+    side = regions.region_pixels
+    inside = regions.order[: regions.n_regions * side]
+    b = 90.0 - np.degrees(hp.pix2ang(NSIDE, regions.order)[0])
+    assert np.all(np.abs(b) >= 30.0 - 1e-9)  # the ring at z = 1/2 exactly, to rounding
+    assert np.unique(regions.order).size == regions.n_kept
+    parents = hp.ring2nest(NSIDE, inside) >> (2 * int(np.log2(NSIDE // 4)))
+    assert np.array_equal(parents.reshape(regions.n_regions, side), np.repeat(regions.superpixels, side).reshape(regions.n_regions, side))
+    assert abs(regions.kept_fraction - 0.5) < 1.0 / NSIDE
+    # a wrong cut is seen: at b_min = 10 deg more superpixels are whole, and a 40 deg cut keeps less sky
+    assert Regions.build(NSIDE, 10.0, 4).n_regions > 80
+    assert Regions.build(NSIDE, 40.0, 4).kept_fraction < 0.45
+
+
+def test_region_statistics_are_the_moments_of_each_region():
+    """Each region's k2, k3, k4, skewness, kurtosis equal numpy's central moments of its pixels
+    (and the kept sky's of all of them), to rounding (1e-10 relative: the same float64 sums in
+    another order)."""
+    regions = Regions.build(64, 30.0, 4)
+    rng = np.random.default_rng(3)
+    sky = rng.gamma(2.0, size=12 * 64 * 64)  # skewed: k3, k4 far from 0
+    kept = regions.kept(sky)
+    stats = region_statistics(kept, regions)
+    side = regions.region_pixels
+    for i in (0, 17, regions.n_regions - 1):
+        x = kept[i * side : (i + 1) * side]
+        c = x - x.mean()
+        expected = from_moments(np.array([np.mean(c**2), np.mean(c**3), np.mean(c**4)]))
+        np.testing.assert_allclose(stats[i], expected, rtol=1e-10)
+    c = kept - kept.mean()
+    np.testing.assert_allclose(stats[-1], from_moments(np.array([np.mean(c**2), np.mean(c**3), np.mean(c**4)])), rtol=1e-10)
+    # not the moments of a neighbouring region
+    assert not np.allclose(stats[0], stats[1], rtol=1e-3)
+
+
+def test_bright_sources_profiles_equal_the_harmonic_synthesis():
+    """A source added where it is, g S K(theta) with K the profile of k_l = f_l W_l, is the
+    band-limited field f_l W_l g S Y*_lm(n_0) synthesised at the pixel centres: the same sum,
+    evaluated in real space within profile_radius (which leaves < 1e-7 of int K^2 out) and
+    interpolated on the profile's grid; agreement to 1e-5 of the peak.  The profile of another
+    kernel (the pixel window left out) does not agree."""
+    import healpy as hp
+
+    regions = Regions.build(NSIDE, 30.0, 4)
+    lmax = 3 * NSIDE - 1
+    from psng.sphere.healpix import pixel_window
+
+    window = map_window(FWHM, lmax, pixel_window(NSIDE, n_sample=512))
+    kernel = SphereKernel.mhw(1, 27.0, window)  # R / gamma 0.83, as the 100 GHz MHW1
+    rng = np.random.default_rng(5)
+    theta, phi = uniform_directions(rng, 40)
+    amp = rng.uniform(0.5, 2.0, size=40)
+    profiles = SourceProfiles([kernel, SphereKernel.mhw(1, 27.0, map_window(FWHM, lmax))], regions, theta, phi)
+    local = profiles.field(0, 0, 40, amp)
+    harmonic = regions.kept(synthesis(hp.almxfl(point_source_alm(theta, phi, amp, lmax), kernel.k_l), NSIDE, lmax))
+    scale = np.abs(harmonic).max()
+    assert np.max(np.abs(local - harmonic)) < 1e-5 * scale
+    wrong = profiles.field(1, 0, 40, amp)
+    assert np.max(np.abs(wrong - harmonic)) > 1e-3 * scale
+    assert profile_radius(kernel) < np.pi / 4
+
+
+def _job(counts, foregrounds=None, name="ch", noise_rms=2e-5, nside=NSIDE, fwhm=FWHM, offsets=(0.0,)):
+    lmax = 3 * nside - 1
+    cl = np.zeros(lmax + 1)
+    ell = np.arange(2, lmax + 1)
+    cl[2:] = 1e-9 / (ell * (ell + 1.0))  # a flat-ish D_l: the CMB's role, not its shape, matters here
+    window = map_window(fwhm, lmax)
+    regions = Regions.build(nside, 30.0, 4)
+    scales = {"mhw1": 25.0, "mhw2": 30.0, "mhw3": 35.0}
+    return SphereSky(
+        channel=Channel(name, 100.0, fwhm),
+        nside=nside,
+        cl=cl,
+        pixel_window=None,
+        rms=np.full(12 * nside * nside, noise_rms),
+        regions=regions,
+        columns=filter_columns(scales, offsets, window),
+        counts=counts,
+        flux_limits_jy=(0.5, 1.0),
+        foregrounds=foregrounds,
+        iterations=1,
+    )
+
+
+@pytest.fixture(scope="module")
+def powerlaw_skies():
+    """Six skies of an exact power law A = 20 Jy^1.3 sr^-1, alpha = 2.3 from 0.1 to 10 Jy
+    (0.1 to 0.5 Jy in the harmonic path, 0.5 to 1 Jy as profiles)."""
+    counts = power_law(20.0, 2.3, 0.1, 10.0)
+    job = _job(counts)
+    import pyarrow as pa
+
+    return counts, job, pa.concat_tables([simulate_sky(job, 11, k) for k in range(6)]).to_pandas()
+
+
+def test_sources_component_matches_eq14_on_the_sphere(powerlaw_skies):
+    """The sources' filtered K3, K4 over the kept sky, averaged over skies, equal
+    (int_0^S_lim S^m dn/dS) g^m int K^m dOmega (the sphere's eq. 14) within 3 errors of the
+    mean (the rms over the 6 skies / sqrt(6): a 0.3 % false failure per cell, 12 cells), at
+    both flux limits (one with the harmonic path alone, one with bright sources as profiles);
+    the same check with the design 20 % off fails, and a NaN mean fails."""
+    counts, job, rows = powerlaw_skies
+    g = float(flux_to_temperature_factor(100.0))
+    src = rows[(rows["component"] == "sources") & (rows["region"] == -1)]
+    kernels = {c.filter: c.kernel for c in job.columns}
+    for (s_lim, filt), cell in src.groupby(["flux_limit_jy", "filter"]):
+        for m in (3, 4):
+            x = cell[f"k{m}"].to_numpy()
+            truth = counts.moment(float(m), s_lim) * g**m * kernels[filt].cumulant_factor(m)
+            err = x.std(ddof=1) / np.sqrt(x.size)
+            assert _within(x.mean(), truth, err, 3.0), (s_lim, filt, m, x.mean() / truth, err / truth)
+            assert not _within(x.mean(), 1.2 * truth, err, 3.0), (s_lim, filt, m, "a 20 % design error passes")
+    assert not _within(float("nan"), 1.0, 0.1, 3.0)
+
+
+def _within(value, truth, error, n_errors):
+    """|value - truth| <= n_errors x error, False for a NaN anywhere."""
+    return bool(np.isfinite(value) and np.isfinite(error) and abs(value - truth) <= n_errors * error)
+
+
+def test_the_gaussian_case_is_gaussian_and_cases_share_the_sky(powerlaw_skies):
+    """The gaussian case (CMB + noise) has the kurtosis 3 and skewness 0 of a Gaussian field over
+    the kept sky to within 5 errors of the mean over regions (its regions' rms / sqrt(regions));
+    its total is its cmb + noise (the same maps); the lowest flux limit's total less its sources
+    is the nosources total (the cases share the sky: identical k2 where no foreground is)."""
+    _, _, rows = powerlaw_skies
+    reg = rows[(rows["region"] >= 0) & (rows["case"] == "gaussian") & (rows["component"] == "total")]
+    for stat, expected in (("skewness", 0.0), ("kurtosis", 3.0)):
+        x = reg[stat].to_numpy()
+        assert abs(x.mean() - expected) < 5 * x.std(ddof=1) / np.sqrt(x.size), stat
+    whole = rows[rows["region"] == -1]
+    g = whole[(whole["case"] == "gaussian")].pivot_table(index=["sky", "filter"], columns="component", values="k2")
+    # k2 of the sum = k2(cmb) + k2(noise) + 2 cov: the two are independent, so within a few 1e-3
+    assert np.allclose(g["total"], g["cmb"] + g["noise"], rtol=2e-2)
+    nos = whole[(whole["case"] == "nosources") & (whole["component"] == "total")].set_index(["sky", "filter"])["k2"]
+    assert np.allclose(nos.sort_index(), g["total"].sort_index(), rtol=0, atol=0)
+
+
+def test_a_sky_is_reproducible_and_the_cmb_is_one_sky_for_every_channel():
+    """The same seed and sky give bit-identical rows; two channels of the same beam see the
+    same CMB (identical cmb rows) and their own noise (different noise rows)."""
+    counts = power_law(20.0, 2.3, 0.3, 10.0)
+    a = simulate_sky(_job(counts, name="ch1", nside=64, fwhm=90.0), 7, 0)
+    b = simulate_sky(_job(counts, name="ch1", nside=64, fwhm=90.0), 7, 0)
+    assert a.equals(b)
+    assert a.schema.remove_metadata() == SPHERE_SCHEMA
+    c = simulate_sky(_job(counts, name="ch2", nside=64, fwhm=90.0), 7, 0).to_pandas()
+    a = a.to_pandas()
+    for component, same in (("cmb", True), ("noise", False)):
+        x = a[a["component"] == component]["k2"].to_numpy()
+        y = c[c["component"] == component]["k2"].to_numpy()
+        assert np.array_equal(x, y) == same, component

@@ -1,0 +1,194 @@
+# Beyond the paper: its Monte Carlo on the whole sphere (HEALPix), `snakemake sphere --cores 2`
+import os
+
+
+# (not in `all`).  One job per channel and sky; each writes every case of its sky.
+wildcard_constraints:
+    sky=r"\d{4}",
+    nside=r"\d+",
+
+
+SPHERE = config["sphere"]
+
+
+def sphere_skies():
+    """The sky labels of the spherical Monte Carlo: 0000 ... skies - 1."""
+    return [f"{k:04d}" for k in range(SPHERE["skies"])]
+
+
+def sphere_noise_params(channel):
+    """What a channel's noise map is made from (rule sphere_noise's params; the noise file's
+    identity, checked by every rule that reads it)."""
+    return {
+        "scan": config["instrument"][channel]["scan"],
+        "scanning": config["noise"]["scanning"],
+        "noise_rms": config["instrument"][channel]["noise_rms"],
+        "pixel_arcmin": config["patch"]["pixel_arcmin"],
+    }
+
+
+def sphere_files(pattern, **wildcards):
+    """``pattern`` for every channel at the configured nside."""
+    return expand(
+        pattern, channel=config["channels"], nside=SPHERE["nside"], **wildcards
+    )
+
+
+rule pixel_window:
+    output:
+        "results/maps/pixel_window/nside{nside}.txt",
+    log:
+        "results/logs/maps/pixel_window/nside{nside}.log",
+    benchmark:
+        "results/benchmarks/maps/pixel_window/nside{nside}.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    script:
+        "../scripts/map_pixel_window.py"
+
+
+rule sphere_spectrum:
+    output:
+        "results/sphere/spectra/cmb_lensed_tt_nside{nside}.txt",
+    log:
+        "results/logs/sphere/spectrum_nside{nside}.log",
+    benchmark:
+        "results/benchmarks/sphere/spectrum_nside{nside}.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        cosmology=config["cosmology"],
+    script:
+        "../scripts/sphere_spectrum.py"
+
+
+rule sphere_noise:
+    input:
+        hits=rules.hit_map.output[0],
+    output:
+        "results/sphere/noise/{channel}/nside{nside}.npz",
+    log:
+        "results/logs/sphere/noise/{channel}_nside{nside}.log",
+    benchmark:
+        "results/benchmarks/sphere/noise/{channel}_nside{nside}.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        noise=lambda w: sphere_noise_params(w.channel),
+    script:
+        "../scripts/sphere_noise.py"
+
+
+rule sphere_scales:
+    input:
+        cl=rules.sphere_spectrum.output[0],
+        window=rules.pixel_window.output[0],
+        noise=rules.sphere_noise.output[0],
+    output:
+        "results/sphere/scales/{channel}/nside{nside}.json",
+    log:
+        "results/logs/sphere/scales/{channel}_nside{nside}.log",
+    benchmark:
+        "results/benchmarks/sphere/scales/{channel}_nside{nside}.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        beam=lambda w: instrument(w.channel, BEAM),
+        noise=lambda w: sphere_noise_params(w.channel),
+    script:
+        "../scripts/sphere_scales.py"
+
+
+rule sphere_sky:
+    input:
+        cl=rules.sphere_spectrum.output[0],
+        window=rules.pixel_window.output[0],
+        noise=rules.sphere_noise.output[0],
+        scales=rules.sphere_scales.output[0],
+        counts=lambda w: counts_file(w.channel),
+        foregrounds=lambda w: (
+            foreground_calibration_file(w) if SPHERE["foregrounds"] else []
+        ),
+    output:
+        "results/sphere/patches/{channel}/nside{nside}/sky{sky}.parquet",
+    log:
+        "results/logs/sphere/sky/{channel}_nside{nside}_sky{sky}.log",
+    benchmark:
+        "results/benchmarks/sphere/sky/{channel}_nside{nside}_sky{sky}.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    resources:
+        mem_mb=lambda w: 2500 if int(w.nside) <= 1024 else 6000,
+    params:
+        seed=config["seed"],
+        beam=lambda w: instrument(w.channel, BEAM),
+        sphere=SPHERE,
+        noise=lambda w: sphere_noise_params(w.channel),
+        flux_limits_jy=config["flux_limits_jy"],
+        foregrounds=lambda w: (foreground_sky() if SPHERE["foregrounds"] else None),
+    script:
+        "../scripts/sphere_sky.py"
+
+
+rule sphere_tables:
+    input:
+        skies=sphere_files(
+            rules.sphere_sky.output[0],
+            sky=sphere_skies(),
+        ),
+        scales=sphere_files(rules.sphere_scales.output[0]),
+        window=expand(rules.pixel_window.output[0], nside=SPHERE["nside"]),
+        counts=[counts_file(ch) for ch in config["channels"]],
+    output:
+        table1="results/sphere/tables/table1_power.csv",
+        table3="results/sphere/tables/table3_cumulant_fit.csv",
+        per_sky="results/sphere/tables/table3_per_sky.csv",
+    log:
+        "results/logs/sphere/tables.log",
+    benchmark:
+        "results/benchmarks/sphere/tables.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        channels=config["channels"],
+        instrument=instruments(BEAM),
+        sphere=SPHERE,
+        pixel_arcmin=config["patch"]["pixel_arcmin"],
+        tests=config["tests"],
+    script:
+        "../scripts/sphere_tables.py"
+
+
+rule sphere_comparison:
+    input:
+        sphere_table1=rules.sphere_tables.output.table1,
+        sphere_table3=rules.sphere_tables.output.table3,
+        table1=rules.table1.output.csv,
+        table3=rules.table3.output.csv,
+        table5=rules.table5.output.csv,
+    output:
+        "results/sphere/comparison.md",
+    log:
+        "results/logs/sphere/comparison.log",
+    benchmark:
+        "results/benchmarks/sphere/comparison.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        sphere=SPHERE,
+        estimator=config["cumulant_fit"]["estimator"],
+    script:
+        "../scripts/sphere_comparison.py"
+
+
+def sphere_section():
+    """The flat-vs-sphere section of results/summary.md, when this run builds the sphere: the
+    target ``sphere`` was asked for; in a job that a cluster executor started (its targets
+    are jobs), when the section is already on disk (the main run made it before the summary).
+    """
+    settings = getattr(workflow, "dag_settings", None)
+    targets = set(getattr(settings, "targets", ()) or ())
+    path = rules.sphere_comparison.output[0]
+    if getattr(settings, "target_jobs", None):
+        return [path] if os.path.exists(path) else []
+    return [path] if "sphere" in targets else []
