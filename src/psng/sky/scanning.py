@@ -43,6 +43,7 @@ __all__ = [
     "Horn",
     "FocalPlane",
     "ScanRings",
+    "channel_rings",
     "hit_map",
     "zone_masks",
     "patch_projection",
@@ -373,6 +374,44 @@ class ScanRings:
         axes = np.atleast_2d(np.asarray(axes, dtype=np.float64))
         u, v = _ring_bases(axes)
         return cls(strategy, focal_plane, axes, u, v, np.asarray(sample_phase, dtype=np.float64))
+
+
+def channel_rings(channel: str, seed: int, scanning: dict, scan: dict | None) -> ScanRings:
+    """The pointing periods of one channel's scan, with the sub-sample phases of its own stream.
+
+    The one place that builds a channel's rings from the configuration, so that the flat pools
+    (:func:`rms_pools`) and the full-sky hit maps (:func:`psng.sphere.noise.scan_hits`) see the
+    same scan: the sub-sample phases come from :func:`psng.seeds.stream` (purpose ``scan``,
+    component ``ring_phase``, zone ``all``, index 0), one number per pointing period.
+
+    Parameters
+    ----------
+    channel : str
+        The channel's name (its stream's).
+    seed : int
+        The configuration's ``seed``.
+    scanning : dict
+        The :data:`STRATEGY_KEYS` of ``noise.scanning`` (:meth:`ScanStrategy.from_config`).
+    scan : dict or None
+        ``instrument.<channel>.scan`` (:meth:`FocalPlane.from_config`); None is an error naming it.
+
+    Returns
+    -------
+    ScanRings
+        One ring per pointing period (:meth:`ScanRings.build`).
+
+    Raises
+    ------
+    ValueError
+        If ``scan`` is None (the message names the key), or ``scanning`` is invalid.
+    """
+    from psng.seeds import stream
+
+    if scan is None:
+        raise ValueError(f"config key 'instrument.{channel}.scan': the scanning noise model needs the channel's horns and sample rate")
+    strategy = ScanStrategy.from_config(scanning)
+    focal_plane = FocalPlane.from_config(scan)
+    return ScanRings.build(strategy, focal_plane, stream(seed, "scan", channel, "ring_phase", "all", 0))
 
 
 def hit_map(strategy: ScanStrategy, nside: int, batch: int = 64) -> np.ndarray:
@@ -879,13 +918,10 @@ def rms_pools(
 
     from psng.seeds import stream
 
-    if scan is None:
-        raise ValueError(f"config key 'instrument.{channel}.scan': the scanning noise model needs the channel's horns and sample rate")
     t0 = time.perf_counter()
+    rings = channel_rings(channel, seed, scanning, scan)
     zones = zone_masks(coarse_hits, low_zone_fraction)
-    strategy = ScanStrategy.from_config(scanning)
-    focal_plane = FocalPlane.from_config(scan)
-    rings = ScanRings.build(strategy, focal_plane, stream(seed, "scan", channel, "ring_phase", "all", 0))
+    strategy, focal_plane = rings.strategy, rings.focal_plane
     per_sample = sorted({strategy.spins_per_pointing * h.detectors for h in focal_plane.horns})
     print(
         f"{channel}: {len(focal_plane.horns)} horns, {focal_plane.n_detectors} detectors, {focal_plane.sample_rate_hz} Hz "

@@ -47,6 +47,7 @@ __all__ = [
     "tiling_of",
     "tile_pixels",
     "project",
+    "low_zone_map",
     "zone_rms_map",
     "null_sky",
     "powerlaw_fluxes",
@@ -545,12 +546,54 @@ def project(sky: np.ndarray, pixels: np.ndarray, keep: np.ndarray) -> np.ndarray
     return out
 
 
+#: HEALPix pixels rotated to the coarse map at a time by :func:`low_zone_map` (memory only).
+_ZONE_BLOCK = 1 << 22
+
+
+def low_zone_map(coarse_hits_ecliptic: np.ndarray, low_zone_fraction: float, nside: int) -> np.ndarray:
+    """The low-noise zone of the coarse hit map as a bool mask of a Galactic map.
+
+    The one definition of the zones on the sphere: the low zone is the ``low_zone_fraction`` of
+    the coarse map's pixels with most hits (:func:`psng.sky.scanning.zone_masks`, ecliptic);
+    each pixel of the Galactic map belongs to the zone of the coarse pixel that holds its centre
+    (rotated from Galactic to ecliptic with healpy's ``Rotator(coord=["G", "E"])``), in blocks of
+    :data:`_ZONE_BLOCK` pixels.
+
+    Parameters
+    ----------
+    coarse_hits_ecliptic : numpy.ndarray
+        The coarse hit map (ecliptic, RING; :func:`psng.sky.scanning.coarse_hit_map`).
+    low_zone_fraction : float
+        The fraction of the coarse map's pixels in the low-noise zone, in [0, 1].
+    nside : int
+        The HEALPix resolution of the Galactic map.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (12 nside^2,), bool: True in the low-noise zone; Galactic, RING.
+    """
+    import healpy as hp
+
+    from psng.sky.scanning import zone_masks
+
+    low_coarse = zone_masks(coarse_hits_ecliptic, low_zone_fraction)["low"]
+    coarse = hp.npix2nside(coarse_hits_ecliptic.size)
+    rotator = hp.Rotator(coord=["G", "E"])
+    npix = 12 * nside * nside
+    low = np.empty(npix, dtype=bool)
+    for start in range(0, npix, _ZONE_BLOCK):
+        vec = np.array(hp.pix2vec(nside, np.arange(start, min(start + _ZONE_BLOCK, npix))))
+        low[start : start + vec.shape[1]] = low_coarse[hp.vec2pix(coarse, *rotator(vec))]
+    return low
+
+
 def zone_rms_map(hits_ecliptic: np.ndarray, low_zone_fraction: float, noise_rms: dict, nside: int, pixel_arcmin: float) -> np.ndarray:
     """The channel's two noise zones as an rms per HEALPix pixel of a Galactic map.
 
-    The zones of the coarse hit map (ecliptic; :func:`psng.sky.scanning.zone_masks`), each with
-    its mean rms per ``pixel_arcmin`` pixel scaled to the HEALPix pixel (white noise: rms x side
-    constant).
+    The zones of the coarse hit map (:func:`low_zone_map`), each with its mean rms per
+    ``pixel_arcmin`` pixel scaled to the HEALPix pixel (white noise: rms x side constant).
+    :func:`psng.sphere.noise.rms_map` is the anisotropic version, from the channel's own scan.
 
     Parameters
     ----------
@@ -571,15 +614,7 @@ def zone_rms_map(hits_ecliptic: np.ndarray, low_zone_fraction: float, noise_rms:
     numpy.ndarray
         Shape (12 nside^2,): the noise rms per HEALPix pixel (Delta T / T), Galactic, RING.
     """
-    import healpy as hp
-
-    from psng.sky.scanning import zone_masks
-
-    zones = zone_masks(hits_ecliptic, low_zone_fraction)
-    coarse = hp.npix2nside(hits_ecliptic.size)
-    vec = np.array(hp.pix2vec(nside, np.arange(12 * nside * nside)))
-    ecl = hp.Rotator(coord=["G", "E"])(vec)
-    low = zones["low"][hp.vec2pix(coarse, *ecl)]
+    low = low_zone_map(hits_ecliptic, low_zone_fraction, nside)
     scale = pixel_arcmin / pixel_side_arcmin(nside)
     return np.where(low, noise_rms["low"], noise_rms["high"]) * scale
 
