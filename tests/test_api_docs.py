@@ -42,6 +42,7 @@ NUMPYDOC_MODULES = (
     "psng.analysis.validation",
     "psng.sphere.healpix",
     "psng.sphere.maps",
+    "psng.sphere.foregrounds",
     "psng.simulation.simulate",
     "psng.simulation.background",
     "psng.simulation.examples",

@@ -46,6 +46,8 @@ __all__ = [
     "pool_check",
     "FOREGROUND_ROWS",
     "channel_calibration",
+    "read_calibration",
+    "model_calibration",
     "model_pool",
     "foreground_check",
 ]
@@ -438,6 +440,57 @@ def channel_calibration(fields: RegionFields, channel, patch, target_file, calib
     return {"model": "paper_table2", "channel": channel.name, "target_file": str(target_file), **r.to_dict()}
 
 
+def read_calibration(path: str | Path) -> dict:
+    """The record of one channel's calibration, as rule foreground_calibration writes it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The JSON file (``results/foregrounds/{channel}_calibration.json``,
+        :func:`channel_calibration`).
+
+    Returns
+    -------
+    dict
+        The record: ``contrast`` (dimensionless, every component's), ``amplitude_factor``
+        (dimensionless), ``frequency_ghz`` (GHz), the targets and what the calibrated pool gives.
+    """
+    import json
+
+    with open(path) as f:
+        return json.load(f)
+
+
+def model_calibration(model: str, calibration_files=()) -> dict | None:
+    """The calibration a channel's foreground model applies: the record of ``paper_table2``, none for ``literature``.
+
+    How :func:`model_pool` (and the full-sky maps of :mod:`psng.sphere.foregrounds`) read the
+    model and the files rule foreground_calibration wrote.
+
+    Parameters
+    ----------
+    model : str
+        ``paper_table2`` or ``literature`` (any other name: as ``literature``).
+    calibration_files : sequence of str or pathlib.Path, optional
+        The channel's calibration JSON (model paper_table2: its first file is read), or none
+        (default).
+
+    Returns
+    -------
+    dict or None
+        The record (:func:`read_calibration`: ``contrast``, ``amplitude_factor`` ...) for
+        ``paper_table2``; None (the components as configured) otherwise.
+
+    Raises
+    ------
+    IndexError
+        If the model is ``paper_table2`` and no file is given.
+    """
+    if model == "paper_table2":
+        return read_calibration(calibration_files[0])
+    return None
+
+
 def model_pool(fields: RegionFields, frequency_ghz: float, model: str, calibration_files=()) -> ForegroundPool:
     """The region pool of one channel under its foreground model (rule foreground_pool), logged.
 
@@ -461,11 +514,8 @@ def model_pool(fields: RegionFields, frequency_ghz: float, model: str, calibrati
     psng.sky.foregrounds.ForegroundPool
         The region maps (Delta T / T) with their probabilities.
     """
-    import json
-
-    if model == "paper_table2":
-        with open(calibration_files[0]) as f:
-            cal = json.load(f)
+    cal = model_calibration(model, calibration_files)
+    if cal is not None:
         print(f"model paper_table2: contrast {cal['contrast']:.6g} for every component, amplitude factor {cal['amplitude_factor']:.6g}")
         maps = fields.maps(frequency_ghz, contrast=cal["contrast"], amplitude_factor=cal["amplitude_factor"])
     else:

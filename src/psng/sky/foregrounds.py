@@ -14,7 +14,8 @@ number taken from the configuration (``foregrounds`` block, sources in ``docs/mo
    area; its power scales as csc^(2p)|b| averaged over the band (p = 1: a plane-parallel
    slab, whose brightness goes as csc|b| and whose fluctuations follow the brightness,
    sigma ∝ <I>), normalised so that the mean over the sky fraction in which the amplitude was
-   measured is the published amplitude (:func:`latitude_power_factor`).
+   measured is the published amplitude (:func:`latitude_power_factor`; per direction,
+   :func:`latitude_power`).
 3. **Non-Gaussianity.**  Emission is positive and its fluctuations grow with its level, so a
    Gaussian field G (unit variance) becomes a log-normal intensity,
    I / <I> = exp(s G - s^2 / 2) with s^2 = ln(1 + c^2), c = sigma_I / <I> the
@@ -47,6 +48,7 @@ __all__ = [
     "Region",
     "high_latitude_regions",
     "latitude_power_factor",
+    "latitude_power",
     "lognormal_fluctuation",
     "lognormal_moments",
     "RegionFields",
@@ -322,6 +324,15 @@ def high_latitude_regions(b_min_deg: float, band_deg: float) -> list[Region]:
     return regions
 
 
+def _measured_sin_b(f_sky: float) -> float:
+    """sin b_0 = 1 - f_sky of the sky |b| > b_0 that an amplitude was measured on, ``f_sky`` checked."""
+    if not 0 < f_sky < 1:
+        if f_sky == 1:
+            raise ValueError("f_sky = 1 includes the Galactic plane, where csc|b| diverges: give the measurement's sky fraction")
+        raise ValueError(f"f_sky must be in (0, 1), got {f_sky!r}")
+    return 1.0 - f_sky
+
+
 def _mean_csc_power(s_low: float, s_high: float, p: float) -> float:
     """Mean of (sin b)^(-2p) for sin b uniform in [s_low, s_high] (uniform on the sphere)."""
     if np.isclose(2 * p, 1.0):
@@ -354,13 +365,43 @@ def latitude_power_factor(region: Region, f_sky: float, exponent: float) -> floa
     ValueError
         If ``f_sky`` is not in (0, 1) (1 would include the Galactic plane).
     """
-    if not 0 < f_sky < 1:
-        if f_sky == 1:
-            raise ValueError("f_sky = 1 includes the Galactic plane, where csc|b| diverges: give the measurement's sky fraction")
-        raise ValueError(f"f_sky must be in (0, 1), got {f_sky!r}")
-    s0 = 1.0 - f_sky
+    s0 = _measured_sin_b(f_sky)
     s_lo, s_hi = np.sin(np.radians([region.b_low_deg, region.b_high_deg]))
     return _mean_csc_power(s_lo, s_hi, exponent) / _mean_csc_power(s0, 1.0, exponent)
+
+
+def latitude_power(b_deg, f_sky: float, exponent: float) -> np.ndarray:
+    """The power at Galactic latitude b relative to the mean power over the sky the amplitude was measured on.
+
+    P(b) = csc^(2p)|b| / <csc^(2p)|b|>, the mean over the measurement's sky |b| > b_0,
+    sin b_0 = 1 - ``f_sky`` (sin b uniform, as on the sphere): the law whose mean over a
+    region's band is :func:`latitude_power_factor`, per direction (the full-sky maps of
+    :mod:`psng.sphere.foregrounds`).
+
+    Parameters
+    ----------
+    b_deg : float or array_like
+        Galactic latitude b (deg), |b| in (0, 90].
+    f_sky : float
+        The sky fraction of the amplitude's measurement (dimensionless), in (0, 1).
+    exponent : float
+        p of power ∝ csc^(2p)|b| (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray
+        P(b) (dimensionless), the shape of ``b_deg``.
+
+    Raises
+    ------
+    ValueError
+        If ``f_sky`` is not in (0, 1), or a latitude is 0 (where csc|b| diverges).
+    """
+    s0 = _measured_sin_b(f_sky)
+    s = np.abs(np.sin(np.radians(np.asarray(b_deg, dtype=float))))
+    if np.any(s == 0):
+        raise ValueError("latitude_power: csc|b| diverges at b = 0; freeze the law below a latitude > 0")
+    return s ** (-2.0 * exponent) / _mean_csc_power(s0, 1.0, exponent)
 
 
 def lognormal_moments(contrast: float) -> tuple[float, float]:
