@@ -20,8 +20,10 @@ def sphere_noise_params(channel):
     """What a channel's noise map is made from (rule sphere_noise's params; the noise file's
     identity, checked by every rule that reads it)."""
     return {
+        "seed": config["seed"],
         "scan": config["instrument"][channel]["scan"],
-        "scanning": config["noise"]["scanning"],
+        "scanning": scanning_keys(scanning.STRATEGY_KEYS),
+        "low_zone_fraction": scanning_key("low_zone_fraction"),
         "noise_rms": config["instrument"][channel]["noise_rms"],
         "pixel_arcmin": config["patch"]["pixel_arcmin"],
     }
@@ -107,7 +109,9 @@ rule sphere_sky:
         scales=rules.sphere_scales.output[0],
         counts=lambda w: counts_file(w.channel),
         foregrounds=lambda w: (
-            foreground_calibration_file(w) if SPHERE["foregrounds"] else []
+            foreground_calibration_file(w)
+            if SPHERE["foregrounds"] and config["foregrounds"]["enabled"]
+            else []
         ),
     output:
         "results/sphere/patches/{channel}/nside{nside}/sky{sky}.parquet",

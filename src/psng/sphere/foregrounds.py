@@ -73,6 +73,7 @@ __all__ = [
     "pixel_latitude_power",
     "foreground_map",
     "foreground_alm",
+    "sky_foregrounds",
 ]
 
 #: The label of the full sky in the fields' random streams, in the place of the flat region's name:
@@ -418,3 +419,57 @@ def foreground_alm(sky: np.ndarray, lmax: int, iterations: int = 3, window_l: np
             raise ValueError(f"window_l tabulated to l = {window_l.size - 1}, lmax is {lmax}")
         alm = hp.almxfl(alm, window_l[: int(lmax) + 1])
     return alm
+
+
+def sky_foregrounds(
+    block: dict,
+    frequency_ghz: float,
+    calibration: dict | None,
+    patch: dict,
+    nside: int,
+    lmax: int,
+    b_min_deg: float,
+    seed: int,
+    nthreads: int = 1,
+):
+    """The foregrounds of the full-sky Monte Carlo: sky index -> the channel's map before the beam.
+
+    The components of the ``foregrounds`` block (:meth:`ForegroundComponent.from_config`), their
+    fields from l = :func:`flat_matched_ell_min` (the flat box of ``regions.box_factor`` patch
+    sides: the model as it was calibrated, module docstring) drawn from ``seed`` and the sky
+    (:func:`foreground_fields`: the same fields for every channel), made into the channel's map
+    by :func:`foreground_map` with ``calibration``.
+
+    Parameters
+    ----------
+    block : dict
+        ``regions`` (its ``box_factor``) and ``components`` of the configuration's ``foregrounds``.
+    frequency_ghz : float
+        The channel's frequency (GHz).
+    calibration : dict or None
+        The channel's calibration record (:func:`psng.sky.foreground_calibration.model_calibration`),
+        None for the components as configured.
+    patch : dict
+        The ``patch`` block (the flat geometry the fields are matched to).
+    nside, lmax : int
+        The map's resolution and the fields' highest multipole.
+    b_min_deg : float
+        The Galactic mask (the latitude law is frozen at |b| = b_min inside it).
+    seed : int
+        The run's seed.
+    nthreads : int, optional
+        Threads of the syntheses.
+
+    Returns
+    -------
+    callable
+        ``f(sky) -> numpy.ndarray``: the map (Delta T / T, RING, Galactic) of sky ``sky``.
+    """
+    components = [ForegroundComponent.from_config(name, spec) for name, spec in block["components"].items()]
+    ell_min = flat_matched_ell_min(components, FlatPatch.from_config(patch), int(block["regions"]["box_factor"]), lmax)
+
+    def make(sky: int) -> np.ndarray:
+        fields = foreground_fields(int(seed), components, nside, lmax, ell_min=ell_min, sky=int(sky), nthreads=nthreads)
+        return foreground_map(fields, frequency_ghz, b_min_deg, calibration)
+
+    return make

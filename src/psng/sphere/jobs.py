@@ -71,8 +71,9 @@ def noise_job(hits_file: str | Path, params: dict, channel: str, nside: int, out
     hits_file : path
         The coarse hit map of rule hit_map (ecliptic; the zones).
     params : dict
-        ``scan`` (instrument.<channel>.scan), ``scanning`` (noise.scanning), ``noise_rms``
-        (per zone, per ``pixel_arcmin`` pixel, Delta T / T), ``pixel_arcmin``.
+        ``seed``, ``scan`` (instrument.<channel>.scan), ``scanning`` (the strategy keys of
+        noise.scanning), ``low_zone_fraction``, ``noise_rms`` (per zone, per ``pixel_arcmin``
+        pixel, Delta T / T), ``pixel_arcmin``.
     channel, nside
         The channel's name and the map's resolution.
     output : path
@@ -85,7 +86,17 @@ def noise_job(hits_file: str | Path, params: dict, channel: str, nside: int, out
     """
     from psng.sphere.noise import channel_noise, save_noise
 
-    result = channel_noise(params["scan"], params["scanning"], np.load(hits_file), params["noise_rms"], int(nside), params["pixel_arcmin"])
+    result = channel_noise(
+        params["scan"],
+        params["scanning"],
+        np.load(hits_file),
+        params["noise_rms"],
+        int(nside),
+        params["pixel_arcmin"],
+        channel=channel,
+        seed=int(params["seed"]),
+        low_zone_fraction=params["low_zone_fraction"],
+    )
     save_noise(output, result, noise_identity(channel, nside, params))
     print(json.dumps(result.get("summary", {}), indent=2, default=str))
     return result.get("summary", {})
@@ -168,7 +179,7 @@ def read_sphere_scales(path: str | Path) -> dict:
     return {k: v["scale_arcmin"] for k, v in data.items() if k.startswith("mhw")}
 
 
-def sky_job(files: dict, params: dict, sky: int, output: str | Path) -> dict:
+def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: int = 1) -> dict:
     """One job of rule sphere_sky: every case of one full sky of one channel, to Parquet.
 
     Parameters
@@ -180,12 +191,15 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path) -> dict:
     params : dict
         ``seed``, ``channel``, ``beam`` (frequency_ghz, fwhm_arcmin), ``nside``, ``sphere``
         (the config block: b_min_deg, region_nside, fit_offsets_arcmin, iterations),
-        ``flux_limits_jy``, ``foregrounds`` (the foreground block, or None), ``noise`` (the
+        ``flux_limits_jy``, ``patch``, ``foreground_model`` (paper_table2 or literature),
+        ``foregrounds`` (the foreground block, or None), ``noise`` (the
         params of rule sphere_noise: the noise file's identity).
     sky : int
         The sky's index.
     output : path
         The Parquet file (:data:`psng.sphere.montecarlo.SPHERE_SCHEMA`).
+    nthreads : int, optional
+        Threads of the transforms (the job's cores; the rows do not depend on it).
 
     Returns
     -------
@@ -231,6 +245,7 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path) -> dict:
         flux_limits_jy=tuple(params["flux_limits_jy"]),
         foregrounds=foregrounds,
         iterations=int(sphere["iterations"]),
+        nthreads=int(nthreads),
     )
     clock: dict = {}
     t0 = time.perf_counter()

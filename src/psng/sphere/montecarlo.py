@@ -261,6 +261,8 @@ class SphereSky:
         no foregrounds (the ``nosources`` case is then CMB + noise).
     iterations : int
         Jacobi iterations of the analyses (3, healpy's default).
+    nthreads : int
+        Threads of ducc0's transforms (the job's cores; results do not depend on it).
     """
 
     channel: object
@@ -274,6 +276,7 @@ class SphereSky:
     flux_limits_jy: tuple
     foregrounds: object | None = None
     iterations: int = 3
+    nthreads: int = 1
 
     @property
     def lmax(self) -> int:
@@ -362,11 +365,12 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
         faint = flux < limits[0]
     fg_map = job.foregrounds(sky) if job.foregrounds is not None else None
     tick("generate")
-    a_noise = analysis(noise, lmax, job.iterations)
+    threads = int(job.nthreads)
+    a_noise = analysis(noise, lmax, job.iterations, threads)
     del noise
-    a_fg = hp.almxfl(analysis(fg_map, lmax, job.iterations), window) if fg_map is not None else None
+    a_fg = hp.almxfl(analysis(fg_map, lmax, job.iterations, threads), window) if fg_map is not None else None
     del fg_map
-    a_faint = hp.almxfl(point_source_alm(theta[faint], phi[faint], g * flux[faint], lmax), window) if limits else None
+    a_faint = hp.almxfl(point_source_alm(theta[faint], phi[faint], g * flux[faint], lmax, threads), window) if limits else None
     tick("transforms")
     if limits:
         bright = np.flatnonzero(~faint & (flux < limits[-1]))
@@ -382,7 +386,7 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
     tables = []
 
     def filtered(alm, f):
-        return regions.kept(synthesis(hp.almxfl(alm, f), nside, lmax))
+        return regions.kept(synthesis(hp.almxfl(alm, f), nside, lmax, threads))
 
     for j, column in enumerate(job.columns):
         f = column.kernel.filter_l
