@@ -9,3 +9,10 @@ sets:
 # One job per set, channel, case and zone: 3330 to 8400 patches at 13-29 ms each (measured,
 # paper-scale run), 1 to 4 minutes; 2 x (1 + 11 + 10) x 2 = 88 simulate_chunk jobs.
 chunk_size: 10000
+
+# The full-sky Monte Carlo at the paper's 1000 realisations per case (each sky holds every case):
+#   snakemake sphere --profile profiles/slurm --configfile config/cluster.yaml
+# One sphere_sky job per channel and sky: 2 x 1000 jobs (sizes in profiles/slurm/config.yaml, from
+# the benchmark records of a run of the default config).
+sphere:
+  skies: 1000

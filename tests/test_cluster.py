@@ -46,6 +46,9 @@ def test_cluster_config_is_ten_times_the_paper(cluster_config):
     assert cluster_config["sets"]["fit"]["high"] == paper["sets"]["fit"]["high"]  # a half sky's size stays
     for key in ("seed", "flux_limits_jy", "channels", "tests", "noise", "powerlaw_check"):
         assert cluster_config[key] == paper[key]
+    # the full-sky Monte Carlo at the paper's 1000 realisations per case, at the paper's other settings
+    assert cluster_config["sphere"]["skies"] == 1000
+    assert {k: v for k, v in cluster_config["sphere"].items() if k != "skies"} == {k: v for k, v in paper["sphere"].items() if k != "skies"}
 
 
 def expected_chunks(config):
@@ -70,9 +73,17 @@ def test_dry_run_plans_the_chunks(cluster_config, workdir):
     assert int(counts["total"]) > n
 
 
+def test_dry_run_plans_the_full_sky_monte_carlo(cluster_config, workdir):
+    """The sphere target at the cluster size: one sphere_sky job per channel and sky (2 x 1000)."""
+    out = snakemake(workdir, "-n", "--quiet", "rules", "sphere", "--configfile", "config/cluster.yaml")
+    counts = dict(re.findall(r"^(\w+)\s+(\d+)\s*$", out, flags=re.M))
+    assert int(counts["sphere_sky"]) == len(cluster_config["channels"]) * 1000
+    assert int(counts["sphere_noise"]) == int(counts["sphere_scales"]) == len(cluster_config["channels"])
+
+
 def test_profile_sizes_every_rule(workdir):
     # every rule that runs something; the aggregate targets (Snakefile) only name files
-    rules = set(snakemake(workdir, "--list-rules", stdout_only=True).split()) - {"all", "tables", "figures", "checks", "maps"}
+    rules = set(snakemake(workdir, "--list-rules", stdout_only=True).split()) - {"all", "tables", "figures", "checks", "maps", "sphere"}
     profile = yaml.safe_load((REPO / "profiles" / "slurm" / "config.yaml").read_text())
     assert "slurm_partition" not in profile.get("default-resources", {})  # the cluster's default partition
     assert profile["slurm-status-command"] == "squeue"  # works without accounting (sacct exits 1 there)
@@ -88,7 +99,8 @@ def test_site_default_resources_keep_the_rule_sizes(workdir):
     )
     sizes = yaml.safe_load((REPO / "profiles" / "slurm" / "config.yaml").read_text())["set-resources"]
     jobs = re.findall(r"^rule (\w+):\n(?:    .*\n)*?    resources: (.*)$", out, flags=re.M)
-    map_rules = {r for r in sizes if r.startswith("map_") or r == "pixel_window"}  # only for a config with maps
+    # only for a config with maps, or for the target sphere
+    map_rules = {r for r in sizes if r.startswith(("map_", "sphere_")) or r == "pixel_window"}
     assert {rule for rule, _ in jobs} == set(sizes) - map_rules | {"all"}
     for rule, res in jobs:
         if rule == "all":

@@ -94,11 +94,11 @@ def test_bright_sources_profiles_equal_the_harmonic_synthesis():
     assert profile_radius(kernel) < np.pi / 4
 
 
-def _job(counts, foregrounds=None, name="ch", noise_rms=2e-5, nside=NSIDE, fwhm=FWHM, offsets=(0.0,)):
+def _job(counts, foregrounds=None, name="ch", noise_rms=2e-5, nside=NSIDE, fwhm=FWHM, offsets=(0.0,), cmb=1e-9):
     lmax = 3 * nside - 1
     cl = np.zeros(lmax + 1)
     ell = np.arange(2, lmax + 1)
-    cl[2:] = 1e-9 / (ell * (ell + 1.0))  # a flat-ish D_l: the CMB's role, not its shape, matters here
+    cl[2:] = cmb / (ell * (ell + 1.0))  # a flat-ish D_l: the CMB's role, not its shape, matters here
     window = map_window(fwhm, lmax)
     regions = Regions.build(nside, 30.0, 4)
     scales = {"mhw1": 25.0, "mhw2": 30.0, "mhw3": 35.0}
@@ -120,9 +120,12 @@ def _job(counts, foregrounds=None, name="ch", noise_rms=2e-5, nside=NSIDE, fwhm=
 @pytest.fixture(scope="module")
 def powerlaw_skies():
     """Six skies of an exact power law A = 20 Jy^1.3 sr^-1, alpha = 2.3 from 0.1 to 10 Jy
-    (0.1 to 0.5 Jy in the harmonic path, 0.5 to 1 Jy as profiles)."""
+    (0.1 to 0.5 Jy in the harmonic path, 0.5 to 1 Jy as profiles).  The CMB and noise are
+    scaled down (D_l ~ 1.6e-15, noise 1e-8 per 27' pixel) so that through the 76' beam of nside
+    128 the sources still dominate the fit's errors, as they do through the real beams at
+    nside 1024."""
     counts = power_law(20.0, 2.3, 0.1, 10.0)
-    job = _job(counts)
+    job = _job(counts, noise_rms=1e-8, cmb=1e-14)
     import pyarrow as pa
 
     return counts, job, pa.concat_tables([simulate_sky(job, 11, k) for k in range(6)]).to_pandas()
@@ -185,3 +188,43 @@ def test_a_sky_is_reproducible_and_the_cmb_is_one_sky_for_every_channel():
         x = a[a["component"] == component]["k2"].to_numpy()
         y = c[c["component"] == component]["k2"].to_numpy()
         assert np.array_equal(x, y) == same, component
+
+
+def test_the_fit_on_the_sphere_recovers_the_power_law_cumulants(powerlaw_skies):
+    """Table 3 on the sphere (psng.sphere.tables.cumulant_table): the GLS K3, K4 of eqs 24-25 over
+    the kept sky, against the design A_p^(m-1) int K^m dOmega, averaged over the 6 skies, equal
+    the truth A_p^(1-m) g^m int_0^S_lim S^m dn/dS within 3 errors of the mean (rms over skies /
+    sqrt(6)) at both flux limits and with both estimators; a truth 20 % off is rejected at 1 Jy
+    (where the error of the mean is smallest beside the signal)."""
+    from psng.sphere.tables import cumulant_table, powerlaw_table
+
+    counts, job, rows = powerlaw_skies
+    kernels = {(c.filter, c.scale_arcmin): c.kernel for c in job.columns}
+    per_sky = cumulant_table(rows, kernels, counts, 100.0, 3.0).assign(channel="ch")
+    assert set(per_sky["estimator"]) == {"gaussian_total", "noise_only"}
+    summary = powerlaw_table(per_sky)
+    assert len(summary) == 4 and (summary["skies"] == 6).all()
+    for _, row in summary.iterrows():
+        for m in (3, 4):
+            mean, err, truth = row[f"k{m}_mean"], row[f"k{m}_error_of_mean"], row[f"k{m}_true"]
+            assert _within(mean, truth, err, 3.0), (row["estimator"], row["flux_limit_jy"], m, mean / truth, err / truth)
+    one = summary[(summary["flux_limit_jy"] == 1.0) & (summary["estimator"] == "gaussian_total")].iloc[0]
+    assert not _within(one["k3_mean"], 1.2 * one["k3_true"], one["k3_error_of_mean"], 3.0)
+
+
+def test_table1_on_the_sphere_has_the_null_size_and_detects_bright_sources(powerlaw_skies):
+    """Table 1 on the sphere (psng.sphere.tables.power_table): without foregrounds the nosources
+    case is the gaussian sky itself, so its power is the share of the null above its own 95 %
+    quantile (at most 5 % + 1 / n); the 1 Jy sources (a kurtosis of the kept sky well above 3 in
+    every sky) are detected far more often; every power is in [0, 1] with its interval around it."""
+    from psng.sphere.tables import power_table
+
+    _, _, rows = powerlaw_skies
+    table = power_table(rows, 0.05, 0.68, "wilson", "nearest", 0.945)
+    assert set(table["case"]) == {"nosources", "500mJy", "1000mJy"}
+    nos = table[table["case"] == "nosources"]
+    assert (nos["power"] <= 0.05 + 1.0 / nos["n_regions"]).all()
+    kurt = table[(table["case"] == "1000mJy") & (table["statistic"] == "kurtosis")]
+    assert (kurt["power"] > 0.3).all(), kurt[["filter", "power"]]
+    assert ((table["power_lo"] <= table["power"]) & (table["power"] <= table["power_hi"])).all()
+    assert (table["regions_per_sky"] == 80).all()

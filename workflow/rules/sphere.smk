@@ -129,7 +129,13 @@ rule sphere_sky:
         sphere=SPHERE,
         noise=lambda w: sphere_noise_params(w.channel),
         flux_limits_jy=config["flux_limits_jy"],
-        foregrounds=lambda w: (foreground_sky() if SPHERE["foregrounds"] else None),
+        patch=config["patch"],
+        foreground_model=lambda w: foreground_model(w.channel),
+        foregrounds=lambda w: (
+            foreground_sky()
+            if SPHERE["foregrounds"] and config["foregrounds"]["enabled"]
+            else None
+        ),
     script:
         "../scripts/sphere_sky.py"
 

@@ -228,10 +228,20 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
     counts = from_json_dict(json.loads(Path(files["counts"]).read_text())) if files.get("counts") else None
     foregrounds = None
     if params.get("foregrounds") is not None:
+        from psng.sky.foreground_calibration import model_calibration
         from psng.sphere.foregrounds import sky_foregrounds
 
+        calibration = model_calibration(params["foreground_model"], [files["foregrounds"]] if files.get("foregrounds") else [])
         foregrounds = sky_foregrounds(
-            params["foregrounds"], beam["frequency_ghz"], files.get("foregrounds"), nside, lmax, sphere["b_min_deg"], params["seed"]
+            params["foregrounds"],
+            beam["frequency_ghz"],
+            calibration,
+            params["patch"],
+            nside,
+            lmax,
+            sphere["b_min_deg"],
+            params["seed"],
+            nthreads,
         )
     job = SphereSky(
         channel=channel,

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from psng.analysis.cumulant_fit import gls_error, gls_estimate
+from psng.analysis.cumulant_fit import gls_estimate
 from psng.analysis.power import binomial_interval, half_sky_critical_count, half_sky_detection, threshold
 from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS
 from psng.sphere.regions import WHOLE_SKY
@@ -199,7 +199,10 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
             cases = sky[sky["flux_limit_jy"].notna() & (sky["component"] == "total")]
             for (s_lim, k), cell in cases.groupby(["flux_limit_jy", "sky"]):
                 values = cell.set_index(["filter", "scale_arcmin"])[f"k{m}"].reindex(key).to_numpy() - offset
-                est, chi2 = gls_estimate(values, d, cov)
+                est, err = gls_estimate(values, d, cov)
+                est = float(est[0])
+                resid = values - est * d
+                chi2 = float(resid @ np.linalg.solve(cov, resid))
                 out.append(
                     {
                         "estimator": estimator,
@@ -207,7 +210,7 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
                         "sky": int(k),
                         "m": m,
                         "k": float(est),
-                        "error": float(gls_error(d, cov)),
+                        "error": float(err),
                         "true": area ** (1 - m) * g**m * counts.moment(float(m), float(s_lim)),
                         "chi2": float(chi2),
                         "n_columns": len(key),
