@@ -120,6 +120,25 @@ def convergence(kernel) -> None:
         )
 
 
+def jackknife(y: np.ndarray, region: np.ndarray, n_regions: int) -> tuple[np.ndarray, np.ndarray]:
+    """K2, K3, K4 of the map ``y`` over the whole sky (as psng.filters.statistics.cumulants) and
+    their delete-one jackknife errors over ``n_regions`` regions (``region``: each pixel's;
+    regions much larger than the kernel are nearly independent, so one map gives its own error)."""
+    sums = np.array([np.bincount(region, weights=y**p, minlength=n_regions) for p in range(5)])  # (power, region)
+
+    def cumulant_set(s):
+        mean = s[1] / s[0]
+        mu2 = s[2] / s[0] - mean**2
+        mu3 = s[3] / s[0] - 3 * mean * s[2] / s[0] + 2 * mean**3
+        mu4 = s[4] / s[0] - 4 * mean * s[3] / s[0] + 6 * mean**2 * s[2] / s[0] - 3 * mean**4
+        return np.array([mu2, mu3, mu4 - 3 * mu2**2])
+
+    total = sums.sum(axis=1)
+    leave_out = cumulant_set(total[:, None] - sums)  # (m, region)
+    error = np.sqrt((n_regions - 1) / n_regions * np.sum((leave_out - leave_out.mean(axis=1, keepdims=True)) ** 2, axis=1))
+    return cumulant_set(total), error
+
+
 def right_kernel(kind: str) -> str:
     """The window a map kind's prediction uses: with the pixel window for pixel-averaged maps."""
     return "with w_l" if kind.startswith("pixel_averaged") else "no w_l"
@@ -185,6 +204,13 @@ def main():
         n_sky, sub_level = per_nside(args.realisations, i), per_nside(args.sub_level, i)
         t0 = time.perf_counter()
         pw = pixel_window(nside)
+        region_nside = 4  # 192 regions of 14.7 deg for the jackknife
+        n_regions = 12 * region_nside**2
+        import ducc0
+
+        region = ducc0.healpix.Healpix_Base(nside, "RING").ring2nest(np.arange(12 * nside * nside)) >> (
+            2 * int(np.log2(nside // region_nside))
+        )
         print(
             f"\n## nside {nside} (pixel side {pixel_side_arcmin(nside):.3f}', lmax {lmax}); "
             f"pixel window in {time.perf_counter() - t0:.1f} s"
@@ -213,6 +239,7 @@ def main():
             rng = np.random.default_rng([args.seed, nside, int(inst["frequency_ghz"])])
             ratios: dict = {}
             paired: dict = {}
+            jackknife_errors: dict = {}
             t_make = t_filter = t_exact = 0.0
             for _ in range(n_sky):
                 theta, phi = uniform_directions(rng, args.sources)
@@ -240,19 +267,21 @@ def main():
                     field = synthesis(
                         hp.almxfl(truncated, kernel.filter_l * (pw[: lmax + 1] if w == "with w_l" else 1.0)), nside, lmax, args.threads
                     )
-                    exact[(n, w)] = cumulants(field.reshape(1, -1))[:3]
-                    for m, value in zip((2, 3, 4), exact[(n, w)], strict=True):
+                    exact[(n, w)], jk_error = cumulants(field.reshape(1, -1))[:3], jackknife(field, region, n_regions)[1]
+                    for m, value, err in zip((2, 3, 4), exact[(n, w)], jk_error, strict=True):
                         ratios.setdefault(("exact field", n, w, m), []).append(value / (flux_moment[m] * factors[(n, w)][m]))
+                        jackknife_errors.setdefault(("exact field", n, w, m), []).append(err / value)
                 t_exact += time.perf_counter() - t0
                 for kind, sky in maps.items():
                     t0 = time.perf_counter()
                     filtered = filter_map(sky, [kernels[(n, "with w_l")] for n in MHW_ORDERS], nthreads=args.threads)
                     t_filter += time.perf_counter() - t0
                     for j, n in enumerate(MHW_ORDERS):
-                        k2, k3, k4 = cumulants(filtered[j].reshape(1, -1))[:3]
+                        (k2, k3, k4), jk_error = cumulants(filtered[j].reshape(1, -1))[:3], jackknife(filtered[j], region, n_regions)[1]
                         for w in windows:
-                            for m, value in zip((2, 3, 4), (k2, k3, k4), strict=True):
+                            for m, value, err in zip((2, 3, 4), (k2, k3, k4), jk_error, strict=True):
                                 ratios.setdefault((kind, n, w, m), []).append(value / (flux_moment[m] * factors[(n, w)][m]))
+                                jackknife_errors.setdefault((kind, n, w, m), []).append(err / value)
                         right = right_kernel(kind)
                         for i_m, (m, value) in enumerate(zip((2, 3, 4), (k2, k3, k4), strict=True)):
                             paired.setdefault((kind, n, m), []).append(value / exact[(n, right)][i_m])
@@ -261,8 +290,8 @@ def main():
                 f"making maps {t_make / n_sky:.0f} s, filtering {t_filter / n_sky:.0f} s, exact fields {t_exact / n_sky:.0f} s per sky"
             )
             print(
-                "# map kind                 kernel    filter   K2/pred            K3/pred            K4/pred"
-                "   (mean over skies +- its error)"
+                "# map kind                 kernel    filter   K2/pred                     K3/pred                     K4/pred"
+                "   (mean over skies +- its error from their scatter [from the jackknife of each sky])"
             )
             for kind in ("exact field", *maps):
                 right = right_kernel(kind)
@@ -272,7 +301,8 @@ def main():
                         for m in (2, 3, 4):
                             v = np.array(ratios[(kind, n, w, m)])
                             err = v.std(ddof=1) / np.sqrt(v.size) if v.size > 1 else float("nan")
-                            cells.append(f"{v.mean():.4f} +- {err:.4f}")
+                            jk = v.mean() * np.sqrt(np.sum(np.square(jackknife_errors[(kind, n, w, m)]))) / v.size
+                            cells.append(f"{v.mean():.4f} +- {err:.4f} [{jk:.4f}]")
                         tag = "" if w == right else "  (wrong kernel)"
                         if kind == "exact field":
                             tag = "  (its own kernel)"
