@@ -1,8 +1,9 @@
 # Beyond the paper: its Monte Carlo on the whole sphere (HEALPix), `snakemake sphere --cores 2`
-import os
-
-
 # (not in `all`).  One job per channel and sky; each writes every case of its sky.
+import os
+import sys
+
+
 wildcard_constraints:
     sky=r"\d{4}",
     nside=r"\d+",
@@ -192,13 +193,14 @@ rule sphere_comparison:
 
 
 def sphere_section():
-    """The flat-vs-sphere section of results/summary.md, when this run builds the sphere: the
-    target ``sphere`` was asked for; in a job that a cluster executor started (its targets
-    are jobs), when the section is already on disk (the main run made it before the summary).
+    """The flat-vs-sphere section of results/summary.md, when this run builds the sphere.
+
+    Snakemake does not tell a Snakefile its targets while it is parsed, so the command line is
+    read: the section is an input of the summary when ``sphere`` is one of its words (the target;
+    options and their values are never that word).  In a job that a cluster executor started
+    (``--target-jobs``) the main run has already made the section, so it is used where it exists.
     """
-    settings = getattr(workflow, "dag_settings", None)
-    targets = set(getattr(settings, "targets", ()) or ())
     path = rules.sphere_comparison.output[0]
-    if getattr(settings, "target_jobs", None):
+    if "--target-jobs" in sys.argv:
         return [path] if os.path.exists(path) else []
-    return [path] if "sphere" in targets else []
+    return [path] if "sphere" in sys.argv[1:] else []
