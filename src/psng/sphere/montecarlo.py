@@ -391,33 +391,42 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
     for j, column in enumerate(job.columns):
         f = column.kernel.filter_l
 
-        cmb, noi = filtered(a_cmb, f), filtered(a_noise, f)
-        fgs = filtered(a_fg, f) if a_fg is not None else None
-        src = filtered(a_faint, f) if limits else None
-        tick("transforms")
-
         def add(stats_of, case, flux_limit, component, n_sources=None, column=column):
             rows = _rows(region_statistics(stats_of, regions), case, flux_limit, component, column, name, regions, sky, n_sources)
             tables.append(pa.Table.from_pydict(rows).select(SPHERE_SCHEMA.names).cast(SPHERE_SCHEMA))
 
-        gauss = cmb + noi
-        add(gauss, CASE_GAUSSIAN, None, "total")
-        add(cmb, CASE_GAUSSIAN, None, "cmb")
-        add(noi, CASE_GAUSSIAN, None, "noise")
-        background = gauss if fgs is None else gauss + fgs
+        # one filtered map at a time, summed in place (memory: a few kept-sky maps at any nside)
+        background = filtered(a_cmb, f)
+        tick("transforms")
+        add(background, CASE_GAUSSIAN, None, "cmb")
+        noise_map = filtered(a_noise, f)
+        tick("transforms")
+        add(noise_map, CASE_GAUSSIAN, None, "noise")
+        background += noise_map
+        del noise_map
+        add(background, CASE_GAUSSIAN, None, "total")
+        tick("statistics")
+        if a_fg is not None:
+            fg_map = filtered(a_fg, f)
+            tick("transforms")
+            add(fg_map, CASE_NOSOURCES, None, "foregrounds")
+            background += fg_map
+            del fg_map
         add(background, CASE_NOSOURCES, None, "total")
-        if fgs is not None:
-            add(fgs, CASE_NOSOURCES, None, "foregrounds")
         tick("statistics")
         if limits:
-            sources = src.copy()
+            sources = filtered(a_faint, f)
+            tick("transforms")
             done = 0
             for s_lim, upto in zip(limits, runs, strict=True):
                 if upto > done:
                     sources += profiles.field(j, done, int(upto), g * flux[bright[done:upto]])
                     done = int(upto)
                 n_src = int(np.count_nonzero(flux < s_lim))
-                add(background + sources, case_label(s_lim), s_lim, "total", n_src)
                 add(sources, case_label(s_lim), s_lim, "sources", n_src)
+                total = background + sources
+                add(total, case_label(s_lim), s_lim, "total", n_src)
+                del total
+            del sources
             tick("statistics")
     return pa.concat_tables(tables)

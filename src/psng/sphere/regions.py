@@ -152,9 +152,10 @@ class Regions:
         return np.ascontiguousarray(sky[..., self.order], dtype=np.float64)
 
     def kept_index(self) -> np.ndarray:
-        """Per RING pixel its position in :attr:`order`, or -1 outside the kept sky (int64)."""
-        index = np.full(12 * self.nside**2, -1, dtype=np.int64)
-        index[self.order] = np.arange(self.order.size)
+        """Per RING pixel its position in :attr:`order`, or -1 outside the kept sky (int32: < 2^31
+        kept pixels at any nside up to 8192)."""
+        index = np.full(12 * self.nside**2, -1, dtype=np.int32)
+        index[self.order] = np.arange(self.order.size, dtype=np.int32)
         return index
 
 
