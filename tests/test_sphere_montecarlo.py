@@ -175,12 +175,15 @@ def test_the_gaussian_case_is_gaussian_and_cases_share_the_sky(powerlaw_skies):
 
 
 def test_a_sky_is_reproducible_and_the_cmb_is_one_sky_for_every_channel():
-    """The same seed and sky give bit-identical rows; two channels of the same beam see the
-    same CMB (identical cmb rows) and their own noise (different noise rows)."""
+    """The same seed and sky give bit-identical rows, on one thread or two; two channels of the
+    same beam see the same CMB (identical cmb rows) and their own noise (different noise rows)."""
     counts = power_law(20.0, 2.3, 0.3, 10.0)
     a = simulate_sky(_job(counts, name="ch1", nside=64, fwhm=90.0), 7, 0)
     b = simulate_sky(_job(counts, name="ch1", nside=64, fwhm=90.0), 7, 0)
     assert a.equals(b)
+    threaded = _job(counts, name="ch1", nside=64, fwhm=90.0)
+    threaded.nthreads = 2
+    assert simulate_sky(threaded, 7, 0).equals(a)  # the same bits on 2 threads (a Slurm job's cores)
     assert a.schema.remove_metadata() == SPHERE_SCHEMA
     c = simulate_sky(_job(counts, name="ch2", nside=64, fwhm=90.0), 7, 0).to_pandas()
     a = a.to_pandas()

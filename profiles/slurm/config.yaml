@@ -28,6 +28,11 @@ slurm-status-command: squeue
 # ended, up to 180 s); the plugin's default, 40, costs up to 40 s per step of the workflow.
 slurm-init-seconds-before-status-checks: 10
 
+# The full-sky Monte Carlo's jobs use their cores (ducc0's threads; the rows are the same bits on
+# any number of threads, tested): 4 per sky job.
+set-threads:
+  sphere_sky: 4
+
 # Fallback for a rule not listed under set-resources (runtime in minutes, memory in MB).
 default-resources:
   runtime: 30
@@ -146,5 +151,26 @@ set-resources:
     mem_mb: 1000
     runtime: 10
   map_figure:             # 295 / 3.3
+    mem_mb: 1000
+    runtime: 10
+  # the full-sky Monte Carlo (target sphere), measured at nside 1024 on the test configuration
+  # (2 skies, a loaded 2-core machine); at nside 2048 give sphere_noise and sphere_sky the
+  # memory in their comments.
+  sphere_spectrum:        # 266 / 10 (CAMB to l = 3071)
+    mem_mb: 1000
+    runtime: 10
+  sphere_noise:           # 733 / 115 (nside 2048: 1540 MiB, 75 s)
+    mem_mb: 2500
+    runtime: 10
+  sphere_scales:          # 316 / 8
+    mem_mb: 1000
+    runtime: 10
+  sphere_sky:             # 1475 / 178 on one thread, every case of one sky (nside 2048: see benchmarks/sphere_montecarlo.py)
+    mem_mb: 4500
+    runtime: 15
+  sphere_tables:          # 285 / 12 (2 skies per channel); reads every sky file
+    mem_mb: "max(2000, 25 * input.size_mb)"
+    runtime: 30
+  sphere_comparison:      # 184 / 4
     mem_mb: 1000
     runtime: 10

@@ -122,8 +122,6 @@ rule sphere_sky:
         "results/benchmarks/sphere/sky/{channel}_nside{nside}_sky{sky}.tsv"
     conda:
         "../../envs/psng.yaml"
-    resources:
-        mem_mb=lambda w: 2500 if int(w.nside) <= 1024 else 6000,
     params:
         seed=config["seed"],
         beam=lambda w: instrument(w.channel, BEAM),

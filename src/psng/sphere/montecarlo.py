@@ -262,7 +262,9 @@ class SphereSky:
     iterations : int
         Jacobi iterations of the analyses (3, healpy's default).
     nthreads : int
-        Threads of ducc0's transforms (the job's cores; results do not depend on it).
+        Threads of ducc0's transforms (the job's cores): the harmonic transforms give the same
+        bits on any number of threads; the non-uniform transform of the faint sources does not
+        (its sums are split between threads: 1e-15 relative), so it always runs on one.
     """
 
     channel: object
@@ -370,7 +372,7 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
     del noise
     a_fg = hp.almxfl(analysis(fg_map, lmax, job.iterations, threads), window) if fg_map is not None else None
     del fg_map
-    a_faint = hp.almxfl(point_source_alm(theta[faint], phi[faint], g * flux[faint], lmax, threads), window) if limits else None
+    a_faint = hp.almxfl(point_source_alm(theta[faint], phi[faint], g * flux[faint], lmax, 1), window) if limits else None
     tick("transforms")
     if limits:
         bright = np.flatnonzero(~faint & (flux < limits[-1]))
