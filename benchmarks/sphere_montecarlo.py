@@ -36,7 +36,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -202,7 +201,9 @@ def main(argv=None) -> None:
     parser.add_argument("--no-foregrounds", action="store_true")
     parser.add_argument("--config", default=str(REPO / "config/config.yaml"))
     args = parser.parse_args(argv)
-    config = yaml.safe_load(Path(args.config).read_text())
+    from psng.config.schema import load, validate
+
+    config = validate(load(args.config))  # the schema's defaults filled in, as the workflow's
     for nside in args.nside:
         result = run(config, args.channel, nside, args.threads, not args.no_foregrounds)
         print(json.dumps(result, indent=1))
