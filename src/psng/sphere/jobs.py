@@ -31,8 +31,21 @@ __all__ = [
 
 
 def named_files(inputs) -> dict:
-    """A rule's named inputs as name -> path: a list of one path is that path, an empty list
-    (an optional input the rule does not need) None, a longer list stays a list."""
+    """A rule's named inputs as name -> path.
+
+    A list of one path is that path, an empty list (an optional input the rule does not need)
+    None, a longer list stays a list.
+
+    Parameters
+    ----------
+    inputs : mapping
+        Name -> a path or a list of paths (Snakemake's ``snakemake.input``, or a dict).
+
+    Returns
+    -------
+    dict
+        Name -> str, None or list of str (the paths as text).
+    """
     out = {}
     for name, value in inputs.items():
         if isinstance(value, (str, Path)):
@@ -44,7 +57,22 @@ def named_files(inputs) -> dict:
 
 
 def sphere_spectrum(cosmology: dict, nside: int) -> tuple[np.ndarray, str]:
-    """The lensed TT C_l from CAMB to lmax = 3 nside - 1 and its file header (rule sphere_spectrum)."""
+    """The lensed TT C_l from CAMB to lmax = 3 nside - 1 and its file header (rule sphere_spectrum).
+
+    Parameters
+    ----------
+    cosmology : dict
+        The ``cosmology`` block (:func:`psng.sky.spectra.camb_lensed_tt`; dimensionless).
+    nside : int
+        The map's HEALPix resolution.
+
+    Returns
+    -------
+    cl : numpy.ndarray
+        C_l for l = 0 ... 3 nside - 1 ((Delta T / T)^2 sr).
+    header : str
+        The header of the file rule sphere_spectrum writes (units, lmax, the cosmology).
+    """
     from psng.sky.spectra import camb_lensed_tt
 
     lmax = 3 * int(nside) - 1
@@ -55,16 +83,32 @@ def sphere_spectrum(cosmology: dict, nside: int) -> tuple[np.ndarray, str]:
 
 
 def noise_identity(channel: str, nside: int, params: dict) -> dict:
-    """What a noise file of rule sphere_noise is: channel, nside and the digest of the
-    configuration it was made from (checked on every read)."""
+    """What a noise file of rule sphere_noise is, checked on every read.
+
+    Parameters
+    ----------
+    channel : str
+        The channel's name.
+    nside : int
+        The map's HEALPix resolution.
+    params : dict
+        The rule's params (:func:`noise_job`): the configuration the file is made from.
+
+    Returns
+    -------
+    dict
+        ``channel``, ``nside`` and ``config_digest`` (:func:`psng.io.config_hash` of ``params``).
+    """
     from psng.io import config_hash
 
     return {"channel": channel, "nside": int(nside), "config_digest": config_hash(params)}
 
 
 def noise_job(hits_file: str | Path, params: dict, channel: str, nside: int, output: str | Path) -> dict:
-    """Rule sphere_noise: the channel's noise rms per pixel of a Galactic map of ``nside`` from
-    its own scan (:func:`psng.sphere.noise.channel_noise`), saved with its identity.
+    """Rule sphere_noise: the channel's noise rms per pixel of a Galactic map, saved with its identity.
+
+    The rms (Delta T / T) per RING pixel of ``nside`` from the channel's own scan
+    (:func:`psng.sphere.noise.channel_noise`), with :func:`noise_identity`.
 
     Parameters
     ----------
@@ -74,8 +118,10 @@ def noise_job(hits_file: str | Path, params: dict, channel: str, nside: int, out
         ``seed``, ``scan`` (instrument.<channel>.scan), ``scanning`` (the strategy keys of
         noise.scanning), ``low_zone_fraction``, ``noise_rms`` (per zone, per ``pixel_arcmin``
         pixel, Delta T / T), ``pixel_arcmin``.
-    channel, nside
-        The channel's name and the map's resolution.
+    channel : str
+        The channel's name.
+    nside : int
+        The map's HEALPix resolution.
     output : path
         The ``.npz`` written (:func:`psng.sphere.noise.save_noise`).
 
@@ -105,6 +151,18 @@ def noise_job(hits_file: str | Path, params: dict, channel: str, nside: int, out
 def read_window(path: str | Path, lmax: int) -> np.ndarray:
     """The pixel window w_l written by rule pixel_window (l = 0 ... lmax).
 
+    Parameters
+    ----------
+    path : path
+        The text file of rule pixel_window (one row per l, w_l in its last column).
+    lmax : int
+        The highest multipole needed.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (lmax + 1,): w_l (dimensionless).
+
     Raises
     ------
     ValueError
@@ -118,37 +176,52 @@ def read_window(path: str | Path, lmax: int) -> np.ndarray:
 
 
 def noise_power_of(rms: np.ndarray) -> float:
-    """N_l (sr) of white noise of per-pixel rms ``rms`` on a RING map: mean(sigma_p^2) A_p,
-    the angular power of independent pixel noise (any anisotropy averages over the sphere)."""
+    """N_l of white noise of per-pixel rms ``rms`` on a HEALPix map: mean(sigma_p^2) A_p.
+
+    The angular power of independent pixel noise (any anisotropy averages over the sphere;
+    :func:`psng.sphere.filters.white_noise_power`), A_p = 4 pi / 12 nside^2.
+
+    Parameters
+    ----------
+    rms : numpy.ndarray
+        Shape (12 nside^2,): noise rms per pixel (Delta T / T).
+
+    Returns
+    -------
+    float
+        N_l ((Delta T / T)^2 sr), the same at every l.
+    """
     rms = np.asarray(rms, dtype=float)
     return white_noise_power(float(np.sqrt(np.mean(rms**2))), 4.0 * np.pi / rms.size)
 
 
 def sphere_scales(cl: np.ndarray, window: np.ndarray, rms: np.ndarray, channel: str, beam: dict, nside: int) -> dict:
-    """The optimal scales of MHW1-3 on the sphere for a channel's map (eqs 6-7 with
-    C_l b_l^2 w_l^2 + N_l, :func:`psng.sphere.filters.channel_optimal_scales`), as rule
-    sphere_scales records them.
+    """The optimal scales of MHW1-3 on the sphere for a channel's map, as rule sphere_scales records them.
+
+    The scales that maximise the amplification of eqs 6-7 with the background
+    C_l b_l^2 w_l^2 + N_l (:func:`psng.sphere.filters.channel_optimal_scales`).
 
     Parameters
     ----------
     cl : numpy.ndarray
-        CMB C_l to at least 3 nside - 1.
+        CMB C_l to at least 3 nside - 1 ((Delta T / T)^2 sr).
     window : numpy.ndarray
-        Pixel window w_l to 3 nside - 1.
+        Pixel window w_l to 3 nside - 1 (dimensionless).
     rms : numpy.ndarray
         Noise rms per pixel (Delta T / T), RING.
     channel : str
         The channel's name.
     beam : dict
-        ``frequency_ghz``, ``fwhm_arcmin``.
+        ``frequency_ghz`` (GHz), ``fwhm_arcmin`` (arcmin).
     nside : int
         The map's resolution.
 
     Returns
     -------
     dict
-        ``channel``, ``nside``, ``lmax``, ``noise_power_sr`` and per ``mhwN`` the scale
-        (arcmin), R / gamma and the amplification lambda.
+        ``channel``, ``nside``, ``lmax``, ``fwhm_arcmin`` (arcmin), ``noise_power_sr`` (N_l,
+        (Delta T / T)^2 sr) and per ``mhwN`` the scale (arcmin), R / gamma and the
+        amplification lambda (dimensionless).
     """
     lmax = 3 * int(nside) - 1
     n_l = noise_power_of(rms)
@@ -161,7 +234,29 @@ def sphere_scales(cl: np.ndarray, window: np.ndarray, rms: np.ndarray, channel: 
 
 
 def scales_job(files: dict, beam: dict, channel: str, nside: int, noise_params: dict, output: str | Path) -> dict:
-    """Rule sphere_scales: :func:`sphere_scales` from the rule's files, written as JSON."""
+    """Rule sphere_scales: :func:`sphere_scales` from the rule's files, written as JSON.
+
+    Parameters
+    ----------
+    files : dict
+        ``cl`` (rule sphere_spectrum), ``window`` (rule pixel_window) and ``noise`` (rule
+        sphere_noise) paths.
+    beam : dict
+        ``frequency_ghz`` (GHz), ``fwhm_arcmin`` (arcmin).
+    channel : str
+        The channel's name.
+    nside : int
+        The map's HEALPix resolution.
+    noise_params : dict
+        The params of rule sphere_noise (the noise file's identity, :func:`noise_identity`).
+    output : path
+        The JSON file written.
+
+    Returns
+    -------
+    dict
+        The record written (:func:`sphere_scales`).
+    """
     from psng.sky.spectra import read_cl
     from psng.sphere.noise import load_noise
 
@@ -174,7 +269,18 @@ def scales_job(files: dict, beam: dict, channel: str, nside: int, noise_params: 
 
 
 def read_sphere_scales(path: str | Path) -> dict:
-    """``mhwN`` -> R_opt (arcmin) from a file of rule sphere_scales."""
+    """``mhwN`` -> R_opt (arcmin) from a file of rule sphere_scales.
+
+    Parameters
+    ----------
+    path : path
+        The JSON file of rule sphere_scales (:func:`scales_job`).
+
+    Returns
+    -------
+    dict
+        ``mhw1`` ... ``mhw3`` -> the optimal scale R_opt on the sphere (arcmin).
+    """
     data = json.loads(Path(path).read_text())
     return {k: v["scale_arcmin"] for k, v in data.items() if k.startswith("mhw")}
 
@@ -195,7 +301,7 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
         ``foregrounds`` (the foreground block, or None), ``noise`` (the
         params of rule sphere_noise: the noise file's identity).
     sky : int
-        The sky's index.
+        The sky's index (>= 0, its random streams: :func:`psng.sphere.montecarlo.simulate_sky`).
     output : path
         The Parquet file (:data:`psng.sphere.montecarlo.SPHERE_SCHEMA`).
     nthreads : int, optional
@@ -204,7 +310,8 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
     Returns
     -------
     dict
-        The seconds of ``generate``, ``transforms``, ``statistics`` and the rows written.
+        The seconds (s) of ``generate``, ``transforms``, ``statistics`` and ``total``, and
+        ``rows``, the rows written.
     """
     from psng.io import write_table
     from psng.sky.counts import from_json_dict
@@ -268,8 +375,25 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
 
 
 def read_skies(files) -> pd.DataFrame:
-    """The rows of the sky files of rule sphere_sky, one frame; a file that does not hold
-    one sky's rows of :data:`psng.sphere.montecarlo.SPHERE_SCHEMA` is named with its ``rm``."""
+    """The rows of the sky files of rule sphere_sky, as one frame.
+
+    Parameters
+    ----------
+    files : iterable of path
+        The Parquet files of rule sphere_sky (:func:`sky_job`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Their rows of :data:`psng.sphere.montecarlo.SPHERE_SCHEMA`, file after file (units of
+        the schema: Delta T / T and its powers, arcmin, Jy).
+
+    Raises
+    ------
+    ValueError
+        If a file is unreadable or does not hold one sky's rows of
+        :data:`psng.sphere.montecarlo.SPHERE_SCHEMA`; the message names it with its ``rm``.
+    """
     import pyarrow.parquet as pq
 
     from psng.sphere.montecarlo import SPHERE_SCHEMA

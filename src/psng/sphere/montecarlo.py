@@ -94,7 +94,19 @@ SPHERE_SCHEMA = pa.schema(
 
 @dataclass(frozen=True)
 class FilterColumn:
-    """One filter of the job: MHWn at scale R = R_opt + offset (arcmin), and its kernel."""
+    """One filter of the job: MHWn at scale R = R_opt + offset (arcmin), and its kernel.
+
+    Parameters
+    ----------
+    filter : str
+        ``mhw1``, ``mhw2`` or ``mhw3``.
+    scale_arcmin : float
+        The scale R = R_opt + offset (arcmin).
+    offset_arcmin : float
+        R - R_opt (arcmin; 0 at the tests' optimal scale).
+    kernel : psng.sphere.filters.SphereKernel
+        The MHWn at R with the map's window W_l (not compared).
+    """
 
     filter: str
     scale_arcmin: float
@@ -112,7 +124,7 @@ def filter_columns(scales: dict, offsets, window_l: np.ndarray) -> list[FilterCo
     offsets : sequence of float
         R - R_opt (arcmin); 0 must be among them (the tests' scale).
     window_l : numpy.ndarray
-        W_l = b_l w_l of the map, l = 0 ... lmax.
+        W_l = b_l w_l of the map, l = 0 ... lmax (dimensionless).
 
     Returns
     -------
@@ -139,26 +151,26 @@ def filter_columns(scales: dict, offsets, window_l: np.ndarray) -> list[FilterCo
 
 
 def profile_radius(kernel: SphereKernel, tolerance: float = 1e-7, n_grid: int = 4096) -> float:
-    """The radius (rad) within which a source's filtered profile K(theta) holds all but
-    ``tolerance`` of int K^2 dOmega (the Parseval sum sum_l (2l + 1) / (4 pi) k_l^2).
+    """The radius (rad) within which a source's filtered profile K(theta) holds all but ``tolerance`` of int K^2 dOmega.
 
-    The profile is evaluated on ``n_grid`` angles up to 40 times the kernel's width
-    (sqrt(R^2 + gamma^2) from the band of k_l) and the cumulative int K^2 2 pi sin theta dtheta
-    read off; K^3 and K^4, more concentrated, converge within the same radius.
+    int K^2 dOmega (sr^-1) is the Parseval sum sum_l (2l + 1) / (4 pi) k_l^2.  The profile is
+    evaluated on ``n_grid`` angles up to 40 times the kernel's width (sqrt(R^2 + gamma^2) from
+    the band of k_l) and the cumulative int K^2 2 pi sin theta dtheta read off; K^3 and K^4,
+    more concentrated, converge within the same radius.
 
     Parameters
     ----------
     kernel : SphereKernel
-        The filter and the map's window.
+        The filter and the map's window (k_l = f_l W_l).
     tolerance : float, optional
-        The fraction of int K^2 dOmega allowed outside (default 1e-7).
+        The fraction of int K^2 dOmega allowed outside (dimensionless; default 1e-7).
     n_grid : int, optional
         Angles of the search (default 4096).
 
     Returns
     -------
     float
-        The radius (rad).
+        The radius theta (rad); the end of the search grid if the tolerance is not reached.
     """
     ell = np.arange(kernel.lmax + 1)
     k2 = (2 * ell + 1) / (4 * np.pi) * kernel.k_l**2
@@ -191,9 +203,9 @@ class SourceProfiles:
     theta, phi : numpy.ndarray
         The sources' colatitudes and longitudes (rad), in the order their runs are taken.
     tolerance : float, optional
-        :func:`profile_radius`'s tolerance.
+        :func:`profile_radius`'s tolerance (dimensionless; default 1e-7).
     n_grid : int, optional
-        Angles of the tabulated profiles.
+        Angles of the tabulated profiles (default 20000).
     """
 
     def __init__(self, kernels, regions: Regions, theta, phi, tolerance: float = 1e-7, n_grid: int = 20000):
@@ -224,8 +236,27 @@ class SourceProfiles:
         return int(self.where.size)
 
     def field(self, j: int, first: int, stop: int, amplitude: np.ndarray) -> np.ndarray:
-        """The filtered map (kept pixels) of sources ``first`` ... ``stop`` - 1 through filter j:
-        sum_i amplitude_i K_j(theta_i), ``amplitude`` g S of those sources (sr)."""
+        """The filtered map (kept pixels) of sources ``first`` ... ``stop`` - 1 through filter j.
+
+        sum_i amplitude_i K_j(theta_i): a source g S delta(n, n_0) (eq. 28) seen through the
+        kernel k_l = f_l W_l, K_j its real-space profile (sr^-1).
+
+        Parameters
+        ----------
+        j : int
+            The filter's index in ``kernels``.
+        first, stop : int
+            The sources ``first`` ... ``stop`` - 1, in the order of ``theta``, ``phi``.
+        amplitude : numpy.ndarray
+            Shape (stop - first,): g S of those sources ((Delta T / T) sr; g of eq. 28 in
+            sr Jy^-1, S in Jy).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n_kept,), float64: the sources' filtered map at the kept pixels, in
+            :attr:`Regions.order` (Delta T / T).
+        """
         lo, hi = int(self.start[first]), int(self.start[stop])
         counts = np.diff(self.start[first : stop + 1])
         weights = np.repeat(np.asarray(amplitude, dtype=float), counts) * np.interp(self.angle[lo:hi], self.grid, self.profiles[j])
@@ -236,18 +267,19 @@ class SourceProfiles:
 class SphereSky:
     """What a job of the full-sky Monte Carlo needs (module docstring).
 
-    Attributes
+    Parameters
     ----------
     channel : psng.sky.instrument.Channel
         The channel (beam, frequency).
     nside : int
-        The map's resolution; lmax = 3 nside - 1.
+        The map's HEALPix resolution; lmax = 3 nside - 1.
     cl : numpy.ndarray
         CMB C_l to at least lmax ((Delta T / T)^2 sr).
     pixel_window : numpy.ndarray or None
-        w_l of the map's pixels to at least lmax (None: sampled at pixel centres).
+        w_l of the map's pixels to at least lmax (dimensionless; None: sampled at pixel
+        centres).
     rms : numpy.ndarray
-        Noise rms per RING pixel (Delta T / T).
+        Shape (12 nside^2,): noise rms per RING pixel (Delta T / T).
     regions : Regions
         The kept sky and its regions.
     columns : list of FilterColumn
@@ -256,12 +288,12 @@ class SphereSky:
         The source counts (None: no flux-limit case).
     flux_limits_jy : sequence of float
         The flux limits S_lim (Jy).
-    foregrounds : callable or None
+    foregrounds : callable, optional
         sky index -> the channel's foreground map before the beam (RING, Delta T / T); None:
         no foregrounds (the ``nosources`` case is then CMB + noise).
-    iterations : int
-        Jacobi iterations of the analyses (3, healpy's default).
-    nthreads : int
+    iterations : int, optional
+        Jacobi iterations of the analyses (default 3, healpy's).
+    nthreads : int, optional
         Threads of ducc0's transforms (the job's cores): the harmonic transforms give the same
         bits on any number of threads; the non-uniform transform of the faint sources does not
         (its sums are split between threads: 1e-15 relative), so it always runs on one.
@@ -282,10 +314,12 @@ class SphereSky:
 
     @property
     def lmax(self) -> int:
+        """The band limit of the map and its a_lm, lmax = 3 nside - 1."""
         return 3 * self.nside - 1
 
     @property
     def window_l(self) -> np.ndarray:
+        """The map's window W_l = b_l w_l, l = 0 ... lmax (dimensionless, :func:`psng.sphere.filters.map_window`)."""
         return map_window(self.channel.fwhm_arcmin, self.lmax, None if self.pixel_window is None else self.pixel_window[: self.lmax + 1])
 
 
@@ -326,7 +360,7 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
     job : SphereSky
         The channel, map and model inputs.
     seed : int
-        The run's master seed.
+        The run's master seed (:mod:`psng.seeds`).
     sky : int
         The sky's index (>= 0): its streams are ``SeedSequence(seed, (sphere, channel or all,
         component, "sky", sky))`` (:func:`psng.seeds.stream`).

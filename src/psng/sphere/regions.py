@@ -41,20 +41,25 @@ WHOLE_SKY_ZONE = "all"
 class Regions:
     """The kept sky of a RING map of ``nside`` and its regions.
 
-    Attributes
+    Made by :meth:`build`; the fields are what it computes.
+
+    Parameters
     ----------
     nside : int
-        The map's HEALPix resolution.
+        The map's HEALPix resolution (a power of 2).
     region_nside : int
-        The resolution whose pixels are the regions (a power of 2, <= nside).
+        The resolution whose pixels are the regions (a power of 2, <= nside; 4: 214.9 deg^2
+        each).
     b_min_deg : float
-        The Galactic mask: pixels with |b| < b_min_deg (degrees) are not kept.
+        The Galactic mask (deg): pixels with |b| < b_min_deg are not kept.
     order : numpy.ndarray
-        RING indices of the kept pixels, region by region then the rest (module docstring).
+        Shape (n_kept,), int64: RING indices of the kept pixels, region by region then the
+        rest (module docstring).
     superpixels : numpy.ndarray
-        The NESTED superpixel number (of ``region_nside``) of each region, increasing.
+        Shape (n_regions,), int64: the NESTED superpixel number (of ``region_nside``) of each
+        region, increasing.
     zones : tuple of str
-        The noise zone of each region (most of its pixels).
+        The noise zone of each region (``low`` or ``high``: the zone of most of its pixels).
     """
 
     nside: int
@@ -83,12 +88,13 @@ class Regions:
         Returns
         -------
         Regions
+            The kept sky, its regions (in increasing superpixel number) and their zones.
 
         Raises
         ------
         ValueError
-            If ``region_nside`` is not a power of 2 at most ``nside``, or no region lies wholly
-            in the kept sky.
+            If ``region_nside`` is not a power of 2 at most ``nside`` (a power of 2), no region
+            lies wholly in the kept sky, or ``low_zone`` is not one value per pixel.
         """
         import healpy as hp
 
@@ -145,15 +151,38 @@ class Regions:
         return float(4.0 * np.pi / (12 * self.region_nside**2) * np.degrees(1.0) ** 2)
 
     def kept(self, sky: np.ndarray) -> np.ndarray:
-        """The kept pixels of a RING map, in :attr:`order` (a copy, float64)."""
+        """The kept pixels of a RING map, in :attr:`order` (a copy, float64).
+
+        Parameters
+        ----------
+        sky : numpy.ndarray
+            Shape (..., 12 nside^2): one or more RING maps of ``nside``, in units u (here
+            Delta T / T).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (..., n_kept), float64, C-contiguous: the kept values, in u.
+
+        Raises
+        ------
+        ValueError
+            If the maps' last axis is not 12 nside^2 pixels.
+        """
         sky = np.asarray(sky)
         if sky.shape[-1] != 12 * self.nside**2:
             raise ValueError(f"map of {sky.shape[-1]} pixels, the regions are for nside {self.nside}")
         return np.ascontiguousarray(sky[..., self.order], dtype=np.float64)
 
     def kept_index(self) -> np.ndarray:
-        """Per RING pixel its position in :attr:`order`, or -1 outside the kept sky (int32: < 2^31
-        kept pixels at any nside up to 8192)."""
+        """Per RING pixel its position in :attr:`order`, or -1 outside the kept sky.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (12 nside^2,), int32 (< 2^31 kept pixels at any nside up to 8192): the
+            index into :meth:`kept`'s values, -1 where the pixel is not kept.
+        """
         index = np.full(12 * self.nside**2, -1, dtype=np.int32)
         index[self.order] = np.arange(self.order.size, dtype=np.int32)
         return index
@@ -175,6 +204,11 @@ def region_statistics(kept: np.ndarray, regions: Regions) -> np.ndarray:
     numpy.ndarray
         Shape (n_regions + 1, 5): each region in order, then the whole kept sky; the
         columns of :func:`psng.filters.statistics.from_moments` (u^2, u^3, u^4, 1, 1).
+
+    Raises
+    ------
+    ValueError
+        If ``kept`` is not one value per kept pixel of ``regions``.
     """
     kept = np.asarray(kept, dtype=np.float64)
     if kept.shape != (regions.n_kept,):

@@ -59,7 +59,7 @@ def power_table(
         The tests' size (the threshold's quantile is 1 - significance; the half-sky test's
         false-alarm probability aimed at).
     confidence : float
-        Of the binomial interval of each power.
+        The confidence level of the binomial interval of each power (e.g. 0.95).
     interval : str
         ``wilson`` or ``clopper-pearson``.
     rule : str
@@ -168,16 +168,18 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
     counts : psng.sky.counts.SourceCounts
         The counts the skies were drawn from (the truth).
     frequency_ghz : float
-        The channel's frequency (g of eq. 28).
+        The channel's frequency (GHz; g of eq. 28).
     pixel_arcmin : float
-        The paper's pixel (the K_ps' units).
+        The side of the paper's pixel (arcmin; the K_ps' units, A_p = pixel^2).
 
     Returns
     -------
     pandas.DataFrame
-        Per estimator, flux limit and sky: ``k3``, ``k4`` (fitted), ``k3_error``,
-        ``k4_error`` (GLS), ``k3_true``, ``k4_true``, ``alpha``, ``amplitude`` (eqs 32-34)
-        and the fit's ``chi2_k3``, ``chi2_k4``, ``n_columns``.
+        Per estimator, flux limit (Jy) and sky: ``k3``, ``k4`` (fitted; (Delta T / T)^3,
+        (Delta T / T)^4 of a map of ``pixel_arcmin`` pixels), ``k3_error``, ``k4_error`` (GLS),
+        ``k3_true``, ``k4_true``, ``alpha`` (dimensionless), ``amplitude`` (A, Jy^(alpha-1)
+        sr^-1; eqs 32-34) and the fit's ``chi2_k3``, ``chi2_k4`` (dimensionless),
+        ``n_columns``.
     """
     sky = rows[(rows["region"] == WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
     regions = rows[(rows["region"] != WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
@@ -235,9 +237,11 @@ def _kept_over_region(rows: pd.DataFrame) -> float:
 
 
 def powerlaw_table(per_sky: pd.DataFrame) -> pd.DataFrame:
-    """Table 3 and 5 on the sphere: per estimator and flux limit, the mean over skies of K3, K4,
-    alpha, A, their scatter (rms over skies) and the error of the mean (rms / sqrt(skies)),
-    beside the truth of K3, K4 and the mean GLS error.
+    """Tables 3 and 5 on the sphere: K3, K4, alpha and A over skies, per estimator and flux limit.
+
+    Per channel, estimator and flux limit: the mean over skies of K3, K4 and of the power law's
+    alpha and A (eqs 32-34), their scatter (rms over skies) and the error of the mean
+    (rms / sqrt(skies)), beside the truth of K3, K4 and the mean GLS error.
 
     Parameters
     ----------
@@ -247,7 +251,12 @@ def powerlaw_table(per_sky: pd.DataFrame) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        One row per channel, estimator and flux limit.
+        One row per channel, estimator and flux limit (``flux_limit_jy``, Jy): ``skies``;
+        ``<q>_mean``, ``<q>_rms`` (NaN for one sky), ``<q>_error_of_mean`` for q = ``k3``,
+        ``k4`` ((Delta T / T)^3, (Delta T / T)^4 of the paper's pixel), ``alpha``
+        (dimensionless), ``amplitude`` (Jy^(alpha-1) sr^-1); ``k3_true``, ``k4_true``,
+        ``k3_gls_error``, ``k4_gls_error`` and ``k3_bias_in_errors``, ``k4_bias_in_errors``
+        ((mean - true) / error of the mean, dimensionless).
     """
     out = []
     for (channel, estimator, s_lim), cell in per_sky.groupby(["channel", "estimator", "flux_limit_jy"], sort=True):
