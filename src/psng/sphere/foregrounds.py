@@ -469,7 +469,17 @@ def sky_foregrounds(
     ell_min = flat_matched_ell_min(components, FlatPatch.from_config(patch), int(block["regions"]["box_factor"]), lmax)
 
     def make(sky: int) -> np.ndarray:
-        fields = foreground_fields(int(seed), components, nside, lmax, ell_min=ell_min, sky=int(sky), nthreads=nthreads)
-        return foreground_map(fields, frequency_ghz, b_min_deg, calibration)
+        # one component's field at a time (each has its own stream, and the map is the sum of the
+        # components' maps in their order: the same bits as all fields at once, a third the memory)
+        out = None
+        for comp in components:
+            fields = foreground_fields(int(seed), [comp], nside, lmax, ell_min=ell_min, sky=int(sky), nthreads=nthreads)
+            part = foreground_map(fields, frequency_ghz, b_min_deg, calibration)
+            del fields
+            if out is None:
+                out = part
+            else:
+                out += part
+        return out
 
     return make

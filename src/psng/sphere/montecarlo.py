@@ -390,24 +390,31 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
     window = job.window_l
     g = float(flux_to_temperature_factor(job.channel.frequency_ghz))
     regions = job.regions
-    # --- generate: the sky's a_lm (CMB, sources) and pixel maps (noise, foregrounds) ---
+    # --- generate each component and take its a_lm at once (one full-sky pixel map at a time) ---
+    threads = int(job.nthreads)
     a_cmb = hp.almxfl(gaussian_alm(stream(seed, SPHERE_STREAM, ALL_CHANNELS, "cmb", "sky", sky), job.cl, lmax), window)
     noise = job.rms * stream(seed, SPHERE_STREAM, name, "noise", "sky", sky).standard_normal(job.rms.size)
+    tick("generate")
+    a_noise = analysis(noise, lmax, job.iterations, threads)
+    del noise
+    tick("transforms")
+    a_fg = None
+    if job.foregrounds is not None:
+        fg_map = job.foregrounds(sky)
+        tick("generate")
+        a_fg = hp.almxfl(analysis(fg_map, lmax, job.iterations, threads), window)
+        del fg_map
+        tick("transforms")
     limits = sorted(float(s) for s in job.flux_limits_jy) if job.counts is not None else []
+    a_faint = None
     if limits:
         rng = stream(seed, SPHERE_STREAM, name, "sources", "sky", sky)
         flux = job.counts.sample(rng, 4.0 * np.pi)
         theta, phi = uniform_directions(rng, flux.size)
         faint = flux < limits[0]
-    fg_map = job.foregrounds(sky) if job.foregrounds is not None else None
-    tick("generate")
-    threads = int(job.nthreads)
-    a_noise = analysis(noise, lmax, job.iterations, threads)
-    del noise
-    a_fg = hp.almxfl(analysis(fg_map, lmax, job.iterations, threads), window) if fg_map is not None else None
-    del fg_map
-    a_faint = hp.almxfl(point_source_alm(theta[faint], phi[faint], g * flux[faint], lmax, 1), window) if limits else None
-    tick("transforms")
+        tick("generate")
+        a_faint = hp.almxfl(point_source_alm(theta[faint], phi[faint], g * flux[faint], lmax, 1), window)
+        tick("transforms")
     if limits:
         bright = np.flatnonzero(~faint & (flux < limits[-1]))
         bright = bright[np.argsort(flux[bright], kind="stable")]  # increasing flux: each limit a leading run

@@ -114,7 +114,7 @@ class Regions:
         if superpixels.size == 0:
             raise ValueError(f"no superpixel of nside {region_nside} lies wholly at |b| >= {b_min_deg} deg")
         in_region = whole[parent]
-        order = np.concatenate([ring[in_region], ring[kept_nest & ~in_region]])
+        order = np.concatenate([ring[in_region], ring[kept_nest & ~in_region]]).astype(np.int32)  # < 2^31 pixels to nside 8192
         if low_zone is None:
             zones = (NOISE_ZONES[0],) * superpixels.size
         else:
