@@ -1,4 +1,7 @@
 # Configuration checks, wildcard constraints and the plan of the Monte Carlo.
+import os
+import sys
+
 from snakemake.logging import logger
 
 import psng.config.schema as pcfg
@@ -297,3 +300,46 @@ def map_flat_files(name, sim_set):
         )
         return [path for path, entry in entries.items() if entry["case"] == case]
     return list(entries)
+
+
+# The full-sky Monte Carlo (config sphere; workflow/rules/sphere.smk, target sphere).
+SPHERE = config["sphere"]
+
+
+def sphere_skies():
+    """The sky labels of the spherical Monte Carlo: 0000 ... skies - 1."""
+    return [f"{k:04d}" for k in range(SPHERE["skies"])]
+
+
+def sphere_noise_params(channel):
+    """What a channel's noise map is made from (rule sphere_noise's params; the noise file's
+    identity, checked by every rule that reads it)."""
+    return {
+        "seed": config["seed"],
+        "scan": config["instrument"][channel]["scan"],
+        "scanning": scanning_keys(scanning.STRATEGY_KEYS),
+        "low_zone_fraction": scanning_key("low_zone_fraction"),
+        "noise_rms": config["instrument"][channel]["noise_rms"],
+        "pixel_arcmin": config["patch"]["pixel_arcmin"],
+    }
+
+
+def sphere_files(pattern, **wildcards):
+    """``pattern`` for every channel at the configured nside."""
+    return expand(
+        pattern, channel=config["channels"], nside=SPHERE["nside"], **wildcards
+    )
+
+
+def sphere_section():
+    """The flat-vs-sphere section of results/summary.md, when this run builds the sphere.
+
+    Snakemake does not tell a Snakefile its targets while it is parsed, so the command line is
+    read: the section is an input of the summary when ``sphere`` is one of its words (the target;
+    options and their values are never that word).  In a job that a cluster executor started
+    (``--target-jobs``) the main run has already made the section, so it is used where it exists.
+    """
+    path = rules.sphere_comparison.output[0]
+    if "--target-jobs" in sys.argv:
+        return [path] if os.path.exists(path) else []
+    return [path] if "sphere" in sys.argv[1:] else []

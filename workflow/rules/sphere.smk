@@ -1,40 +1,8 @@
 # Beyond the paper: its Monte Carlo on the whole sphere (HEALPix), `snakemake sphere --cores 2`
 # (not in `all`).  One job per channel and sky; each writes every case of its sky.
-import os
-import sys
-
-
 wildcard_constraints:
     sky=r"\d{4}",
     nside=r"\d+",
-
-
-SPHERE = config["sphere"]
-
-
-def sphere_skies():
-    """The sky labels of the spherical Monte Carlo: 0000 ... skies - 1."""
-    return [f"{k:04d}" for k in range(SPHERE["skies"])]
-
-
-def sphere_noise_params(channel):
-    """What a channel's noise map is made from (rule sphere_noise's params; the noise file's
-    identity, checked by every rule that reads it)."""
-    return {
-        "seed": config["seed"],
-        "scan": config["instrument"][channel]["scan"],
-        "scanning": scanning_keys(scanning.STRATEGY_KEYS),
-        "low_zone_fraction": scanning_key("low_zone_fraction"),
-        "noise_rms": config["instrument"][channel]["noise_rms"],
-        "pixel_arcmin": config["patch"]["pixel_arcmin"],
-    }
-
-
-def sphere_files(pattern, **wildcards):
-    """``pattern`` for every channel at the configured nside."""
-    return expand(
-        pattern, channel=config["channels"], nside=SPHERE["nside"], **wildcards
-    )
 
 
 rule pixel_window:
@@ -188,17 +156,3 @@ rule sphere_comparison:
         estimator=config["cumulant_fit"]["estimator"],
     script:
         "../scripts/sphere_comparison.py"
-
-
-def sphere_section():
-    """The flat-vs-sphere section of results/summary.md, when this run builds the sphere.
-
-    Snakemake does not tell a Snakefile its targets while it is parsed, so the command line is
-    read: the section is an input of the summary when ``sphere`` is one of its words (the target;
-    options and their values are never that word).  In a job that a cluster executor started
-    (``--target-jobs``) the main run has already made the section, so it is used where it exists.
-    """
-    path = rules.sphere_comparison.output[0]
-    if "--target-jobs" in sys.argv:
-        return [path] if os.path.exists(path) else []
-    return [path] if "sphere" in sys.argv[1:] else []

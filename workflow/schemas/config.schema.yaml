@@ -257,14 +257,14 @@ properties:
     type: object
     additionalProperties: false
     description: "beyond the paper: the Monte Carlo on the whole sphere (snakemake sphere; not in all)"
-    required: [nside, skies, b_min_deg, region_nside, fit_offsets_arcmin, foregrounds, iterations]
+    default: {}
     properties:
       nside:
         enum: [1024, 2048]
         default: 1024
         description: "HEALPix resolution of the simulated maps (1024: 3.4' pixels, the paper's scale; the MHW optimum needs the beam resolved, lmax = 3 nside - 1)"
-      skies: {type: integer, minimum: 2, maximum: 100000, description: "full skies per channel, each with every case (gaussian, nosources, each flux limit)"}
-      b_min_deg: {type: number, minimum: 0, exclusiveMaximum: 80, description: "Galactic mask: pixels at |b| < b_min_deg are not used by any statistic"}
+      skies: {type: integer, minimum: 2, maximum: 100000, default: 4, description: "full skies per channel, each with every case (gaussian, nosources, each flux limit)"}
+      b_min_deg: {type: number, minimum: 0, exclusiveMaximum: 80, default: 30.0, description: "Galactic mask: pixels at |b| < b_min_deg are not used by any statistic"}
       region_nside:
         enum: [2, 4, 8, 16]
         default: 4
@@ -274,9 +274,10 @@ properties:
         minItems: 1
         uniqueItems: true
         items: {type: number, minimum: -5, maximum: 5}
+        default: [-1.0, 0.0, 1.0]
         description: "scales of the cumulant fit, R_opt + offset (arcmin); must include 0 (the tests' scale)"
-      foregrounds: {type: boolean, description: "Galactic foregrounds in the nosources and flux-limit cases (never in gaussian)"}
-      iterations: {type: integer, minimum: 0, maximum: 10, description: "Jacobi iterations of the analysis of pixel maps (healpy's map2alm iter)"}
+      foregrounds: {type: boolean, default: true, description: "Galactic foregrounds in the nosources and flux-limit cases (never in gaussian)"}
+      iterations: {type: integer, minimum: 0, maximum: 10, default: 3, description: "Jacobi iterations of the analysis of pixel maps (healpy's map2alm iter)"}
   cumulant_fit:
     type: object
     additionalProperties: false
