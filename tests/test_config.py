@@ -150,6 +150,11 @@ def test_a_typo_names_the_key_it_meant(good):
         (lambda c: c["patch"].update(npix=10), "patch.npix"),  # no DWT level of db4, patch < 4 beams
         (lambda c: c.update(daubechies=[]) or c["patch"].update(npix=10), "patch.npix"),  # patch < 4 beams
         (lambda c: c["scales"].update(fit_offsets_arcmin=[-10, 0, 1]), "scales.fit_offsets_arcmin"),  # R_opt - 10' <= 0
+        (lambda c: c["sphere"].update(fit_offsets_arcmin=[-1, 1]), "sphere.fit_offsets_arcmin"),  # no optimal scale for the tests
+        (
+            lambda c: c["instrument"]["100GHz"].update(fwhm_arcmin=5.0) or c["sphere"].update(fit_offsets_arcmin=[-5, 0]),
+            "sphere.fit_offsets_arcmin",
+        ),
         (lambda c: c["powerlaw_check"].update(flux_limits_jy=[20]), "powerlaw_check.flux_limits_jy.0"),  # above s_max_jy
         (lambda c: c["sets"]["fit"].update(half_skies=1), "sets.fit.half_skies"),  # an rms over half skies needs 2
     ],

@@ -196,7 +196,7 @@ def check(config: dict) -> None:
     counts models defined (a ``cumulant_fit`` model not a fallback), S_min < S_max, flux limits
     > 0 Jy, whole mJy, distinct and at most S_max, at least 2 half skies, a patch larger than its
     border and than :data:`psng.config.models.MIN_PATCH_FWHM` beams of each channel, positive MHW1
-    fit scales, noise-zone weights not all zero, known Daubechies wavelets with at least one DWT
+    fit scales (flat and on the sphere, whose offsets include 0), noise-zone weights not all zero, known Daubechies wavelets with at least one DWT
     level on the patch, and each map entry's header (:func:`psng.sphere.healpix.map_header`).
 
     Parameters
@@ -282,6 +282,16 @@ def check(config: dict) -> None:
             raise ConfigError(
                 f"config key 'scales.fit_offsets_arcmin': {offsets}: offset {min(offsets)}' makes the MHW1 fit scale of {ch} <= 0 "
                 f"(its R_opt is below sqrt(3) gamma = {r_max:.2f}')"
+            )
+    sphere_offsets = config["sphere"]["fit_offsets_arcmin"]
+    if 0 not in sphere_offsets:
+        raise ConfigError(f"config key 'sphere.fit_offsets_arcmin': {sphere_offsets}: must include 0 (the optimal scale of the tests)")
+    for ch in config["channels"]:
+        r_max = MHW1_MAX_R_OVER_GAMMA * config["instrument"][ch]["fwhm_arcmin"] / math.sqrt(8.0 * math.log(2.0))
+        if min(sphere_offsets) + r_max <= 0:
+            raise ConfigError(
+                f"config key 'sphere.fit_offsets_arcmin': {sphere_offsets}: offset {min(sphere_offsets)}' makes the MHW1 fit scale "
+                f"of {ch} <= 0 on the sphere (its R_opt is below sqrt(3) gamma = {r_max:.2f}')"
             )
     weights = config["scales"]["noise_zone_weights"]
     if sum(weights.values()) <= 0:
