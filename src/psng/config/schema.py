@@ -197,7 +197,8 @@ def check(config: dict) -> None:
     > 0 Jy, whole mJy, distinct and at most S_max, at least 2 half skies, a patch larger than its
     border and than :data:`psng.config.models.MIN_PATCH_FWHM` beams of each channel, positive MHW1
     fit scales (flat and on the sphere, whose offsets include 0), noise-zone weights not all zero,
-    known Daubechies wavelets with at least one DWT level on the patch, and each map entry's header (:func:`psng.sphere.healpix.map_header`).
+    known Daubechies wavelets with at least one DWT level on the patch, and each map entry's header
+    (:func:`psng.sphere.healpix.map_header`).
 
     Parameters
     ----------
