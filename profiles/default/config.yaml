@@ -1,5 +1,4 @@
 # Laptop / workstation defaults, picked up automatically by `snakemake` in this directory.
 cores: 2
-printshellcmds: true
 rerun-incomplete: true
 show-failed-logs: true

@@ -10,7 +10,7 @@
 # the whole top-level key of a profile), which only matters for a rule not listed under
 # set-resources: every rule of this workflow is, so its memory and run time stay.  Do not pass
 # --set-resources on the command line (it replaces the whole set-resources block); edit this file
-# or a copy of it instead.  profiles/default/ (cores, printshellcmds, ...) is read as well.
+# or a copy of it instead.  profiles/default/ (cores, rerun-incomplete, ...) is read as well.
 # Tested with snakemake 9.27 and snakemake-executor-plugin-slurm 2.8.0 on Slurm 22.05
 # (Debian slurm-wlm, accounting off) by .ci/slurm; slurm-status-command needs plugin >= 2.3.
 executor: slurm
