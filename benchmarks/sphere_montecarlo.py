@@ -91,7 +91,7 @@ def inputs(config: dict, channel: str, nside: int):
     return cl, window[: lmax + 1], rms, low, counts
 
 
-def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool) -> dict:
+def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool, floor: bool = True) -> dict:
     """One sky job and its floor, measured (module docstring)."""
     import healpy as hp
 
@@ -143,6 +143,8 @@ def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool)
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     rss = peak_rss_mib()
     cases = len(config["flux_limits_jy"]) + 2
+    if not floor:
+        return {"channel": channel, "nside": nside, "threads": threads, "wall_s": wall, "cpu_s": cpu, "peak_rss_mib": rss, **clock}
     # the floor: the transforms the job needs
     n_filtered = 2 + (1 if fg is not None else 0) + 1  # cmb, noise, (foregrounds,) faint sources
     n_synth = len(columns) * n_filtered
@@ -200,13 +202,16 @@ def main(argv=None) -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--no-foregrounds", action="store_true")
     parser.add_argument("--config", default=str(REPO / "config/config.yaml"))
+    parser.add_argument("--no-floor", action="store_true", help="the job alone: its time and peak memory")
     args = parser.parse_args(argv)
     from psng.config.schema import load, validate
 
     config = validate(load(args.config))  # the schema's defaults filled in, as the workflow's
     for nside in args.nside:
-        result = run(config, args.channel, nside, args.threads, not args.no_foregrounds)
+        result = run(config, args.channel, nside, args.threads, not args.no_foregrounds, not args.no_floor)
         print(json.dumps(result, indent=1))
+        if args.no_floor:
+            continue
         print(
             f"nside {nside} {args.channel}, {args.threads} thread(s): {result['wall_s']:.1f} s per sky "
             f"({result['per_case_s']:.1f} s per case of {result['cases']}; generate {result['generate_s']:.1f}, "
