@@ -75,7 +75,7 @@ rule maps:
     input:
         expand(
             [
-                rules.map_patches.output[0],
+                rules.map_statistics.output[0],
                 rules.map_gaussianity.output[0],
                 rules.map_cumulants.output[0],
                 rules.map_figure.output[0],

@@ -1,14 +1,12 @@
-"""The analysis of a user's HEALPix map (psng.sphere.healpix, psng.sphere.maps; config ``maps``).
+"""The analysis of a user's HEALPix map on the sphere (psng.sphere.maps; config ``maps``).
 
-The maps are made here with healpy at nside 512: CMB from the CAMB spectrum through the beam
-and the pixel window, point sources of a power law injected at pixel centres before the beam,
-and white noise per HEALPix pixel (psng.sphere.healpix.synthetic_sky).  Each map has 122 patches of
-12.8 x 12.8 deg at |b| >= 30 deg; its null is 10 Gaussian full skies (1220 patches).
+The tests use nside 64-512.
 """
 
 from __future__ import annotations
 
 import copy
+import json
 
 import healpy as hp
 import numpy as np
@@ -16,35 +14,25 @@ import pandas as pd
 import pytest
 
 from psng.config.schema import ConfigError, check
-from psng.sphere.healpix import (
-    gaussian_alm,
-    keep_mask,
-    pixel_side_arcmin,
-    pixel_window,
-    read_map,
-    synthetic_sky,
-    tile_pixels,
-    tiling_centres,
-    write_map,
-)
+from psng.sky.counts import power_law, to_json_dict
+from psng.sphere.filters import analysis, map_window, synthesis
+from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin, pixel_window, read_map, write_map
 from psng.sphere.maps import (
+    CASE_MAP,
+    MAP_SCHEMA,
+    MAP_SET,
+    NULL_SET,
+    MapAnalysis,
     MapEntry,
-    effective_channel,
-    fit_cumulants,
-    gaussianity,
-    map_rows,
-    null_observed_cl,
+    map_regions,
+    observed_cl,
+    read_null,
     simulate_null,
-    tile_map,
-    train_combined,
+    statistics_rows,
 )
+from psng.sphere.montecarlo import filter_columns
 
-from .conftest import simulate
-
-NSIDE = 512
 RMS_3ARCMIN = 3.51e-5  # the 70 GHz high-zone rms per 3' pixel (Delta T / T)
-POWERLAW = dict(amplitude=20.0, alpha=2.3, s_lim=1.0)  # Jy^(alpha-1) sr^-1; close to the paper's Table 5
-S_MIN = 1e-2  # sources below 10 mJy add under 1e-3 of K3 for alpha = 2.3
 
 
 def block_for(path, rms=None, **kw):
@@ -53,14 +41,16 @@ def block_for(path, rms=None, **kw):
         path=str(path),
         units="K_CMB",
         channel="70GHz",
-        flux_limit_jy=POWERLAW["s_lim"],
+        flux_limit_jy=1.0,
         mask=None,
         rms=rms,
         b_min_deg=30.0,
-        max_masked_fraction=0.03,
+        region_nside=4,
+        sampling="pixel_averaged",
+        iterations=3,
+        fit_offsets_arcmin=[-1.0, 0.0, 1.0],
         null_realisations=10,
         realisations_per_job=5,
-        border_pixels=16,
     )
     block.update(kw)
     return block
@@ -70,70 +60,9 @@ def entry_for(path, rms=None, **kw):
     return MapEntry.from_config("test", block_for(path, rms, **kw))
 
 
-@pytest.fixture(scope="module")
-def window():
-    return pixel_window(NSIDE)
-
-
-@pytest.fixture(scope="module")
-def maps(tmp_path_factory, cl, window, setup70):
-    """The Gaussian map (a), the power-law map (b), their uniform rms map, as FITS files."""
-    channel, _ = setup70
-    where = tmp_path_factory.mktemp("maps")
-    gauss, _ = synthetic_sky(cl, window, channel.fwhm_arcmin, channel.frequency_ghz, NSIDE, 101, rms_per_3arcmin=RMS_3ARCMIN)
-    law = (POWERLAW["amplitude"], POWERLAW["alpha"], S_MIN, POWERLAW["s_lim"])
-    sources, n = synthetic_sky(
-        cl, window, channel.fwhm_arcmin, channel.frequency_ghz, NSIDE, 102, rms_per_3arcmin=RMS_3ARCMIN, powerlaw=law
-    )
-    assert n > 10_000
-    rms = np.full(hp.nside2npix(NSIDE), RMS_3ARCMIN * 3.0 / pixel_side_arcmin(NSIDE))
-    return dict(
-        gauss=write_map(where / "gauss.fits", gauss),
-        sources=write_map(where / "sources.fits", sources),
-        rms=write_map(where / "rms.fits", rms),
-        sky_gauss=gauss,
-        where=where,
-    )
-
-
-@pytest.fixture(scope="module")
-def null(maps, cl, window, setup70, patch):
-    """The map null: 10 Gaussian full skies through the maps' tiling (the same for both maps)."""
-    channel, sky = setup70
-    entry = entry_for(maps["gauss"], rms=str(maps["rms"]))
-    tiling, keep = tile_map(entry, read_map(maps["gauss"]), None, patch)
-    rms = read_map(maps["rms"], entry.units)
-    cl_obs = null_observed_cl(cl, channel.fwhm_arcmin, window, NSIDE)
-    rows = simulate_null(entry, channel, patch, sky.scales, ["db2"], tiling, keep, cl_obs, rms, 5, range(entry.null_realisations))
-    return dict(rows=rows.to_pandas(), tiling=tiling, keep=keep, entry=entry)
-
-
-@pytest.fixture(scope="module")
-def flat(setup70, patch):
-    """Small flat gaussian and fit sets of 70 GHz (the fit set at 1 Jy)."""
-    return dict(
-        null=simulate(setup70, patch, "gaussian", "gaussian", range(200), seed=3),
-        fit=simulate(setup70, patch, "fit", "1000mJy", range(60), seed=3, half_sky_size=60),
-    )
-
-
-@pytest.fixture(scope="module")
-def combined(flat):
-    """Table 1's combined statistic of 70 GHz at 1 Jy, trained on the flat sets."""
-    return train_combined(flat["null"], flat["fit"], POWERLAW["s_lim"])
-
-
-def analyse(path, null, setup70, patch, units="K_CMB"):
-    _, sky = setup70
-    return map_rows(null["entry"], read_map(path, units), patch, sky.scales, ["db2"], null["tiling"], null["keep"]).to_pandas()
-
-
-def pixel_k(m, amplitude, alpha, s_lim, frequency_ghz, pixel_area_sr):
-    """K_m of the pixel map of dn/dS = A S^-alpha below s_lim (eq. 28 per 3' pixel)."""
-    from psng.units import flux_to_temperature_factor
-
-    g = flux_to_temperature_factor(frequency_ghz)
-    return (g / pixel_area_sr) ** m * pixel_area_sr * amplitude * s_lim ** (m + 1 - alpha) / (m + 1 - alpha)
+def within(mean, truth, error, n_errors):
+    """|mean - truth| <= n_errors x error, False where any is NaN (the known-answer checks' rule)."""
+    return bool(np.isfinite(mean) and np.isfinite(truth) and np.isfinite(error) and abs(mean - truth) <= n_errors * error)
 
 
 # -- the pixel window -------------------------------------------------------------------------
@@ -171,86 +100,280 @@ def test_pixel_window_is_that_of_pixel_averaged_skies():
     assert np.abs(deviations(pixel_window(2 * nside)[: lmax + 1])).max() > 50
 
 
-# -- tiling and projection --------------------------------------------------------------------
+# -- the kept sky, its regions, the filtering ---------------------------------------------------
 
 
-def test_tiling_covers_the_kept_sky_and_projects_where_it_says(patch):
-    lon, lat = tiling_centres(30.0, patch)
-    assert lon.size == 122 and np.all(np.abs(lat) >= 30.0)  # 61 per hemisphere: ~ the paper's 126-patch half sky
-    nside = 256
-    keep = keep_mask(nside, 30.0)
-    pixels = tile_pixels(lon, lat, patch, nside)
-    # the corners dip 0.2 deg below |b| = 30 (the cut at the centres of 13.7' pixels: ~1 % of the ring-1 patches)
-    assert keep[pixels].reshape(lon.size, -1).mean(axis=1).min() > 0.985
-    # a map of Galactic latitude: each patch's centre pixel lies at the tile's latitude (within
-    # one HEALPix pixel, 13.7'), and its rows run south to north (y of the gnomonic plane)
-    _, b = hp.pix2ang(nside, np.arange(hp.nside2npix(nside)), lonlat=True)
-    centre = b[pixels[:, patch.npix // 2, patch.npix // 2]]
-    assert np.abs(centre - lat).max() < 0.25
-    north = (lat > 0) & (lat < 90)  # (the polar patch runs across the pole)
-    assert np.all(b[pixels[north, -1, 128]] > b[pixels[north, 0, 128]])
-    # a mask of the southern hemisphere drops its 61 tiles, each counted with nothing kept
-    entry = entry_for("unused", b_min_deg=30.0)
-    tiling, _ = tile_map(entry, np.zeros(hp.nside2npix(nside)), (b > 0).astype(float), patch)
-    assert tiling.used.sum() == 61 and np.all(tiling.kept_fraction[tiling.lat_deg < 0] == 0)
+def test_regions_of_a_masked_map_are_the_superpixels_wholly_kept():
+    """A region is a superpixel of region_nside whose every pixel is kept (|b| >= b_min AND the
+    mask): a hole of a few pixels removes exactly the regions it touches, their other pixels
+    stay in the kept sky (region by region, then the rest: the Regions' order), and nothing
+    masked is kept.  Without a mask the regions are Regions.build's (80 at b_min = 30 deg)."""
+    nside = 64
+    full = map_regions(nside, 30.0, 4)
+    assert full.n_regions == 80
+    keep = np.ones(12 * nside**2, dtype=bool)
+    hole = hp.query_disc(nside, hp.ang2vec(40.0, 60.0, lonlat=True), np.radians(2.0))
+    keep[hole] = False
+    regions = map_regions(nside, 30.0, 4, keep)
+    touched = np.unique(hp.ring2nest(nside, hole) >> (2 * int(np.log2(nside // 4))))
+    assert set(regions.superpixels) == set(full.superpixels) - set(touched) and regions.n_regions == 80 - len(touched) >= 78
+    assert regions.n_kept == full.n_kept - np.count_nonzero(~keep[full.order])
+    assert keep[regions.order].all() and np.unique(regions.order).size == regions.n_kept
+    side2 = regions.region_pixels
+    parents = hp.ring2nest(nside, regions.order[: regions.n_regions * side2]) >> (2 * int(np.log2(nside // 4)))
+    assert np.array_equal(parents.reshape(-1, side2)[:, 0], regions.superpixels)
+    with pytest.raises(ValueError, match="pixels"):
+        map_regions(nside, 30.0, 4, keep[:-1])
 
 
-def test_nested_and_delta_t_over_t_maps_give_the_same_statistics(maps, null, setup70, patch):
-    # (c) the ordering in the header and the units are read, not assumed
-    sky = maps["sky_gauss"]
-    nested = write_map(maps["where"] / "nested.fits", sky, nest=True)
-    dtt = write_map(maps["where"] / "dtt.fits", sky, units="dT_T")
-    stats = ["k2", "k3", "k4", "skewness", "kurtosis"]
-    ring = analyse(maps["gauss"], null, setup70, patch)
-    for other in (analyse(nested, null, setup70, patch), analyse(dtt, null, setup70, patch, units="dT_T")):
-        np.testing.assert_allclose(other[stats].to_numpy(), ring[stats].to_numpy(), rtol=1e-9, atol=0)
-    # a deliberately wrong read: the NESTED pixels taken as RING scramble every patch
-    scrambled = write_map(maps["where"] / "scrambled.fits", hp.reorder(sky, r2n=True))
-    wrong = analyse(scrambled, null, setup70, patch)
-    assert not np.allclose(wrong["k2"].to_numpy(), ring["k2"].to_numpy(), rtol=0.1)
+def _cl(lmax):
+    ell = np.arange(lmax + 1)
+    cl = np.zeros(lmax + 1)
+    cl[2:] = 1e-9 / (ell[2:] * (ell[2:] + 1.0))
+    return cl
 
 
-# -- (a) a Gaussian map, (b) a power-law map -------------------------------------------------
+def test_the_filtered_map_is_the_harmonic_filter_of_the_filled_map_on_kept_pixels_only():
+    """MapAnalysis: the masked pixels take the kept pixels' mean, then analysis, f_l, synthesis on
+    the kept rings: equal (1e-12 of the rms) to the full-sky synthesis of a_lm f_l of the filled
+    map at the kept pixels; changing the masked pixels' values (to 1e3 or NaN) changes no
+    statistic (bit for bit), changing one kept pixel does."""
+    nside, fwhm = 64, 90.0
+    lmax = 3 * nside - 1
+    window = map_window(fwhm, lmax)
+    keep = np.ones(12 * nside**2, dtype=bool)
+    keep[hp.query_disc(nside, hp.ang2vec(100.0, -50.0, lonlat=True), np.radians(5.0))] = False
+    regions = map_regions(nside, 30.0, 4, keep)
+    setup = MapAnalysis(regions, filter_columns({"mhw1": 60.0, "mhw2": 80.0, "mhw3": 100.0}, [0.0], window), iterations=2)
+    rng = np.random.default_rng(2)
+    sky = synthesis(hp.almxfl(gaussian_alm(rng, _cl(lmax), lmax), window), nside, lmax) + 1e-5 * rng.standard_normal(12 * nside**2)
+    filled = setup.filled(sky)
+    assert np.all(filled[~setup.keep] == sky[setup.keep].mean()) and np.array_equal(filled[setup.keep], sky[setup.keep])
+    alm = analysis(filled, lmax, 2)
+    for column in setup.columns:
+        direct = synthesis(hp.almxfl(alm, column.kernel.filter_l), nside, lmax)[regions.order]
+        got = setup.filtered(setup.alm(sky), column)
+        assert np.max(np.abs(got - direct)) < 1e-12 * direct.std()
+    stats = setup.statistics(sky)
+    assert stats.shape == (3, regions.n_regions + 1, 5)
+    garbage = sky.copy()
+    garbage[~setup.keep] = 1e3
+    garbage[np.flatnonzero(~setup.keep)[:5]] = np.nan
+    assert np.array_equal(setup.statistics(garbage), stats)
+    changed = sky.copy()
+    changed[regions.order[0]] += 1e-4
+    assert not np.allclose(setup.statistics(changed), stats, rtol=1e-6, atol=0)
 
 
-def test_a_gaussian_map_is_not_detected_and_its_cumulants_are_zero(maps, null, setup70, patch, combined):
-    channel, sky = setup70
-    rows = analyse(maps["gauss"], null, setup70, patch)
-    tests = gaussianity(rows, null["rows"], 0.05, combined)
-    assert len(tests) == 6 + 2 * 3 * 6 + 1  # MHW1-3, db2 6 levels x 3 bands, combined; x skewness, kurtosis
-    assert not tests[tests["filter"] == "combined"].detected.iloc[0]
-    mhw = tests[tests["filter"].str.startswith("mhw")]
-    # under the null each test fires with probability 0.05 (6 correlated tests: at most one here)
-    assert mhw.detected.sum() <= 1, mhw
-    fit = fit_cumulants(rows, null["rows"], sky.scales, effective_channel(channel, NSIDE), patch, POWERLAW["s_lim"]).set_index("quantity")
-    # known answer 0 for K3 and K4; tolerance 3 errors (patch jackknife and the null's mean)
-    for m in ("k3", "k4"):
-        assert abs(fit.loc[m, "estimate"]) < 3 * fit.loc[m, "error"], fit
+def test_nested_and_delta_t_over_t_maps_give_the_same_statistics(tmp_path):
+    """The ordering in the header and the units are read, not assumed: a NESTED file and a
+    Delta T / T file of one map give its statistics to 1e-9; the NESTED pixels read as RING
+    (a deliberately wrong read) scramble them."""
+    nside, fwhm = 512, 14.0
+    lmax = 3 * nside - 1
+    window = map_window(fwhm, lmax, pixel_window(nside, n_sample=1024))
+    rng = np.random.default_rng(4)
+    sky = synthesis(gaussian_alm(rng, observed_cl(_cl(lmax), window), lmax), nside, lmax) + 3e-5 * rng.standard_normal(12 * nside**2)
+    setup = MapAnalysis(map_regions(nside, 30.0, 4), filter_columns({"mhw1": 6.0, "mhw2": 8.7, "mhw3": 10.6}, [0.0], window), 0)
+    ring = setup.statistics(read_map(write_map(tmp_path / "ring.fits", sky), "K_CMB"))
+    nested = write_map(tmp_path / "nested.fits", sky, nest=True)
+    dtt = write_map(tmp_path / "dtt.fits", sky, units="dT_T")
+    for path, units in ((nested, "K_CMB"), (dtt, "dT_T")):
+        np.testing.assert_allclose(setup.statistics(read_map(path, units)), ring, rtol=1e-9, atol=0)
+    scrambled = write_map(tmp_path / "scrambled.fits", hp.reorder(sky, r2n=True))
+    assert not np.allclose(setup.statistics(read_map(scrambled, "K_CMB"))[:, :, 0], ring[:, :, 0], rtol=0.1, atol=0)
 
 
-def test_a_power_law_map_is_detected_and_its_slope_recovered(maps, null, setup70, patch, combined):
-    channel, sky = setup70
-    rows = analyse(maps["sources"], null, setup70, patch)
-    tests = gaussianity(rows, null["rows"], 0.05, combined)
-    assert tests[tests["filter"] == "combined"].detected.iloc[0]
-    assert tests[tests["filter"].str.startswith("mhw") & (tests.statistic == "kurtosis")].detected.all()
-    eff = effective_channel(channel, NSIDE)
-
-    def fit(flux_limit):
-        return fit_cumulants(rows, null["rows"], sky.scales, eff, patch, flux_limit).set_index("quantity")
-
-    got = fit(POWERLAW["s_lim"])
-    # known answers: the power law's alpha, and its pixel K3 (eq. 28 integrated below S_lim);
-    # tolerance 2 errors (jackknife over the 122 patches, plus the null's mean for K3)
-    assert abs(got.loc["alpha", "estimate"] - POWERLAW["alpha"]) < 2 * got.loc["alpha", "error"], got
-    k3 = pixel_k(3, POWERLAW["amplitude"], POWERLAW["alpha"], POWERLAW["s_lim"], channel.frequency_ghz, patch.pixel_area_sr)
-    assert abs(got.loc["k3", "estimate"] - k3) < 2 * got.loc["k3", "error"], (got, k3)
-    # a deliberately wrong input: the flux limit taken as 0.5 Jy instead of 1 Jy
-    wrong = fit(0.5)
-    assert not abs(wrong.loc["alpha", "estimate"] - POWERLAW["alpha"]) < 2 * got.loc["alpha", "error"], wrong
+# -- the null and its training skies ------------------------------------------------------------
 
 
-# -- (d) bad inputs ------------------------------------------------------------------------------
+def test_the_null_is_reproducible_and_its_training_skies_are_its_skies_plus_sources():
+    """simulate_null: the same seed and realisations give bit-identical rows whatever the chunk
+    (realisation 2 alone equals realisation 2 of 0-2); a realisation's training rows are the
+    statistics of its Gaussian sky (healpy.null_sky of its cmb and noise streams) plus the
+    sources of source_sky (its sources stream, a_lm x W_l at the pixel centres), bit for bit;
+    their count is near the counts model's mean number below the flux limit (within 5 Poisson
+    sigma); the rows are MAP_SCHEMA's."""
+    from psng.seeds import stream
+    from psng.sphere.healpix import null_sky
+    from psng.sphere.maps import source_sky
+
+    nside, fwhm = 64, 90.0
+    lmax = 3 * nside - 1
+    window = map_window(fwhm, lmax)
+    setup = MapAnalysis(map_regions(nside, 30.0, 4), filter_columns({"mhw1": 60.0, "mhw2": 80.0, "mhw3": 100.0}, [0.0], window), 0)
+    entry = entry_for("x.fits", channel="100GHz", null_realisations=3, realisations_per_job=3)
+    counts = power_law(2000.0, 2.3, 0.05, 10.0)
+    rms = np.full(12 * nside**2, 2e-5)
+    args = (entry, setup, observed_cl(_cl(lmax), window), rms, 7)
+    table = simulate_null(*args, range(3), counts=counts, frequency_ghz=100.0)
+    assert table.schema.remove_metadata() == MAP_SCHEMA
+    again = simulate_null(*args, [2], counts=counts, frequency_ghz=100.0).to_pandas()
+    rows = table.to_pandas()
+    np.testing.assert_array_equal(rows[rows["sky"] == 2][["k2", "k3", "k4"]].to_numpy(), again[["k2", "k3", "k4"]].to_numpy())
+    key = dict(seed=7, purpose=NULL_SET, channel="100GHz", zone="test", patch=1)
+    sky = null_sky(stream(component="cmb", **key), stream(component="noise", **key), observed_cl(_cl(lmax), window), nside, rms)
+    sources, flux, _ = source_sky(stream(component="sources", **key), counts, 1.0, 100.0, nside, window_l=window)
+    training = rows[(rows["sky"] == 1) & (rows["case"] == "1000mJy")]
+    np.testing.assert_array_equal(training[["k2", "k3", "k4"]].to_numpy(), setup.statistics(sky + sources)[:, :, :3].reshape(-1, 3))
+    assert (training["n_sources"] == flux.size).all() and flux.max() < 1.0
+    expected = counts.expected_number(4 * np.pi, 1.0)
+    assert abs(flux.size - expected) < 5 * np.sqrt(expected)
+    assert set(rows["sim_set"]) == {NULL_SET} and set(rows["case"]) == {"gaussian", "1000mJy"}
+
+
+def test_read_null_refuses_files_that_are_not_the_maps_chunks(tmp_path):
+    """A null file that holds other realisations than a chunk, or another map's, is refused
+    naming the file; a missing realisation is named."""
+    import pyarrow as pa
+
+    from psng.io import write_table
+
+    nside = 64
+    lmax = 3 * nside - 1
+    setup = MapAnalysis(
+        map_regions(nside, 30.0, 4), filter_columns({"mhw1": 60.0, "mhw2": 80.0, "mhw3": 100.0}, [0.0], map_window(90.0, lmax)), 0
+    )
+    stats = np.ones((3, setup.regions.n_regions + 1, 5))
+
+    def chunk(path, skies, name="test"):
+        tables = [statistics_rows(stats, setup, map_name=name, channel="70GHz", sim_set=NULL_SET, case="gaussian", sky=k) for k in skies]
+        write_table(pa.concat_tables(tables), path, {}, schema=MAP_SCHEMA)
+        return path
+
+    entry = entry_for("x.fits", null_realisations=4, realisations_per_job=2)
+    good = [chunk(tmp_path / "a.parquet", [0, 1]), chunk(tmp_path / "b.parquet", [2, 3])]
+    assert sorted(read_null(good, entry)["sky"].unique()) == [0, 1, 2, 3]
+    with pytest.raises(ValueError, match="c.parquet: holds realisations \\[1, 2\\]"):
+        read_null([good[0], chunk(tmp_path / "c.parquet", [1, 2])], entry)
+    with pytest.raises(ValueError, match="d.parquet.*of map\\(s\\) \\['other'\\]"):
+        read_null([good[0], chunk(tmp_path / "d.parquet", [2, 3], "other")], entry)
+    with pytest.raises(ValueError, match="realisations \\[2, 3\\] missing"):
+        read_null(good[:1], entry)
+
+
+# -- the jobs of workflow/rules/maps.smk, file in, file out (nside 512) --------------------------
+
+
+@pytest.fixture(scope="module")
+def jobs_run(tmp_path_factory, cl, setup70):
+    """The rules' functions on a Gaussian nside-512 map and a power-law one (A = 2000, alpha = 2.3
+    below 1 Jy: far brighter than the sky's, so one map detects them), 4 null skies in 2 chunks,
+    iterations 1 and the optimal scales only (so it runs in a minute)."""
+    from psng.sphere.maps import cumulants_job, gaussianity_job, map_figure, map_job, mask_job, null_job, scales_job, synthetic_map
+
+    channel, _ = setup70
+    where = tmp_path_factory.mktemp("jobs")
+    nside = 512
+    window_file = where / "window.txt"
+    np.savetxt(window_file, pixel_window(nside, n_sample=2048))
+    cl_file = where / "cl.txt"
+    from psng.sky.spectra import write_cl
+
+    write_cl(cl_file, cl[: 3 * nside], "test")
+    rms = RMS_3ARCMIN * 3.0 / pixel_side_arcmin(nside)
+    counts = power_law(2000.0, 2.3, 1e-2, 1.0)
+    (where / "counts.json").write_text(json.dumps(to_json_dict(counts)))
+    beam = {"frequency_ghz": channel.frequency_ghz, "fwhm_arcmin": channel.fwhm_arcmin}
+    noise = {"noise_rms": channel.noise_rms, "pixel_arcmin": 3.0, "low_zone_fraction": None}
+    out = {}
+    for name, law in (("gauss", None), ("sources", counts)):
+        sky, _ = synthetic_map(
+            cl, pixel_window(nside, n_sample=2048), channel.fwhm_arcmin, channel.frequency_ghz, nside, rms, 3, law, 1.0, sub_level=1
+        )
+        d = where / name
+        files = dict(
+            map=write_map(d / "map.fits", sky),
+            rms=write_map(d / "rms.fits", np.full(sky.size, rms)),
+            window=window_file,
+            cl=cl_file,
+            counts=d.parent / "counts.json",
+        )
+        entry = MapEntry.from_config(
+            name,
+            block_for(
+                files["map"], rms=str(files["rms"]), iterations=1, fit_offsets_arcmin=[0.0], null_realisations=4, realisations_per_job=2
+            ),
+        )
+        mask_job(entry, files["map"], None, d / "keep.npy")
+        scales_job(entry, files, beam, noise, d / "scales.json")
+        files |= dict(keep=d / "keep.npy", scales=d / "scales.json")
+        map_job(entry, files, beam, {"seed": 5}, d / "regions.parquet")
+        nulls = [d / f"null{c}.parquet" for c in range(2)]
+        for c, path in enumerate(nulls):
+            null_job(entry, files, beam, noise, {"seed": 5}, c, path)
+        gaussianity_job(entry, d / "regions.parquet", nulls, 0.05, d / "gaussianity.csv")
+        cumulants_job(entry, files | {"rows": d / "regions.parquet"}, nulls, beam, 3.0, d / "cumulants.csv")
+        map_figure(name, d / "regions.parquet", d / "gaussianity.csv", d / "regions.png")
+        out[name] = d
+    return out
+
+
+def test_the_maps_jobs_write_what_their_rules_say(jobs_run):
+    """mask_job, scales_job, map_job, null_job, gaussianity_job, cumulants_job and map_figure (the
+    rules' work) write: the kept pixels (half the sky at b_min = 30 deg), the scales (R / gamma
+    of MHW1-3 increasing, as eqs 6-7 give), the map's rows (sim_set map, 80 regions + the kept
+    sky per column), the null's (both cases), the tests (MHW1-3 x 2 statistics + the combined
+    row, 80 regions each, 4 x 80 null regions) and the fit (k3, k4, alpha, a); the Gaussian map is
+    not detected by the combined row and the bright power law is, with K3 > 5 GLS errors."""
+    for name, d in jobs_run.items():
+        keep = np.load(d / "keep.npy")
+        assert abs(keep.mean() - 0.5) < 1e-3
+        scales = json.loads((d / "scales.json").read_text())
+        assert scales["mhw1"]["r_over_gamma"] < scales["mhw2"]["r_over_gamma"] < scales["mhw3"]["r_over_gamma"]
+        rows = pd.read_parquet(d / "regions.parquet")
+        assert set(rows["sim_set"]) == {MAP_SET} and set(rows["case"]) == {CASE_MAP} and len(rows) == 3 * 81
+        tests = pd.read_csv(d / "gaussianity.csv")
+        assert list(tests["filter"]) == ["mhw1", "mhw1", "mhw2", "mhw2", "mhw3", "mhw3", "combined"]
+        assert (tests["n_regions"] == 80).all() and (tests["n_null"].iloc[:6] == 320).all() and tests["n_null"].iloc[6] == 160
+        fit = pd.read_csv(d / "cumulants.csv").set_index("quantity")
+        assert list(fit.index) == ["k3", "k4", "alpha", "a"] and (fit["null_skies"] == 4).all() and (fit["model_skies"].iloc[:2] == 4).all()
+        assert (d / "regions.png").stat().st_size > 10_000
+        detected = bool(tests.set_index("filter").loc["combined", "detected"])
+        if name == "gauss":
+            assert not detected, tests
+        else:
+            assert detected and fit.loc["k3", "estimate"] > 5 * fit.loc["k3", "gls_error"], fit
+
+
+def test_a_maps_jobs_refuse_a_mask_without_regions_and_read_the_noise_as_their_rules_say(tmp_path, patch):
+    """MapEntry.null_chunks are psng.config.plan.chunks of the realisations; mask_job (rule
+    map_mask) refuses a mask that leaves fewer than two regions, naming the key; null_rms reads
+    the entry's rms map with its unobserved pixels at 0, or gives the channel's zones
+    (zone_rms_map); map_provenance is the job's params with the map, its nside and the
+    realisations."""
+    from psng.config.plan import chunks
+    from psng.sphere.healpix import zone_rms_map
+    from psng.sphere.maps import map_provenance, mask_job, null_rms
+
+    null_chunks = entry_for("x.fits", null_realisations=7, realisations_per_job=3).null_chunks
+    assert null_chunks == chunks(7, 3) == [range(3), range(3, 6), range(6, 7)]
+    nside = 64
+    npix = hp.nside2npix(nside)
+    sky = write_map(tmp_path / "sky.fits", np.zeros(npix))
+    mask = np.zeros(npix)
+    mask[hp.query_disc(nside, hp.ang2vec(0.0, 60.0, lonlat=True), np.radians(3.0))] = 1.0
+    mask_file = write_map(tmp_path / "mask.fits", mask, units="dT_T")
+    with pytest.raises(ConfigError, match=r"config key 'maps\.test\.mask': only 0 superpixels of nside 4 are wholly kept"):
+        mask_job(entry_for(sky, mask="mask.fits"), sky, mask_file, tmp_path / "keep.npy")
+    regions = mask_job(entry_for(sky), sky, None, tmp_path / "keep.npy")
+    assert regions.n_regions == 80 and np.load(tmp_path / "keep.npy").sum() == regions.n_kept
+    rms = np.full(npix, 2e-5)
+    rms[:10] = np.nan
+    noise_rms = {"high": 3.51e-5, "low": 2.19e-5}
+    rms_file = write_map(tmp_path / "rms.fits", rms, units="dT_T")
+    given = null_rms(entry_for(sky, rms="rms.fits", units="dT_T"), noise_rms, nside, 3.0, rms_file=rms_file)
+    assert (given[:10] == 0).all() and np.allclose(given[10:], 2e-5, rtol=1e-12)
+    hits = np.random.default_rng(1).uniform(1, 2, hp.nside2npix(16))
+    np.save(tmp_path / "hits.npy", hits)
+    zones = null_rms(entry_for(sky), noise_rms, nside, 3.0, hits_file=tmp_path / "hits.npy", low_zone_fraction=1 / 3)
+    assert (zones == zone_rms_map(hits, 1 / 3, noise_rms, nside, patch.pixel_arcmin)).all()
+    record = {"seed": 5, "map": "test", "nside": nside}
+    assert map_provenance({"seed": 5}, entry_for(sky), nside, range(3, 6)) == dict(record, realisations=[3, 4, 5])
+    assert map_provenance({"seed": 5}, entry_for(sky), nside) == record
+
+
+# -- bad inputs ------------------------------------------------------------------------------
 
 
 @pytest.fixture(scope="module")
@@ -285,58 +408,3 @@ def test_bad_map_inputs_stop_the_configuration_naming_the_entry_and_key(paper_co
         check(config)
     config["maps"] = {"mine": good}
     check(config)  # the same entry with good values passes
-
-
-def test_a_flat_null_would_detect_a_gaussian_map(maps, null, setup70, patch, flat):
-    # Why the null is simulated on the sphere: thresholds of the flat gaussian set (no pixel
-    # window, noise white per 3' pixel, periodic patches) against those of the map's null.
-    rows = analyse(maps["gauss"], null, setup70, patch)
-    on_flat = gaussianity(rows, flat["null"], 0.05).set_index(["filter", "statistic"])
-    on_null = gaussianity(rows, null["rows"], 0.05).set_index(["filter", "statistic"])
-    mhw = [(f, s) for f in ("mhw1", "mhw2", "mhw3") for s in ("skewness", "kurtosis")]
-    table = pd.concat(
-        {"flat": on_flat.loc[mhw, ["threshold", "n_above", "p_value"]], "map_null": on_null.loc[mhw, ["threshold", "n_above", "p_value"]]},
-        axis=1,
-    )
-    print(table.to_string())
-    # the flat thresholds of the MHW kurtosis are lower: that null calls the Gaussian map non-Gaussian
-    kurtosis = [(f, "kurtosis") for f in ("mhw1", "mhw2", "mhw3")]
-    assert (on_flat.loc[kurtosis, "threshold"] < on_null.loc[kurtosis, "threshold"]).all()
-    assert on_flat.loc[kurtosis, "detected"].all()
-
-
-# -- the jobs of rules map_tiling, map_null and map_patches --------------------------------------
-
-
-def test_a_maps_jobs_chunk_tile_and_record_as_their_rules_say(tmp_path, patch):
-    """MapEntry.null_chunks are psng.config.plan.chunks of the realisations; tile_map_files (rule
-    map_tiling) refuses a mask that leaves fewer than two patches, naming the key; null_rms (rule
-    map_null) reads the entry's rms map with its unobserved pixels at 0, or gives the channel's
-    zones (zone_rms_map); map_provenance is the job's params with the map, its nside and the
-    realisations."""
-    from psng.config.plan import chunks  # the workflow's own, for the patches of a set
-    from psng.sky.instrument import Channel
-    from psng.sphere.healpix import zone_rms_map
-    from psng.sphere.maps import map_provenance, null_rms, tile_map_files
-
-    null_chunks = entry_for("x.fits", null_realisations=7, realisations_per_job=3).null_chunks
-    assert null_chunks == chunks(7, 3) == [range(3), range(3, 6), range(6, 7)]
-    npix = hp.nside2npix(NSIDE)
-    sky = write_map(tmp_path / "sky.fits", np.zeros(npix))
-    mask = np.zeros(npix)
-    mask[hp.query_disc(NSIDE, hp.ang2vec(0.0, 60.0, lonlat=True), np.radians(3.0))] = 1.0
-    with pytest.raises(ConfigError, match=r"config key 'maps\.test\.max_masked_fraction': 0\.03: only 0 of 122 patches"):
-        tile_map_files(entry_for(sky, mask="mask.fits"), sky, write_map(tmp_path / "mask.fits", mask, units="dT_T"), patch)
-    rms = np.full(npix, 2e-5)
-    rms[:10] = np.nan
-    channel = Channel.from_config("70GHz", {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0, "noise_rms": {"high": 3.51e-5, "low": 2.19e-5}})
-    rms_file = write_map(tmp_path / "rms.fits", rms, units="dT_T")
-    given = null_rms(entry_for(sky, rms="rms.fits", units="dT_T"), channel, NSIDE, patch, rms_file=rms_file)
-    assert (given[:10] == 0).all() and np.allclose(given[10:], 2e-5, rtol=1e-12)
-    hits = np.random.default_rng(1).uniform(1, 2, hp.nside2npix(16))
-    np.save(tmp_path / "hits.npy", hits)
-    zones = null_rms(entry_for(sky), channel, NSIDE, patch, hits_file=tmp_path / "hits.npy", low_zone_fraction=1 / 3)
-    assert (zones == zone_rms_map(hits, 1 / 3, channel.noise_rms, NSIDE, patch.pixel_arcmin)).all()
-    record = {"seed": 5, "map": "test", "nside": NSIDE}
-    assert map_provenance({"seed": 5}, entry_for(sky), NSIDE, range(3, 6)) == dict(record, realisations=[3, 4, 5])
-    assert map_provenance({"seed": 5}, entry_for(sky), NSIDE) == record

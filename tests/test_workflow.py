@@ -184,21 +184,21 @@ def test_a_run_killed_mid_way_resumes_to_the_same_tables(test_run, tmp_path):
 
 def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_run, tmp_path):
     # `snakemake --cores 2 maps` (README): a maps entry pointing at a HEALPix FITS map (here a
-    # Gaussian nside-512 map made with healpy, K_CMB, NESTED) writes the per-patch Parquet, the
-    # tests, the cumulant fit and the figure, reusing the flat sets of the run; a bad entry stops
-    # the dry run before any job, naming the key.
+    # Gaussian nside-512 map, K_CMB, NESTED) writes the kept pixels, the map's optimal scales,
+    # its rows per region and kept sky, the null, the tests, the cumulant fit and the figure; a
+    # bad entry stops the dry run before any job, naming the key.
     import healpy as hp
     import numpy as np
     import yaml
 
-    from psng.io import PATCH_SCHEMA
-    from psng.sky.spectra import read_cl
-    from psng.sphere.healpix import pixel_window, synthetic_sky, write_map
+    from psng.sky.spectra import camb_lensed_tt
+    from psng.sphere.healpix import pixel_side_arcmin, pixel_window, write_map
+    from psng.sphere.maps import MAP_SCHEMA, synthetic_map
 
     work = test_run
     (work / "data" / "maps").mkdir(exist_ok=True)
-    cl = read_cl(work / "results" / "spectra" / "cmb_lensed_tt.txt")
-    sky, _ = synthetic_sky(cl, pixel_window(512), 14.0, 70.0, 512, 9, rms_per_3arcmin=3.51e-5)
+    cl = camb_lensed_tt(yaml.safe_load((work / "config" / "config.yaml").read_text())["cosmology"], 3 * 512 - 1)
+    sky, _ = synthetic_map(cl, pixel_window(512), 14.0, 70.0, 512, 3.51e-5 * 3.0 / pixel_side_arcmin(512), 9)
     write_map(work / "data" / "maps" / "gauss512.fits", sky, nest=True)
     write_map(work / "data" / "maps" / "coarse.fits", np.zeros(hp.nside2npix(256)))
     entry = dict(
@@ -209,15 +209,14 @@ def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_run, tmp_path):
     proc = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     out = work / "results" / "maps" / "gauss"
-    rows = pd.read_parquet(out / "patches.parquet")
-    assert set(PATCH_SCHEMA.names) | {"lon_deg", "lat_deg", "kept_fraction"} <= set(rows.columns)
-    assert rows.tile.nunique() == 122 and (rows.kept_fraction > 0.97).all()
+    rows = pd.read_parquet(out / "regions.parquet")
+    assert set(MAP_SCHEMA.names) <= set(rows.columns) and rows.region.nunique() == 81  # 80 regions and the kept sky
     tests = pd.read_csv(out / "gaussianity.csv")
-    assert {"filter", "statistic", "n_patches", "n_above", "p_value", "detected"} <= set(tests.columns)
-    assert "combined" in set(tests["filter"]) and (tests.n_patches == 122).all() and (tests.n_null == 4 * 122).all()
+    assert {"filter", "statistic", "n_regions", "n_above", "p_value", "detected"} <= set(tests.columns)
+    assert "combined" in set(tests["filter"]) and (tests.n_regions == 80).all() and (tests.n_null.iloc[:6] == 4 * 80).all()
     fit = pd.read_csv(out / "cumulants.csv")
-    assert list(fit.quantity) == ["k3", "k4", "alpha", "a"] and {"estimate", "error", "n_patches"} <= set(fit.columns)
-    assert (out / "patches.png").stat().st_size > 10_000
+    assert list(fit.quantity) == ["k3", "k4", "alpha", "a"] and {"estimate", "gls_error", "null_scatter"} <= set(fit.columns)
+    assert (out / "regions.png").stat().st_size > 10_000
     # a map coarser than nside 512: the configuration stops before any job, naming the entry and key
     bad = dict(entry, path="data/maps/coarse.fits")
     (work / "config" / "bad.yaml").write_text(yaml.safe_dump({"maps": {"coarse": bad}}))

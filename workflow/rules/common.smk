@@ -249,7 +249,7 @@ def foreground_outputs():
 
 # Users' HEALPix maps (config maps; workflow/rules/maps.smk).
 from psng.sphere.healpix import map_header
-from psng.sphere.maps import MapEntry, nearest_flux_limit
+from psng.sphere.maps import MapEntry
 
 MAPS = config["maps"]
 
@@ -276,24 +276,38 @@ def map_inputs(name, keys=("map", "mask")):
     return {k: files[k] for k in keys if files[k] is not None}
 
 
-def map_scales(name):
-    """The optimal-scale file of the map's channel."""
-    return expand(rules.optimal_scales.output[0], channel=map_channel(name))[0]
+def map_noise_inputs(name):
+    """What the map's null draws its noise from: the entry's rms map, or the scan's hit map (the zones)."""
+    if MAPS[name]["rms"]:
+        return {"rms": MAPS[name]["rms"]}
+    return {"hits": rules.hit_map.output[0]}
+
+
+def map_noise_params(name):
+    """The noise keys of a map's null: the channel's zone rms per ``patch.pixel_arcmin`` pixel
+    and, without an rms map, ``noise.scanning.low_zone_fraction``."""
+    return {
+        "noise_rms": config["instrument"][map_channel(name)]["noise_rms"],
+        "pixel_arcmin": config["patch"]["pixel_arcmin"],
+        "low_zone_fraction": (
+            None if MAPS[name]["rms"] else scanning_key("low_zone_fraction")
+        ),
+    }
+
+
+def map_spectrum(name):
+    """The CMB C_l to 3 nside - 1 of the map's nside (rule sphere_spectrum)."""
+    return expand(rules.sphere_spectrum.output[0], nside=map_nside(name))[0]
+
+
+def map_window_file(name):
+    """The pixel window of the map's nside (rule pixel_window), or nothing for a map sampled at pixel centres."""
+    if MAPS[name]["sampling"] != "pixel_averaged":
+        return []
+    return expand(rules.pixel_window.output[0], nside=map_nside(name))[0]
 
 
 def map_null_files(name):
     """The files of the map's null jobs (rule map_null), one per chunk of realisations."""
     chunks = [plan.chunk_label(i) for i in range(len(map_entry(name).null_chunks))]
     return expand(rules.map_null.output[0], map_name=name, chunk=chunks)
-
-
-def map_flat_files(name, sim_set):
-    """The channel's flat files that train the map's combined statistic: the gaussian set, and
-    the fit set's case at the simulated flux limit nearest the map's."""
-    entries = patch_plan_of([sim_set], map_channel(name))
-    if sim_set == SET_FIT:
-        case = case_label(
-            nearest_flux_limit(config["flux_limits_jy"], MAPS[name]["flux_limit_jy"])
-        )
-        return [path for path, entry in entries.items() if entry["case"] == case]
-    return list(entries)

@@ -1,61 +1,78 @@
 # Beyond the paper: the section 3 tests and the section 4 fit on users' HEALPix maps (config
-# `maps`), against Gaussian full skies processed like each map.  `snakemake --cores 2 maps`.
+# `maps`), on the sphere, against Gaussian full skies processed like each map.
+# `snakemake --cores 2 maps` (psng.sphere.maps).
 wildcard_constraints:
     map_name="|".join(MAPS) if MAPS else "^$",
 
 
-rule map_tiling:
+rule map_mask:
     input:
         unpack(lambda w: map_inputs(w.map_name)),
     output:
-        tiling="results/maps/{map_name}/tiling.parquet",
-        keep="results/maps/{map_name}/keep.npy",
+        "results/maps/{map_name}/keep.npy",
     log:
-        "results/logs/maps/{map_name}/tiling.log",
+        "results/logs/maps/{map_name}/mask.log",
     benchmark:
-        "results/benchmarks/maps/{map_name}/tiling.tsv"
+        "results/benchmarks/maps/{map_name}/mask.tsv"
     conda:
         "../../envs/psng.yaml"
     params:
         entry=lambda w: MAPS[w.map_name],
-        patch=patch_geometry(),
     script:
-        "../scripts/map_tiling.py"
+        "../scripts/map_mask.py"
 
 
-rule map_patches:
+rule map_scales:
     input:
-        unpack(lambda w: map_inputs(w.map_name, ("map",))),
-        tiling=rules.map_tiling.output.tiling,
-        keep=rules.map_tiling.output.keep,
-        scales=lambda w: map_scales(w.map_name),
+        unpack(lambda w: map_noise_inputs(w.map_name)),
+        map=lambda w: MAPS[w.map_name]["path"],
+        cl=lambda w: map_spectrum(w.map_name),
+        window=lambda w: map_window_file(w.map_name),
     output:
-        "results/maps/{map_name}/patches.parquet",
+        "results/maps/{map_name}/scales.json",
     log:
-        "results/logs/maps/{map_name}/patches.log",
+        "results/logs/maps/{map_name}/scales.log",
     benchmark:
-        "results/benchmarks/maps/{map_name}/patches.tsv"
+        "results/benchmarks/maps/{map_name}/scales.tsv"
     conda:
         "../../envs/psng.yaml"
     params:
         entry=lambda w: MAPS[w.map_name],
-        patch=config["patch"],
-        daubechies=config["daubechies"],
+        beam=lambda w: instrument(map_channel(w.map_name), BEAM),
+        noise=lambda w: map_noise_params(w.map_name),
     script:
-        "../scripts/map_patches.py"
+        "../scripts/map_scales.py"
+
+
+rule map_statistics:
+    input:
+        map=lambda w: MAPS[w.map_name]["path"],
+        keep=rules.map_mask.output[0],
+        scales=rules.map_scales.output[0],
+        window=lambda w: map_window_file(w.map_name),
+    output:
+        "results/maps/{map_name}/regions.parquet",
+    log:
+        "results/logs/maps/{map_name}/statistics.log",
+    benchmark:
+        "results/benchmarks/maps/{map_name}/statistics.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        entry=lambda w: MAPS[w.map_name],
+        beam=lambda w: instrument(map_channel(w.map_name), BEAM),
+    script:
+        "../scripts/map_statistics.py"
 
 
 rule map_null:
     input:
-        unpack(lambda w: map_inputs(w.map_name, ("rms",))),
-        tiling=rules.map_tiling.output.tiling,
-        keep=rules.map_tiling.output.keep,
-        scales=lambda w: map_scales(w.map_name),
-        cl=rules.cmb_spectrum.output[0],
-        window=lambda w: expand(
-            rules.pixel_window.output[0], nside=map_nside(w.map_name)
-        )[0],
-        hits=lambda w: [] if MAPS[w.map_name]["rms"] else rules.hit_map.output[0],
+        unpack(lambda w: map_noise_inputs(w.map_name)),
+        keep=rules.map_mask.output[0],
+        scales=rules.map_scales.output[0],
+        cl=lambda w: map_spectrum(w.map_name),
+        window=lambda w: map_window_file(w.map_name),
+        counts=lambda w: counts_file(map_channel(w.map_name)),
     output:
         "results/maps/{map_name}/null/chunk{chunk}.parquet",
     log:
@@ -64,25 +81,21 @@ rule map_null:
         "results/benchmarks/maps/{map_name}/null/chunk{chunk}.tsv"
     conda:
         "../../envs/psng.yaml"
+    resources:
+        mem_mb=lambda w: 2500 if map_nside(w.map_name) <= 1024 else 8000,
     params:
         seed=config["seed"],
         entry=lambda w: MAPS[w.map_name],
-        patch=config["patch"],
-        daubechies=config["daubechies"],
-        instrument=lambda w: instrument(map_channel(w.map_name), BEAM + ("noise_rms",)),
-        low_zone_fraction=lambda w: (
-            None if MAPS[w.map_name]["rms"] else scanning_key("low_zone_fraction")
-        ),
+        beam=lambda w: instrument(map_channel(w.map_name), BEAM),
+        noise=lambda w: map_noise_params(w.map_name),
     script:
         "../scripts/map_null.py"
 
 
 rule map_gaussianity:
     input:
-        patches=rules.map_patches.output[0],
+        rows=rules.map_statistics.output[0],
         null=lambda w: map_null_files(w.map_name),
-        flat_null=lambda w: map_flat_files(w.map_name, SET_GAUSSIAN),
-        flat_fit=lambda w: map_flat_files(w.map_name, SET_FIT),
     output:
         "results/maps/{map_name}/gaussianity.csv",
     log:
@@ -94,18 +107,18 @@ rule map_gaussianity:
     params:
         entry=lambda w: MAPS[w.map_name],
         significance=config["tests"]["significance"],
-        patch_plan=lambda w: patch_plan_of(
-            [SET_GAUSSIAN, SET_FIT], map_channel(w.map_name)
-        ),
     script:
         "../scripts/map_gaussianity.py"
 
 
 rule map_cumulants:
     input:
-        patches=rules.map_patches.output[0],
+        rows=rules.map_statistics.output[0],
         null=lambda w: map_null_files(w.map_name),
-        scales=lambda w: map_scales(w.map_name),
+        keep=rules.map_mask.output[0],
+        scales=rules.map_scales.output[0],
+        window=lambda w: map_window_file(w.map_name),
+        counts=lambda w: counts_file(map_channel(w.map_name)),
     output:
         "results/maps/{map_name}/cumulants.csv",
     log:
@@ -116,26 +129,23 @@ rule map_cumulants:
         "../../envs/psng.yaml"
     params:
         entry=lambda w: MAPS[w.map_name],
-        patch=patch_geometry(),
-        instrument=lambda w: instrument(map_channel(w.map_name), BEAM),
-        nside=lambda w: map_nside(w.map_name),
+        beam=lambda w: instrument(map_channel(w.map_name), BEAM),
+        pixel_arcmin=config["patch"]["pixel_arcmin"],
     script:
         "../scripts/map_cumulants.py"
 
 
 rule map_figure:
     input:
-        patches=rules.map_patches.output[0],
+        rows=rules.map_statistics.output[0],
         gaussianity=rules.map_gaussianity.output[0],
     output:
-        "results/maps/{map_name}/patches.png",
+        "results/maps/{map_name}/regions.png",
     log:
         "results/logs/maps/{map_name}/figure.log",
     benchmark:
         "results/benchmarks/maps/{map_name}/figure.tsv"
     conda:
         "../../envs/psng.yaml"
-    params:
-        patch=patch_geometry(),
     script:
         "../scripts/map_figure.py"

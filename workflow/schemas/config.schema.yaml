@@ -329,7 +329,8 @@ properties:
   maps:
     description: >
       HEALPix maps to analyse (`snakemake --cores 2 maps`; not part of `all`): the section 3 tests
-      and the section 4 fit on patches of each map, against Gaussian full skies processed like it
+      and the section 4 fit on the sphere, on the regions and the whole kept sky of each map,
+      against Gaussian full skies processed like it
     type: object
     default: {}
     propertyNames: {pattern: "^[A-Za-z0-9_][A-Za-z0-9_.-]*$"}
@@ -338,17 +339,31 @@ properties:
       additionalProperties: false
       required: [path, units, channel, flux_limit_jy]
       properties:
-        path: {type: string, minLength: 1, description: "HEALPix FITS map (RING or NESTED as its header says), nside >= 512"}
+        path: {type: string, minLength: 1, description: "HEALPix FITS map (RING or NESTED as its header says), Galactic, nside >= 512"}
         units: {enum: [K_CMB, dT_T], description: "CMB thermodynamic kelvin or Delta T / T (the rms map's too)"}
-        channel: {$ref: "#/$defs/channel", description: "a simulated channel: beam, noise, scales and flat sets"}
-        flux_limit_jy: {type: number, exclusiveMinimum: 0, description: "sources above it are assumed removed (eqs 32-34)"}
+        channel: {$ref: "#/$defs/channel", description: "a simulated channel: beam, frequency, noise zones and counts model"}
+        flux_limit_jy: {type: number, exclusiveMinimum: 0, description: "sources above it are assumed removed (eqs 32-34; the training skies' limit)"}
         mask: {type: ["string", "null"], default: null, description: "HEALPix mask of the map's nside, 1 = keep"}
         rms: {type: ["string", "null"], default: null, description: "noise rms per HEALPix pixel (map units); null: the channel's zones"}
-        b_min_deg: {type: number, minimum: 0, maximum: 80, default: 30.0, description: "patches at |b| >= b_min only"}
-        max_masked_fraction: {type: number, minimum: 0, maximum: 0.5, default: 0.03, description: "patches with more masked pixels are dropped"}
-        null_realisations: {type: integer, minimum: 2, default: 20, description: "Gaussian full skies of the null"}
+        b_min_deg: {type: number, minimum: 0, maximum: 80, default: 30.0, description: "Galactic cut: pixels at |b| < b_min are not kept"}
+        region_nside:
+          enum: [2, 4, 8, 16]
+          default: 4
+          description: "the regions are the superpixels of this nside wholly in the kept sky (4: 214.9 deg^2)"
+        sampling:
+          enum: [pixel_averaged, pixel_centres]
+          default: pixel_averaged
+          description: "pixel_averaged: a pixel is the mean of the sky over it (a Planck map; window b_l w_l); pixel_centres: the beam-convolved sky at its centre (b_l)"
+        iterations: {type: integer, minimum: 0, maximum: 10, default: 3, description: "Jacobi iterations of the analysis of the map and its null (healpy's map2alm iter)"}
+        fit_offsets_arcmin:
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {type: number, minimum: -5, maximum: 5}
+          default: [-1.0, 0.0, 1.0]
+          description: "scales of the cumulant fit, R_opt + offset (arcmin); must include 0 (the tests' scale)"
+        null_realisations: {type: integer, minimum: 2, default: 20, description: "Gaussian full skies of the null, each with a training sky (+ sources)"}
         realisations_per_job: {type: integer, minimum: 1, default: 5, description: "full skies per null job"}
-        border_pixels: {type: integer, minimum: 0, default: 16, description: "pixels left out per side of the MHW statistics (the patches are not periodic)"}
   sets:
     type: object
     additionalProperties: false

@@ -1,9 +1,8 @@
-"""A map's kept patches on a Mollweide view, coloured by MHW2 kurtosis, those above the null's
+"""A map's regions on a Mollweide view, coloured by MHW2 kurtosis, those above the null's
 threshold marked (rule map_figure; psng.sphere.maps.map_figure)."""
 
 import matplotlib
 
-from psng.flatsky import FlatPatch
 from psng.io import log_to
 from psng.sphere.maps import map_figure
 
@@ -12,7 +11,7 @@ def main(snakemake):
     log_to(snakemake.log[0])
     matplotlib.use("Agg")
     sm = snakemake
-    map_figure(sm.wildcards.map_name, sm.input.patches, sm.input.gaussianity, FlatPatch.from_config(sm.params.patch), sm.output[0])
+    map_figure(sm.wildcards.map_name, sm.input.rows, sm.input.gaussianity, sm.output[0])
 
 
 if __name__ == "__main__":

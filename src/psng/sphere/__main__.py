@@ -1,17 +1,24 @@
 """``python -m psng.sphere OUT.fits``: a synthetic HEALPix map of a configured channel."""
 
-import numpy as np
-
 from psng.config.schema import DEFAULT_CONFIG, load, merge, validate
+from psng.sky.counts import power_law
 from psng.sky.spectra import camb_lensed_tt
-from psng.sphere.healpix import pixel_side_arcmin, pixel_window, synthetic_sky, write_map
+from psng.sphere.healpix import pixel_side_arcmin, pixel_window, write_map
+from psng.sphere.maps import synthetic_map
+
+#: The faintest source of ``--powerlaw`` (Jy): those below add under 1e-5 of K3 for alpha = 2.3.
+S_MIN_JY = 1e-3
 
 
 def main(argv=None) -> int:
     """``python -m psng.sphere OUT.fits``: a synthetic map of a configured channel to try
-    ``snakemake maps`` on (CMB from CAMB with the configuration's cosmology, the channel's beam,
-    the pixel window, white noise of the channel's high-zone rms, optionally a power law)."""
+    ``snakemake maps`` on, made as a Planck map sees the sky (psng.sphere.maps.synthetic_map):
+    CMB from CAMB with the configuration's cosmology through the channel's beam and the pixel
+    window, white noise of the channel's high-zone rms, optionally point sources of a power law
+    averaged over each pixel."""
     import argparse
+
+    import numpy as np
 
     parser = argparse.ArgumentParser(prog="python -m psng.sphere", description=main.__doc__)
     parser.add_argument("out", help="FITS file to write (K_CMB, RING, Galactic)")
@@ -31,27 +38,19 @@ def main(argv=None) -> int:
     block = config["instrument"][args.channel]
     lmax = 3 * args.nside - 1
     cl = camb_lensed_tt(config["cosmology"], max(lmax, 2))
-    law = None
+    counts, s_lim = None, None
     if args.powerlaw:
         amplitude, alpha, s_lim = (float(v) for v in args.powerlaw.split(","))
-        law = (amplitude, alpha, 1e-3, s_lim)
-    window = pixel_window(args.nside)
-    sky, n = synthetic_sky(
-        cl,
-        window,
-        block["fwhm_arcmin"],
-        block["frequency_ghz"],
-        args.nside,
-        args.seed,
-        rms_per_3arcmin=block["noise_rms"]["high"],
-        powerlaw=law,
+        counts = power_law(amplitude, alpha, S_MIN_JY, s_lim)
+    rms = block["noise_rms"]["high"] * config["patch"]["pixel_arcmin"] / pixel_side_arcmin(args.nside)
+    sky, flux = synthetic_map(
+        cl, pixel_window(args.nside), block["fwhm_arcmin"], block["frequency_ghz"], args.nside, rms, args.seed, counts, s_lim
     )
     write_map(args.out, sky)
     if args.rms_out:
-        rms = np.full(sky.size, block["noise_rms"]["high"] * 3.0 / pixel_side_arcmin(args.nside))
-        write_map(args.rms_out, rms)
+        write_map(args.rms_out, np.full(sky.size, rms))
         print(f"{args.rms_out}: its noise rms per pixel, K_CMB")
-    print(f"{args.out}: nside {args.nside}, {args.channel}, {n} sources, K_CMB, RING (CMB to l = {lmax})")
+    print(f"{args.out}: nside {args.nside}, {args.channel}, {flux.size} sources (pixel-averaged), K_CMB, RING (CMB to l = {lmax})")
     return 0
 
 

@@ -1,16 +1,10 @@
-"""HEALPix maps on the sphere: a user's map, its pixel window, the tiling, the projection, the null.
+"""HEALPix maps on the sphere: a user's map, its pixel window, its noise, the null's skies.
 
-A user's map, its pixel window, the patch tiling of the kept sky, the gnomonic projection of
-patches, and the Gaussian full-sky skies of the map's null.
-
-A map analysed by the workflow (config ``maps``) went through three steps that the flat
-simulations never see: its own HEALPix pixel window (a pixel is the mean of the sky over
-its area), the projection of HEALPix pixels onto the 3' pixels of a patch (nearest pixel
-centre, as ``healpy.gnomview``), and noise that is white per HEALPix pixel.  The null of
-the map analysis (:func:`null_sky`) therefore draws the CMB on the whole sphere at the map's
-nside, with C_l b_l^2 w_l^2 (beam b_l, pixel window w_l of :func:`pixel_window`), adds
-noise per HEALPix pixel, and goes through the same tiling, mask and projection
-(:func:`project`) as the map.
+A user's map (read with its ordering and units), its pixel window, the noise rms per pixel of
+the channel's zones, and the Gaussian full skies of the map's null (:func:`null_sky`: the CMB
+with C_l b_l^2 w_l^2 at the pixel centres, beam b_l, pixel window w_l of :func:`pixel_window`,
+plus noise white per HEALPix pixel).  The analysis itself, on the sphere, is
+:mod:`psng.sphere.maps`.
 
 ``healpy.pixwin`` downloads its tables at run time; :func:`pixel_window` computes the window
 from the pixelisation itself instead (no network), and is tested against a Monte Carlo of
@@ -19,12 +13,10 @@ pixel-averaged skies.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from psng.flatsky import FlatPatch
 from psng.labels import ConfigError
 from psng.units import T_CMB_K, flux_to_temperature_factor
 
@@ -41,12 +33,6 @@ __all__ = [
     "nside_of",
     "gaussian_alm",
     "beam_window",
-    "Tiling",
-    "tiling_centres",
-    "keep_mask",
-    "tiling_of",
-    "tile_pixels",
-    "project",
     "zone_rms_map",
     "null_sky",
     "powerlaw_fluxes",
@@ -55,7 +41,7 @@ __all__ = [
     "map_header",
 ]
 
-#: The coarsest map the analysis takes: 3' patch pixels need HEALPix pixels of <= 6.9'.
+#: The coarsest map the analysis takes: HEALPix pixels of <= 6.9', near the paper's 3' scale (the MHW optimum needs the beam resolved).
 MIN_NSIDE = 512
 #: Units a map (and its rms map) may be in: CMB thermodynamic kelvin, or Delta T / T.
 UNITS = ("K_CMB", "dT_T")
@@ -354,197 +340,6 @@ def gaussian_alm(rng: np.random.Generator, cl: np.ndarray, lmax: int) -> np.ndar
     return sigma * half * (re + 1j * np.where(m == 0, 0.0, im))
 
 
-@dataclass(frozen=True)
-class Tiling:
-    """Patch centres on rings of latitude |b| >= b_min, each tile's kept fraction and use.
-
-    Parameters
-    ----------
-    lon_deg, lat_deg : numpy.ndarray
-        Shape (n_tiles,): the tiles' centres (Galactic longitude, latitude; deg).
-    kept_fraction : numpy.ndarray
-        Shape (n_tiles,): the fraction of each tile's pixels that the mask keeps.
-    used : numpy.ndarray
-        Shape (n_tiles,), bool: whether the tile is used.
-    """
-
-    lon_deg: np.ndarray
-    lat_deg: np.ndarray
-    kept_fraction: np.ndarray
-    used: np.ndarray
-
-    @property
-    def n_tiles(self) -> int:
-        """The number of tiles, used or not."""
-        return int(self.lon_deg.size)
-
-
-def _ring_latitudes(b_min_deg: float, patch: FlatPatch) -> list[float]:
-    """Ring centres from the first whose patches reach |b| = b_min at their edge's midpoint,
-    one patch side apart, while a whole patch fits below the pole; then the pole, if the cap
-    left above the last ring is wider than a quarter patch."""
-    side = patch.side_deg
-    rings = []
-    b = b_min_deg + side / 2.0
-    while b + side / 2.0 <= 90.0 - side / 2.0 + 1e-9:
-        rings.append(b)
-        b += side
-    top = (rings[-1] + side / 2.0) if rings else b_min_deg
-    if 90.0 - top > side / 4.0:
-        rings.append(90.0)
-    return rings
-
-
-def tiling_centres(b_min_deg: float, patch: FlatPatch) -> tuple[np.ndarray, np.ndarray]:
-    """(lon, lat) of the tiles, north then south, rings of patches a patch side apart.
-
-    Each ring has as many patches as fit a patch side apart along its centre latitude (at least
-    one), evenly spaced from lon 0; the rings start where the patches reach |b| = b_min.
-
-    Parameters
-    ----------
-    b_min_deg : float
-        The lowest Galactic latitude |b| of the tiling (deg).
-    patch : psng.flatsky.FlatPatch
-        The patch geometry (its side).
-
-    Returns
-    -------
-    lon, lat : numpy.ndarray
-        Shape (n_tiles,): the centres (Galactic longitude, latitude; deg).
-    """
-    lon, lat = [], []
-    for sign in (1.0, -1.0):
-        for b in _ring_latitudes(b_min_deg, patch):
-            n = 1 if b >= 90.0 else max(1, int(np.floor(360.0 * np.cos(np.radians(b)) / patch.side_deg)))
-            lon += list((np.arange(n) + 0.5) * 360.0 / n) if n > 1 else [0.0]
-            lat += [sign * b] * n
-    return np.array(lon), np.array(lat)
-
-
-def tile_pixels(lon_deg, lat_deg, patch: FlatPatch, nside: int) -> np.ndarray:
-    """RING index of the HEALPix pixel under each patch pixel centre, per tile.
-
-    The gnomonic projection of :func:`psng.sky.scanning.patch_projection` (pixel [row, col] at
-    x = (col + 1/2) l - L/2, y = (row + 1/2) l - L/2 in the tangent plane).
-
-    Parameters
-    ----------
-    lon_deg, lat_deg : sequence of float
-        The tiles' centres (deg).
-    patch : psng.flatsky.FlatPatch
-        The patch geometry.
-    nside : int
-        The HEALPix resolution.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (n_tiles, npix, npix), int64: RING pixel indices.
-    """
-    import healpy as hp
-
-    from psng.sky.scanning import patch_projection
-
-    centres = (np.arange(patch.npix) + 0.5) * patch.pixel_rad - patch.npix * patch.pixel_rad / 2.0
-    x, y = np.meshgrid(centres, centres)  # x varies along columns, y along rows
-    out = np.empty((len(lon_deg), patch.npix, patch.npix), dtype=np.int64)
-    for i, (lon, lat) in enumerate(zip(lon_deg, lat_deg, strict=True)):
-        proj = patch_projection(float(lon), float(lat), patch)
-        vx, vy, vz = proj.xy2vec(x.ravel(), y.ravel())
-        out[i] = hp.vec2pix(nside, vx, vy, vz).reshape(patch.npix, patch.npix)
-    return out
-
-
-def keep_mask(nside: int, b_min_deg: float, mask: np.ndarray | None = None, valid: np.ndarray | None = None) -> np.ndarray:
-    """Pixels analysed: |b| >= b_min (pixel centre), the user's mask > 1/2, the map observed.
-
-    Parameters
-    ----------
-    nside : int
-        The HEALPix resolution.
-    b_min_deg : float
-        The lowest Galactic latitude |b| kept (deg).
-    mask : numpy.ndarray, optional
-        The user's mask (RING; kept where > 1/2, NaN as 0); default none.
-    valid : numpy.ndarray, optional
-        Bool (RING): where the map is observed; default everywhere.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (12 nside^2,), bool: the pixels kept.
-    """
-    import healpy as hp
-
-    _, lat = hp.pix2ang(nside, np.arange(12 * nside * nside), lonlat=True)
-    keep = np.abs(lat) >= b_min_deg
-    if mask is not None:
-        keep &= np.nan_to_num(mask, nan=0.0) > 0.5
-    if valid is not None:
-        keep &= valid
-    return keep
-
-
-def tiling_of(nside: int, b_min_deg: float, patch: FlatPatch, keep: np.ndarray, max_masked_fraction: float) -> tuple[Tiling, np.ndarray]:
-    """The tiling of the kept sky and the pixel indices of its tiles (:func:`tile_pixels`).
-
-    A tile is used where at most ``max_masked_fraction`` of its pixels fall outside ``keep``.
-
-    Parameters
-    ----------
-    nside : int
-        The HEALPix resolution.
-    b_min_deg : float
-        The lowest Galactic latitude |b| of the tiling (deg).
-    patch : psng.flatsky.FlatPatch
-        The patch geometry.
-    keep : numpy.ndarray
-        Bool (RING): the pixels kept (:func:`keep_mask`).
-    max_masked_fraction : float
-        The largest fraction of a used tile's pixels outside ``keep``, in [0, 1].
-
-    Returns
-    -------
-    tiling : Tiling
-        The tiles, with their kept fractions and use.
-    pixels : numpy.ndarray
-        Shape (n_tiles, npix, npix): every tile's RING pixel indices.
-    """
-    lon, lat = tiling_centres(b_min_deg, patch)
-    pixels = tile_pixels(lon, lat, patch, nside)
-    kept = keep[pixels].reshape(len(lon), -1).mean(axis=1)
-    return Tiling(lon, lat, kept, kept >= 1.0 - max_masked_fraction - 1e-12), pixels
-
-
-def project(sky: np.ndarray, pixels: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """Patches of a RING map at ``pixels``, masked pixels filled with the patch's mean.
-
-    A pixel outside ``keep`` takes the mean of the patch's kept pixels, so that masked holes
-    add no step to the filtered maps (the null is projected the same way).
-
-    Parameters
-    ----------
-    sky : numpy.ndarray
-        A full-sky RING map (e.g. Delta T / T).
-    pixels : numpy.ndarray
-        Shape (n, npix, npix): :func:`tile_pixels` of the used tiles.
-    keep : numpy.ndarray
-        Bool (RING): the pixels kept.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (n, npix, npix): the patches, in the map's units.
-    """
-    out = sky[pixels]
-    inside = keep[pixels]
-    for patch_map, ok in zip(out, inside, strict=True):
-        if not ok.all():
-            patch_map[~ok] = patch_map[ok].mean()
-    return out
-
-
 def zone_rms_map(hits_ecliptic: np.ndarray, low_zone_fraction: float, noise_rms: dict, nside: int, pixel_arcmin: float) -> np.ndarray:
     """The channel's two noise zones as an rms per HEALPix pixel of a Galactic map.
 
@@ -751,9 +546,9 @@ def map_header(config: dict, name: str, entry: dict | None = None, root: str | P
     ------
     ConfigError
         Naming the key: a reserved name, a channel not defined or not simulated, a flux limit
-        above S_max, a border that leaves no pixels, a file that is not a HEALPix map, an
-        nside below :data:`MIN_NSIDE`, non-Galactic coordinates, a mask or rms map of another
-        nside, or no rms map without ``noise.scanning``.
+        above S_max, a file that is not a HEALPix map, an nside below :data:`MIN_NSIDE`,
+        non-Galactic coordinates, a mask or rms map of another nside, or no rms map without
+        ``noise.scanning``.
     """
     entry = config["maps"][name] if entry is None else entry
     key = f"maps.{name}"
@@ -771,9 +566,6 @@ def map_header(config: dict, name: str, entry: dict | None = None, root: str | P
     s_max = config["source_counts"]["s_max_jy"]
     if entry["flux_limit_jy"] > s_max:
         raise ConfigError(f"config key '{key}.flux_limit_jy': {entry['flux_limit_jy']}: above source_counts.s_max_jy={s_max}")
-    npix = config["patch"]["npix"]
-    if 2 * entry["border_pixels"] >= npix:
-        raise ConfigError(f"config key '{key}.border_pixels': {entry['border_pixels']}: leaves no pixels in a {npix}-pixel patch")
     try:
         header = read_header(Path(root) / entry["path"])
     except MapFileError as err:
@@ -785,7 +577,7 @@ def map_header(config: dict, name: str, entry: dict | None = None, root: str | P
         )
     if header["coordsys"] not in ("G", "GALACTIC"):
         coordsys = header["coordsys"]
-        raise ConfigError(f"config key '{key}.path': {entry['path']!r}: COORDSYS {coordsys!r}: the tiling needs Galactic coordinates")
+        raise ConfigError(f"config key '{key}.path': {entry['path']!r}: COORDSYS {coordsys!r}: the |b| cut needs Galactic coordinates")
     for other in ("mask", "rms"):
         if entry[other] is None:
             continue
