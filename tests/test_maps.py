@@ -1,11 +1,16 @@
 """The analysis of a user's HEALPix map on the sphere (psng.sphere.maps; config ``maps``).
 
-The tests use nside 64-512.
+The known answers go through the whole chain at nside 1024 (the resolution of the Planck
+70 GHz maps): maps made with the project (CMB, pixel-averaged point sources of an exact power
+law, noise), analysed by the functions the rules call (psng.sphere.maps), their K3, K4, alpha
+and A against the power law's.  That run is the benchmark's (benchmarks/sphere_map_known_answer.py,
+run small here: the closing numbers come from its full run).  The other tests use nside 64-512.
 """
 
 from __future__ import annotations
 
 import copy
+import importlib.util
 import json
 
 import healpy as hp
@@ -31,6 +36,8 @@ from psng.sphere.maps import (
     statistics_rows,
 )
 from psng.sphere.montecarlo import filter_columns
+
+from .conftest import REPO
 
 RMS_3ARCMIN = 3.51e-5  # the 70 GHz high-zone rms per 3' pixel (Delta T / T)
 
@@ -162,7 +169,8 @@ def test_the_filtered_map_is_the_harmonic_filter_of_the_filled_map_on_kept_pixel
     assert np.array_equal(setup.statistics(garbage), stats)
     changed = sky.copy()
     changed[regions.order[0]] += 1e-4
-    assert not np.allclose(setup.statistics(changed), stats, rtol=1e-6, atol=0)
+    moved = setup.statistics(changed)
+    assert np.all(np.isfinite(moved)) and not np.allclose(moved, stats, rtol=1e-6, atol=0)  # (a NaN must not pass as "changed")
 
 
 def test_nested_and_delta_t_over_t_maps_give_the_same_statistics(tmp_path):
@@ -181,7 +189,8 @@ def test_nested_and_delta_t_over_t_maps_give_the_same_statistics(tmp_path):
     for path, units in ((nested, "K_CMB"), (dtt, "dT_T")):
         np.testing.assert_allclose(setup.statistics(read_map(path, units)), ring, rtol=1e-9, atol=0)
     scrambled = write_map(tmp_path / "scrambled.fits", hp.reorder(sky, r2n=True))
-    assert not np.allclose(setup.statistics(read_map(scrambled, "K_CMB"))[:, :, 0], ring[:, :, 0], rtol=0.1, atol=0)
+    wrong = setup.statistics(read_map(scrambled, "K_CMB"))[:, :, 0]
+    assert np.all(np.isfinite(wrong)) and not np.allclose(wrong, ring[:, :, 0], rtol=0.1, atol=0)
 
 
 # -- the null and its training skies ------------------------------------------------------------
@@ -371,6 +380,76 @@ def test_a_maps_jobs_refuse_a_mask_without_regions_and_read_the_noise_as_their_r
     record = {"seed": 5, "map": "test", "nside": nside}
     assert map_provenance({"seed": 5}, entry_for(sky), nside, range(3, 6)) == dict(record, realisations=[3, 4, 5])
     assert map_provenance({"seed": 5}, entry_for(sky), nside) == record
+
+
+# -- known answers through the whole chain at nside 1024 ----------------------------------------
+
+#: Skies per law (and Gaussian skies: each map's null is the other Gaussian skies).
+KNOWN_ANSWER_SKIES = 4
+#: The tolerance in errors of the mean (rms over skies / sqrt(skies)) for so few skies: a
+#: Student t of 3 degrees of freedom exceeds 3 with probability 5.8 % (a Gaussian 2: 18 %).
+KNOWN_ANSWER_ERRORS = 3.0
+
+
+@pytest.fixture(scope="module")
+def known_answers(cl):
+    """benchmarks/sphere_map_known_answer.py's run at nside 1024, small: 4 Gaussian skies and 4
+    maps per power law (A = 20, alpha = 2.3 from 1 mJy and A = 30, alpha = 2.5 from 10 mJy, to
+    1 Jy; sources pixel-averaged by psng.sphere.sources), each map's null the other Gaussian
+    skies; the optimal scales only and no Jacobi iteration (the pixel-averaged source maps'
+    filtered K3, K4 with 0 and 3 iterations agree to 1e-5 at nside 1024, and the null is
+    processed the same way); sub-pixel level 1 (0.1 % from level 2).  About 4-5 minutes of one
+    core."""
+    spec = importlib.util.spec_from_file_location("sphere_map_known_answer", REPO / "benchmarks" / "sphere_map_known_answer.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    result = bench.run(1024, KNOWN_ANSWER_SKIES, cl=cl, sub_level=1, iterations=0, offsets=(0.0,), seed=25, log=lambda line: None)
+    return bench, result, bench.summary(result, KNOWN_ANSWER_ERRORS)
+
+
+def test_a_power_law_map_gives_its_k3_k4_alpha_and_a(known_answers):
+    """eqs 30-31 (K3, K4 of dn/dS = A S^-alpha below S_lim, per (3')^2 pixel) and eqs 32-34
+    (alpha, A from them), through the map chain: for both power laws the mean over the maps of
+    K3, K4, alpha and A within 3 errors of the mean (KNOWN_ANSWER_ERRORS) of the truth; and the
+    design check (each map's K3, K4 less its own Gaussian sky's, against its sources' realised
+    sum of S^m: the CMB, the noise and the Poisson noise cancel but for the sample cumulants'
+    cross terms, so the error of the mean is 1-4 % for 4 maps) within 3 of its errors, those
+    errors below 5 % (so that a 20 % design error is seen: the next test).  A NaN anywhere fails
+    (within())."""
+    _, _, table = known_answers
+    right = table[table["input"] == "right"].set_index(["law", "quantity"])
+    print(right.to_string())
+    for (law, q), row in right.iterrows():
+        assert within(row["mean"], row["truth"], row["error_of_mean"], KNOWN_ANSWER_ERRORS), (law, q, row.to_dict())
+        if q in ("k3", "k4"):
+            assert row["design_within"] and row["design_error"] < 0.05, (law, q, row.to_dict())
+    assert not within(float("nan"), 1.0, 0.1, 3.0) and not within(1.0, 1.0, float("nan"), 3.0)
+
+
+def test_the_same_checks_fail_on_a_wrong_design_or_flux_limit(known_answers):
+    """The checks of the test above, given deliberately wrong inputs, fail: the eq. 14 design
+    20 % high fails the design check of K3 and K4 of both laws (1/1.2 - 1 = -17 % against errors
+    below 5 %); the flux limit taken as 2 Jy for 1 Jy in eqs 32-34 fails the check of alpha
+    and A of both laws (alpha of the first law 3.5 for 2.3).  NaN counts as failing (the
+    estimates of a wrong input may be NaN: alpha >= 4)."""
+    _, _, table = known_answers
+    design = table[(table["input"] == "design_20pc") & table["quantity"].isin(["k3", "k4"])]
+    assert len(design) == 4 and not design["design_within"].any(), design.to_string()
+    flux = table[(table["input"] == "flux_limit_2jy") & table["quantity"].isin(["alpha", "a"])]
+    assert len(flux) == 4 and not flux["within"].any(), flux.to_string()
+
+
+def test_the_combined_statistic_does_not_detect_gaussian_skies_and_detects_the_power_law(known_answers):
+    """Table 1's combined statistic on the sphere (trained on half the null's regions against
+    the first law's other maps, threshold from the other half): a Gaussian sky, against the
+    other Gaussian skies as its null, is not detected in >= 90 % of skies (here all 4: the
+    test's size is 5 %); the same statistic detects every map of A = 20, alpha = 2.3 (so the
+    non-detection is not a statistic that detects nothing)."""
+    bench, result, _ = known_answers
+    comb = result["combined"]
+    first = next(iter(bench.LAWS))
+    assert np.mean(~comb["gaussian_detected"]) >= 0.9, comb
+    assert comb[f"{first}_detected"].all(), comb
 
 
 # -- bad inputs ------------------------------------------------------------------------------

@@ -276,7 +276,8 @@ def test_total_pixel_moments_from_the_background_and_the_sparse_sources(border):
         summary[1:]
         + np.array([s @ (2 * y + s), s @ (3 * y * y + 3 * y * s + s * s), s @ (4 * y**3 + 6 * y * y * s + 4 * y * s * s + s**3)]) / n
     )
-    assert not np.all(np.abs(wrong - expected) < tolerance)
+    off = np.abs(wrong - expected)  # finite and outside the tolerance somewhere (a NaN must not pass as "wrong")
+    assert np.all(np.isfinite(off)) and np.any(off >= tolerance), off / tolerance
     none = total_pixel_moments(summary, np.empty(0), np.empty(0), np.empty(0, dtype=bool), n)
     assert (none == summary[1:]).all()
 
