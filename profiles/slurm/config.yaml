@@ -125,26 +125,30 @@ set-resources:
   report_pages:           # no benchmark: renders the tables as HTML
     mem_mb: 1000
     runtime: 10
-  # users' HEALPix maps (target maps; measured on a synthetic nside-1024 map, 20 null skies in 4 jobs).
-  # map_tiling, map_patches and map_null hold full-sky maps: at nside 2048 give them 4 x the memory.
+  # users' HEALPix maps (target maps; measured on the synthetic nside-1024 map of config/maps_demo.yaml, max_rss MB /
+  # seconds, 10 null skies in 2 jobs). map_mask, map_statistics and map_null hold full-sky maps: at nside 2048 give
+  # them 4 x the memory, and map_statistics and map_null 6 x the time.
   pixel_window:           # 136 / 4.8 (nside 1024)
     mem_mb: 1000
     runtime: 10
-  map_tiling:             # 820 / 6.6
-    mem_mb: 2500
-    runtime: 10
-  map_patches:            # 490 / 12
+  map_mask:               # 717 / 4.6
     mem_mb: 1500
     runtime: 10
-  map_null:               # 781 / 69 (5 full skies)
-    mem_mb: 2500
-    runtime: 10
-  map_gaussianity:        # 299 / 4.2, reads the channel's gaussian set and one fit-set case
-    mem_mb: "max(1000, 25 * input.size_mb)"
-    runtime: 10
-  map_cumulants:          # 267 / 3.7
+  map_scales:             # 444 / 3.5
     mem_mb: 1000
     runtime: 10
-  map_figure:             # 295 / 3.3
+  map_statistics:         # 1003 / 32 (9 filter columns)
+    mem_mb: 2000
+    runtime: 10
+  map_null:               # 1217 / 516 (5 full skies and their training skies)
+    mem_mb: 2500
+    runtime: 30
+  map_gaussianity:        # 277 / 7.4
+    mem_mb: 1000
+    runtime: 10
+  map_cumulants:          # 288 / 5.1
+    mem_mb: 1000
+    runtime: 10
+  map_figure:             # 214 / 3.7
     mem_mb: 1000
     runtime: 10
