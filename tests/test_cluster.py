@@ -75,7 +75,7 @@ def test_dry_run_plans_the_chunks(cluster_config, workdir):
 
 def test_dry_run_plans_the_full_sky_monte_carlo(cluster_config, workdir):
     """The sphere target at the cluster size: one sphere_sky job per channel and sky (2 x 1000)."""
-    out = snakemake(workdir, "-n", "--quiet", "rules", "sphere", "--configfile", "config/cluster.yaml")
+    out = snakemake(workdir, "sphere", "-n", "--quiet", "rules", "--configfile", "config/cluster.yaml")
     counts = dict(re.findall(r"^(\w+)\s+(\d+)\s*$", out, flags=re.M))
     assert int(counts["sphere_sky"]) == len(cluster_config["channels"]) * 1000
     assert int(counts["sphere_noise"]) == int(counts["sphere_scales"]) == len(cluster_config["channels"])
