@@ -28,17 +28,15 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from psng.analysis.cumulant_fit import gls_estimate
+from psng.analysis.cumulant_fit import ESTIMATORS, gls_estimate
 from psng.analysis.power import binomial_interval, half_sky_critical_count, half_sky_detection, threshold
 from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS
 from psng.sphere.regions import WHOLE_SKY
 from psng.theory import powerlaw_from_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
-__all__ = ["ESTIMATORS", "power_table", "design_matrix", "cumulant_table", "powerlaw_table"]
+__all__ = ["power_table", "design_matrix", "cumulant_table", "powerlaw_table"]
 
-#: What is subtracted from the filtered K_m before the fit (module docstring).
-ESTIMATORS = {"gaussian_total": "total", "noise_only": "noise"}
 STATISTICS = ("skewness", "kurtosis")
 
 
