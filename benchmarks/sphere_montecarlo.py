@@ -9,8 +9,9 @@ statistics) and by the wall clock, with the process's peak resident memory after
 in the same process and sitting, the floor: the spherical harmonic transforms that job needs
 (one analysis with the config's Jacobi iterations per pixel map it analyses — the noise, and
 the foregrounds —, one non-uniform transform for the faint sources, and one synthesis per
-filter and per filtered a_lm), each timed with ducc0.sht (this project's) and with healpy
-(map2alm / alm2map), the faster of the two taken: floor = n_analysis x t_analysis +
+filter and per filtered a_lm, on the kept sky's rings as the job makes them — the full-sky
+synthesis is printed beside), each timed with ducc0.sht (this project's) and with healpy
+(map2alm / alm2map, full sky), the faster of the two taken: floor = n_analysis x t_analysis +
 n_synthesis x t_synthesis + t_nonuniform, in wall time and in CPU time (on a shared machine
 the CPU times are the steadier: the ratio of the two CPU times is printed beside).  The ratio job / floor is the overhead of everything
 else (generation, bright sources, statistics, rows); the goal is <= 1.5 on one core.
@@ -88,7 +89,7 @@ def inputs(config: dict, channel: str, nside: int):
         freq = int(round(inst["frequency_ghz"]))
         sc = config["source_counts"]
         counts = from_table(REPO / f"data/source_counts/dezotti2005/radio_counts_{freq}GHz.txt", sc["s_min_jy"], sc["s_max_jy"])
-    return cl, window[: lmax + 1], rms, low, counts
+    return cl, window[: lmax + 1], rms.astype(np.float32), low, counts  # float32, as the jobs hold it
 
 
 def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool, floor: bool = True) -> dict:
@@ -152,7 +153,11 @@ def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool,
     rng = np.random.default_rng(1)
     alm = hp.synalm(cl[: lmax + 1], lmax=lmax)
     sky = synthesis(alm, nside, lmax, threads)
-    t_synth = {"ducc0": best_of(lambda: synthesis(alm, nside, lmax, threads))}
+    # a job synthesises its filtered maps on the kept sky's rings alone (Regions.kept_rings), the
+    # floor likewise: ducc0 on those rings, against healpy's full-sky alm2map (it has no ring subset)
+    rings = job.regions.kept_rings[0]
+    t_synth = {"ducc0": best_of(lambda: synthesis(alm, nside, lmax, threads, rings=rings))}
+    t_synth["ducc0_full_sky"] = best_of(lambda: synthesis(alm, nside, lmax, threads))
     t_analysis = {"ducc0": best_of(lambda: analysis(sky, lmax, job.iterations, threads), 1)}
     t_synth["healpy"] = best_of(lambda: hp.alm2map(alm, nside, lmax=lmax))
     t_analysis["healpy"] = best_of(lambda: hp.map2alm(sky, lmax=lmax, iter=job.iterations), 1)
@@ -161,7 +166,7 @@ def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool,
     t_nu = best_of(lambda: point_source_alm(theta, phi, np.ones(n_faint), lmax, threads), 1)
     fastest = {}
     for what, times in (("synthesis", t_synth), ("analysis", t_analysis)):
-        fastest[what] = min(times, key=lambda k: times[k][0])  # by wall time
+        fastest[what] = min((k for k in times if k != "ducc0_full_sky"), key=lambda k: times[k][0])  # by wall time
     floor = n_analysis * t_analysis[fastest["analysis"]][0] + n_synth * t_synth[fastest["synthesis"]][0] + t_nu[0]
     floor_cpu = n_analysis * t_analysis[fastest["analysis"]][1] + n_synth * t_synth[fastest["synthesis"]][1] + t_nu[1]
     out = {
@@ -181,6 +186,7 @@ def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool,
         "peak_rss_mib": rss,
         "t_synthesis_ducc0_s": t_synth["ducc0"][0],
         "t_synthesis_healpy_s": t_synth["healpy"][0],
+        "t_synthesis_ducc0_full_sky_s": t_synth["ducc0_full_sky"][0],
         "t_analysis_ducc0_s": t_analysis["ducc0"][0],
         "t_analysis_healpy_s": t_analysis["healpy"][0],
         "t_nonuniform_s": t_nu[0],

@@ -14,6 +14,7 @@ from psng.filters.statistics import from_moments
 from psng.sky.counts import power_law
 from psng.sky.instrument import Channel
 from psng.sphere.filters import SphereKernel, map_window, synthesis
+from psng.sphere.healpix import gaussian_alm
 from psng.sphere.montecarlo import SPHERE_SCHEMA, SourceProfiles, SphereSky, filter_columns, profile_radius, simulate_sky
 from psng.sphere.regions import Regions, region_statistics
 from psng.sphere.sources import point_source_alm, uniform_directions
@@ -44,6 +45,30 @@ def test_regions_partition_the_kept_sky_into_equal_superpixels():
     # a wrong cut is seen: at b_min = 10 deg more superpixels are whole, and a 40 deg cut keeps less sky
     assert Regions.build(NSIDE, 10.0, 4).n_regions > 80
     assert Regions.build(NSIDE, 40.0, 4).kept_fraction < 0.45
+
+
+@pytest.mark.parametrize("b_min", [30.0, 0.0, 60.0])
+def test_the_kept_rings_synthesis_is_the_full_synthesis_at_the_kept_pixels(b_min):
+    # The Monte Carlo synthesises its filtered maps on the kept sky's rings alone
+    # (Regions.kept_rings, synthesis(rings=)).  At every kept pixel that must be the full-sky
+    # synthesis: the same sum per ring, so equal to rounding (1e-13 of the map's rms: ducc0
+    # blocks the rings differently, 2e-16 measured).  The rings are exactly those holding kept
+    # pixels, and a position map shifted by one pixel fails (the check has teeth).
+    import healpy as hp
+
+    regions = Regions.build(NSIDE, b_min, 4)
+    rings, position = regions.kept_rings
+    lmax = 3 * NSIDE - 1
+    alm = gaussian_alm(np.random.default_rng(3), 1.0 / np.arange(1, lmax + 2) ** 2, lmax)
+    full = regions.kept(synthesis(alm, NSIDE, lmax))
+    part = synthesis(alm, NSIDE, lmax, rings=rings)
+    rms = full.std()
+    assert np.max(np.abs(part[position] - full)) < 1e-13 * rms
+    assert np.max(np.abs(part[(position + 1) % part.size] - full)) > 1e-2 * rms
+    assert np.array_equal(rings, np.unique(hp.pix2ring(NSIDE, regions.order.astype(np.int64))) - 1)  # healpy counts rings from 1
+    z = hp.pix2vec(NSIDE, np.arange(12 * NSIDE**2))[2]
+    assert part.size == np.count_nonzero(np.abs(z) >= np.sin(np.radians(b_min)))  # whole rings: |b| is constant on a ring
+    assert position.size == regions.n_kept and np.unique(position).size == position.size
 
 
 def test_region_statistics_are_the_moments_of_each_region():
@@ -91,6 +116,18 @@ def test_bright_sources_profiles_equal_the_harmonic_synthesis():
     assert np.max(np.abs(local - harmonic)) < 1e-5 * scale
     wrong = profiles.field(1, 0, 40, amp)
     assert np.max(np.abs(wrong - harmonic)) > 1e-3 * scale
+    # the blocked sum (memory): blocks of a few sources, and a block smaller than one source, give
+    # the one-block map to rounding (1e-12 of the peak: float64 sums in another order), and out=
+    # adds in place
+    assert profiles.pairs < SourceProfiles.BLOCK_PAIRS  # the map above was one block
+    for block in (profiles.pairs // 7, 1):
+        profiles.BLOCK_PAIRS = block
+        assert np.max(np.abs(profiles.field(0, 0, 40, amp) - local)) < 1e-12 * scale
+    base = np.ones(regions.n_kept)
+    assert profiles.field(0, 0, 40, amp, out=base) is base
+    assert np.max(np.abs(base - 1.0 - local)) < 1e-12 * scale
+    with pytest.raises(ValueError, match="amplitudes"):
+        profiles.field(0, 0, 40, amp[:39])
     assert profile_radius(kernel) < np.pi / 4
 
 

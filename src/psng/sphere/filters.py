@@ -319,15 +319,41 @@ def resize_alm(alm: np.ndarray, lmax: int) -> np.ndarray:
     return out
 
 
-def synthesis(alm: np.ndarray, nside: int, lmax: int, nthreads: int = 1) -> np.ndarray:
+def ring_subset(geometry: dict, rings: np.ndarray) -> dict:
+    """The ducc0.sht geometry of some rings of a map: their ``theta``, ``phi0``, ``nphi``, and
+    ``ringstart`` of a map that holds those rings one after the other, in the order given.
+
+    Parameters
+    ----------
+    geometry : dict
+        A whole map's geometry (:func:`healpix_geometry`).
+    rings : numpy.ndarray
+        Indices of the rings kept (0 ... n_rings - 1).
+
+    Returns
+    -------
+    dict
+        The same keys, for a map of ``sum(nphi[rings])`` values.
+    """
+    rings = np.asarray(rings, dtype=np.int64)
+    nphi = np.asarray(geometry["nphi"])[rings]
+    start = np.concatenate([[0], np.cumsum(nphi[:-1], dtype=np.uint64)]).astype(np.asarray(geometry["ringstart"]).dtype)
+    return {"theta": np.asarray(geometry["theta"])[rings], "phi0": np.asarray(geometry["phi0"])[rings], "nphi": nphi, "ringstart": start}
+
+
+def synthesis(alm: np.ndarray, nside: int, lmax: int, nthreads: int = 1, rings: np.ndarray | None = None) -> np.ndarray:
     """The RING map sum_lm a_lm Y_lm at the pixel centres of ``nside`` (healpy's alm2map),
     from a_lm in healpy's layout (mmax = lmax); lmax may exceed 3 nside - 1 (the band-limited
-    function is evaluated exactly at the centres)."""
+    function is evaluated exactly at the centres).  With ``rings`` (ring indices, increasing),
+    only those rings are evaluated and returned one after the other (:func:`ring_subset`): the
+    same values at their pixels, at the cost of those rings alone (the full-sky Monte Carlo
+    evaluates only the rings of its kept sky, :attr:`psng.sphere.regions.Regions.kept_rings`)."""
     import ducc0
 
-    out = ducc0.sht.synthesis(
-        alm=np.asarray(alm, dtype=np.complex128)[None, :], lmax=int(lmax), spin=0, nthreads=nthreads, **healpix_geometry(nside)
-    )
+    geometry = healpix_geometry(nside)
+    if rings is not None:
+        geometry = ring_subset(geometry, rings)
+    out = ducc0.sht.synthesis(alm=np.asarray(alm, dtype=np.complex128)[None, :], lmax=int(lmax), spin=0, nthreads=nthreads, **geometry)
     return out[0]
 
 

@@ -355,7 +355,7 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
         nside=nside,
         cl=read_cl(files["cl"]),
         pixel_window=window,
-        rms=noise["rms"],
+        rms=noise.pop("rms").astype(np.float32),  # held in single precision (module montecarlo: memory)
         regions=regions,
         columns=columns,
         counts=counts,

@@ -29,7 +29,15 @@ The map is the synthesis of these a_lm at the pixel centres plus the noise.  Its
 a_lm f_l: the signal's a_lm are used as they are (the analysis of a band-limited map gives
 them back up to the error of the HEALPix quadrature, which the map does not need: the
 simulated map *is* its a_lm), the noise's come from its pixels.  So the statistics are those
-of the field whose eq.-14 factors are int K^m dOmega of k_l = f_l W_l, exactly.
+of the field whose eq.-14 factors are int K^m dOmega of k_l = f_l W_l, exactly.  A filtered
+map is synthesised on the rings of the kept sky only (:attr:`psng.sphere.regions.Regions.kept_rings`:
+the same values at the kept pixels, to 2e-16, for 56 % of the time of a full-sky synthesis at
+nside 1024).
+
+Memory (what sets a job's peak, about 3.5 GiB at nside 2048): the four a_lm (CMB, noise,
+foregrounds, faint sources: 0.3 GB each at nside 2048), the rms map (float32, 0.2 GB), the
+bright sources' (pixel, angle) pairs (8 bytes each, :class:`SourceProfiles`), and a few
+kept-sky maps (0.2 GB each); each filtered map is made, used and freed one at a time.
 
 The statistics (k2, k3, k4, skewness, kurtosis) are taken over each region of about the
 paper's patch area and over the whole kept sky |b| >= b_min (:mod:`psng.sphere.regions`),
@@ -191,8 +199,13 @@ class SourceProfiles:
     relative error below 1e-6 of the peak at the default grid) up to the largest
     :func:`profile_radius` of the filters; the kept pixels within that radius of each source
     by ``healpy.query_disc``, their exact angles from the pixel centres' vectors.  The
-    (source, pixel) pairs are found once and serve every filter; a filter's map of a run of
-    sources is one ``numpy.bincount`` (a fixed order of summation: bit-reproducible).
+    (source, pixel) pairs are found once and serve every filter, stored compactly (the kept
+    pixel's index as int32, the angle as float32: 8 bytes a pair, 0.26 GB for the 3.3e7 pairs of
+    a 100 GHz sky at nside 2048; float32 moves an angle by < 1e-7 of itself, a thousandth of the
+    profile grid's spacing).  A filter's map of a run of sources is summed by ``numpy.bincount``
+    in blocks of whole sources of at most :attr:`BLOCK_PAIRS` pairs (a few tens of MB of
+    temporaries, whatever the run): the blocks are fixed by the sources' order alone, so the
+    order of summation, and the bits, do not depend on the machine.
 
     Parameters
     ----------
@@ -207,6 +220,10 @@ class SourceProfiles:
     n_grid : int, optional
         Angles of the tabulated profiles (default 20000).
     """
+
+    #: The most (source, pixel) pairs summed by one ``numpy.bincount`` (a source with more is a
+    #: block of its own): three float64 temporaries of 32 MiB each.
+    BLOCK_PAIRS = 1 << 22
 
     def __init__(self, kernels, regions: Regions, theta, phi, tolerance: float = 1e-7, n_grid: int = 20000):
         import healpy as hp
@@ -226,8 +243,10 @@ class SourceProfiles:
             where.append(index)
             angle.append(np.arccos(cos))
             start.append(start[-1] + index.size)
-        self.where = np.concatenate(where) if where else np.empty(0, dtype=np.int64)
-        self.angle = np.concatenate(angle) if angle else np.empty(0)
+        if regions.n_kept >= np.iinfo(np.int32).max:
+            raise ValueError(f"{regions.n_kept} kept pixels do not fit the int32 pixel index of SourceProfiles")
+        self.where = np.concatenate(where).astype(np.int32) if where else np.empty(0, dtype=np.int32)
+        self.angle = np.concatenate(angle).astype(np.float32) if angle else np.empty(0, dtype=np.float32)
         self.start = np.asarray(start, dtype=np.int64)
 
     @property
@@ -235,7 +254,7 @@ class SourceProfiles:
         """The number of (source, kept pixel) pairs evaluated."""
         return int(self.where.size)
 
-    def field(self, j: int, first: int, stop: int, amplitude: np.ndarray) -> np.ndarray:
+    def field(self, j: int, first: int, stop: int, amplitude: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """The filtered map (kept pixels) of sources ``first`` ... ``stop`` - 1 through filter j.
 
         sum_i amplitude_i K_j(theta_i): a source g S delta(n, n_0) (eq. 28) seen through the
@@ -250,17 +269,40 @@ class SourceProfiles:
         amplitude : numpy.ndarray
             Shape (stop - first,): g S of those sources ((Delta T / T) sr; g of eq. 28 in
             sr Jy^-1, S in Jy).
+        out : numpy.ndarray, optional
+            Shape (n_kept,), float64: a map the sources are added to in place (and returned);
+            default a new map of zeros.
 
         Returns
         -------
         numpy.ndarray
-            Shape (n_kept,), float64: the sources' filtered map at the kept pixels, in
-            :attr:`Regions.order` (Delta T / T).
+            Shape (n_kept,), float64: ``out`` plus the sources' filtered map at the kept pixels,
+            in :attr:`Regions.order` (Delta T / T).
+
+        Raises
+        ------
+        ValueError
+            If ``amplitude`` is not one value per source, or ``out`` not a float64 kept-sky map.
         """
-        lo, hi = int(self.start[first]), int(self.start[stop])
-        counts = np.diff(self.start[first : stop + 1])
-        weights = np.repeat(np.asarray(amplitude, dtype=float), counts) * np.interp(self.angle[lo:hi], self.grid, self.profiles[j])
-        return np.bincount(self.where[lo:hi], weights=weights, minlength=self.n_kept)
+        amplitude = np.asarray(amplitude, dtype=float)
+        if amplitude.shape != (stop - first,):
+            raise ValueError(f"{amplitude.shape} amplitudes for the {stop - first} sources {first} ... {stop - 1}")
+        if out is None:
+            out = np.zeros(self.n_kept)
+        elif out.shape != (self.n_kept,) or out.dtype != np.float64:
+            raise ValueError(f"out is {out.dtype} {out.shape}, not float64 ({self.n_kept},)")
+        a = int(first)
+        while a < stop:
+            # the longest run of whole sources from a with at most BLOCK_PAIRS pairs (at least one source)
+            b = int(np.searchsorted(self.start, self.start[a] + self.BLOCK_PAIRS, side="right")) - 1
+            b = min(max(b, a + 1), int(stop))
+            lo, hi = int(self.start[a]), int(self.start[b])
+            if hi > lo:
+                weights = np.repeat(amplitude[a - first : b - first], np.diff(self.start[a : b + 1]))
+                weights *= np.interp(self.angle[lo:hi], self.grid, self.profiles[j])
+                out += np.bincount(self.where[lo:hi], weights=weights, minlength=self.n_kept)
+            a = b
+        return out
 
 
 @dataclass
@@ -279,7 +321,9 @@ class SphereSky:
         w_l of the map's pixels to at least lmax (dimensionless; None: sampled at pixel
         centres).
     rms : numpy.ndarray
-        Shape (12 nside^2,): noise rms per RING pixel (Delta T / T).
+        Shape (12 nside^2,): noise rms per RING pixel (Delta T / T); float32 is enough (the
+        jobs hold it so: a rounding of < 6e-8 of itself, and half the memory, 0.2 GB at nside
+        2048), the noise is drawn in float64.
     regions : Regions
         The kept sky and its regions.
     columns : list of FilterColumn
@@ -428,8 +472,10 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
 
     tables = []
 
+    rings, position = regions.kept_rings  # only the kept sky's rings are synthesised
+
     def filtered(alm, f):
-        return regions.kept(synthesis(hp.almxfl(alm, f), nside, lmax, threads))
+        return synthesis(hp.almxfl(alm, f), nside, lmax, threads, rings=rings)[position]
 
     for j, column in enumerate(job.columns):
         f = column.kernel.filter_l
@@ -463,7 +509,7 @@ def simulate_sky(job: SphereSky, seed: int, sky: int, clock: dict | None = None)
             done = 0
             for s_lim, upto in zip(limits, runs, strict=True):
                 if upto > done:
-                    sources += profiles.field(j, done, int(upto), g * flux[bright[done:upto]])
+                    profiles.field(j, done, int(upto), g * flux[bright[done:upto]], out=sources)
                     done = int(upto)
                 n_src = int(np.count_nonzero(flux < s_lim))
                 add(sources, case_label(s_lim), s_lim, "sources", n_src)

@@ -23,6 +23,7 @@ Each region belongs to the noise zone that holds most of its pixels (the zones o
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -173,6 +174,36 @@ class Regions:
         if sky.shape[-1] != 12 * self.nside**2:
             raise ValueError(f"map of {sky.shape[-1]} pixels, the regions are for nside {self.nside}")
         return np.ascontiguousarray(sky[..., self.order], dtype=np.float64)
+
+    @cached_property
+    def kept_rings(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rings that hold kept pixels, and where each kept pixel is in a map of those rings.
+
+        A filtered map is needed only at the kept pixels: synthesised on these rings alone
+        (:func:`psng.sphere.filters.synthesis` with ``rings``), the map costs the kept rings'
+        share of a full-sky synthesis (62 % of the rings, 50 % of the pixels at b_min = 30 deg)
+        and gives the same values there.
+
+        Returns
+        -------
+        rings : numpy.ndarray
+            Shape (n_rings_kept,), int64: the RING rings (0 ... 4 nside - 2) holding at least one
+            kept pixel, increasing.
+        position : numpy.ndarray
+            Shape (n_kept,), int32: for each kept pixel, in :attr:`order`, its index in the
+            map of those rings (the rings one after the other, each in RING order).
+        """
+        from psng.sphere.filters import healpix_geometry
+
+        geometry = healpix_geometry(self.nside)
+        start = np.asarray(geometry["ringstart"], dtype=np.int64)
+        ring_of = np.searchsorted(start, self.order, side="right") - 1
+        rings = np.unique(ring_of)
+        nphi = np.asarray(geometry["nphi"], dtype=np.int64)[rings]
+        new_start = np.zeros(self.nside * 4, dtype=np.int64)
+        new_start[rings] = np.concatenate([[0], np.cumsum(nphi[:-1])])
+        position = new_start[ring_of] + (self.order - start[ring_of])
+        return rings, position.astype(np.int32)  # < 2^31 pixels to nside 8192
 
     def kept_index(self) -> np.ndarray:
         """Per RING pixel its position in :attr:`order`, or -1 outside the kept sky.
