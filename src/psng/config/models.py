@@ -19,6 +19,7 @@ __all__ = [
     "MHW1_MAX_R_OVER_GAMMA",
     "MIN_PATCH_FWHM",
     "SAFE_PATCH_FWHM",
+    "MIN_BEAM_PIXELS",
     "even_ceil",
     "noise_model_for",
     "optimal_scales_of",
@@ -44,6 +45,11 @@ MHW1_MAX_R_OVER_GAMMA = math.sqrt(3.0)
 #: MHW1-3 (the amplification grows up to the edge of the search); from about 4 to 6 FWHM it
 #: depends on the noise, and rule optimal_scales says.
 MIN_PATCH_FWHM, SAFE_PATCH_FWHM = 3.5, 6.0
+#: Below this many pixels per beam FWHM, the optimal-scale search of MHW1-3 fails at every noise
+#: (the amplification of MHW3 grows to the edge of the search: 1.4 pixels fail and 1.5 pass at
+#: 3' and 2' pixels and rms 1.2e-5 to 1e-4; a lower noise needs more); Planck's narrowest beam,
+#: 5' at 217 GHz, is 1.7 of the paper's 3' pixels.
+MIN_BEAM_PIXELS = 1.5
 
 
 def even_ceil(x: float) -> int:
