@@ -2,7 +2,10 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
   Configuration of the psng workflow (see config/README.md for every key).  Cross-key rules
   (channels defined in `instrument`, flux limits in whole mJy and below s_max_jy) are checked
-  by psng.config.schema.check after this schema.
+  by psng.config.schema.check after this schema; NaN and inf are refused before it (they pass
+  every range).  Every number has a finite range, whose reason is in its description (which a
+  message for a value out of range quotes); the physical ones are plausibility ranges, wide
+  around the Planck values, that catch a value in the wrong unit.
 type: object
 additionalProperties: false
 required: [seed, cosmology, patch, channels, instrument, noise, foregrounds, source_counts, counts_models, flux_limits_jy, tests, powerlaw_check, cumulant_fit, scales, sets, chunk_size]
@@ -22,8 +25,8 @@ $defs:
     additionalProperties: false
     required: [high, low]
     properties:
-      high: {type: number, exclusiveMinimum: 0}
-      low: {type: number, exclusiveMinimum: 0}
+      high: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2, description: &rms_range "dimensionless Delta T / T per 3' pixel (Planck ~1e-5); above 1e-2 (27 mK) it looks like uK, not dT/T"}
+      low: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2, description: *rms_range}
 properties:
   seed:
     type: integer
@@ -34,19 +37,19 @@ properties:
     additionalProperties: false
     required: [ombh2, omh2, h, ns, tau, amplitude]
     properties:
-      ombh2: {type: number, exclusiveMinimum: 0, description: "Omega_b h^2"}
-      omh2: {type: number, exclusiveMinimum: 0, description: "Omega_m h^2 (baryons + CDM)"}
-      h: {type: number, exclusiveMinimum: 0, description: "H0 / (100 km/s/Mpc)"}
-      ns: {type: number, exclusiveMinimum: 0, description: "scalar spectral index"}
-      tau: {type: number, minimum: 0, description: "optical depth to reionisation"}
-      amplitude: {type: number, exclusiveMinimum: 0, description: "WMAP-1 amplitude A"}
+      ombh2: {type: number, minimum: 0.005, maximum: 0.1, description: "Omega_b h^2 (BBN and the CMB: 0.022); below 0.005 CAMB's reionisation does not converge, above 0.1 baryons would outweigh the measured matter"}
+      omh2: {type: number, exclusiveMinimum: 0, maximum: 1, description: "Omega_m h^2, baryons + CDM (measured 0.14); 1 is Omega_m = 1 at h = 1"}
+      h: {type: number, minimum: 0.2, maximum: 1.5, description: "H0 / (100 km/s/Mpc), dimensionless (0.72, not 72); measured 0.67-0.74"}
+      ns: {type: number, exclusiveMinimum: 0, maximum: 2, description: "scalar spectral index (measured 0.965, WMAP-1 0.99); above 2 CAMB's halofit fails"}
+      tau: {type: number, minimum: 0, maximum: 0.5, description: "optical depth to reionisation (WMAP-1 0.166, Planck 0.054); 0.5 is reionisation at z ~ 40, before the first stars (CAMB fails above ~0.9)"}
+      amplitude: {type: number, exclusiveMinimum: 0, maximum: 5, description: "WMAP-1 amplitude A, A_s = 2.95e-9 A (measured 0.9); above ~6.8 CAMB's lensing refuses the spectrum"}
   patch:
     type: object
     additionalProperties: false
     required: [npix, pixel_arcmin]
     properties:
-      npix: {type: integer, minimum: 8, multipleOf: 2}
-      pixel_arcmin: {type: number, exclusiveMinimum: 0}
+      npix: {type: integer, minimum: 8, multipleOf: 2, description: "pixels on a side (the paper: 256); the memory of the largest jobs, checked against the machine's, bounds it"}
+      pixel_arcmin: {type: number, minimum: 0.5, maximum: 60, description: "pixel side, arcmin (the paper: 3'); below 0.5' the Fourier grid reaches l > 30000, above 60' a pixel is wider than any Planck beam (33')"}
       border_pixels: {type: integer, minimum: 0, default: 0}
   channels:
     type: array
@@ -62,8 +65,8 @@ properties:
       additionalProperties: false
       required: [frequency_ghz, fwhm_arcmin, noise_rms]
       properties:
-        frequency_ghz: {type: number, exclusiveMinimum: 0}
-        fwhm_arcmin: {type: number, exclusiveMinimum: 0}
+        frequency_ghz: {type: number, minimum: 1, maximum: 1000, description: "GHz (Planck: 30-857); outside 1 GHz - 1 THz no CMB channel (and no counts table)"}
+        fwhm_arcmin: {type: number, minimum: 0.5, maximum: 600, description: "beam FWHM, arcmin, not deg (Planck 5'-33', WMAP 13'-53', COBE-DMR 420')"}
         noise_rms: {$ref: "#/$defs/zone_rms"}
         noise_model:
           enum: [null, uniform, scanning]
@@ -75,7 +78,7 @@ properties:
           required: [sample_rate_hz, horns]
           description: "the channel's scan, for hits per 3' pixel (noise.model scanning; sources in docs/models.md)"
           properties:
-            sample_rate_hz: {type: number, exclusiveMinimum: 0, description: "samples per second of each detector"}
+            sample_rate_hz: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "samples per second of each detector, Hz (Planck LFI 32.5-78.8, HFI 180.4); 1 kHz samples a 1 rpm scan every 0.4', far finer than any beam"}
             horns:
               type: array
               minItems: 1
@@ -99,17 +102,17 @@ properties:
         additionalProperties: false
         required: [nside, duration_days, step_hours, samples_per_ring, opening_angle_deg, cycloid_amplitude_deg, cycloid_period_days, low_zone_fraction, pool_size, repointing_hours, spin_rpm, ring_phase]
         properties:
-          nside: {type: integer, minimum: 16, description: "HEALPix resolution of the coarse hit map (Figure 1, zones)"}
-          duration_days: {type: number, exclusiveMinimum: 0}
-          step_hours: {type: number, exclusiveMinimum: 0, description: "time between spin-axis positions of the coarse hit map"}
+          nside: {type: integer, minimum: 16, description: "HEALPix resolution of the coarse hit map (Figure 1, zones); the memory of rule hit_map, checked against the machine's, bounds it"}
+          duration_days: {type: number, exclusiveMinimum: 0, maximum: 3650, description: "mission length, days (the paper: 426; Planck flew 1554); 10 years at most"}
+          step_hours: {type: number, minimum: 1.0e-3, maximum: 720, description: "time between spin-axis positions of the coarse hit map, hours; from 3.6 s (a twentieth of a 1 rpm spin) to 30 days (the spin axis moves 30 deg)"}
           samples_per_ring: {type: integer, minimum: 16, description: "points per scan circle of the coarse hit map"}
           opening_angle_deg: {type: number, exclusiveMinimum: 0, maximum: 90, description: "boresight of the coarse hit map"}
-          cycloid_amplitude_deg: {type: number, minimum: 0}
-          cycloid_period_days: {type: number, exclusiveMinimum: 0}
-          low_zone_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+          cycloid_amplitude_deg: {type: number, minimum: 0, maximum: 90, description: "deg (Planck: 7.5); beyond 90 deg the spin axis would point at the Sun"}
+          cycloid_period_days: {type: number, exclusiveMinimum: 0, maximum: 3650, description: "days (Planck: half a year); at most the longest mission"}
+          low_zone_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "fraction of the sky, the most observed, that forms the low-noise zone (the deep ring: about 1/3)"}
           pool_size: {type: integer, minimum: 1}
-          repointing_hours: {type: number, exclusiveMinimum: 0, description: "pointing period; repointing_hours x 60 x spin_rpm whole spins"}
-          spin_rpm: {type: number, exclusiveMinimum: 0}
+          repointing_hours: {type: number, exclusiveMinimum: 0, maximum: 24, description: "pointing period, hours; repointing_hours x 60 x spin_rpm whole spins (Planck: 0.7-1 h); a day at most (the Sun moves 1 deg a day)"}
+          spin_rpm: {type: number, exclusiveMinimum: 0, maximum: 10, description: "revolutions per minute (Planck 1, WMAP 0.46); at 10 rpm the boresight moves 60 deg/s, 20' between samples at 180 Hz, more than a beam"}
           ring_phase: {enum: [random, synchronous], description: "sub-sample phase of each pointing period's sample grid"}
     if: {properties: {model: {const: scanning}}}
     then: {required: [scanning]}
@@ -128,15 +131,15 @@ properties:
         description: "the paper_table2 calibration: per channel one contrast (every component) and one amplitude factor"
         properties:
           target: {type: string, description: "CSV of the paper's Table 2: its galactic_foregrounds K3, K4 (after the beam) are the targets"}
-          contrast_bounds: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, description: "range of contrasts searched"}
-          k3_tolerance: {type: number, minimum: 1, description: "where no contrast in the bounds gives the target |K3|/K4^(3/4): K4 is fitted and |K3| accepted within this factor of its target"}
+          contrast_bounds: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 100, description: "a contrast sigma_I / <I>, dimensionless (the literature: 0.3-1); 100 is a log-normal of sigma_ln 3"}, minItems: 2, maxItems: 2, description: "range of contrasts searched, [low, high]"}
+          k3_tolerance: {type: number, minimum: 1, maximum: 10, description: "where no contrast in the bounds gives the target |K3|/K4^(3/4): K4 is fitted and |K3| accepted within this factor of its target (a factor of 10 accepts a K3 of another order)"}
       regions:
         type: object
         additionalProperties: false
         required: [b_min_deg, band_deg]
         properties:
-          b_min_deg: {type: number, minimum: 0, exclusiveMaximum: 90, description: "lowest |b| of the regions"}
-          band_deg: {type: number, exclusiveMinimum: 0, description: "width of each latitude band (one region per band and hemisphere)"}
+          b_min_deg: {type: number, minimum: 0, exclusiveMaximum: 90, description: "lowest |b| of the regions, deg"}
+          band_deg: {type: number, exclusiveMinimum: 0, maximum: 90, description: "width of each latitude band, deg (one region per band and hemisphere; 90: one per hemisphere)"}
           box_factor: {type: integer, minimum: 1, default: 1, description: "fields drawn on a periodic box this many patch sides wide, the patch cut from its centre"}
       realisations_per_region: {type: integer, minimum: 1, description: "maps per region (the paper: 1)"}
       components:
@@ -148,8 +151,8 @@ properties:
           additionalProperties: false
           required: [frequency_ghz, alpha, amplitude, sed, contrast]
           properties:
-            frequency_ghz: {type: number, exclusiveMinimum: 0, description: "reference frequency of the amplitude"}
-            alpha: {type: number, description: "C_l ∝ l^-alpha"}
+            frequency_ghz: {type: number, minimum: 0.1, maximum: 5000, description: "reference frequency of the amplitude, GHz: from Haslam's 0.408 to IRAS 100 um (3000)"}
+            alpha: {type: number, minimum: 0, maximum: 5, description: "C_l ∝ l^-alpha (Galactic foregrounds: 2-3.5); 0 is white, 5 steeper than any measured"}
             amplitude:
               type: object
               additionalProperties: false
@@ -157,10 +160,10 @@ properties:
               properties:
                 units: {enum: [K_CMB, K_RJ]}
                 f_sky: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "sky fraction the amplitude was measured on (|b| above arcsin(1 - f_sky))"}
-                d_ell_uk2: {type: number, exclusiveMinimum: 0, description: "D_l = l(l+1)C_l/2pi at ell_pivot, uK^2"}
-                ell_pivot: {type: number, exclusiveMinimum: 0}
-                rms_uk: {type: number, exclusiveMinimum: 0, description: "rms in a Gaussian beam of fwhm_deg, uK"}
-                fwhm_deg: {type: number, exclusiveMinimum: 0}
+                d_ell_uk2: {type: number, exclusiveMinimum: 0, maximum: 1.0e+16, description: "D_l = l(l+1)C_l/2pi at ell_pivot, uK^2, not K^2; (100 K)^2 at most: the high-latitude sky is ~20 K at 408 MHz"}
+                ell_pivot: {type: number, minimum: 1, maximum: 1.0e+5, description: "the multipole of d_ell_uk2; no foreground spectrum is measured beyond l = 1e5 (0.1')"}
+                rms_uk: {type: number, exclusiveMinimum: 0, maximum: 1.0e+8, description: "rms in a Gaussian beam of fwhm_deg, uK, not K; 100 K at most: the high-latitude sky is ~20 K at 408 MHz"}
+                fwhm_deg: {type: number, exclusiveMinimum: 0, maximum: 180, description: "deg, not arcmin (half the sphere at most)"}
                 ell_min: {type: integer, minimum: 1, default: 2}
               oneOf:
                 - required: [d_ell_uk2, ell_pivot]
@@ -171,12 +174,12 @@ properties:
               required: [kind, beta]
               properties:
                 kind: {enum: [power_law, modified_blackbody]}
-                beta: {type: number, description: "T_A ∝ nu^beta (power_law) or emissivity index (modified_blackbody)"}
-                t_dust_k: {type: number, exclusiveMinimum: 0}
+                beta: {type: number, minimum: -5, maximum: 5, description: "T_A ∝ nu^beta (power_law: synchrotron -3, free-free -2.1) or emissivity index (modified_blackbody: 1.5-2)"}
+                t_dust_k: {type: number, exclusiveMinimum: 0, maximum: 1500, description: "dust temperature, K (Galactic: 15-25 K); grains sublimate at ~1500 K"}
               if: {properties: {kind: {const: modified_blackbody}}}
               then: {required: [t_dust_k]}
-            contrast: {type: number, minimum: 0, description: "sigma_I / <I> of the log-normal transform (0: Gaussian)"}
-            latitude_exponent: {type: number, minimum: 0, default: 1.0, description: "power ∝ csc^(2p)|b|"}
+            contrast: {type: number, minimum: 0, maximum: 100, description: "sigma_I / <I> of the log-normal transform, dimensionless (0: Gaussian; the literature 0.3-1; 100 is a log-normal of sigma_ln 3)"}
+            latitude_exponent: {type: number, minimum: 0, maximum: 5, default: 1.0, description: "power ∝ csc^(2p)|b| (a plane-parallel slab: 1); 5 makes b = 30 deg 1000 times the pole"}
     if: {properties: {model: {const: paper_table2}}}
     then: {required: [calibration]}
   source_counts:
@@ -189,8 +192,8 @@ properties:
         type: string
         default: dezotti2005
         description: "the entry of counts_models drawn from instead, for a channel that `model` does not cover (a cumulant_fit model whose target has no row at the channel's frequency); a table or power_law model"
-      s_min_jy: {type: number, exclusiveMinimum: 0}
-      s_max_jy: {type: number, exclusiveMinimum: 0}
+      s_min_jy: {type: number, minimum: 1.0e-7, maximum: 100, description: &s_range "Jy, not mJy: from 0.1 uJy (where the counts tables start) to 100 Jy (no extragalactic source at 30-217 GHz is brighter)"}
+      s_max_jy: {type: number, exclusiveMinimum: 0, maximum: 100, description: *s_range}
   counts_models:
     type: object
     minProperties: 1
@@ -202,11 +205,11 @@ properties:
       properties:
         kind: {enum: [table, power_law, cumulant_fit]}
         table: {type: string, description: "table: path with {frequency} for the channel frequency in GHz"}
-        amplitude: {type: number, exclusiveMinimum: 0, description: "power_law: A, Jy^(alpha-1) sr^-1"}
-        alpha: {type: number, description: "power_law: slope"}
+        amplitude: {type: number, exclusiveMinimum: 0, maximum: 1.0e+4, description: &a_range "power_law: A of dn/dS = A S^-alpha, Jy^(alpha-1) sr^-1 (Table 5: 20-30); 1e4 is 3e6 sources per patch above 1 mJy at alpha 2.3"}
+        alpha: {type: number, minimum: 0, maximum: 5, description: "power_law: slope (radio counts 1.5-2.5, Euclidean 2.5)"}
         target: {type: string, description: "cumulant_fit: a paper table of K3, K4 against flux limit"}
         columns: {enum: [k3_ps, k3], default: k3_ps, description: "cumulant_fit: which K3 (and K4) columns"}
-        s_knee_jy: {type: number, exclusiveMinimum: 0, description: "cumulant_fit: faint-end knee"}
+        s_knee_jy: {type: number, exclusiveMinimum: 0, maximum: 100, description: "cumulant_fit: faint-end knee, Jy (as source_counts.s_max_jy, 100 Jy at most)"}
         faint_end_table: {type: ["string", "null"], default: null, description: "cumulant_fit: table whose shape the counts follow below the knee (null: none)"}
       allOf:
         - if: {properties: {kind: {const: table}}}
@@ -219,7 +222,7 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {type: number, exclusiveMinimum: 0}
+    items: {type: number, exclusiveMinimum: 0, maximum: 100, description: &flux_range "a flux limit, Jy, not mJy (at most source_counts.s_max_jy, itself at most 100 Jy)"}
   daubechies:
     type: array
     uniqueItems: true
@@ -231,28 +234,30 @@ properties:
     additionalProperties: false
     required: [significance, per_zone_thresholds, confidence, interval, half_sky_rule, half_sky_detection_probability]
     properties:
-      significance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      significance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "size of the one-sided tests, a probability (the paper: 0.05)"}
       per_zone_thresholds: {type: boolean}
-      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "level of the binomial interval of each power, a probability (0.68)"}
       interval: {enum: [wilson, clopper-pearson]}
       half_sky_rule: {enum: [nearest, strict]}
-      half_sky_detection_probability: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      half_sky_detection_probability: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "the probability that counts as a detection in the half-sky argument (0.945)"}
   powerlaw_check:
     type: object
     additionalProperties: false
     required: [amplitude, alpha, flux_limits_jy, half_skies, tolerance_errors]
     properties:
-      amplitude: {type: number, exclusiveMinimum: 0}
-      alpha: {type: number, exclusiveMinimum: 1, exclusiveMaximum: 4}
+      amplitude: {type: number, exclusiveMinimum: 0, maximum: 1.0e+4, description: *a_range}
+      alpha: {type: number, exclusiveMinimum: 1, exclusiveMaximum: 4, description: "slope of the known answer's power law (Table 5: 2.1-2.4); K3 of eq. 30 needs alpha < 4 (its integral from S = 0), the number of sources above S alpha > 1"}
       flux_limits_jy:
         type: array
         minItems: 1
-        items: {type: number, exclusiveMinimum: 0}
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 100, description: *flux_range}
       half_skies: {type: integer, minimum: 2}
       tolerance_errors:
         type: number
         exclusiveMinimum: 0
-        description: "a mean over half skies passes within this many errors of the mean (half-sky rms / sqrt(half skies)) of the truth"
+        maximum: 10
+        description: "a mean over half skies passes within this many errors of the mean (half-sky rms / sqrt(half skies)) of the truth (3: 0.3 % false failures per quantity; beyond 10 no bias the tables could show fails)"
   sphere:
     type: object
     additionalProperties: false
@@ -273,7 +278,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {type: number, minimum: -5, maximum: 5}
+        items: {type: number, minimum: -5, maximum: 5, description: "arcmin from R_opt on the sphere (3'-15' at the Planck beams)"}
         default: [-1.0, 0.0, 1.0]
         description: "scales of the cumulant fit, R_opt + offset (arcmin); must include 0 (the tests' scale)"
       foregrounds: {type: boolean, default: true, description: "Galactic foregrounds in the nosources and flux-limit cases (never in gaussian)"}
@@ -297,13 +302,13 @@ properties:
         additionalProperties: false
         required: [high, low]
         properties:
-          high: {type: number, minimum: 0}
-          low: {type: number, minimum: 0}
+          high: {type: number, minimum: 0, maximum: 1000, description: &w_range "a relative weight (only the ratio matters: 1000 to 1 is one zone alone)"}
+          low: {type: number, minimum: 0, maximum: 1000, description: *w_range}
       fit_offsets_arcmin:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {type: number}
+        items: {type: number, minimum: -30, maximum: 30, description: "arcmin from R_opt (3'-15' at the Planck beams); 30' is over two of the paper's widest beams (14') away"}
   reporting:
     description: the flux limits that tables, checks and figures report (defaults as the paper's tables)
     type: object
@@ -314,18 +319,21 @@ properties:
         description: "Table 2's rows (those of them simulated) and the counts-model check (rule counts_check)"
         type: array
         minItems: 1
-        items: {type: number, exclusiveMinimum: 0}
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 100, description: *flux_range}
         default: [1.0, 0.5, 0.1]
       fit_flux_limit_jy:
-        description: "Figure 3: the power laws fitted at this flux limit"
+        description: "Figure 3: the power laws fitted at this flux limit, Jy (one of flux_limits_jy)"
         type: number
         exclusiveMinimum: 0
+        maximum: 100
         default: 1.0
       separation_flux_limits_jy:
-        description: "Table 4's Markdown page: the flux limits of its model-separation rows"
+        description: "Table 4's Markdown page: the flux limits of its model-separation rows (each one of flux_limits_jy)"
         type: array
         minItems: 1
-        items: {type: number, exclusiveMinimum: 0}
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 100, description: *flux_range}
         default: [1.0, 0.7, 0.5, 0.3]
   maps:
     description: >
@@ -343,7 +351,7 @@ properties:
         path: {type: string, minLength: 1, description: "HEALPix FITS map (RING or NESTED as its header says), Galactic, nside >= 512"}
         units: {enum: [K_CMB, dT_T], description: "CMB thermodynamic kelvin or Delta T / T (the rms map's too)"}
         channel: {$ref: "#/$defs/channel", description: "a simulated channel: beam, frequency, noise zones and counts model"}
-        flux_limit_jy: {type: number, exclusiveMinimum: 0, description: "sources above it are assumed removed (eqs 32-34; the training skies' limit)"}
+        flux_limit_jy: {type: number, exclusiveMinimum: 0, maximum: 100, description: "sources above it are assumed removed (eqs 32-34; the training skies' limit), Jy"}
         mask: {type: ["string", "null"], default: null, description: "HEALPix mask of the map's nside, 1 = keep"}
         rms: {type: ["string", "null"], default: null, description: "noise rms per HEALPix pixel (map units); null: the channel's zones"}
         b_min_deg: {type: number, minimum: 0, maximum: 80, default: 30.0, description: "Galactic cut: pixels at |b| < b_min are not kept"}
@@ -360,7 +368,7 @@ properties:
           type: array
           minItems: 1
           uniqueItems: true
-          items: {type: number, minimum: -5, maximum: 5}
+          items: {type: number, minimum: -5, maximum: 5, description: "arcmin from the map's R_opt (3'-15' at the Planck beams)"}
           default: [-1.0, 0.0, 1.0]
           description: "scales of the cumulant fit, R_opt + offset (arcmin); must include 0 (the tests' scale)"
         null_realisations: {type: integer, minimum: 2, default: 20, description: "Gaussian full skies of the null, each with a training sky (+ sources)"}
