@@ -23,8 +23,12 @@ from psng.labels import (
 )
 
 # The schema (defaults filled in) and the rules across keys: one line per error,
-# "config key 'a.b': <value>: <what is wrong>".
+# "config key 'a.b': <value>: <what is wrong>".  First each file Snakemake merged into `config`
+# (the Snakefile's configfile where it exists, and each --configfile) is read again by
+# psng.config.schema.load, which refuses a key given twice (Snakemake's loader keeps the last).
 try:
+    for path in workflow.configfiles:
+        pcfg.load(path)
     pcfg.validate(config, workflow.source_path("../schemas/config.schema.yaml"))
 except pcfg.ConfigError as err:
     raise WorkflowError(f"invalid configuration:\n{err}") from None

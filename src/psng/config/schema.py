@@ -1,8 +1,9 @@
 """The workflow configuration file: its schema, its defaults and the rules across keys.
 
 The JSON schema (``workflow/schemas/config.schema.yaml``) checks types, ranges and unknown keys
-and fills in every default; :func:`check` adds the rules that span several keys.  Every error
-names the offending key and value: ``config key 'a.b': <value>: <what is wrong>``.
+and fills in every default; :func:`check` adds the rules that span several keys; :func:`load`
+refuses a key given twice in a file.  Every error names the offending key and value:
+``config key 'a.b': <value>: <what is wrong>``.
 ``python -m psng.config FILE`` checks a file as the workflow would (:mod:`psng.config.__main__`).
 """
 
@@ -28,8 +29,47 @@ SCHEMA_PATH = REPO_ROOT / "workflow" / "schemas" / "config.schema.yaml"
 DEFAULT_CONFIG = REPO_ROOT / "config" / "config.yaml"
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's SafeLoader that refuses a key given twice in one mapping (YAML keeps the last)."""
+
+    def compose_document(self):
+        node = super().compose_document()
+        _refuse_duplicate_keys(node, [], self.name, set())
+        return node
+
+
+def _node_text(node) -> str:
+    if isinstance(node, yaml.ScalarNode):
+        return _short(node.value) if node.style in ("'", '"') else node.value
+    return "{...}" if isinstance(node, yaml.MappingNode) else "[...]"
+
+
+def _refuse_duplicate_keys(node, path: list, name: str, seen: set) -> None:
+    """A :class:`ConfigError` at the first key given twice in a mapping under ``node``, naming
+    the key, the file and both lines."""
+    if id(node) in seen:  # an alias: its anchor's node, walked already
+        return
+    seen.add(id(node))
+    if isinstance(node, yaml.MappingNode):
+        first = {}
+        for key_node, value_node in node.value:
+            key = key_node.value if isinstance(key_node, yaml.ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge" else None
+            if key is not None and key in first:
+                line, before = first[key][0].start_mark.line + 1, _node_text(first[key][1])
+                raise ConfigError(
+                    f"config key '{_key(path + [key])}': {_node_text(value_node)}: given twice in {name}, line "
+                    f"{key_node.start_mark.line + 1} (first at line {line}: {before}); YAML would keep only the last"
+                )
+            if key is not None:
+                first[key] = (key_node, value_node)
+            _refuse_duplicate_keys(value_node, path + [key_node.value if key is not None else "?"], name, seen)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _refuse_duplicate_keys(item, path + [i], name, seen)
+
+
 def load(path: str | Path) -> dict:
-    """A YAML config file, read as a mapping of keys; a syntax error names the file and the line.
+    """A YAML config file, read as a mapping of keys; a syntax error or a key given twice names the file and line.
 
     Parameters
     ----------
@@ -44,12 +84,13 @@ def load(path: str | Path) -> dict:
     Raises
     ------
     ConfigError
-        If the file is not valid YAML (the message names the file, line and column) or its top
-        level is not a mapping.
+        If the file is not valid YAML (the message names the file, line and column), its top
+        level is not a mapping, or a key is given twice in one mapping (the message names the
+        key, the file and both lines: YAML would silently keep the last).
     """
     try:
         with open(path) as f:
-            data = yaml.safe_load(f)
+            data = yaml.load(f, Loader=_Loader)  # a SafeLoader
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
