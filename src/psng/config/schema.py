@@ -1,7 +1,8 @@
 """The workflow configuration file: its schema, its defaults and the rules across keys.
 
 The JSON schema (``workflow/schemas/config.schema.yaml``) checks types, ranges and unknown keys
-and fills in every default; :func:`check` adds the rules that span several keys; :func:`load`
+and fills in every default; :func:`check` adds the rules that span several keys.  Before the
+schema, :func:`validate` refuses NaN and inf anywhere (they pass every range test); :func:`load`
 refuses a key given twice in a file.  Every error names the offending key and value:
 ``config key 'a.b': <value>: <what is wrong>``.
 ``python -m psng.config FILE`` checks a file as the workflow would (:mod:`psng.config.__main__`).
@@ -12,6 +13,7 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import re
 from pathlib import Path
 
 import yaml
@@ -186,13 +188,62 @@ def _schema_messages(err) -> list[str]:
     if err.validator == "type" and err.validator_value == "boolean" and str(instance).lower() in ("true", "false"):
         # Snakemake's --config reads only True and False, capitalised, as booleans
         what += f" (on the command line: --config {_key(path)}={str(instance).capitalize()})"
+    types = err.validator_value if isinstance(err.validator_value, list) else [err.validator_value]
+    if err.validator == "type" and isinstance(instance, str) and {"number", "integer"} & set(types):
+        what += _string_number_hint(instance, "number" in types)
+    if err.validator in _RANGE_VALIDATORS and err.schema.get("description"):
+        what += f" ({err.schema['description']})"  # the unit, and why the range
     return [f"config key '{_key(path)}': {_short(instance)}: {what}"]
+
+
+_RANGE_VALIDATORS = ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum")
+#: A number with an exponent, as Python reads it; YAML 1.1 (PyYAML) reads one as a number only
+#: with a dot in its mantissa and a sign in its exponent (1.0e+6, not 1.0e6 nor 1e-6).
+_EXPONENT = re.compile(r"([-+]?(?:\d+\.?\d*|\.\d+))[eE]([-+]?)(\d+)")
+#: A number followed by something else, e.g. a unit ("35 uK", "14'").
+_NUMBER_AND_MORE = re.compile(r"\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*\S")
+
+
+def _string_number_hint(text: str, real: bool) -> str:
+    """Why a number-like string is a string, and how to write the number (for a type error)."""
+    try:
+        number = float(text)
+    except ValueError:
+        if _NUMBER_AND_MORE.match(text):
+            return " (write the number alone, in the key's unit: config/README.md)"
+        return ""
+    exp = _EXPONENT.fullmatch(text.strip())
+    if not math.isfinite(number) or not exp:
+        return f" (YAML read {text!r} as a string: write it without quotes)" if math.isfinite(number) else ""
+    if not real and number.is_integer():
+        return f" (YAML read {text} as a string; write {int(number)})"
+    mantissa = exp[1] if "." in exp[1] else exp[1] + ".0"
+    return f" (YAML read {text} as a string; write {mantissa}e{exp[2] or '+'}{exp[3]})"
+
+
+def _non_finite(value, path: tuple = ()):
+    """``config key`` lines for every NaN or infinite number under ``value``: they pass every
+    range test (NaN compares false), so the schema cannot see them."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield from _non_finite(item, (*path, key))
+    elif isinstance(value, list | tuple):
+        for i, item in enumerate(value):
+            yield from _non_finite(item, (*path, i))
+    elif isinstance(value, float) and not math.isfinite(value):
+        yield f"config key '{_key(path)}': {value!r}: not a finite number (NaN and inf are never numbers in the config)"
+
+
+def _joined(lines: list[str], max_errors: int) -> str:
+    more = f" (and {len(lines) - max_errors} more)" if len(lines) > max_errors else ""
+    return "\n".join(lines[:max_errors]) + more
 
 
 def validate(config: dict, schema_path: str | Path = SCHEMA_PATH, max_errors: int = 3) -> dict:
     """Check ``config`` against the JSON schema, filling in its defaults, then :func:`check`.
 
-    The defaults are filled in in place, as ``snakemake.utils.validate`` does.
+    First every value is checked to be no NaN nor inf (the schema's ranges let them through);
+    the defaults are filled in in place, as ``snakemake.utils.validate`` does.
 
     Parameters
     ----------
@@ -213,19 +264,23 @@ def validate(config: dict, schema_path: str | Path = SCHEMA_PATH, max_errors: in
     Raises
     ------
     ConfigError
-        If the config breaks the schema, one line per error (at most ``max_errors``):
-        ``config key 'a.b': <value>: <what is wrong>``; or a rule of :func:`check`.
+        If a value is NaN or infinite, or the config breaks the schema, one line per error (at
+        most ``max_errors``): ``config key 'a.b': <value>: <what is wrong>`` (a number that YAML
+        read as a string says so; a value out of its range quotes the key's description: its
+        unit and why the range); or a rule of :func:`check`.
     """
     import jsonschema
 
+    lines = list(_non_finite(config))  # before the schema: a NaN passes its ranges and fails elsewhere
+    if lines:
+        raise ConfigError(_joined(lines, max_errors))
     with open(schema_path) as f:
         schema = yaml.safe_load(f)
     validator = _default_filling(jsonschema.Draft202012Validator)(schema)
     errors = sorted(validator.iter_errors(config), key=lambda e: [str(p) for p in e.absolute_path])
     lines = list(dict.fromkeys(line for e in errors for line in _schema_messages(e)))
     if lines:
-        more = f" (and {len(lines) - max_errors} more)" if len(lines) > max_errors else ""
-        raise ConfigError("\n".join(lines[:max_errors]) + more)
+        raise ConfigError(_joined(lines, max_errors))
     check(config)
     return config
 
