@@ -56,6 +56,9 @@ counts_models:
 
 flux_limits_jy: [0.5, 1.0]
 
+reporting:          # Table 4's model-separation rows: those of the paper's (1.0, 0.7, 0.5, 0.3 Jy) simulated here
+  separation_flux_limits_jy: [1.0, 0.5]
+
 daubechies: [db2, db4]   # DWT wavelets of the Gaussianity tests (PyWavelets names: db2 = 4 taps, db4 = 8 taps)
 
 tests:              # section 3: the one-sided skewness and kurtosis tests (Table 1, Figure 2)

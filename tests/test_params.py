@@ -150,7 +150,7 @@ def test_reported_flux_limits_rerun_their_checks_and_tables(touched):
     assert {"simulate_source_counts", "counts_check", "table4"} <= rules(files)
     assert not {"simulate_chunk", "simulate_powerlaw", "powerlaw_check", "counts_model"} & rules(files)
     # the Markdown rows of Table 4's model separation: table4 alone, no simulation
-    files = rerun(touched, {"reporting": {"separation_flux_limits_jy": [1.0, 0.5]}})
+    files = rerun(touched, {"reporting": {"separation_flux_limits_jy": [1.0]}})  # test.yaml's: [1.0, 0.5]
     assert "table4" in rules(files)
     assert not {"simulate_source_counts", "counts_check", "simulate_chunk", "simulate_powerlaw"} & rules(files)
 

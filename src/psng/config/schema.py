@@ -1,10 +1,10 @@
 """The workflow configuration file: its schema, its defaults and the rules across keys.
 
 The JSON schema (``workflow/schemas/config.schema.yaml``) checks types, ranges and unknown keys
-and fills in every default; :func:`check` adds the rules that span several keys.  Before the
-schema, :func:`validate` refuses NaN and inf anywhere (they pass every range test); :func:`load`
-refuses a key given twice in a file.  Every error names the offending key and value:
-``config key 'a.b': <value>: <what is wrong>``.
+and fills in every default; :func:`check` adds the rules that span several keys and the memory
+of the largest jobs against the machine's.  Before the schema, :func:`validate` refuses NaN and
+inf anywhere (they pass every range test); :func:`load` refuses a key given twice in a file.
+Every error names the offending key and value: ``config key 'a.b': <value>: <what is wrong>``.
 ``python -m psng.config FILE`` checks a file as the workflow would (:mod:`psng.config.__main__`).
 """
 
@@ -12,17 +12,20 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import math
+import os
 import re
 from pathlib import Path
 
 import yaml
 
-from psng.config.models import MHW1_MAX_R_OVER_GAMMA, MIN_PATCH_FWHM, SAFE_PATCH_FWHM, even_ceil, noise_model_for
-from psng.labels import SET_FIT, ConfigError, case_label
+from psng.config import plan
+from psng.config.models import MHW1_MAX_R_OVER_GAMMA, MIN_BEAM_PIXELS, MIN_PATCH_FWHM, SAFE_PATCH_FWHM, even_ceil, noise_model_for
+from psng.labels import NOISE_ZONES, SET_FIT, SIM_SETS, ConfigError, case_label
 from psng.sphere.healpix import map_header
 
-__all__ = ["ConfigError", "REPO_ROOT", "SCHEMA_PATH", "DEFAULT_CONFIG", "load", "merge", "validate", "check"]
+__all__ = ["ConfigError", "REPO_ROOT", "SCHEMA_PATH", "DEFAULT_CONFIG", "load", "merge", "validate", "check", "machine_memory"]
 
 #: The checkout this package was installed from (editable install): the schema and config/ are there.
 REPO_ROOT = Path(__file__).resolve().parents[3]
@@ -289,12 +292,18 @@ def check(config: dict) -> None:
     """Check the rules across keys, and the values the schema cannot see.
 
     The rules: channels defined in ``instrument`` (with horns where the noise is ``scanning``),
-    counts models defined (a ``cumulant_fit`` model not a fallback), S_min < S_max, flux limits
-    > 0 Jy, whole mJy, distinct and at most S_max, at least 2 half skies, a patch larger than its
-    border and than :data:`psng.config.models.MIN_PATCH_FWHM` beams of each channel, positive MHW1
-    fit scales (flat and on the sphere, whose offsets include 0), noise-zone weights not all zero,
-    known Daubechies wavelets with at least one DWT level on the patch, and each map entry's header
-    (:func:`psng.sphere.healpix.map_header`).
+    each zone's noise rms no lower in the high zone than in the low, Omega_b h^2 < Omega_m h^2,
+    a scan of whole spins per pointing period, contrast bounds in increasing order, counts models
+    defined (a ``cumulant_fit`` model not a fallback), S_min < S_max, flux limits > 0 Jy, whole
+    mJy, distinct and at most S_max, the flux limits that ``reporting`` selects among the
+    simulated ones (Figure 3's fit and Table 4's rows), at least 2 half skies, a patch larger than
+    its border and than :data:`psng.config.models.MIN_PATCH_FWHM` beams of each channel, each beam
+    at least :data:`psng.config.models.MIN_BEAM_PIXELS` pixels, positive MHW1 fit scales (flat and
+    on the sphere, whose offsets include 0), noise-zone weights not all zero, known Daubechies
+    wavelets with at least one DWT level on the patch, at most :data:`psng.config.plan.MAX_CHUNKS`
+    jobs per set and zone, each map entry's header (:func:`psng.sphere.healpix.map_header`), and
+    the largest arrays of every kind of job (:func:`psng.config.plan.job_memory`) within the
+    machine's memory (:func:`machine_memory`).
 
     Parameters
     ----------
@@ -316,6 +325,20 @@ def check(config: dict) -> None:
                 raise ConfigError(f"config key 'instrument.{ch}.scan': missing: noise.model 'scanning' needs each channel's horns")
             if "scanning" not in config["noise"]:
                 raise ConfigError(f"config key 'noise.scanning': missing: instrument.{ch}.noise_model 'scanning' needs it")
+    for ch, inst in config["instrument"].items():
+        rms = inst["noise_rms"]
+        if rms["low"] > rms["high"]:
+            raise ConfigError(
+                f"config key 'instrument.{ch}.noise_rms.low': {rms['low']}: above high={rms['high']} "
+                "(the low-noise zone is the deep one, with the most hits: its rms is the lower)"
+            )
+    _check_cosmology(config["cosmology"])
+    if "scanning" in config["noise"]:
+        _check_scan(config["noise"]["scanning"])
+    if "calibration" in config["foregrounds"]:
+        bounds = config["foregrounds"]["calibration"]["contrast_bounds"]
+        if not bounds[0] < bounds[1]:
+            raise ConfigError(f"config key 'foregrounds.calibration.contrast_bounds': {bounds}: must be [low, high], low < high")
     counts = config["source_counts"]
     if counts["model"] not in config["counts_models"]:
         defined = ", ".join(config["counts_models"])
@@ -357,6 +380,10 @@ def check(config: dict) -> None:
     fit_flux = config["reporting"]["fit_flux_limit_jy"]
     if fit_flux > s_max:
         raise ConfigError(f"config key 'reporting.fit_flux_limit_jy': {fit_flux}: above source_counts.s_max_jy={s_max}")
+    _check_simulated(fit_flux, "reporting.fit_flux_limit_jy", labels, config["flux_limits_jy"], "Figure 3 would draw no fit")
+    for i, flux in enumerate(config["reporting"]["separation_flux_limits_jy"]):
+        key = f"reporting.separation_flux_limits_jy.{i}"
+        _check_simulated(flux, key, labels, config["flux_limits_jy"], "Table 4's page would have no row for it")
     half_skies = config["sets"][SET_FIT]["half_skies"]
     if half_skies < 2:
         raise ConfigError(f"config key 'sets.{SET_FIT}.half_skies': {half_skies}: an rms over half skies (Tables 2, 3, 5) needs at least 2")
@@ -368,6 +395,11 @@ def check(config: dict) -> None:
     offsets = config["scales"]["fit_offsets_arcmin"]
     for ch in config["channels"]:
         fwhm = config["instrument"][ch]["fwhm_arcmin"]
+        if fwhm < MIN_BEAM_PIXELS * pixel:
+            raise ConfigError(
+                f"config key 'instrument.{ch}.fwhm_arcmin': {fwhm}: under {MIN_BEAM_PIXELS:g} pixels of patch.pixel_arcmin={pixel}': "
+                "the MHW optimal-scale search needs the beam resolved (arcmin; Planck: 5' to 33')"
+            )
         if npix * pixel < MIN_PATCH_FWHM * fwhm:
             raise ConfigError(
                 f"config key 'patch.npix': {npix}: a {npix * pixel:g}' patch is under {MIN_PATCH_FWHM} beams of {ch} (FWHM {fwhm}'), "
@@ -393,8 +425,121 @@ def check(config: dict) -> None:
     weights = config["scales"]["noise_zone_weights"]
     if sum(weights.values()) <= 0:
         raise ConfigError(f"config key 'scales.noise_zone_weights': {weights}: must not all be zero")
+    _check_chunks(config)
+    _check_memory(config)
     for name, entry in config["maps"].items():
         map_header(config, name, entry)
+
+
+def _check_cosmology(cosmology: dict) -> None:
+    if cosmology["ombh2"] >= cosmology["omh2"]:
+        raise ConfigError(
+            f"config key 'cosmology.ombh2': {cosmology['ombh2']}: not below omh2={cosmology['omh2']} "
+            "(Omega_m h^2 is baryons + CDM: CAMB's C_l would be NaN)"
+        )
+
+
+def _check_scan(scanning: dict) -> None:
+    from psng.sky.scanning import STRATEGY_KEYS, ScanStrategy
+
+    try:
+        ScanStrategy.from_config({k: scanning[k] for k in STRATEGY_KEYS})
+    except ValueError as err:
+        raise ConfigError(
+            f"config key 'noise.scanning.repointing_hours': {scanning['repointing_hours']}: with spin_rpm={scanning['spin_rpm']}: {err}"
+        ) from None
+
+
+def _check_simulated(flux: float, key: str, labels: dict, simulated: list, otherwise: str) -> None:
+    """A reported flux limit must be one of the simulated ones (the same case label)."""
+    try:
+        label = case_label(flux)
+    except ConfigError:
+        label = None
+    if label not in labels:
+        raise ConfigError(f"config key '{key}': {flux}: not simulated: not one of flux_limits_jy {simulated} ({otherwise})")
+
+
+def _check_chunks(config: dict) -> None:
+    size = config["chunk_size"]
+    for sim_set in SIM_SETS:
+        for zone in NOISE_ZONES:
+            n = plan.patch_counts(config, sim_set)[zone]
+            if math.ceil(n / size) > plan.MAX_CHUNKS:
+                raise ConfigError(
+                    f"config key 'chunk_size': {size}: the {n} patches of sets.{sim_set}, zone {zone}, make {math.ceil(n / size)} "
+                    f"jobs, more than the {plan.MAX_CHUNKS} their file names hold (chunk000 ... chunk999): "
+                    f"chunk_size >= {math.ceil(n / plan.MAX_CHUNKS)}, or fewer patches"
+                )
+
+
+def machine_memory() -> tuple[int, str]:
+    """The physical memory of this machine.
+
+    Returns
+    -------
+    bytes : int
+        The total physical memory (B), from ``psutil`` where it is installed, else ``os.sysconf``.
+    source : str
+        Which of the two said so.
+    """
+    try:
+        import psutil
+    except ImportError:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"), "os.sysconf"
+    return int(psutil.virtual_memory().total), "psutil"
+
+
+def _size(nbytes) -> str:
+    """A number of bytes in binary units (KiB ... PiB), to 3 figures."""
+    value = float(nbytes) if nbytes < 1e300 else math.inf
+    unit = "B"
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if value < 1024 or unit == "PiB":
+            break
+        value /= 1024
+    return f"{value:.3g} {unit}" if math.isfinite(value) else "over 1e300 B"
+
+
+@functools.cache
+def _integer_minima(schema_path: str | Path = SCHEMA_PATH) -> dict:
+    """Config key -> the ``minimum`` of each integer key of the schema (the floors of
+    :func:`psng.config.plan.job_memory`)."""
+    with open(schema_path) as f:
+        schema = yaml.safe_load(f)
+    out = {}
+
+    def walk(node, path):
+        for name, sub in node.get("properties", {}).items():
+            key = f"{path}{name}"
+            if sub.get("type") == "integer" and "minimum" in sub:
+                out[key] = sub["minimum"]
+            walk(sub, key + ".")
+
+    walk(schema, "")
+    return out
+
+
+def _value_at(config: dict, key: str):
+    value = config
+    for part in key.split("."):
+        value = value[part]
+    return value
+
+
+def _check_memory(config: dict) -> None:
+    """The largest arrays of the largest job (:func:`psng.config.plan.job_memory`) within the machine's memory."""
+    total, source = machine_memory()
+    jobs = plan.job_memory(config, floors=_integer_minima())
+    rule = max(jobs, key=lambda r: jobs[r]["bytes"])
+    job = jobs[rule]
+    if job["bytes"] > total:
+        key = job["key"]
+        value = _value_at(config, key)
+        raise ConfigError(
+            f"config key '{key}': {_short(value)}: a {rule} job would hold about {_size(job['bytes'])} of arrays "
+            f"(its largest: {job['what']}), more than the {_size(total)} of memory of this machine ({source})"
+        )
 
 
 def _check_daubechies(wavelets, npix: int) -> None:
