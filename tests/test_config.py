@@ -317,3 +317,255 @@ def test_rule_optimal_scales_record_is_the_search_at_the_mixed_noise(good, cl):
     assert record["gamma_arcmin"] == pytest.approx(inst["fwhm_arcmin"] / math.sqrt(8 * math.log(2)), rel=1e-12)
     found = optimal_scales_of(patch, cl, "100GHz", inst["fwhm_arcmin"], variance, scales["fit_offsets_arcmin"])
     assert {k: record[k] for k in found} == found and record["channel"] == "100GHz"
+
+
+# Issue #27 item 3: NaN and inf are never numbers; every number has a finite, argued range; sizes
+# beyond the machine, values in the wrong unit, unsimulated reported flux limits, keys given twice
+# and numbers that YAML read as strings are all refused up front, naming the key.
+
+
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("instrument.70GHz.noise_rms.high", float("nan")),  # main named 'patch.npix' for it
+        ("patch.pixel_arcmin", float("nan")),  # main: a rule failed late
+        ("tests.significance", float("nan")),
+        ("source_counts.s_max_jy", float("inf")),  # main: deep inside numpy
+        ("cosmology.ns", float("nan")),  # main: deep inside CAMB
+        ("foregrounds.components.dust.sed.beta", float("-inf")),
+        ("scales.fit_offsets_arcmin.1", float("nan")),  # an item of a list
+        ("chunk_size", float("inf")),  # an integer key
+    ],
+)
+def test_nan_and_inf_are_refused_first_naming_their_key(good, key, value):
+    # NaN compares false to every bound, so it passed the schema's ranges and failed elsewhere,
+    # often under another key's name: the generic check runs first, over every value.
+    bad = copy.deepcopy(good)
+    *parents, last = key.split(".")
+    node = bad
+    for part in parents:
+        node = node[int(part)] if isinstance(node, list) else node[part]
+    node[int(last) if isinstance(node, list) else last] = value
+    with pytest.raises(ConfigError) as err:
+        validate(bad)
+    assert str(err.value).startswith(f"config key '{key}': {value!r}: not a finite number"), err.value
+
+
+def test_nan_in_a_yaml_file_is_named_by_python_m_psng_config(tmp_path):
+    # the same through a file, as a user writes it (YAML's .nan and .inf)
+    path = tmp_path / "nan.yaml"
+    path.write_text("instrument:\n  70GHz:\n    noise_rms: {high: .nan, low: 2.19e-5}\npatch: {pixel_arcmin: .inf}\n")
+    proc = subprocess.run([sys.executable, "-m", "psng.config", str(path)], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 1, proc.stderr
+    assert "config key 'instrument.70GHz.noise_rms.high': nan: not a finite number" in proc.stderr, proc.stderr
+    assert "config key 'patch.pixel_arcmin': inf: not a finite number" in proc.stderr, proc.stderr
+
+
+def test_every_number_of_the_schema_has_a_finite_argued_range():
+    # Every `type: number` has a lower and an upper bound, and a description that says its unit
+    # or why the range (the message of a value out of range quotes it).
+    import yaml
+
+    from psng.config.schema import SCHEMA_PATH
+
+    unbounded = []
+
+    def walk(node, path):
+        if isinstance(node, dict):
+            if node.get("type") == "number":
+                lower = {"minimum", "exclusiveMinimum"} & set(node)
+                upper = {"maximum", "exclusiveMaximum"} & set(node)
+                if not (lower and upper and node.get("description")):
+                    unbounded.append(path)
+            for k, v in node.items():
+                walk(v, f"{path}.{k}")
+        elif isinstance(node, list):
+            for i, v in enumerate(node):
+                walk(v, f"{path}.{i}")
+
+    walk(yaml.safe_load(SCHEMA_PATH.read_text()), "")
+    assert not unbounded, unbounded
+
+
+@pytest.mark.parametrize(
+    "change, start, says",
+    [
+        # the noise rms is dimensionless dT/T per 3' pixel: 35.1 is uK typed; main ran to the end
+        (
+            {"instrument": {"70GHz": {"noise_rms": {"high": 35.1, "low": 21.9}}}},
+            "config key 'instrument.70GHz.noise_rms.high': 35.1: greater than the maximum of 0.01",
+            "looks like uK, not dT/T",
+        ),
+        # H0 typed in km/s/Mpc: main failed inside CAMB ("failed to find end of recombination")
+        ({"cosmology": {"h": 72.0}}, "config key 'cosmology.h': 72.0: greater than the maximum", "0.72, not 72"),
+        # a beam in degrees: main named scales.fit_offsets_arcmin
+        ({"instrument": {"70GHz": {"fwhm_arcmin": 0.23}}}, "config key 'instrument.70GHz.fwhm_arcmin': 0.23: less than", "arcmin, not deg"),
+        # a frequency in Hz: main stopped the dry run on a missing counts table
+        ({"instrument": {"70GHz": {"frequency_ghz": 7.0e10}}}, "config key 'instrument.70GHz.frequency_ghz'", "GHz"),
+        # a flux range in mJy: main failed in rule counts_model
+        ({"source_counts": {"s_max_jy": 10000.0}}, "config key 'source_counts.s_max_jy': 10000.0: greater than", "Jy, not mJy"),
+    ],
+)
+def test_a_value_in_the_wrong_unit_is_refused_with_its_unit(good, change, start, says):
+    bad = merge(copy.deepcopy(good), change)
+    with pytest.raises(ConfigError) as err:
+        validate(bad)
+    assert str(err.value).startswith(start) and says in str(err.value), err.value
+
+
+@pytest.mark.parametrize(
+    "key, value, rule",
+    [
+        ("patch.npix", 150_000, "rms_pool"),  # main: "Unable to allocate 149 GiB" in a rule
+        ("noise.scanning.nside", 100_000, "hit_map"),  # main: likewise
+        ("foregrounds.regions.box_factor", 100, "foreground_pool"),  # the key of the product term's outlier, not npix
+    ],
+)
+def test_a_size_beyond_the_machine_is_refused_with_the_estimate(good, monkeypatch, key, value, rule):
+    # The memory of the largest arrays of each kind of job (psng.config.plan.job_memory) against
+    # the machine's: a fixed 16 GiB here, so that the test does not depend on the machine.
+    import psng.config.schema as schema
+
+    monkeypatch.setattr(schema, "machine_memory", lambda: (16 * 2**30, "test"), raising=False)  # main has none
+    ok = validate(copy.deepcopy(good))  # the paper's scale fits in 16 GiB
+    bad = copy.deepcopy(ok)
+    *parents, last = key.split(".")
+    node = bad
+    for part in parents:
+        node = node[part]
+    node[last] = value
+    with pytest.raises(ConfigError) as err:
+        schema.check(bad)
+    text = str(err.value)
+    pattern = rf"^config key '{re.escape(key)}': {value}: a {rule} job would hold about [0-9.]+ [TPG]iB of arrays .*more than the 16 GiB"
+    assert re.match(pattern, text), text
+
+
+def test_the_memory_estimate_holds_to_the_measured_peak(good, setup100, patch):
+    # psng.config.plan.job_memory is arithmetic on the shapes the jobs allocate; its coefficients
+    # must follow the code.  tracemalloc's peak (numpy's arrays included) of a simulate_chunk job
+    # (uniform noise, no foregrounds: the workspace term alone) and of a hit map must lie within a
+    # factor 2 of the estimate (the estimate is for refusing sizes beyond a machine by orders of
+    # magnitude, not for packing jobs).
+    import tracemalloc
+
+    from psng.config.plan import SIMULATE_BYTES_PER_PIXEL, job_memory
+    from psng.simulation.simulate import SimJob, simulate_chunk
+    from psng.sky.scanning import HIT_MAP_KEYS, ScanStrategy, coarse_hit_map, hit_map
+
+    channel, sky = setup100
+    job = SimJob("power", "500mJy", "high", range(2), None)
+    simulate_chunk(job, channel, patch, sky, 7, daubechies=good["daubechies"])  # imports and caches, untraced
+    tracemalloc.start()
+    simulate_chunk(job, channel, patch, sky, 7, daubechies=good["daubechies"])
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    estimate = SIMULATE_BYTES_PER_PIXEL * patch.npix**2
+    assert estimate / 2 < peak < 2 * estimate, (peak, estimate)
+
+    config = validate(load(REPO / "config" / "test.yaml"))
+    scanning = config["noise"]["scanning"]
+    hit_map(ScanStrategy(duration_days=1.0), 16)
+    tracemalloc.start()
+    coarse_hit_map({k: scanning[k] for k in HIT_MAP_KEYS})
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    estimate = job_memory(config)["hit_map"]["bytes"]
+    assert estimate / 2 < peak < 2 * estimate, (peak, estimate)
+
+
+@pytest.mark.parametrize(
+    "change, named",
+    [
+        # Figure 3 draws the fits at this flux limit: main drew a figure with no fit
+        ({"flux_limits_jy": [0.5, 1.0], "reporting": {"fit_flux_limit_jy": 0.3}}, "reporting.fit_flux_limit_jy"),
+        # Table 4's page picks its rows among the simulated flux limits: main left the row out
+        ({"reporting": {"separation_flux_limits_jy": [1.0, 0.25]}}, "reporting.separation_flux_limits_jy.1"),
+    ],
+)
+def test_an_unsimulated_reporting_flux_limit_is_refused_naming_both_keys(good, change, named):
+    bad = merge(copy.deepcopy(good), change)
+    with pytest.raises(ConfigError) as err:
+        validate(bad)
+    text = str(err.value)
+    assert text.startswith(f"config key '{named}'") and "not simulated: not one of flux_limits_jy" in text, text
+
+
+def test_a_key_given_twice_names_the_file_and_both_lines(tmp_path):
+    # YAML (and Snakemake's loader) silently keeps the last of a key given twice
+    path = tmp_path / "twice.yaml"
+    path.write_text("seed: 7\nchunk_size: 5\nseed: 8\n")
+    with pytest.raises(ConfigError) as err:
+        load(path)
+    assert str(err.value) == f"config key 'seed': 8: given twice in {path}, line 3 (first at line 1: 7); YAML would keep only the last"
+    # nested, in a flow mapping: the key's whole name
+    path.write_text("instrument:\n  70GHz: {fwhm_arcmin: 14.0, fwhm_arcmin: 13.0}\n")
+    with pytest.raises(ConfigError, match=re.escape(f"config key 'instrument.70GHz.fwhm_arcmin': 13.0: given twice in {path}, line 2")):
+        load(path)
+    proc = subprocess.run([sys.executable, "-m", "psng.config", str(path)], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 1 and "given twice" in proc.stderr and "line 2" in proc.stderr, proc.stderr
+
+
+def test_snakemake_refuses_a_key_given_twice_in_any_config_file(tmp_path):
+    # The workflow reads again every file Snakemake merged (workflow.configfiles): a --configfile
+    # and the Snakefile's own config/config.yaml.  Main planned the run with the last value.
+    work = copy_workflow(tmp_path)
+    (work / "twice.yaml").write_text("chunk_size: 5\nseed: 7\nseed: 8\n")
+
+    def dry_run(*configfiles):
+        cmd = [sys.executable, "-m", "snakemake", "-n", "--cores", "1"] + (["--configfile", *configfiles] if configfiles else [])
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=work)
+        return proc.returncode, proc.stdout + proc.stderr
+
+    rc, text = dry_run("config/test.yaml", "twice.yaml")
+    assert rc != 0 and "config key 'seed': 8: given twice in" in text and "twice.yaml, line 3 (first at line 2: 7)" in text, text[-2000:]
+    default = work / "config" / "config.yaml"
+    default.write_text(default.read_text() + "chunk_size: 500\n")  # config.yaml has chunk_size: 1000 already
+    rc, text = dry_run()
+    assert rc != 0 and "config key 'chunk_size': 500: given twice in config/config.yaml" in text, text[-2000:]
+
+
+@pytest.mark.parametrize(
+    "text, hint",
+    [
+        ("cosmology: {amplitude: 1.0e6}", "(YAML read 1.0e6 as a string; write 1.0e+6)"),  # no sign in the exponent
+        ("source_counts: {s_min_jy: 1e-3}", "(YAML read 1e-3 as a string; write 1.0e-3)"),  # no dot in the mantissa
+        ("chunk_size: 1e3", "(YAML read 1e3 as a string; write 1000)"),  # an integer key
+        ('patch: {npix: "256"}', "(YAML read '256' as a string: write it without quotes)"),
+        ("instrument: {70GHz: {fwhm_arcmin: 14 arcmin}}", "(write the number alone, in the key's unit"),
+    ],
+)
+def test_a_number_yaml_read_as_a_string_says_so(good, tmp_path, text, hint):
+    # PyYAML (YAML 1.1) reads 1.0e6 as a string: main said only "not of type 'number'"
+    path = tmp_path / "string.yaml"
+    path.write_text(text + "\n")
+    with pytest.raises(ConfigError) as err:
+        validate(merge(copy.deepcopy(good), load(path)))
+    assert "not of type" in str(err.value) and hint in str(err.value), err.value
+
+
+@pytest.mark.parametrize(
+    "change, start",
+    [
+        # the low-noise zone has the more hits: zones swapped ran silently on main
+        (
+            {"instrument": {"70GHz": {"noise_rms": {"high": 2.19e-5, "low": 3.51e-5}}}},
+            "config key 'instrument.70GHz.noise_rms.low': 3.51e-05: above high=2.19e-05",
+        ),
+        # omch2 < 0: CAMB returned NaN C_l silently, rule optimal_scales then named patch.npix
+        ({"cosmology": {"omh2": 0.02}}, "config key 'cosmology.ombh2': 0.024: not below omh2=0.02"),
+        # 60.3 spins per pointing period: main stopped rule rms_pool
+        ({"noise": {"scanning": {"spin_rpm": 1.005}}}, "config key 'noise.scanning.repointing_hours': 1.0: with spin_rpm=1.005"),
+        # main stopped rule foreground_calibration
+        ({"foregrounds": {"calibration": {"contrast_bounds": [10.0, 0.05]}}}, "config key 'foregrounds.calibration.contrast_bounds'"),
+        # a 4' beam on 3' pixels: the optimal-scale search fails, main's message said "try npix >= 8"
+        ({"instrument": {"100GHz": {"fwhm_arcmin": 4.0}}}, "config key 'instrument.100GHz.fwhm_arcmin': 4.0: under 1.5 pixels"),
+        # chunk labels have 3 digits: main spent minutes on a graph of 50,000 jobs whose 1000th had no rule
+        ({"chunk_size": 1, "sets": {"gaussian": {"high": 1500}}}, "config key 'chunk_size': 1: the 1500 patches of sets.gaussian"),
+    ],
+)
+def test_more_run_time_failures_are_caught_up_front(good, change, start):
+    bad = merge(copy.deepcopy(good), change)
+    with pytest.raises(ConfigError) as err:
+        validate(bad)
+    assert str(err.value).startswith(start), err.value
