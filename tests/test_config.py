@@ -560,6 +560,8 @@ def test_a_number_yaml_read_as_a_string_says_so(good, tmp_path, text, hint):
         ({"foregrounds": {"calibration": {"contrast_bounds": [10.0, 0.05]}}}, "config key 'foregrounds.calibration.contrast_bounds'"),
         # a 4' beam on 3' pixels: the optimal-scale search fails, main's message said "try npix >= 8"
         ({"instrument": {"100GHz": {"fwhm_arcmin": 4.0}}}, "config key 'instrument.100GHz.fwhm_arcmin': 4.0: under 1.5 pixels"),
+        # a knee above S_max: rule counts_model failed in scipy ("Residuals are not finite in the initial point")
+        ({"counts_models": {"paper_fit": {"s_knee_jy": 20.0}}}, "config key 'counts_models.paper_fit.s_knee_jy': 20.0: above"),
         # chunk labels have 3 digits: main spent minutes on a graph of 50,000 jobs whose 1000th had no rule
         ({"chunk_size": 1, "sets": {"gaussian": {"high": 1500}}}, "config key 'chunk_size': 1: the 1500 patches of sets.gaussian"),
     ],

@@ -294,7 +294,7 @@ def check(config: dict) -> None:
     The rules: channels defined in ``instrument`` (with horns where the noise is ``scanning``),
     each zone's noise rms no lower in the high zone than in the low, Omega_b h^2 < Omega_m h^2,
     a scan of whole spins per pointing period, contrast bounds in increasing order, counts models
-    defined (a ``cumulant_fit`` model not a fallback), S_min < S_max, flux limits > 0 Jy, whole
+    defined (a ``cumulant_fit`` model not a fallback, its knee at most S_max), S_min < S_max, flux limits > 0 Jy, whole
     mJy, distinct and at most S_max, the flux limits that ``reporting`` selects among the
     simulated ones (Figure 3's fit and Table 4's rows), at least 2 half skies, a patch larger than
     its border and than :data:`psng.config.models.MIN_PATCH_FWHM` beams of each channel, each beam
@@ -354,6 +354,12 @@ def check(config: dict) -> None:
         )
     if counts["s_min_jy"] >= counts["s_max_jy"]:
         raise ConfigError(f"config key 'source_counts.s_min_jy': {counts['s_min_jy']}: must be below s_max_jy={counts['s_max_jy']}")
+    for name, spec in config["counts_models"].items():
+        if spec["kind"] == "cumulant_fit" and spec["s_knee_jy"] > counts["s_max_jy"]:
+            raise ConfigError(
+                f"config key 'counts_models.{name}.s_knee_jy': {spec['s_knee_jy']}: above source_counts.s_max_jy={counts['s_max_jy']} "
+                "(the fit of rule counts_model fails: its faint end would reach past the counts)"
+            )
     labels = {}
     for i, flux in enumerate(config["flux_limits_jy"]):
         if flux <= 0:
