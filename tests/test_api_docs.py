@@ -26,6 +26,7 @@ NUMPYDOC_MODULES = (
     "psng.seeds",
     "psng.labels",
     "psng.paper",
+    "psng.integrity",
     "psng.filters.wavelets",
     "psng.filters.statistics",
     "psng.theory",

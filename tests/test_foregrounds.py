@@ -360,7 +360,7 @@ def test_a_channels_pool_under_each_model(tmp_path):
     calibrated = model_pool(drawn, 70.0, "paper_table2", [tmp_path / "cal.json"])
     assert (calibrated.maps == fields.maps(70.0, contrast=0.8, amplitude_factor=1.5)).all()
     assert list(calibrated.names) == list(fields.names)
-    literature.save(tmp_path / "pool.npz")
+    literature.save(tmp_path / "pool.npz", {"channel": "70GHz"})
     sims = pd.DataFrame(dict(channel="70GHz", half_sky=[0, 1], k3=[1.0, 3.0], k4=[1.0, 1.0]))
     paper = pd.read_csv(REPO / "data" / "paper" / "table2_component_cumulants.csv", comment="#")
     beam = {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0}

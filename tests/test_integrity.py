@@ -265,3 +265,259 @@ def test_the_imports_of_a_simulation_job_load_neither_pandas_nor_scipy(script):
     code = "\n".join(["import sys", *imports, *check])
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, f"{script}: {result.stderr.strip().splitlines()[-1]}"
+
+
+# --- The background files (rule simulate_background), read by the flux limits' jobs -------------
+#
+# Each corruption below was measured on main by a tester (issue #27, item 1): a spectra file of
+# another channel, or 64 KiB of zeros in one, gave rc 0 and a changed Table 1; 4 KiB of random
+# bytes gave "test statistics missing" naming no file; a truncated rows file a bare BadZipFile.
+# A flux limit's job must refuse each, naming the file and the rm that makes Snakemake write
+# the pair again (rule simulate_background).
+
+BG_PATCHES = {"000": range(0, 3), "001": range(3, 6)}
+
+
+def _background_sky(patch):
+    """Cheap inputs of a background job: a power-law C_l, uniform noise, power-law counts, no foregrounds."""
+    import numpy as np
+
+    from psng.simulation.simulate import SkyInputs
+    from psng.sky.counts import power_law
+    from psng.sky.noise import UniformNoise
+
+    ell = np.arange(int(patch.ell_max) + 10)
+    cl = 1e-10 / (ell + 20.0) ** 2
+    scales = {f"mhw{n}": {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for n in (1, 2, 3)}
+    noise = UniformNoise(patch, {"high": 2e-5, "low": 1e-5})
+    return SkyInputs(cl=cl, scales=scales, noise=noise, counts=power_law(20.0, 2.3, 1e-3, 10.0, name="test_counts"))
+
+
+@pytest.fixture()
+def backgrounds(tmp_path, monkeypatch):
+    """The background files of power/<channel>/high chunk000 (patches 0-2) of 70 and 100 GHz and
+    chunk001 (3-5) of 70 GHz, written by simulate_background as the workflow lays them out, on a
+    128 x 128 patch; returns (paths, read) where read(channel, chunk) is the 1000mJy job of those
+    patches reading them (simulate_chunk with the files)."""
+    from psng.flatsky import FlatPatch
+    from psng.simulation.background import BackgroundFiles
+    from psng.simulation.simulate import SimJob, simulate_background, simulate_chunk
+    from psng.sky.instrument import Channel
+
+    monkeypatch.chdir(tmp_path)
+    patch = FlatPatch(128, 3.0)
+    sky = _background_sky(patch)
+    channels = {"70GHz": Channel("70GHz", 70.0, 14.0), "100GHz": Channel("100GHz", 100.0, 9.5)}
+    paths = {}
+    for name, chunk in [("70GHz", "000"), ("70GHz", "001"), ("100GHz", "000")]:
+        root = Path("results/background/power") / name / "high"
+        root.mkdir(parents=True, exist_ok=True)
+        spectra, rows = root / f"chunk{chunk}.spectra.npy", root / f"chunk{chunk}.rows.npz"
+        simulate_background(SimJob("power", None, "high", BG_PATCHES[chunk]), channels[name], patch, sky, 7, spectra, rows)
+        paths[name, chunk] = (str(spectra), str(rows))
+
+    def read(name, chunk):
+        job = SimJob("power", "1000mJy", "high", BG_PATCHES[chunk])
+        with BackgroundFiles(*paths[name, chunk]) as files:
+            return simulate_chunk(job, channels[name], patch, sky, 7, background=files).to_pandas()
+
+    return paths, read
+
+
+def _refused(read, paths, name="70GHz", chunk="000", culprit=None):
+    """The job of (name, chunk) stops with one message naming the culprit file and the rm of the pair."""
+    spectra, rows = paths[name, chunk]
+    with pytest.raises(ValueError) as err:
+        read(name, chunk)
+    text = str(err.value)
+    assert (culprit or spectra) in text, text
+    assert f"rm {spectra} {rows} and rerun the same snakemake command" in text, text
+    assert len(text.splitlines()) == 1, text
+    return text
+
+
+def test_intact_background_files_are_read(backgrounds):
+    paths, read = backgrounds
+    rows = read("70GHz", "000")
+    assert sorted(set(rows.patch)) == [0, 1, 2] and rows.k2.notna().all()
+
+
+def test_a_spectra_file_of_another_channel_is_refused(backgrounds):
+    # the tester's: cp .../power/100GHz/high/chunk000.spectra.npy .../power/70GHz/high/chunk000.spectra.npy
+    paths, read = backgrounds
+    shutil.copy(paths["100GHz", "000"][0], paths["70GHz", "000"][0])
+    text = _refused(read, paths)
+    assert "digest" in text
+
+
+def test_a_zeroed_block_in_a_spectra_file_is_refused(backgrounds):
+    # 64 KiB of zeros written into the spectra (dd conv=notrunc): the header intact, patch 1's spectrum zeroed
+    paths, read = backgrounds
+    spectra = paths["70GHz", "000"][0]
+    with open(spectra, "r+b") as f:
+        f.seek(128 * 65 * 8 + 1000)  # inside patch 1 (128 x 65 complex64 per patch, after the 128-byte header)
+        f.write(bytes(64 * 1024))
+    text = _refused(read, paths)
+    assert "patch 1" in text or "patch 2" in text
+
+
+def test_random_bytes_in_a_spectra_file_are_refused(backgrounds):
+    # 4 KiB of random bytes (NaNs among them: on main, "test statistics missing" in table1, naming no file)
+    import numpy as np
+
+    paths, read = backgrounds
+    spectra = paths["70GHz", "000"][0]
+    with open(spectra, "r+b") as f:
+        f.seek(20_000)
+        f.write(np.random.default_rng(1).bytes(4096))
+    _refused(read, paths)
+
+
+def test_a_truncated_rows_file_is_refused(backgrounds):
+    # on main a bare zipfile.BadZipFile traceback
+    paths, read = backgrounds
+    rows = Path(paths["70GHz", "000"][1])
+    data = rows.read_bytes()
+    rows.write_bytes(data[: len(data) // 2])
+    text = _refused(read, paths, culprit=str(rows))
+    assert "truncated" in text or "corrupt" in text
+
+
+def test_a_damaged_array_in_a_rows_file_is_refused(backgrounds):
+    # one flipped byte inside an array of the .npz (its CRC-32 and its SHA-256 both fail)
+    import numpy as np
+
+    paths, read = backgrounds
+    rows = Path(paths["70GHz", "000"][1])
+    with np.load(rows) as data:
+        target = data["summary"].tobytes()[8:16]
+    blob = bytearray(rows.read_bytes())
+    at = blob.index(target)
+    blob[at] ^= 0x40
+    rows.write_bytes(bytes(blob))
+    _refused(read, paths, culprit=str(rows))
+
+
+def test_a_rows_file_of_another_chunk_is_refused(backgrounds):
+    paths, read = backgrounds
+    shutil.copy(paths["70GHz", "001"][1], paths["70GHz", "000"][1])
+    text = _refused(read, paths, culprit=paths["70GHz", "000"][1])
+    assert "patches" in text and "[3, 4, 5]" in text and "[0, 1, 2]" in text, text
+
+
+def test_a_rows_file_of_another_channel_is_refused(backgrounds):
+    paths, read = backgrounds
+    shutil.copy(paths["100GHz", "000"][1], paths["70GHz", "000"][1])
+    text = _refused(read, paths, culprit=paths["70GHz", "000"][1])
+    assert "'100GHz'" in text and "'70GHz'" in text
+
+
+def test_background_files_record_their_chunk_and_configuration(backgrounds, tmp_path):
+    """With the job's configuration slice (background_config, as the workflow's two rules pass
+    it), the files record their chunk and the slice's SHA-256: a rows file of another chunk is
+    refused naming the chunk, and the files of another configuration (here another beam, which
+    the rest of the identity does not hold) naming the key that differs."""
+    from psng.flatsky import FlatPatch
+    from psng.simulation.background import BackgroundFiles
+    from psng.simulation.simulate import SimJob, background_config, simulate_background, simulate_chunk
+    from psng.sky.instrument import Channel
+
+    patch = FlatPatch(128, 3.0)
+    sky = _background_sky(patch)
+    params = {"seed": 7, "patch": {"npix": 128, "pixel_arcmin": 3.0, "border_pixels": 0}, "noise": {"model": "uniform"}}
+    beams = {"70GHz": 14.0, "70GHz_other_beam": 13.0}
+    files, configs = {}, {}
+    for label, chunk in [("70GHz", "000"), ("70GHz", "001"), ("70GHz_other_beam", "000")]:
+        block = {"frequency_ghz": 70.0, "fwhm_arcmin": beams[label], "noise_rms": {"high": 2e-5, "low": 1e-5}}
+        p = {**params, "instrument": block, "patches": [BG_PATCHES[chunk].start, BG_PATCHES[chunk].stop]}
+        configs[label, chunk] = background_config(p, sim_set="power", channel="70GHz", zone="high", chunk=chunk)
+        files[label, chunk] = (tmp_path / f"{label}{chunk}.spectra.npy", tmp_path / f"{label}{chunk}.rows.npz")
+        job = SimJob("power", None, "high", BG_PATCHES[chunk])
+        simulate_background(job, Channel.from_config("70GHz", block), patch, sky, 7, *files[label, chunk], config=configs[label, chunk])
+
+    def read(spectra, rows):
+        job = SimJob("power", "1000mJy", "high", BG_PATCHES["000"])
+        with BackgroundFiles(spectra, rows) as bg:
+            simulate_chunk(job, Channel("70GHz", 70.0, 14.0), patch, sky, 7, background=bg, background_config=configs["70GHz", "000"])
+
+    spectra, rows = files["70GHz", "000"]
+    read(spectra, rows)  # its own
+    shutil.copy(files["70GHz", "001"][1], rows)
+    fix = r": rm .*70GHz000.spectra.npy .*70GHz000.rows.npz and rerun"
+    with pytest.raises(ValueError, match=r"chunk is '001', this job needs '000' .*" + fix):
+        read(spectra, rows)
+    for source, target in zip(files["70GHz_other_beam", "000"], (spectra, rows), strict=True):
+        shutil.copy(source, target)
+    with pytest.raises(ValueError, match=r"config.instrument.fwhm_arcmin is 13.0, this job needs 14.0 .*: rm .*70GHz000.spectra.npy"):
+        read(spectra, rows)
+
+
+def test_the_background_rules_pass_the_configuration_slice_the_files_record():
+    """psng.simulation.simulate.BACKGROUND_PARAMS is the params of rule simulate_background, and
+    rule simulate_chunk has each of them (it rebuilds the slice to compare it with the files')."""
+    from psng.simulation.simulate import BACKGROUND_PARAMS
+
+    text = (REPO / "workflow" / "rules" / "simulation.smk").read_text()
+
+    def params_of(rule):
+        block = text.split(f"rule {rule}:", 1)[1].split("\nrule ", 1)[0]
+        lines = block.split("    params:\n", 1)[1].split("    script:", 1)[0].splitlines()
+        return [line.strip().split("=", 1)[0] for line in lines if re.match(r"^        \w+=", line)]
+
+    assert tuple(params_of("simulate_background")) == BACKGROUND_PARAMS
+    assert set(BACKGROUND_PARAMS) <= set(params_of("simulate_chunk"))
+
+
+# --- The pools every simulation job reads (rules rms_pool, foreground_pool) ----------------------
+
+
+def _write_pools(root):
+    """A 70 and a 100 GHz rms pool and foreground pool, as rules rms_pool and foreground_pool write them."""
+    import numpy as np
+
+    from psng.integrity import job_identity, save_npz
+    from psng.sky.foregrounds import ForegroundPool
+
+    rng = np.random.default_rng(3)
+    for channel in ("70GHz", "100GHz"):
+        maps = {zone: rng.uniform(1e-5, 4e-5, (4, 32, 32)).astype(np.float32) for zone in ("high", "low")}
+        save_npz(root / f"{channel}_rms_pool.npz", job_identity({"seed": 7}, channel=channel), **maps)
+        pool = ForegroundPool(rng.normal(size=(3, 32, 32)), np.full(3, 1 / 3), ("a", "b", "c"))
+        pool.save(root / f"{channel}_pool.npz", job_identity({"seed": 7}, channel=channel))
+
+
+def _open_pool(kind, path):
+    import numpy as np
+
+    from psng.sky.foregrounds import ForegroundPool
+    from psng.sky.scanning import RmsMapPool
+
+    if kind == "rms":
+        pool = RmsMapPool.load(path, ("high", "low"), channel="70GHz")
+        return pool.rms_map("high", np.random.default_rng(0))  # reads (and checks) the zone's maps
+    return ForegroundPool.load(path, channel="70GHz")
+
+
+@pytest.mark.parametrize("kind, name", [("rms", "{}_rms_pool.npz"), ("foreground", "{}_pool.npz")])
+@pytest.mark.parametrize("damage", ["another channel", "zeroed block", "truncated"])
+def test_a_pool_of_another_channel_or_damaged_is_refused(tmp_path, kind, name, damage):
+    """A pool copied from another channel was read on trust (the noise or foregrounds of one
+    channel in the other's patches, rc 0); zeroed bytes and a truncated file too, or as a bare
+    zip error.  Each is refused naming the file and its rm."""
+    _write_pools(tmp_path)
+    target = tmp_path / name.format("70GHz")
+    _open_pool(kind, target)  # intact
+    data = bytearray(target.read_bytes())
+    if damage == "another channel":
+        shutil.copy(tmp_path / name.format("100GHz"), target)
+    elif damage == "zeroed block":
+        data[len(data) // 3 : len(data) // 3 + 1024] = bytes(1024)
+        target.write_bytes(bytes(data))
+    else:
+        target.write_bytes(bytes(data[: len(data) // 2]))
+    with pytest.raises(ValueError) as err:
+        _open_pool(kind, target)
+    text = str(err.value)
+    assert str(target) in text and f"rm {target} and rerun the same snakemake command" in text, text
+    if damage == "another channel":
+        assert "'100GHz'" in text and "'70GHz'" in text

@@ -182,20 +182,25 @@ def test_rms_pool_mean_and_noise_kurtosis(hits):
 def test_an_rms_pool_file_is_read_zone_by_zone(tmp_path):
     """RmsMapPool.load (noise.model scanning): a zone's maps are read, as float64, when a patch
     first draws from them, so a job reads only its zone; the draws are those of the pool held
-    in memory (same stream, same map); a file without one of the zones is refused, naming it."""
+    in memory (same stream, same map); a file without one of the zones, or another channel's, is
+    refused, naming it (psng.integrity)."""
+    from psng.integrity import save_npz
+
     rng = np.random.default_rng(4)
     high, low = (rng.uniform(1e-5, 4e-5, (3, 8, 8)).astype(np.float32) for _ in range(2))
-    np.savez(tmp_path / "pool.npz", high=high, low=low)
-    lazy = RmsMapPool.load(tmp_path / "pool.npz", ("high", "low"))
+    save_npz(tmp_path / "pool.npz", {"channel": "70GHz"}, high=high, low=low)
+    lazy = RmsMapPool.load(tmp_path / "pool.npz", ("high", "low"), channel="70GHz")
     assert lazy.pools._read == {}
     drawn = lazy.rms_map("high", np.random.default_rng(8))
     assert set(lazy.pools._read) == {"high"} and drawn.dtype == np.float64
     held = RmsMapPool({"high": high.astype(np.float64), "low": low.astype(np.float64)})
     assert (drawn == held.rms_map("high", np.random.default_rng(8))).all()
     assert lazy.mean_rms("low") == held.mean_rms("low")
-    np.savez(tmp_path / "half.npz", high=high)
-    with pytest.raises(ValueError, match=r"half.npz: no rms maps for zone\(s\) \['low'\]"):
+    save_npz(tmp_path / "half.npz", {"channel": "70GHz"}, high=high)
+    with pytest.raises(ValueError, match=r"half.npz: no rms maps for zone\(s\) \['low'\].*: rm .*half.npz and rerun"):
         RmsMapPool.load(tmp_path / "half.npz", ("high", "low"))
+    with pytest.raises(ValueError, match=r"pool.npz: channel is '70GHz', this job needs '100GHz'.*: rm .*pool.npz and rerun"):
+        RmsMapPool.load(tmp_path / "pool.npz", ("high", "low"), channel="100GHz")
 
 
 def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
@@ -264,6 +269,7 @@ def test_the_noise_check_sets_the_pool_k4_beside_the_simulations_and_the_paper(t
     import pandas as pd
 
     from psng.analysis.validation import noise_check
+    from psng.integrity import save_npz
 
     sigma = np.ones((2, 8, 8))
     sigma[..., 4:] = 2.0
@@ -271,7 +277,7 @@ def test_the_noise_check_sets_the_pool_k4_beside_the_simulations_and_the_paper(t
     arrays = {"high": sigma * 1e-5, "low": 2 * sigma * 1e-5}
     for zone in ("high", "low"):
         arrays |= {f"hit_quantiles_{zone}": quantiles, f"zero_hits_{zone}": np.int64(0)}
-    np.savez(tmp_path / "pool.npz", **arrays)
+    save_npz(tmp_path / "pool.npz", {"channel": "70GHz"}, **arrays)
     rows = pd.DataFrame({"channel": "70GHz", "zone": ["high"] * 3 + ["low"] * 3, "k3": 0.0, "k4": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]})
     paper = pd.DataFrame({"channel_ghz": [70.0, 100.0], "component": ["noise_high", "noise_low"], "k3_mean": 0.0, "k4_mean": [4.0, 1.0]})
     table = noise_check(["70GHz"], {"70GHz": {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0}}, [tmp_path / "pool.npz"], rows, paper)

@@ -311,18 +311,18 @@ def test_a_case_from_the_background_files_is_the_case_drawn_whole(setup100, patc
     with np.load(rows) as data:
         assert {"meta", "summary", "rows", "region", "at_sources", "offsets"} <= set(data.files)
     # the files are of the background, not of a case: another seed's job is refused, naming both
-    with pytest.raises(ValueError, match=r"seed is 8, this job needs 9 \(rm .*bg.spectra.npy .*bg.rows.npz and rerun"):
+    with pytest.raises(ValueError, match=r"seed is 8, this job needs 9 .*: rm .*bg.spectra.npy .*bg.rows.npz and rerun"):
         simulate_chunk(job, channel, patch, sky, 9, background=BackgroundFiles(spectra, rows), **kw)
     other = SimJob(sim_set, case, "low", range(2, 4), job.half_sky_size)
     with pytest.raises(ValueError, match="patches is"):
         simulate_chunk(other, channel, patch, sky, 8, background=BackgroundFiles(spectra, rows), **kw)
     # the files hold the sources as drawn from the set's counts model: a job of another model is refused
     steeper = replace(sky.counts, dnds_nodes=sky.counts.dnds_nodes * 1.01)
-    with pytest.raises(ValueError, match=r"counts is '.*', this job needs '.*' \(rm "):
+    with pytest.raises(ValueError, match=r"counts is '.*', this job needs '.*' .*: rm "):
         simulate_chunk(job, channel, patch, replace(sky, counts=steeper), 8, background=BackgroundFiles(spectra, rows), **kw)
     with open(spectra, "r+b") as f:  # a truncated spectra file (a full disk)
         f.truncate(spectra.stat().st_size - 100)
-    with pytest.raises(ValueError, match=r"bg.spectra.npy: truncated .*\(rm .*bg.spectra.npy .*bg.rows.npz and rerun"):
+    with pytest.raises(ValueError, match=r"bg.spectra.npy: truncated .*: rm .*bg.spectra.npy .*bg.rows.npz and rerun"):
         BackgroundFiles(spectra, rows)
     with pytest.raises(ValueError, match="gaussian set has one case"):
         simulate_background(SimJob("gaussian", None, "low", patches), channel, patch, sky, 8, spectra, rows)

@@ -103,7 +103,7 @@ def test_the_package_import_graph_has_no_cycle():
 LAYERS = (
     ("vocabulary", ("psng", "psng.labels", "psng.units", "psng.seeds", "psng.flatsky", "psng.paper", "psng.config.plan")),
     ("filters", ("psng.filters",)),
-    ("io", ("psng.io",)),
+    ("io", ("psng.io", "psng.integrity")),
     ("theory", ("psng.theory",)),
     ("sky", ("psng.sky",)),
     ("simulation", ("psng.simulation",)),

@@ -24,6 +24,7 @@ The vocabulary (importing nothing of the package but each other)
 The files
 
 - :mod:`psng.io`          the Parquet layout of the patch files, their checks, logs, figures
+- :mod:`psng.integrity`   the checked intermediate files: identity and SHA-256 digests, verified on read
 
 The analytic relations
 

@@ -14,7 +14,6 @@ and the fix.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
@@ -27,6 +26,7 @@ import pyarrow.parquet as pq
 
 from psng import __version__
 from psng.filters.statistics import KERNEL
+from psng.integrity import config_hash  # one definition for the patch files and the checked files
 
 __all__ = [
     "PATCH_SCHEMA",
@@ -112,12 +112,6 @@ def _validity(valid, n: int) -> tuple:
     if valid.all():
         return (None,)
     return (pa.py_buffer(np.packbits(valid, bitorder="little")),)
-
-
-def config_hash(params: dict) -> str:
-    """SHA-256 of the canonical JSON of the configuration a job depends on."""
-    text = json.dumps(params, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Schema | None = PATCH_SCHEMA) -> None:

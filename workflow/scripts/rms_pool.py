@@ -1,9 +1,11 @@
 """Pools of per-pixel noise rms maps of one channel, per noise zone, from the channel's own
-scan samples binned in the 3' pixels of each patch (no interpolation; psng.sky.scanning.rms_pools)."""
+scan samples binned in the 3' pixels of each patch (no interpolation; psng.sky.scanning.rms_pools),
+with the channel, the job's configuration and every array's SHA-256 (psng.integrity)."""
 
 import numpy as np
 
 from psng.flatsky import FlatPatch
+from psng.integrity import job_identity, save_npz
 from psng.io import log_to
 from psng.sky.scanning import rms_pools
 
@@ -22,7 +24,8 @@ def main(snakemake):
         p.low_zone_fraction,
         p.pool_size,
     )
-    np.savez(snakemake.output[0], **pools)  # uncompressed (random values barely compress): read by every simulation job
+    identity = job_identity(p, channel=snakemake.wildcards.channel)
+    save_npz(snakemake.output[0], identity, **pools)  # uncompressed (random values barely compress): read by every simulation job
 
 
 if __name__ == "__main__":

@@ -1,10 +1,10 @@
 """One background job: the CMB, noise and foregrounds of a chunk of patches of one set, channel
 and noise zone, for the jobs of every flux limit of the set (psng.simulation.simulate.simulate_background;
-the files: psng.simulation.background)."""
+the files, with their identity and digests: psng.simulation.background)."""
 
 from psng.flatsky import FlatPatch
 from psng.io import log_to
-from psng.simulation.simulate import SimJob, SkyInputs, background_job
+from psng.simulation.simulate import SimJob, SkyInputs, background_config, background_job
 from psng.sky.instrument import Channel
 
 
@@ -15,7 +15,8 @@ def main(snakemake):
     patch = FlatPatch.from_config(p.patch)
     sky = SkyInputs.load(snakemake.input, channel, p.noise["model"], patch)
     job = SimJob(w.sim_set, None, w.zone, range(*p.patches))
-    background_job(job, channel, patch, sky, p.seed, out.spectra, out.rows, border=p.patch["border_pixels"])
+    config = background_config(p, sim_set=w.sim_set, channel=w.channel, zone=w.zone, chunk=w.chunk)
+    background_job(job, channel, patch, sky, p.seed, out.spectra, out.rows, border=p.patch["border_pixels"], config=config)
 
 
 if __name__ == "__main__":

@@ -554,6 +554,7 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
         ``k4_sim_sem``, ``k4_paper`` and ``ratio_to_paper`` (simulated over paper), and
         ``k3_sim_mean``, ``k3_paper`` ((Delta T / T)^3, ^4).
     """
+    from psng.integrity import load_npz
     from psng.labels import NOISE_ZONES, table2_noise_row
     from psng.sky.instrument import Channel
     from psng.sky.scanning import pool_k4
@@ -561,32 +562,32 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
     out = []
     for name, pool_file in zip(channels, pool_files, strict=True):
         paper_rows = Channel.from_config(name, instrument[name]).paper_rows(paper)
-        with np.load(pool_file) as pools:
-            for zone in NOISE_ZONES:
-                rms = pools[zone].astype(np.float64)
-                k4, k4_over_sigma4 = pool_k4(rms)
-                quantiles = dict(zip(*pools[f"hit_quantiles_{zone}"], strict=True))  # hits per 3' pixel
-                sims = rows[(rows.channel == name) & (rows.zone == zone)]
-                ref = paper_rows[paper_rows.component == table2_noise_row(zone)]
-                k4_paper = float(ref.k4_mean.iloc[0]) if len(ref) else np.nan
-                k3_paper = float(ref.k3_mean.iloc[0]) if len(ref) else np.nan
-                out.append(
-                    dict(
-                        channel=name,
-                        zone=zone,
-                        mean_rms=float(np.sqrt((rms**2).mean())),
-                        k4_pool=float(k4.mean()),
-                        k4_over_sigma4_pool=float(k4_over_sigma4.mean()),
-                        hits_q05=float(quantiles[0.05]),
-                        hits_q50=float(quantiles[0.5]),
-                        hits_q95=float(quantiles[0.95]),
-                        zero_hit_pixels=int(pools[f"zero_hits_{zone}"]),
-                        k4_sim_mean=float(sims.k4.mean()),
-                        k4_sim_sem=float(sims.k4.std(ddof=1) / np.sqrt(len(sims))),
-                        k4_paper=k4_paper,
-                        ratio_to_paper=float(sims.k4.mean()) / k4_paper,
-                        k3_sim_mean=float(sims.k3.mean()),
-                        k3_paper=k3_paper,
-                    )
+        _, pools = load_npz(pool_file, {"channel": name})  # the channel's pool, each array checked (psng.integrity)
+        for zone in NOISE_ZONES:
+            rms = pools[zone].astype(np.float64)
+            k4, k4_over_sigma4 = pool_k4(rms)
+            quantiles = dict(zip(*pools[f"hit_quantiles_{zone}"], strict=True))  # hits per 3' pixel
+            sims = rows[(rows.channel == name) & (rows.zone == zone)]
+            ref = paper_rows[paper_rows.component == table2_noise_row(zone)]
+            k4_paper = float(ref.k4_mean.iloc[0]) if len(ref) else np.nan
+            k3_paper = float(ref.k3_mean.iloc[0]) if len(ref) else np.nan
+            out.append(
+                dict(
+                    channel=name,
+                    zone=zone,
+                    mean_rms=float(np.sqrt((rms**2).mean())),
+                    k4_pool=float(k4.mean()),
+                    k4_over_sigma4_pool=float(k4_over_sigma4.mean()),
+                    hits_q05=float(quantiles[0.05]),
+                    hits_q50=float(quantiles[0.5]),
+                    hits_q95=float(quantiles[0.95]),
+                    zero_hit_pixels=int(pools[f"zero_hits_{zone}"]),
+                    k4_sim_mean=float(sims.k4.mean()),
+                    k4_sim_sem=float(sims.k4.std(ddof=1) / np.sqrt(len(sims))),
+                    k4_paper=k4_paper,
+                    ratio_to_paper=float(sims.k4.mean()) / k4_paper,
+                    k3_sim_mean=float(sims.k3.mean()),
+                    k3_paper=k3_paper,
                 )
+            )
     return pd.DataFrame(out)

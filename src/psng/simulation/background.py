@@ -11,9 +11,17 @@ Two standard NumPy files per job (path patterns :data:`psng.config.plan.BACKGROU
   a patch at a time, memory-mapped (``numpy.load(mmap_mode="r")``);
 - ``chunkNNN.rows.npz``: per patch, the background components' rows, what the total's pixel row
   needs of their pixel-level sum, the foreground map drawn and the patch's sources, uncut
-  (``numpy.savez``); its ``meta`` entry, a JSON object, says whose patches these are (set,
-  channel, zone, seed, patches, rows, border, precision, moments kernel, counts model), and a
-  reader refuses files that are not its job's (:meth:`BackgroundFiles.check`).
+  (:func:`psng.integrity.save_npz`); its ``meta`` entry, a JSON object, says whose patches these
+  are (set, channel, zone, chunk, seed, patches, rows, border, precision, moments kernel, counts
+  model, the job's configuration slice and its SHA-256) and holds the SHA-256 of each of its
+  arrays and of each patch's spectrum in the ``.npy`` file.
+
+A reader (:class:`BackgroundFiles`) refuses files that are not its job's
+(:meth:`BackgroundFiles.check`), and checks every array and every spectrum it reads against its
+digest: a truncated, unreadable or damaged file, or another job's copied over it, stops the job
+with a :class:`psng.integrity.IntermediateFileError` naming the file and the ``rm`` of the two
+files that makes Snakemake write them again.  The digests cost 0.2 ms per patch at each end
+(SHA-256 of 264 kB), against 20-80 ms per patch for the job.
 
 The choice of ``.npy`` (against the hand-written layout before, ``numpy.save`` of the stacked
 chunk and Arrow IPC) is measured by ``benchmarks/bench_background.py``.
@@ -22,13 +30,14 @@ chunk and Arrow IPC) is measured by ``benchmarks/bench_background.py``.
 from __future__ import annotations
 
 import hashlib
-import json
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from psng.integrity import IntermediateFileError, check_identity, load_npz, rm_fix, save_npz, sha256_of
 from psng.sky.counts import SourceCounts
 from psng.sky.sources import PointSources
 
@@ -149,9 +158,11 @@ def write_background(
     regions = np.full(n_patches, -1, dtype=np.int64)
     at_sources, offsets = [], [0]
     drawn = []  # each patch's sources (uncut), for the flux limits' jobs
+    digests = []  # of each patch's spectrum as the file holds it
     written = 0
     for row, bg in enumerate(backgrounds):
         spectra[row] = bg.observed
+        digests.append(sha256_of(spectra[row]))
         if bg.sources is not None:
             drawn.append(bg.sources)
         summaries[row], rows[row] = bg.summary, bg.rows
@@ -159,12 +170,13 @@ def write_background(
         at_sources.append(bg.at_sources)
         offsets.append(offsets[-1] + bg.at_sources.size)
         written = row + 1
+    stored = {"dtype": spectra.dtype.str, "shape": list(spectra.shape), "sha256": digests}
     del spectra  # unmapped: the pages go to the file as any write's do (no msync: the benchmark)
     if written != n_patches:
         raise ValueError(f"{spectra_path}: {written} patches written, {n_patches} expected")
-    np.savez(
+    save_npz(
         rows_path,
-        meta=np.array(json.dumps(identity)),
+        {**identity, "spectra": stored},
         summary=summaries,
         rows=rows,
         region=regions,
@@ -189,25 +201,36 @@ class BackgroundFiles:
 
     Raises
     ------
-    ValueError
-        If the spectra file is truncated or not ``.npy``, or holds another number of spectra
-        than ``meta`` has patches.
+    psng.integrity.IntermediateFileError
+        If the rows file cannot be read, has no digests or an array differs from its digest
+        (:func:`psng.integrity.load_npz`), or the spectra file is truncated, not ``.npy``, or not
+        the dtype, shape and size that the rows file says (each spectrum is checked against its
+        digest as :meth:`read` reads it).
     """
 
     def __init__(self, spectra_path, rows_path):
         self.spectra_path, self.rows_path = Path(spectra_path), Path(rows_path)
-        with np.load(self.rows_path) as data:
-            self.meta = json.loads(str(data["meta"]))
-            self.summary, self.rows, self.region = data["summary"], data["rows"], data["region"]
-            self.at_sources, self.offsets = data["at_sources"], data["offsets"]
-            self.sources = {name: data[name] for name in SOURCE_ARRAYS if name in data}
+        self.meta, data = load_npz(self.rows_path, fix=self._fix())
+        self.summary, self.rows, self.region = data["summary"], data["rows"], data["region"]
+        self.at_sources, self.offsets = data["at_sources"], data["offsets"]
+        self.sources = {name: data[name] for name in SOURCE_ARRAYS if name in data}
+        stored = self.meta["spectra"]
         try:
             self.spectra = np.load(self.spectra_path, mmap_mode="r")
-        except ValueError as err:  # shorter than its header says (a full disk), or not .npy
-            raise ValueError(f"{self.spectra_path}: truncated or not a .npy file: {err} ({self._fix()})") from None
-        n = len(self.meta["patches"])
-        if self.spectra.shape[0] != n:
-            raise ValueError(f"{self.spectra_path}: {self.spectra.shape[0]} spectra for {n} patches in {self.rows_path} ({self._fix()})")
+        except (ValueError, OSError) as err:  # shorter than its header says (a full disk), or not .npy
+            raise IntermediateFileError(f"{self.spectra_path}: truncated or not a .npy file ({err}): {self._fix()}") from None
+        held = {"dtype": self.spectra.dtype.str, "shape": list(self.spectra.shape)}
+        if held != {k: stored[k] for k in held}:
+            raise IntermediateFileError(
+                f"{self.spectra_path}: {held['dtype']} spectra of shape {held['shape']}, {self.rows_path} says "
+                f"{stored['dtype']} {stored['shape']} (another job's file copied over it?): {self._fix()}"
+            )
+        size = os.path.getsize(self.spectra_path)
+        if size != self.spectra.offset + self.spectra.nbytes:
+            raise IntermediateFileError(
+                f"{self.spectra_path}: {size} bytes, its header says {self.spectra.offset + self.spectra.nbytes}: {self._fix()}"
+            )
+        self._digests = stored["sha256"]
 
     @classmethod
     def of(cls, files) -> BackgroundFiles | None:
@@ -226,7 +249,7 @@ class BackgroundFiles:
         return cls(*files) if len(files) else None
 
     def _fix(self) -> str:
-        return f"rm {self.spectra_path} {self.rows_path} and rerun the same snakemake command"
+        return rm_fix(self.spectra_path, self.rows_path)
 
     def check(self, expected: dict) -> None:
         """Refuse files that are not those of this job.
@@ -240,13 +263,10 @@ class BackgroundFiles:
 
         Raises
         ------
-        ValueError
-            At the first key whose value differs (the message says how to rebuild the files).
+        psng.integrity.IntermediateFileError
+            At the first key whose value differs (the message names the files and their ``rm``).
         """
-        for name, value in expected.items():
-            if self.meta.get(name) != value:
-                shown = self.meta.get(name)
-                raise ValueError(f"background {self.rows_path}: {name} is {_short(shown)}, this job needs {_short(value)} ({self._fix()})")
+        check_identity(f"background {self.rows_path}", self.meta, expected, self._fix())
 
     def read(self, row: int, out: np.ndarray) -> Background:
         """Patch ``row`` (in order) of the files, its spectrum copied into ``out``.
@@ -267,10 +287,18 @@ class BackgroundFiles:
         ------
         ValueError
             If ``out`` has another shape or dtype than the files' spectra.
+        psng.integrity.IntermediateFileError
+            If the spectrum differs from its digest in the rows file.
         """
         if out.shape != self.spectra.shape[1:] or out.dtype != self.spectra.dtype:
             raise ValueError(f"background spectra are {self.spectra.dtype} {self.spectra.shape[1:]}, the job's are {out.dtype} {out.shape}")
         np.copyto(out, self.spectra[row])
+        if sha256_of(out) != self._digests[row]:
+            patch = self.meta["patches"][row]
+            raise IntermediateFileError(
+                f"{self.spectra_path}: the spectrum of patch {patch} differs from its digest in {self.rows_path} "
+                f"(corrupt bytes, or another job's spectra copied over it?): {self._fix()}"
+            )
         region = int(self.region[row])
         pixels = slice(self.offsets[row], self.offsets[row + 1])
         sources = None
@@ -289,8 +317,3 @@ class BackgroundFiles:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-def _short(value, limit: int = 80) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."

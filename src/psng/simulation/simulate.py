@@ -42,6 +42,7 @@ import pyarrow as pa
 from psng.filters.statistics import KERNEL, STATISTICS, crop_border, from_moments, moments, moments_of_each
 from psng.filters.wavelets import mhw_transfer
 from psng.flatsky import FlatPatch, cl_on_grid, forward, inverse
+from psng.integrity import job_identity
 from psng.io import PATCH_SCHEMA, column, string_column
 from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from psng.seeds import stream
@@ -67,6 +68,8 @@ __all__ = [
     "BACKGROUND_COMPONENTS",
     "simulate_chunk",
     "simulate_background",
+    "BACKGROUND_PARAMS",
+    "background_config",
     "background_identity",
     "chunk_job",
     "background_job",
@@ -199,7 +202,7 @@ class SkyInputs:
             scales=scales,
             noise=make_noise(noise_model, channel, patch, noise_pool),
             counts=counts,
-            foregrounds=None if foregrounds is None else ForegroundPool.load(foregrounds),
+            foregrounds=None if foregrounds is None else ForegroundPool.load(foregrounds, channel=channel.name),
         )
 
     @classmethod
@@ -444,6 +447,7 @@ def simulate_chunk(
     timings: dict | None = None,
     outputs: dict | None = None,
     background: BackgroundFiles | None = None,
+    background_config: dict | None = None,
 ) -> pa.Table:
     """Simulate the patches of ``job`` for ``channel`` and return their rows.
 
@@ -476,6 +480,9 @@ def simulate_chunk(
     background : psng.simulation.background.BackgroundFiles, optional
         The case-independent part of the same patches (set, channel, zone), as
         :func:`simulate_background` wrote it; default None: each patch's is drawn here.
+    background_config : dict, optional
+        The configuration slice that the background job of these patches was given
+        (:func:`background_config`), which its files must record (default None: not checked).
 
     Returns
     -------
@@ -502,7 +509,9 @@ def simulate_chunk(
     products = products_for(sim_set, has_sources, sky.scales, foregrounds is not None, daubechies, patch.npix, outputs)
     sim = _Simulator(channel, patch, sky, flux_limit_jy, products, border, timings)
     if background is not None:
-        background.check(background_identity(job, channel, seed, sim.background_labels, border, counts if has_sources else None))
+        its_counts = counts if has_sources else None
+        expected = background_identity(job, channel, seed, sim.background_labels, border, its_counts, background_config)
+        background.check(expected)
 
     patch_indices = np.asarray(list(job.patches), dtype=np.int64)
     central = np.empty((patch_indices.size, len(products), 3))  # mu2, mu3, mu4 of each row
@@ -534,6 +543,7 @@ def simulate_background(
     *,
     border: int = 0,
     timings: dict | None = None,
+    config: dict | None = None,
 ) -> None:
     """Write the case-independent part of the patches of ``job`` for every case of the set.
 
@@ -562,6 +572,9 @@ def simulate_background(
         Pixels left out at each edge of the statistics (default 0).
     timings : dict, optional
         If given, accumulates the seconds spent per stage.
+    config : dict, optional
+        The job's configuration slice (:func:`background_config`), recorded with its SHA-256 in
+        the files' identity (default None: not recorded).
 
     Raises
     ------
@@ -578,16 +591,46 @@ def simulate_background(
             key = _stream_key(job, seed, channel, index)
             yield sim.background(key, sim.all_sources(key) if sky.counts is not None else None)
 
-    identity = background_identity(job, channel, seed, sim.background_labels, border, sky.counts)
+    identity = background_identity(job, channel, seed, sim.background_labels, border, sky.counts, config)
     work = sim.work.total_obs
     write_background(spectra_path, rows_path, identity, backgrounds(), len(job.patches), work.shape, work.dtype, len(sim.background_labels))
 
 
-def background_identity(job: SimJob, channel: Channel, seed: int, rows: list[str], border: int, counts: SourceCounts | None) -> dict:
+#: The params of rule simulate_background, which the jobs that read its files (rule
+#: simulate_chunk) have too: the configuration slice whose SHA-256 the files record
+#: (:func:`background_config`; tests/test_integrity.py keeps it the rule's).
+BACKGROUND_PARAMS = ("seed", "patch", "instrument", "noise", "patches")
+
+
+def background_config(params, *, sim_set: str, channel: str, zone: str, chunk: str) -> dict:
+    """The configuration slice of a background job: :data:`BACKGROUND_PARAMS` of a rule's params and the job's cell.
+
+    What the background job records in its files (:func:`simulate_background`) and what a flux
+    limit's job of the same patches expects there (:func:`simulate_chunk`).
+
+    Parameters
+    ----------
+    params : mapping
+        The params of the rule (simulate_background or simulate_chunk; Snakemake's params or a dict).
+    sim_set, channel, zone, chunk : str
+        The job's set, channel, noise zone and chunk (``"000"``: its wildcards).
+
+    Returns
+    -------
+    dict
+        The params of :data:`BACKGROUND_PARAMS`, then ``sim_set``, ``channel``, ``zone``, ``chunk``.
+    """
+    values = dict(params.items())
+    return {**{key: values[key] for key in BACKGROUND_PARAMS}, "sim_set": sim_set, "channel": channel, "zone": zone, "chunk": chunk}
+
+
+def background_identity(
+    job: SimJob, channel: Channel, seed: int, rows: list[str], border: int, counts: SourceCounts | None, config: dict | None = None
+) -> dict:
     """What the files of a background job are, which a flux limit's job checks before it reads them.
 
-    The ``meta`` of :func:`psng.simulation.background.write_background`, checked by
-    :meth:`~psng.simulation.background.BackgroundFiles.check`.
+    The identity in the ``meta`` of :func:`psng.simulation.background.write_background`, checked
+    by :meth:`~psng.simulation.background.BackgroundFiles.check`.
 
     Parameters
     ----------
@@ -603,19 +646,24 @@ def background_identity(job: SimJob, channel: Channel, seed: int, rows: list[str
         Pixels left out at each edge of the statistics.
     counts : psng.sky.counts.SourceCounts or None
         The counts model of the sources (None: no sources).
+    config : dict, optional
+        The background job's configuration slice (:func:`background_config`; default None: the
+        identity has no ``chunk``, ``config`` and ``config_hash``).
 
     Returns
     -------
     dict
-        ``sim_set``, ``channel``, ``zone``, ``seed``, ``patches`` (list of int), ``rows``,
-        ``border`` (pixels), ``map_dtype`` (:data:`MAP_DTYPE`'s name), ``moments_kernel``
-        (:data:`psng.filters.statistics.KERNEL`) and ``counts``
-        (:func:`~psng.simulation.background.counts_identity`): JSON values.
+        ``sim_set``, ``channel``, ``zone``, (``chunk``), ``seed``, ``patches`` (list of int),
+        ``rows``, ``border`` (pixels), ``map_dtype`` (:data:`MAP_DTYPE`'s name),
+        ``moments_kernel`` (:data:`psng.filters.statistics.KERNEL`), ``counts``
+        (:func:`~psng.simulation.background.counts_identity`) and (``config``, ``config_hash``:
+        the slice and its :func:`psng.integrity.config_hash`, as the patch files' ``psng.params`` and
+        ``psng.config_hash``): JSON values.
     """
-    return dict(
-        sim_set=job.sim_set,
-        channel=channel.name,
-        zone=job.zone,
+    identity = dict(sim_set=job.sim_set, channel=channel.name, zone=job.zone)
+    if config is not None:
+        identity["chunk"] = config["chunk"]
+    identity.update(
         seed=int(seed),
         patches=[int(i) for i in job.patches],
         rows=list(rows),
@@ -624,10 +672,22 @@ def background_identity(job: SimJob, channel: Channel, seed: int, rows: list[str
         moments_kernel=KERNEL,
         counts=counts_identity(counts),
     )
+    if config is not None:
+        identity.update(job_identity(config))  # config and config_hash, as the files hold them
+    return identity
 
 
 def chunk_job(
-    job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, *, daubechies=(), border: int = 0, background_files=()
+    job: SimJob,
+    channel: Channel,
+    patch: FlatPatch,
+    sky: SkyInputs,
+    seed: int,
+    *,
+    daubechies=(),
+    border: int = 0,
+    background_files=(),
+    background_config: dict | None = None,
 ) -> pa.Table:
     """:func:`simulate_chunk` as a workflow job runs it (rule simulate_chunk).
 
@@ -653,6 +713,9 @@ def chunk_job(
     background_files : sequence of str or pathlib.Path, optional
         The set's background job's files, ``[spectra, rows]`` as
         :data:`psng.config.plan.BACKGROUND_FILES` names them (default empty: drawn here).
+    background_config : dict, optional
+        The configuration slice of that background job (:func:`background_config`), which its
+        files must record (default None: not checked).
 
     Returns
     -------
@@ -662,7 +725,9 @@ def chunk_job(
     t0 = time.perf_counter()
     background = BackgroundFiles.of(background_files)
     try:
-        table = simulate_chunk(job, channel, patch, sky, seed, daubechies=daubechies, border=border, background=background)
+        table = simulate_chunk(
+            job, channel, patch, sky, seed, daubechies=daubechies, border=border, background=background, background_config=background_config
+        )
     finally:
         if background is not None:
             background.close()
@@ -675,7 +740,7 @@ def chunk_job(
 
 
 def background_job(
-    job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, spectra_path, rows_path, *, border: int = 0
+    job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, spectra_path, rows_path, *, border: int = 0, config=None
 ) -> None:
     """:func:`simulate_background` as a workflow job runs it (rule simulate_background).
 
@@ -697,9 +762,12 @@ def background_job(
         The two files written.
     border : int, optional
         Pixels left out at each edge of the statistics (default 0).
+    config : dict, optional
+        The job's configuration slice (:func:`background_config`), recorded in the files
+        (default None).
     """
     t0 = time.perf_counter()
-    simulate_background(job, channel, patch, sky, seed, spectra_path, rows_path, border=border)
+    simulate_background(job, channel, patch, sky, seed, spectra_path, rows_path, border=border, config=config)
     seconds, n = time.perf_counter() - t0, len(job.patches)
     print(f"{n} patches in {seconds:.2f} s ({1e3 * seconds / n:.2f} ms per patch)")
 

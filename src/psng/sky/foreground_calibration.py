@@ -562,7 +562,11 @@ def foreground_check(channels, instrument: dict, models: dict, pool_files, rows:
     for name, pool_file in zip(channels, pool_files, strict=True):
         channel = Channel.from_config(name, instrument[name])
         table = pool_check(
-            ForegroundPool.load(pool_file), channel.beam_transfer(patch), rows[rows.channel == name], paper, channel.frequency_ghz
+            ForegroundPool.load(pool_file, channel=name),
+            channel.beam_transfer(patch),
+            rows[rows.channel == name],
+            paper,
+            channel.frequency_ghz,
         )
         table.insert(0, "channel", name)
         table.insert(0, "model", models[name])

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from psng.flatsky import FlatPatch, inverse
+from psng.integrity import load_npz, save_npz
 from psng.seeds import stream
 from psng.units import H_PLANCK, K_BOLTZMANN, T_CMB_K, dimensionless_frequency
 
@@ -684,28 +685,41 @@ class ForegroundPool:
         return int(rng.choice(len(self.weights), p=self.weights))
 
     @classmethod
-    def load(cls, path) -> ForegroundPool:
+    def load(cls, path, channel: str | None = None) -> ForegroundPool:
         """The pool of a file written by :meth:`save` (maps and weights widened to float64).
+
+        The file's identity and every array's SHA-256 are checked (:func:`psng.integrity.load_npz`).
 
         Parameters
         ----------
         path : str or pathlib.Path
-            An ``.npz`` file with ``maps``, ``weights`` and ``names``.
+            An ``.npz`` file with ``maps``, ``weights`` and ``names`` (and ``meta``).
+        channel : str, optional
+            The channel whose pool it must be (default None: not checked).
 
         Returns
         -------
         ForegroundPool
             The pool.
-        """
-        with np.load(path) as data:
-            return cls(data["maps"].astype(np.float64), data["weights"].astype(np.float64), tuple(str(n) for n in data["names"]))
 
-    def save(self, path) -> None:
-        """Write the pool as an uncompressed ``.npz`` file (``maps``, ``weights``, ``names``).
+        Raises
+        ------
+        psng.integrity.IntermediateFileError
+            If the file is unreadable, another channel's, or an array differs from its digest.
+        """
+        _, data = load_npz(path, None if channel is None else {"channel": channel}, names=("maps", "weights", "names"))
+        return cls(data["maps"].astype(np.float64), data["weights"].astype(np.float64), tuple(str(n) for n in data["names"]))
+
+    def save(self, path, identity: dict | None = None) -> None:
+        """Write the pool as an uncompressed ``.npz`` file (``maps``, ``weights``, ``names``) with its identity and digests.
 
         Parameters
         ----------
         path : str or pathlib.Path
             The file written (numpy adds ``.npz`` where the name lacks it).
+        identity : dict, optional
+            Whose pool it is (:func:`psng.integrity.job_identity`: the channel and the job's
+            configuration; default none), what :meth:`load` compares.
         """
-        np.savez(path, maps=self.maps, weights=self.weights, names=np.array(self.names))  # uncompressed: read by every job
+        # uncompressed: read by every job
+        save_npz(path, identity or {}, maps=self.maps, weights=self.weights, names=np.array(self.names))

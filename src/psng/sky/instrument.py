@@ -128,7 +128,8 @@ def noise_model(model: str, channel: Channel, patch, pool_file: str | Path | Non
     patch : psng.flatsky.FlatPatch
         The patch the rms maps cover.
     pool_file : str or pathlib.Path, optional
-        The channel's rms-map pool (rule rms_pool), needed by ``scanning``.
+        The channel's rms-map pool (rule rms_pool), needed by ``scanning``: it must be the
+        channel's (:meth:`psng.sky.scanning.RmsMapPool.load`).
 
     Returns
     -------
@@ -151,5 +152,5 @@ def noise_model(model: str, channel: Channel, patch, pool_file: str | Path | Non
 
         if pool_file is None:
             raise ConfigError("config key 'noise.model': 'scanning' needs the channel's rms-map pool (rule rms_pool)")
-        return RmsMapPool.load(pool_file, NOISE_ZONES)
+        return RmsMapPool.load(pool_file, NOISE_ZONES, channel=channel.name)
     raise ConfigError(f"config key 'noise.model': unknown model {model!r}")

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from psng.flatsky import FlatPatch
+from psng.integrity import IntermediateFileError, load_npz, rm_fix
 
 __all__ = [
     "ScanStrategy",
@@ -757,19 +758,24 @@ class RmsMapPool:
         return float(self.pools[zone].mean())
 
     @classmethod
-    def load(cls, path, zones) -> RmsMapPool:
+    def load(cls, path, zones, channel: str | None = None) -> RmsMapPool:
         """The pool of the file of rule rms_pool, each zone read when first drawn from.
 
         Each of ``zones`` is read (and widened to float64) when first drawn from: a job reads
         only its own zone's maps, and a job whose noise comes from elsewhere (the background
-        files of psng.simulation.simulate) none of them.
+        files of psng.simulation.simulate) none of them.  The file's identity is checked when
+        it is opened, each zone's maps against their SHA-256 when they are read
+        (:func:`psng.integrity.load_npz`).
 
         Parameters
         ----------
         path : str or pathlib.Path
-            The ``.npz`` file of rule rms_pool (:func:`rms_pools`).
+            The ``.npz`` file of rule rms_pool (:func:`rms_pools`, written with
+            :func:`psng.integrity.save_npz`).
         zones : sequence of str
             The zones the file must hold.
+        channel : str, optional
+            The channel whose pool it must be (default None: not checked).
 
         Returns
         -------
@@ -778,28 +784,30 @@ class RmsMapPool:
 
         Raises
         ------
-        ValueError
-            If the file has no rms maps for one of ``zones`` (raised here, when it is opened).
+        psng.integrity.IntermediateFileError
+            If the file is unreadable, another channel's, or has no rms maps for one of
+            ``zones`` (raised here, when it is opened), or if a zone's maps differ from their
+            digest (when they are read).
         """
-        return cls(_PoolZones(Path(path), tuple(zones)))
+        return cls(_PoolZones(Path(path), tuple(zones), None if channel is None else {"channel": channel}))
 
 
 class _PoolZones(Mapping):
-    """zone -> rms maps (float64) of a pool file, read on first use."""
+    """zone -> rms maps (float64) of a pool file, read on first use (and checked, psng.integrity)."""
 
-    def __init__(self, path: Path, zones: tuple):
-        with np.load(path) as data:
-            missing = [z for z in zones if z not in data.files]
+    def __init__(self, path: Path, zones: tuple, expected: dict | None):
+        meta, _ = load_npz(path, expected, names=())
+        missing = [z for z in zones if z not in meta["arrays"]]
         if missing:
-            raise ValueError(f"{path}: no rms maps for zone(s) {missing} (an rms_pool file has {list(zones)})")
+            raise IntermediateFileError(f"{path}: no rms maps for zone(s) {missing} (an rms_pool file has {list(zones)}): {rm_fix(path)}")
         self.path, self.zones, self._read = path, zones, {}
 
     def __getitem__(self, zone: str) -> np.ndarray:
         if zone not in self.zones:
             raise KeyError(zone)
         if zone not in self._read:
-            with np.load(self.path) as data:
-                self._read[zone] = data[zone].astype(np.float64)
+            _, arrays = load_npz(self.path, names=[zone])
+            self._read[zone] = arrays[zone].astype(np.float64)
         return self._read[zone]
 
     def __iter__(self):
