@@ -521,3 +521,44 @@ def test_a_pool_of_another_channel_or_damaged_is_refused(tmp_path, kind, name, d
     assert str(target) in text and f"rm {target} and rerun the same snakemake command" in text, text
     if damage == "another channel":
         assert "'100GHz'" in text and "'70GHz'" in text
+
+
+# --- The checks' Monte Carlos: their files name what they hold, and the readers compare ----------
+
+
+def test_a_known_answer_file_copied_across_channels_is_refused(tmp_path, monkeypatch):
+    """The known-answer sky's files (rule simulate_powerlaw, read by powerlaw_check without a
+    plan) were read on trust: another channel's copied over one passed.  Its path names its
+    channel, case and zone, which its metadata must hold."""
+    monkeypatch.chdir(tmp_path)
+    files = {}
+    for channel in ("70GHz", "100GHz"):
+        path = Path("results/checks/powerlaw") / channel / "1000mJy" / "high.parquet"
+        params = {"sim_set": "fit", "channel": channel, "case": "1000mJy", "zone": "high", "patches": [0, 4]}
+        write_table(chunk_table("fit", channel, "1000mJy", "high", 0, 4), path, params)
+        files[channel] = str(path)
+    verify_patches(list(files.values()))
+    shutil.copy(files["100GHz"], files["70GHz"])
+    target = re.escape(files["70GHz"])
+    with pytest.raises(PatchFileError, match=target + r": holds fit/100GHz/1000mJy/high .*: rm " + target):
+        read_patches(list(files.values()))
+
+
+def test_a_source_counts_file_of_another_model_is_refused(tmp_path):
+    """The source-only patches (rule simulate_source_counts, read by counts_check and table4)
+    were read on trust: another model's file copied over one changed Table 4 with rc 0."""
+    from psng.io import read_checked
+
+    table = pa.table({"model": ["m"], "channel": ["70GHz"], "patch": [0], "k3": [1.0]})
+    paths = {}
+    for model in ("paper_fit", "dezotti2005"):
+        paths[model] = tmp_path / model / "70GHz.parquet"
+        write_table(table, paths[model], {"counts_model": model, "channel": "70GHz"}, schema=None)
+    assert len(read_checked(paths["paper_fit"], {"counts_model": "paper_fit", "channel": "70GHz"})) == 1
+    shutil.copy(paths["dezotti2005"], paths["paper_fit"])
+    target = re.escape(str(paths["paper_fit"]))
+    with pytest.raises(PatchFileError, match=target + r": holds counts_model 'dezotti2005', this job needs 'paper_fit' .*: rm " + target):
+        read_checked(paths["paper_fit"], {"counts_model": "paper_fit", "channel": "70GHz"})
+    paths["paper_fit"].write_bytes(paths["dezotti2005"].read_bytes()[:100])
+    with pytest.raises(PatchFileError, match=target + r": not a readable .*: rm " + target):
+        read_checked(paths["paper_fit"], {"counts_model": "paper_fit", "channel": "70GHz"})

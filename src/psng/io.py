@@ -26,7 +26,7 @@ import pyarrow.parquet as pq
 
 from psng import __version__
 from psng.filters.statistics import KERNEL
-from psng.integrity import config_hash  # one definition for the patch files and the checked files
+from psng.integrity import config_hash, rm_fix  # one definition for the patch files and the checked files
 
 __all__ = [
     "PATCH_SCHEMA",
@@ -38,6 +38,7 @@ __all__ = [
     "read_metadata",
     "verify_patches",
     "read_patches",
+    "read_checked",
     "pivot_unique",
     "log_to",
     "save_figure",
@@ -147,6 +148,8 @@ def read_metadata(path: str | Path) -> dict:
 #: What a chunk file holds, in its ``psng.params`` metadata and in the plan.
 CELL_KEYS = ("sim_set", "channel", "case", "zone")
 _CHUNK_PATH = re.compile(r"(?P<sim_set>[^/]+)/(?P<channel>[^/]+)/(?P<case>[^/]+)/(?P<zone>[^/]+)/chunk\d+\.parquet$")
+#: The known-answer sky's files (rule simulate_powerlaw): their path names channel, case and zone.
+_POWERLAW_PATH = re.compile(r"checks/powerlaw/(?P<channel>[^/]+)/(?P<case>[^/]+)/(?P<zone>[^/]+)\.parquet$")
 
 
 class PatchFileError(ValueError):
@@ -175,9 +178,12 @@ def _spans(patches) -> str:
     return ", ".join(out) + (", ..." if len(runs) > 4 else "")
 
 
-def _cell_of_path(path: str) -> dict | None:
-    m = _CHUNK_PATH.search(path.replace(os.sep, "/"))
-    return m.groupdict() if m else None
+def _cell_of_path(path: str) -> dict:
+    """The keys of the cell that a file's path names (all of CELL_KEYS for a chunk file; channel,
+    case and zone for a known-answer file; none for another)."""
+    path = path.replace(os.sep, "/")
+    m = _POWERLAW_PATH.search(path) or _CHUNK_PATH.search(path)
+    return m.groupdict() if m else {}
 
 
 def _read_identity(path: str):
@@ -212,7 +218,8 @@ def verify_patches(files, expected: dict | None = None) -> None:
     exactly that range, and every planned file of each cell that ``files`` touch must be among
     them.  Without ``expected``, each file must hold the cell its path names
     (``<set>/<channel>/<case>/<zone>/chunkNNN.parquet``) and the patches its metadata says, and
-    no patch may be in two files of a cell.  Reads the footers and the ``patch`` column only.
+    no patch may be in two files of a cell (a known-answer file, ``checks/powerlaw/<channel>/<case>/<zone>.parquet``,
+    the cell its path names).  Reads the footers and the ``patch`` column only.
     """
     files = [str(f) for f in files]
     plan = {os.path.normpath(k): v for k, v in expected.items()} if expected is not None else None
@@ -227,7 +234,7 @@ def verify_patches(files, expected: dict | None = None) -> None:
         if want is not None:
             want_cell, want_span = {k: want[k] for k in CELL_KEYS}, [int(v) for v in want["patches"]]
         else:
-            want_cell, want_span = _cell_of_path(path) or held, span
+            want_cell, want_span = {**held, **_cell_of_path(path)}, span
         if held != want_cell or span != want_span:
             what = "/".join(str(held[k]) for k in CELL_KEYS)
             should = "/".join(str(want_cell[k]) for k in CELL_KEYS)
@@ -270,6 +277,49 @@ def read_patches(files, expected: dict | None = None, **read_kwargs):
             except (pa.ArrowException, OSError) as err_one:
                 raise PatchFileError(f"{path}: not a readable Parquet file, truncated or corrupt ({err_one}): {_fix(path)}") from err
         raise
+
+
+def read_checked(path, expected: dict, **read_kwargs):
+    """``pandas.read_parquet`` of a result file whose ``psng.params`` metadata must hold ``expected``.
+
+    For the simulation files outside the plan of :func:`verify_patches` (e.g. the source-only
+    patches of rule simulate_source_counts, whose metadata names their ``counts_model`` and
+    ``channel``): a file copied over another, truncated or unreadable stops the job naming it
+    and the fix.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The Parquet file (written by :func:`write_table`).
+    expected : dict
+        Keys of its ``psng.params`` and the values the reader needs.
+    **read_kwargs
+        Passed to ``pandas.read_parquet`` (``columns=``, ``filters=``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The file's rows.
+
+    Raises
+    ------
+    PatchFileError
+        If the file is unreadable, has no ``psng.params`` or holds another value of a key.
+    """
+    import pandas as pd
+
+    fix = rm_fix(path)
+    try:
+        params = read_metadata(path)["psng.params"]
+    except (pa.ArrowException, OSError, KeyError, ValueError) as err:
+        raise PatchFileError(f"{path}: not a readable result file with psng.params, truncated or corrupt ({err!r}): {fix}") from None
+    for key, value in expected.items():
+        if params.get(key) != value:
+            raise PatchFileError(f"{path}: holds {key} {params.get(key)!r}, this job needs {value!r} (a file copied over another?): {fix}")
+    try:
+        return pd.read_parquet(path, **read_kwargs)
+    except (pa.ArrowException, OSError) as err:
+        raise PatchFileError(f"{path}: not a readable Parquet file, truncated or corrupt ({err}): {fix}") from None
 
 
 def pivot_unique(rows, index, columns, values):

@@ -504,6 +504,7 @@ def counts_check(
     pandas.DataFrame
         The rows of :func:`counts_model_check`, channel after channel.
     """
+    from psng.io import read_checked
     from psng.sky.counts_calibration import read_paper_cumulants
     from psng.sky.instrument import Channel
 
@@ -515,7 +516,9 @@ def counts_check(
         channel = Channel.from_config(name, instrument[name])
         names = [model for model, ch in keys if ch == name]
         models = {model: _read_counts(model_files[model, name]) for model in names}
-        sims = pd.concat([pd.read_parquet(sim_files[model, name]) for model in names], ignore_index=True)
+        # each file must be the model's and channel's (its metadata), not another copied over it
+        sims = [read_checked(sim_files[model, name], {"counts_model": model, "channel": name}) for model in names]
+        sims = pd.concat(sims, ignore_index=True)
         paper = {
             "paper_table3": read_paper_cumulants(paper_table3, channel.frequency_ghz, missing_ok=True),
             "paper_table4": read_paper_cumulants(paper_table4, channel.frequency_ghz, missing_ok=True),

@@ -25,7 +25,7 @@ from psng.analysis.power_table import (
     paper_example_detection,
 )
 from psng.analysis.validation import model_separation, source_only_half_skies, table4_counts_models
-from psng.io import pivot_unique
+from psng.io import pivot_unique, read_checked
 from psng.labels import MHW_FILTERS, case_flux_limit
 from psng.outputs.markdown import fmt, markdown_table, number_words, plus_minus, plus_minus_e
 from psng.sky.instrument import Channel
@@ -651,7 +651,9 @@ def table4_frames(
         channel = Channel.from_config(name, instrument[name])
         models = [model for model, ch in keys if ch == name]
         print(f"{name}: counts models {models}; the Monte Carlo draws from {simulated[name]!r}")
-        sims = pd.concat([pd.read_parquet(files[model, name]) for model in models], ignore_index=True)
+        # each file must be the model's and channel's (its metadata), not another copied over it
+        sims = [read_checked(files[model, name], {"counts_model": model, "channel": name}) for model in models]
+        sims = pd.concat(sims, ignore_index=True)
         agg = table4_counts_models(source_only_half_skies(sims, models, flux_limits), channel, paper3, paper4)
         tables.append(agg)
         # one half sky's MHWF estimate scatters by the rms over half skies of Table 3 (the
