@@ -2,6 +2,7 @@
 (a copied, truncated or stray file stops the run naming the file and the fix), and an
 interrupted write leaves nothing that a dataset reader picks up."""
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -521,6 +522,97 @@ def test_a_pool_of_another_channel_or_damaged_is_refused(tmp_path, kind, name, d
     assert str(target) in text and f"rm {target} and rerun the same snakemake command" in text, text
     if damage == "another channel":
         assert "'100GHz'" in text and "'70GHz'" in text
+
+
+# --- No stale chunks: the README's readers of results/patches see only the plan's files ---------
+
+
+def test_stale_files_are_the_visible_files_the_plan_does_not_list_and_move_aside(tmp_path, monkeypatch):
+    """psng.io.stale_files / move_stale: what a dataset reader sees beside the plan's files (a
+    hidden chunk being written is not stale) goes to results/stale/<stamp>/ with its path,
+    and the folders it leaves empty go."""
+    from psng.io import move_stale, stale_files
+
+    monkeypatch.chdir(tmp_path)
+    planned = [str(write_chunk(".", *ZONE_CELL, 0, 0, 3)), str(write_chunk(".", *ZONE_CELL, 1, 3, 5))]
+    old = [str(write_chunk(".", *ZONE_CELL, 2, 4, 5)), str(write_chunk(".", "power", "70GHz", "300mJy", "high", 0, 0, 2))]
+    hidden = Path("results/patches/power/70GHz/500mJy/high/.chunk003.parquet.tmp")
+    hidden.write_bytes(b"being written")
+    planned = [os.path.normpath(p) for p in planned]
+    assert stale_files(["results/patches", "results/nowhere"], planned) == sorted(os.path.normpath(p) for p in old)
+    where = move_stale(stale_files(["results/patches"], planned), stamp="T0")
+    assert where == os.path.join("results", "stale", "T0")
+    assert sorted(str(p) for p in Path(where).rglob("*.parquet")) == sorted(os.path.join(where, os.path.relpath(p, "results")) for p in old)
+    assert stale_files(["results/patches"], planned) == [] and hidden.exists()
+    assert not Path("results/patches/power/70GHz/300mJy").exists() and Path("results/patches").is_dir()
+    assert move_stale([]) is None
+
+
+def _readme_readers():
+    """The Python block of README.md's "Outputs and how to read them": the documented readers of results/patches."""
+    text = (REPO / "README.md").read_text()
+    section = text.split("## Outputs and how to read them", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert len(blocks) == 1 and "results/patches" in blocks[0], blocks
+    return blocks[0]
+
+
+#: A small plan on one channel (uniform noise, no foregrounds): 3 + 2 patches per zone of the
+#: gaussian and power sets, 2 half skies of 1 + 1 of the fit set, one flux limit.
+TINY = """
+channels: [70GHz]
+noise: {model: uniform}
+foregrounds: {enabled: false}
+source_counts: {model: dezotti2005}
+flux_limits_jy: [1.0]
+powerlaw_check: {flux_limits_jy: [1.0]}
+reporting: {flux_limits_jy: [1.0]}
+sets: {gaussian: {high: 3, low: 2}, power: {high: 3, low: 2}, fit: {half_skies: 2, high: 1, low: 1}}
+"""
+
+
+@pytest.mark.workflow
+def test_after_a_chunk_size_change_the_readmes_readers_see_no_stale_rows(tmp_path, monkeypatch, capsys):
+    """The tester's defect: after a change of chunk_size the README's pandas and DuckDB readers
+    of results/patches read the older chunking's files beside the new ones (3,572 duplicated
+    rows on config/test.yaml).  Here: the Monte Carlo of a tiny plan in chunks of 2, then of 3
+    (`--config chunk_size=3`, the same command otherwise); the README's own code, pyarrow's
+    dataset and DuckDB's glob then read each patch once, and the older files are in
+    results/stale/."""
+    import subprocess
+    import sys
+
+    from .conftest import copy_workflow
+
+    work = copy_workflow(tmp_path)
+    (work / "config" / "tiny.yaml").write_text(TINY)
+    run = [sys.executable, "-m", "snakemake", "--cores", "2", "--until", "simulate_chunk"]
+    run += ["--configfile", "config/test.yaml", "config/tiny.yaml"]
+    for chunk_size in (2, 3):
+        cmd = [*run, "--config", f"chunk_size={chunk_size}"]
+        proc = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    patches = {"gaussian": {"high": 3, "low": 2}, "power": {"high": 3, "low": 2}, "fit": {"high": 2, "low": 2}}
+    cases = {"gaussian": 1, "power": 2, "fit": 1}
+    keys = ["sim_set", "channel", "case", "zone", "patch", "component", "filter", "scale_arcmin", "dwt_level", "dwt_band"]
+    readers = {}
+    monkeypatch.chdir(work)
+    exec(_readme_readers(), readers)  # noqa: S102 - the README's own code
+    capsys.readouterr()  # (its DuckDB table, shown)
+    dataset = ds.dataset("results/patches", format="parquet").to_table().to_pandas()
+    globbed = readers["duckdb"].sql("select * from 'results/patches/**/*.parquet'").df()
+    stale = sorted(str(p.relative_to("results/stale")) for p in Path("results/stale").rglob("*.parquet"))
+    for name, df in {"README pandas": readers["df"], "pyarrow.dataset": dataset, "DuckDB glob": globbed}.items():
+        assert not df.duplicated(keys).any(), f"{name}: {int(df.duplicated(keys).sum())} duplicated rows"
+        n = df.groupby(["sim_set", "case", "zone"]).patch.nunique()
+        assert n.groupby(level="sim_set").size().to_dict() == {s: 2 * c for s, c in cases.items()}, name
+        for (sim_set, _case, zone), count in n.items():
+            assert count == patches[sim_set][zone], (name, sim_set, zone, count)
+    assert len(readers["df"]) == len(dataset) == len(globbed)
+    assert not readers["mhw2"].duplicated(keys).any()
+    # chunks of 2 leave chunk001 of every 3-patch zone (patch 2), now in chunk000; the run said so
+    assert "files of an older plan" in proc.stderr, proc.stderr[-3000:]
+    assert any(s.endswith("patches/gaussian/70GHz/gaussian/high/chunk001.parquet") for s in stale), stale
 
 
 # --- The checks' Monte Carlos: their files name what they hold, and the readers compare ----------

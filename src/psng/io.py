@@ -40,6 +40,9 @@ __all__ = [
     "read_patches",
     "read_checked",
     "pivot_unique",
+    "STALE_ROOT",
+    "stale_files",
+    "move_stale",
     "log_to",
     "save_figure",
 ]
@@ -333,6 +336,89 @@ def pivot_unique(rows, index, columns, values):
         first = rows.loc[dup, keys].drop_duplicates().head(3).to_dict("records")
         raise ValueError(f"{int(dup.sum())} rows share their {keys} with another row (first: {first}): duplicated patches in the inputs?")
     return rows.pivot(index=list(index), columns=list(columns), values=values)
+
+
+#: Where :func:`move_stale` puts the files of an older plan: ``results/stale/<UTC time>/`` and
+#: their path under ``results/``.
+STALE_ROOT = "results/stale"
+
+
+def stale_files(folders, planned) -> list[str]:
+    """The files under ``folders`` that a dataset reader sees and the plan does not list.
+
+    A reader of ``results/patches`` (``pandas.read_parquet`` of the folder, ``pyarrow.dataset``,
+    DuckDB's ``**/*.parquet``) reads every file whose name does not start with ``.`` or ``_``
+    (a chunk being written is hidden, :func:`write_table`); after a change of ``chunk_size``, of
+    a set's size or of the cases, the files of the older plan are such files.
+
+    Parameters
+    ----------
+    folders : sequence of str
+        The folders (relative to the working directory, as the plan names files), e.g.
+        ``results/patches``; a missing one holds nothing.
+    planned : iterable of str
+        Every file the plan's jobs write there (e.g. the keys of
+        :func:`psng.config.plan.patch_plan`).
+
+    Returns
+    -------
+    list of str
+        The visible files that are not planned, sorted, as ``folder/...`` paths.
+    """
+    wanted = {os.path.normpath(p) for p in planned}
+    out = []
+    for folder in folders:
+        for here, dirs, names in os.walk(folder):
+            dirs[:] = [d for d in dirs if not d.startswith((".", "_"))]  # hidden from the readers too
+            out += [p for p in (os.path.normpath(os.path.join(here, n)) for n in names if not n.startswith((".", "_"))) if p not in wanted]
+    return sorted(out)
+
+
+def move_stale(files, root: str = "results", stale_root: str = STALE_ROOT, stamp: str | None = None) -> str | None:
+    """Move files out of the readers' way, keeping their paths, into ``stale_root/<stamp>/``.
+
+    Each file goes to ``stale_root/stamp/<its path under root>``; the folders it leaves empty
+    are removed (up to ``root``'s subfolders).
+
+    Parameters
+    ----------
+    files : sequence of str
+        Paths under ``root`` (:func:`stale_files`).
+    root : str, optional
+        The results folder (default ``results``).
+    stale_root : str, optional
+        Where the moved files go (default :data:`STALE_ROOT`).
+    stamp : str, optional
+        The subfolder of this move (default the UTC time, ``YYYYMMDDTHHMMSSZ``).
+
+    Returns
+    -------
+    str or None
+        The folder the files went to; None if there were none.
+
+    Raises
+    ------
+    ValueError
+        If a file is not under ``root`` or is under ``stale_root``.
+    """
+    import time
+
+    if not files:
+        return None
+    stamp = stamp or time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    target_root = os.path.join(stale_root, stamp)
+    for path in files:
+        rel = os.path.relpath(path, root)
+        if rel.startswith(os.pardir) or os.path.normpath(path).startswith(os.path.normpath(stale_root) + os.sep):
+            raise ValueError(f"{path}: not a file of {root}/ outside {stale_root}/")
+        target = os.path.join(target_root, rel)
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        os.replace(path, target)
+        folder = os.path.dirname(path)
+        while folder and os.path.normpath(os.path.dirname(folder)) != os.path.normpath(root) and not os.listdir(folder):
+            os.rmdir(folder)
+            folder = os.path.dirname(folder)
+    return target_root
 
 
 def log_to(path: str | Path):

@@ -168,6 +168,46 @@ for _models in channel_models().values():
 # the rules that use them are parsed, after the rules they name are defined.
 
 
+def chunk_job_files():
+    """Every file that the plan's chunked jobs (rules simulate_chunk, simulate_background) write,
+    their logs and benchmarks included, and the folders those files are in."""
+    files, folders = [], []
+    for rule, outputs in (
+        (rules.simulate_chunk, patch_files()),
+        (rules.simulate_background, plan.background_plan(config)),
+    ):
+        patterns = [rule.output[0], rule.log[0], rule.benchmark]
+        wildcards = glob_wildcards(rule.output[0], files=outputs)._asdict()
+        files += outputs
+        for pattern in patterns[1:]:
+            files += expand(pattern, zip, **wildcards) if outputs else []
+        folders += [str(pattern).split("{")[0].rstrip("/") for pattern in patterns]
+    return files, folders
+
+
+def move_stale_chunks():
+    """Move the chunk files of an older plan (another chunk_size, set size, case or channel) out of
+    results/patches and results/background, with their logs and benchmarks, into results/stale/:
+    so that the readers of results/patches (README) see only this plan's files, and the run's cost
+    (results/summary.md) only this plan's jobs.  Run when the workflow starts (onstart: not in a
+    dry run, and not in the jobs Snakemake spawns)."""
+    import psng.io as psng_io  # (here: the jobs that Snakemake spawns parse this file too)
+
+    files, folders = chunk_job_files()
+    stale = psng_io.stale_files(folders, files)
+    where = psng_io.move_stale(stale)
+    if where:
+        logger.warning(
+            f"{len(stale)} files of an older plan of the Monte Carlo (another chunk_size, set size, case or "
+            f"channel) moved out of {', '.join(sorted(set(folders)))} into {where}/ (rm -r {psng_io.STALE_ROOT} "
+            "when they are no longer wanted)"
+        )
+
+
+onstart:
+    move_stale_chunks()
+
+
 def counts_file(channel, model=None):
     """The built counts model a channel's simulations draw from."""
     model = model or models.counts_model_for(config, channel)["model"]
