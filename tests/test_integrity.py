@@ -654,3 +654,30 @@ def test_a_source_counts_file_of_another_model_is_refused(tmp_path):
     paths["paper_fit"].write_bytes(paths["dezotti2005"].read_bytes()[:100])
     with pytest.raises(PatchFileError, match=target + r": not a readable .*: rm " + target):
         read_checked(paths["paper_fit"], {"counts_model": "paper_fit", "channel": "70GHz"})
+
+
+def test_the_hit_map_is_checked_against_its_digest(tmp_path):
+    """The coarse hit map (rule hit_map) stays a plain .npy file (the sphere's rules read it with
+    numpy.load); its digest is in hits.json beside it, which rms_pool and fig1 check: zeroed
+    bytes in it, or a file of another shape, were read on trust (every rms pool, hence every
+    patch's noise, changed with rc 0)."""
+    import numpy as np
+
+    from psng.integrity import IntermediateFileError, load_npy, save_npy
+
+    hits, digest = tmp_path / "hits.npy", tmp_path / "hits.json"
+    values = np.arange(12 * 16**2, dtype=np.float64)
+    save_npy(hits, digest, {"config_hash": "x"}, values)
+    assert (load_npy(hits, digest) == values).all() and (np.load(hits) == values).all()
+    fix = f"rm {hits} {digest} and rerun the same snakemake command"
+    with open(hits, "r+b") as f:
+        f.seek(1000)
+        f.write(bytes(512))
+    with pytest.raises(IntermediateFileError, match=re.escape(f"{hits}: differs from the digest in {digest}") + ".*" + re.escape(fix)):
+        load_npy(hits, digest)
+    hits.write_bytes(hits.read_bytes()[:100])
+    with pytest.raises(IntermediateFileError, match=re.escape(f"{hits}: not a readable .npy file") + ".*" + re.escape(fix)):
+        load_npy(hits, digest)
+    digest.write_text("{")
+    with pytest.raises(IntermediateFileError, match=re.escape(f"{digest}: not the digest of {hits}") + ".*" + re.escape(fix)):
+        load_npy(hits, digest)

@@ -2,7 +2,8 @@
 
 The NumPy files that one job writes and later jobs read (the background files of the Monte
 Carlo, the noise rms pools, the foreground region pools) carry, in a ``meta`` entry of their
-``.npz`` file, their identity (the JSON values that say whose file it is: set, channel, zone,
+``.npz`` file (or, for a ``.npy`` file that other code reads as it is, in a JSON file beside
+it: :func:`save_npy`), their identity (the JSON values that say whose file it is: set, channel, zone,
 chunk, patches, seed, the SHA-256 of the writing job's configuration slice, as the patch
 files' ``psng.config_hash``) and the SHA-256 of every array's bytes.  A reader opens the file
 with :func:`load_npz`, which compares the identity with what the reading job expects and each
@@ -25,7 +26,18 @@ import zipfile
 
 import numpy as np
 
-__all__ = ["IntermediateFileError", "rm_fix", "config_hash", "job_identity", "sha256_of", "save_npz", "load_npz", "check_identity"]
+__all__ = [
+    "IntermediateFileError",
+    "rm_fix",
+    "config_hash",
+    "job_identity",
+    "sha256_of",
+    "save_npz",
+    "load_npz",
+    "save_npy",
+    "load_npy",
+    "check_identity",
+]
 
 
 class IntermediateFileError(ValueError):
@@ -197,6 +209,76 @@ def load_npz(path, expected: dict | None = None, fix: str | None = None, names=N
         if _record(value) != records[name]:
             raise IntermediateFileError(f"{path}: array {name!r} differs from the digest written with it (corrupt bytes?): {fix}")
     return meta, arrays
+
+
+def save_npy(path, digest_path, identity: dict, array) -> None:
+    """Write ``array`` as a standard ``.npy`` file and, beside it, a JSON file of its identity and digest.
+
+    For a ``.npy`` file that other code reads as it is (``numpy.load``), which therefore cannot
+    hold a ``meta`` entry: the JSON file holds the identity, the array's dtype, shape and
+    :func:`sha256_of`.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The ``.npy`` file.
+    digest_path : str or pathlib.Path
+        The JSON file beside it.
+    identity : dict
+        JSON values that say whose file this is (no keys ``dtype``, ``shape``, ``sha256``).
+    array : array_like
+        The values.
+    """
+    array = np.asarray(array)
+    np.save(path, array)
+    with open(digest_path, "w") as f:
+        json.dump({**identity, **_record(array)}, f, indent=1, sort_keys=True)
+        f.write("\n")
+
+
+def load_npy(path, digest_path, expected: dict | None = None) -> np.ndarray:
+    """Read a file of :func:`save_npy`, checking it against the identity and digest of its JSON file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The ``.npy`` file.
+    digest_path : str or pathlib.Path
+        Its JSON file.
+    expected : dict, optional
+        Identity keys and the values the reader needs (default none).
+
+    Returns
+    -------
+    numpy.ndarray
+        The array, checked.
+
+    Raises
+    ------
+    IntermediateFileError
+        If either file cannot be read, the identity differs, or the array differs from its
+        dtype, shape or digest (the message names the file and the ``rm`` of both).
+    """
+    fix = rm_fix(path, digest_path)
+    try:
+        with open(digest_path) as f:
+            held = json.load(f)
+        record = {key: held[key] for key in ("dtype", "shape", "sha256")}
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise IntermediateFileError(f"{digest_path}: not the digest of {path} ({type(err).__name__}: {err}): {fix}") from None
+    if expected is not None:
+        check_identity(digest_path, held, expected, fix)
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as err:
+        raise IntermediateFileError(
+            f"{path}: not a readable .npy file, truncated or corrupt ({type(err).__name__}: {err}): {fix}"
+        ) from None
+    if _record(array) != record:
+        raise IntermediateFileError(
+            f"{path}: differs from the digest in {digest_path} (corrupt bytes, or another file copied over it?): {fix}"
+        )
+    return array
 
 
 def check_identity(path, held: dict, expected: dict, fix: str) -> None:

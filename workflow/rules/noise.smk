@@ -3,7 +3,9 @@
 
 rule hit_map:
     output:
-        "results/noise/hits.npy",
+        hits="results/noise/hits.npy",
+        # the job's configuration and the map's SHA-256 (psng.integrity.save_npy), which readers check
+        digest="results/noise/hits.json",
     log:
         "results/logs/hit_map.log",
     benchmark:
@@ -20,7 +22,8 @@ rule hit_map:
 
 rule fig1:
     input:
-        rules.hit_map.output[0],
+        hits=rules.hit_map.output.hits,
+        digest=rules.hit_map.output.digest,
     output:
         report(
             "results/figures/fig1_hits.png",
@@ -39,7 +42,8 @@ rule fig1:
 
 rule rms_pool:
     input:
-        rules.hit_map.output[0],
+        hits=rules.hit_map.output.hits,
+        digest=rules.hit_map.output.digest,
     output:
         "results/noise/{channel}_rms_pool.npz",
     log:

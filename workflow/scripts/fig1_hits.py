@@ -1,8 +1,8 @@
 """Figure 1: log10 hits in ecliptic coordinates (rule fig1; psng.sky.scanning.hits_figure)."""
 
 import matplotlib
-import numpy as np
 
+from psng.integrity import load_npy
 from psng.io import log_to
 from psng.sky.scanning import hits_figure
 
@@ -10,7 +10,7 @@ from psng.sky.scanning import hits_figure
 def main(snakemake):
     log_to(snakemake.log[0])
     matplotlib.use("Agg")
-    hits_figure(np.load(snakemake.input[0]), snakemake.output[0])
+    hits_figure(load_npy(snakemake.input.hits, snakemake.input.digest), snakemake.output[0])
 
 
 if __name__ == "__main__":

@@ -2,10 +2,8 @@
 scan samples binned in the 3' pixels of each patch (no interpolation; psng.sky.scanning.rms_pools),
 with the channel, the job's configuration and every array's SHA-256 (psng.integrity)."""
 
-import numpy as np
-
 from psng.flatsky import FlatPatch
-from psng.integrity import job_identity, save_npz
+from psng.integrity import job_identity, load_npy, save_npz
 from psng.io import log_to
 from psng.sky.scanning import rms_pools
 
@@ -14,7 +12,7 @@ def main(snakemake):
     log_to(snakemake.log[0])
     p = snakemake.params
     pools = rms_pools(
-        np.load(snakemake.input[0]),
+        load_npy(snakemake.input.hits, snakemake.input.digest),  # checked against its digest
         snakemake.wildcards.channel,
         FlatPatch.from_config(p.patch),
         p.seed,
