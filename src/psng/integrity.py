@@ -13,9 +13,9 @@ file, another job's file copied over it, flipped or zeroed bytes) into one
 removing an output makes Snakemake run its job again.
 
 SHA-256 is OpenSSL's (``hashlib``), about 1.3 GB/s of one core on these machines: 0.2 ms per
-patch spectrum (264 kB), under 1 % of a simulation job's time per patch (the measurements:
-``docs/architecture.md``, "Checked files").  The digests are of the bytes as written, so the
-checks change no number.
+patch spectrum (264 kB) at each end, about 5 % of the loop of a flux limit's job, which reads one
+per patch (the measurements: ``docs/architecture.md``, "Checked files").  The digests are of the
+bytes as written, so the checks change no number.
 """
 
 from __future__ import annotations

@@ -20,8 +20,9 @@ A reader (:class:`BackgroundFiles`) refuses files that are not its job's
 (:meth:`BackgroundFiles.check`), and checks every array and every spectrum it reads against its
 digest: a truncated, unreadable or damaged file, or another job's copied over it, stops the job
 with a :class:`psng.integrity.IntermediateFileError` naming the file and the ``rm`` of the two
-files that makes Snakemake write them again.  The digests cost 0.2 ms per patch at each end
-(SHA-256 of 264 kB), against 20-80 ms per patch for the job.
+files that makes Snakemake write them again.  The digests cost 0.2 ms of CPU per patch at each
+end (SHA-256 of 264 kB): 0.3-0.4 ms per patch more in a flux limit's job, whose loop takes 6-7 ms
+per patch (``docs/architecture.md``, "Checked files").
 
 The choice of ``.npy`` (against the hand-written layout before, ``numpy.save`` of the stacked
 chunk and Arrow IPC) is measured by ``benchmarks/bench_background.py``.
