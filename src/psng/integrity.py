@@ -1,7 +1,7 @@
 """Checked intermediate files: a job reads only what the job that wrote the file wrote.
 
 The NumPy files that one job writes and later jobs read (the background files of the Monte
-Carlo, the noise rms pools, the foreground region pools) carry, in a ``meta`` entry of their
+Carlo, the noise rms pools, the foreground region pools, the coarse hit map) carry, in a ``meta`` entry of their
 ``.npz`` file (or, for a ``.npy`` file that other code reads as it is, in a JSON file beside
 it: :func:`save_npy`), their identity (the JSON values that say whose file it is: set, channel, zone,
 chunk, patches, seed, the SHA-256 of the writing job's configuration slice, as the patch
