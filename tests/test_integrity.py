@@ -681,3 +681,40 @@ def test_the_hit_map_is_checked_against_its_digest(tmp_path):
     digest.write_text("{")
     with pytest.raises(IntermediateFileError, match=re.escape(f"{digest}: not the digest of {hits}") + ".*" + re.escape(fix)):
         load_npy(hits, digest)
+
+
+def test_the_simulation_jobs_json_inputs_must_be_their_channels(tmp_path):
+    """The optimal scales and the counts model a simulation job reads (SkyInputs.from_files):
+    another channel's copied over one was read on trust (a counts model of 100 GHz in the 70 GHz
+    patches, rc 0); a truncated one was a bare JSONDecodeError."""
+    import json
+
+    from psng.flatsky import FlatPatch
+    from psng.integrity import IntermediateFileError
+    from psng.simulation.simulate import SkyInputs
+    from psng.sky.counts import power_law, to_json_dict
+    from psng.sky.instrument import Channel
+
+    channel = Channel("70GHz", 70.0, 14.0, {"high": 2e-5, "low": 1e-5})
+    patch = FlatPatch(64, 3.0)
+    (tmp_path / "cl.txt").write_text("".join(f"{ell} {1e-10 / (ell + 20.0) ** 2}\n" for ell in range(400)))
+    scales = {"channel": "70GHz", **{f"mhw{n}": {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for n in (1, 2, 3)}}
+    (tmp_path / "scales.json").write_text(json.dumps(scales))
+    counts = to_json_dict(power_law(20.0, 2.3, 1e-3, 10.0, name="m"))
+    for ghz in (70.0, 100.0):
+        (tmp_path / f"counts{ghz:.0f}.json").write_text(json.dumps({**counts, "model": {"name": "m", "channel_ghz": ghz}}))
+    files = dict(cl=tmp_path / "cl.txt", scales=tmp_path / "scales.json", channel=channel, noise_model="uniform", patch=patch)
+    sky = SkyInputs.from_files(**files, counts=tmp_path / "counts70.json")
+    assert sky.counts is not None and sky.scales["channel"] == "70GHz"
+    with pytest.raises(IntermediateFileError, match=r"counts100.json: a counts model of 100.0 GHz, this job's channel is 70.0 GHz .*: rm "):
+        SkyInputs.from_files(**files, counts=tmp_path / "counts100.json")
+    other = Channel("100GHz", 100.0, 9.5, {"high": 2e-5, "low": 1e-5})
+    with pytest.raises(
+        IntermediateFileError, match=r"scales.json: channel is '70GHz', this job needs '100GHz' .*: rm .*scales.json and rerun"
+    ):
+        SkyInputs.from_files(**{**files, "channel": other})
+    (tmp_path / "scales.json").write_text(json.dumps(scales)[:50])
+    with pytest.raises(
+        IntermediateFileError, match=r"scales.json: not a readable JSON file, truncated or corrupt .*: rm .*scales.json and rerun"
+    ):
+        SkyInputs.from_files(**files)

@@ -36,6 +36,7 @@ __all__ = [
     "load_npz",
     "save_npy",
     "load_npy",
+    "load_json",
     "check_identity",
 ]
 
@@ -279,6 +280,38 @@ def load_npy(path, digest_path, expected: dict | None = None) -> np.ndarray:
             f"{path}: differs from the digest in {digest_path} (corrupt bytes, or another file copied over it?): {fix}"
         )
     return array
+
+
+def load_json(path, expected: dict | None = None) -> dict:
+    """Read a JSON file a job wrote (an optimal-scales or counts-model file), naming it and its ``rm`` if it is unreadable or another's.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The JSON file.
+    expected : dict, optional
+        Top-level keys and the values the reader needs (default none).
+
+    Returns
+    -------
+    dict
+        The file's object.
+
+    Raises
+    ------
+    IntermediateFileError
+        If the file cannot be read or parsed (e.g. truncated), or a key of ``expected`` differs.
+    """
+    fix = rm_fix(path)
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, ValueError) as err:
+        what = f"{type(err).__name__}: {err}"
+        raise IntermediateFileError(f"{path}: not a readable JSON file, truncated or corrupt ({what}): {fix}") from None
+    if expected is not None:
+        check_identity(path, data, expected, fix)
+    return data
 
 
 def check_identity(path, held: dict, expected: dict, fix: str) -> None:

@@ -241,8 +241,9 @@ def verify_patches(files, expected: dict | None = None) -> None:
         if held != want_cell or span != want_span:
             what = "/".join(str(held[k]) for k in CELL_KEYS)
             should = "/".join(str(want_cell[k]) for k in CELL_KEYS)
+            says = "the plan says" if want is not None else "its path says"
             raise PatchFileError(
-                f"{path}: holds {what} {_span(*span)}, the plan says {should} {_span(*want_span)} "
+                f"{path}: holds {what} {_span(*span)}, {says} {should} {_span(*want_span)} "
                 f"(a chunk file copied over another?): {_fix(path)}"
             )
         if patches.size != span[1] - span[0] or (patches.size and (patches[0] != span[0] or patches[-1] != span[1] - 1)):

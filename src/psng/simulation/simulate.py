@@ -185,18 +185,28 @@ class SkyInputs:
         -------
         SkyInputs
             The inputs, loaded.
-        """
-        import json
 
+        Raises
+        ------
+        psng.integrity.IntermediateFileError
+            If a file is unreadable or another channel's (the scales' ``channel``, the counts
+            model's ``channel_ghz``, the pools' channel), or a pool's array differs from its digest.
+        """
+        from psng.integrity import IntermediateFileError, load_json, rm_fix
         from psng.sky.counts import from_json_dict
         from psng.sky.instrument import noise_model as make_noise
         from psng.sky.spectra import read_cl
 
-        with open(scales) as f:
-            scales = json.load(f)
+        scales = load_json(scales, {"channel": channel.name})
         if counts is not None:
-            with open(counts) as f:
-                counts = from_json_dict(json.load(f))
+            path, counts = counts, load_json(counts)
+            made_for = counts["model"]["channel_ghz"]
+            if not np.isclose(made_for, channel.frequency_ghz):
+                raise IntermediateFileError(
+                    f"{path}: a counts model of {made_for} GHz, this job's channel is {channel.frequency_ghz} GHz "
+                    f"(another channel's file copied over it?): {rm_fix(path)}"
+                )
+            counts = from_json_dict(counts)
         return cls(
             cl=read_cl(cl),
             scales=scales,
