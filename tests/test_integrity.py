@@ -2,6 +2,7 @@
 (a copied, truncated or stray file stops the run naming the file and the fix), and an
 interrupted write leaves nothing that a dataset reader picks up."""
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -265,3 +266,455 @@ def test_the_imports_of_a_simulation_job_load_neither_pandas_nor_scipy(script):
     code = "\n".join(["import sys", *imports, *check])
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, f"{script}: {result.stderr.strip().splitlines()[-1]}"
+
+
+# --- The background files (rule simulate_background), read by the flux limits' jobs -------------
+#
+# Each corruption below was measured on main by a tester (issue #27, item 1): a spectra file of
+# another channel, or 64 KiB of zeros in one, gave rc 0 and a changed Table 1; 4 KiB of random
+# bytes gave "test statistics missing" naming no file; a truncated rows file a bare BadZipFile.
+# A flux limit's job must refuse each, naming the file and the rm that makes Snakemake write
+# the pair again (rule simulate_background).
+
+BG_PATCHES = {"000": range(0, 3), "001": range(3, 6)}
+
+
+def _background_sky(patch):
+    """Cheap inputs of a background job: a power-law C_l, uniform noise, power-law counts, no foregrounds."""
+    import numpy as np
+
+    from psng.simulation.simulate import SkyInputs
+    from psng.sky.counts import power_law
+    from psng.sky.noise import UniformNoise
+
+    ell = np.arange(int(patch.ell_max) + 10)
+    cl = 1e-10 / (ell + 20.0) ** 2
+    scales = {f"mhw{n}": {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for n in (1, 2, 3)}
+    noise = UniformNoise(patch, {"high": 2e-5, "low": 1e-5})
+    return SkyInputs(cl=cl, scales=scales, noise=noise, counts=power_law(20.0, 2.3, 1e-3, 10.0, name="test_counts"))
+
+
+@pytest.fixture()
+def backgrounds(tmp_path, monkeypatch):
+    """The background files of power/<channel>/high chunk000 (patches 0-2) of 70 and 100 GHz and
+    chunk001 (3-5) of 70 GHz, written by simulate_background as the workflow lays them out, on a
+    128 x 128 patch; returns (paths, read) where read(channel, chunk) is the 1000mJy job of those
+    patches reading them (simulate_chunk with the files)."""
+    from psng.flatsky import FlatPatch
+    from psng.simulation.background import BackgroundFiles
+    from psng.simulation.simulate import SimJob, simulate_background, simulate_chunk
+    from psng.sky.instrument import Channel
+
+    monkeypatch.chdir(tmp_path)
+    patch = FlatPatch(128, 3.0)
+    sky = _background_sky(patch)
+    channels = {"70GHz": Channel("70GHz", 70.0, 14.0), "100GHz": Channel("100GHz", 100.0, 9.5)}
+    paths = {}
+    for name, chunk in [("70GHz", "000"), ("70GHz", "001"), ("100GHz", "000")]:
+        root = Path("results/background/power") / name / "high"
+        root.mkdir(parents=True, exist_ok=True)
+        spectra, rows = root / f"chunk{chunk}.spectra.npy", root / f"chunk{chunk}.rows.npz"
+        simulate_background(SimJob("power", None, "high", BG_PATCHES[chunk]), channels[name], patch, sky, 7, spectra, rows)
+        paths[name, chunk] = (str(spectra), str(rows))
+
+    def read(name, chunk):
+        job = SimJob("power", "1000mJy", "high", BG_PATCHES[chunk])
+        with BackgroundFiles(*paths[name, chunk]) as files:
+            return simulate_chunk(job, channels[name], patch, sky, 7, background=files).to_pandas()
+
+    return paths, read
+
+
+def _refused(read, paths, name="70GHz", chunk="000", culprit=None):
+    """The job of (name, chunk) stops with one message naming the culprit file and the rm of the pair."""
+    spectra, rows = paths[name, chunk]
+    with pytest.raises(ValueError) as err:
+        read(name, chunk)
+    text = str(err.value)
+    assert (culprit or spectra) in text, text
+    assert f"rm {spectra} {rows} and rerun the same snakemake command" in text, text
+    assert len(text.splitlines()) == 1, text
+    return text
+
+
+def test_intact_background_files_are_read(backgrounds):
+    paths, read = backgrounds
+    rows = read("70GHz", "000")
+    assert sorted(set(rows.patch)) == [0, 1, 2] and rows.k2.notna().all()
+
+
+def test_a_spectra_file_of_another_channel_is_refused(backgrounds):
+    # the tester's: cp .../power/100GHz/high/chunk000.spectra.npy .../power/70GHz/high/chunk000.spectra.npy
+    paths, read = backgrounds
+    shutil.copy(paths["100GHz", "000"][0], paths["70GHz", "000"][0])
+    text = _refused(read, paths)
+    assert "digest" in text
+
+
+def test_a_zeroed_block_in_a_spectra_file_is_refused(backgrounds):
+    # 64 KiB of zeros written into the spectra (dd conv=notrunc): the header intact, patch 1's spectrum zeroed
+    paths, read = backgrounds
+    spectra = paths["70GHz", "000"][0]
+    with open(spectra, "r+b") as f:
+        f.seek(128 * 65 * 8 + 1000)  # inside patch 1 (128 x 65 complex64 per patch, after the 128-byte header)
+        f.write(bytes(64 * 1024))
+    text = _refused(read, paths)
+    assert "patch 1" in text or "patch 2" in text
+
+
+def test_random_bytes_in_a_spectra_file_are_refused(backgrounds):
+    # 4 KiB of random bytes (NaNs among them: on main, "test statistics missing" in table1, naming no file)
+    import numpy as np
+
+    paths, read = backgrounds
+    spectra = paths["70GHz", "000"][0]
+    with open(spectra, "r+b") as f:
+        f.seek(20_000)
+        f.write(np.random.default_rng(1).bytes(4096))
+    _refused(read, paths)
+
+
+def test_a_truncated_rows_file_is_refused(backgrounds):
+    # on main a bare zipfile.BadZipFile traceback
+    paths, read = backgrounds
+    rows = Path(paths["70GHz", "000"][1])
+    data = rows.read_bytes()
+    rows.write_bytes(data[: len(data) // 2])
+    text = _refused(read, paths, culprit=str(rows))
+    assert "truncated" in text or "corrupt" in text
+
+
+def test_a_damaged_array_in_a_rows_file_is_refused(backgrounds):
+    # one flipped byte inside an array of the .npz (its CRC-32 and its SHA-256 both fail)
+    import numpy as np
+
+    paths, read = backgrounds
+    rows = Path(paths["70GHz", "000"][1])
+    with np.load(rows) as data:
+        target = data["summary"].tobytes()[8:16]
+    blob = bytearray(rows.read_bytes())
+    at = blob.index(target)
+    blob[at] ^= 0x40
+    rows.write_bytes(bytes(blob))
+    _refused(read, paths, culprit=str(rows))
+
+
+def test_a_rows_file_of_another_chunk_is_refused(backgrounds):
+    paths, read = backgrounds
+    shutil.copy(paths["70GHz", "001"][1], paths["70GHz", "000"][1])
+    text = _refused(read, paths, culprit=paths["70GHz", "000"][1])
+    assert "patches" in text and "[3, 4, 5]" in text and "[0, 1, 2]" in text, text
+
+
+def test_a_rows_file_of_another_channel_is_refused(backgrounds):
+    paths, read = backgrounds
+    shutil.copy(paths["100GHz", "000"][1], paths["70GHz", "000"][1])
+    text = _refused(read, paths, culprit=paths["70GHz", "000"][1])
+    assert "'100GHz'" in text and "'70GHz'" in text
+
+
+def test_background_files_record_their_chunk_and_configuration(backgrounds, tmp_path):
+    """With the job's configuration slice (background_config, as the workflow's two rules pass
+    it), the files record their chunk and the slice's SHA-256: a rows file of another chunk is
+    refused naming the chunk, and the files of another configuration (here another beam, which
+    the rest of the identity does not hold) naming the key that differs."""
+    from psng.flatsky import FlatPatch
+    from psng.simulation.background import BackgroundFiles
+    from psng.simulation.simulate import SimJob, background_config, simulate_background, simulate_chunk
+    from psng.sky.instrument import Channel
+
+    patch = FlatPatch(128, 3.0)
+    sky = _background_sky(patch)
+    params = {"seed": 7, "patch": {"npix": 128, "pixel_arcmin": 3.0, "border_pixels": 0}, "noise": {"model": "uniform"}}
+    beams = {"70GHz": 14.0, "70GHz_other_beam": 13.0}
+    files, configs = {}, {}
+    for label, chunk in [("70GHz", "000"), ("70GHz", "001"), ("70GHz_other_beam", "000")]:
+        block = {"frequency_ghz": 70.0, "fwhm_arcmin": beams[label], "noise_rms": {"high": 2e-5, "low": 1e-5}}
+        p = {**params, "instrument": block, "patches": [BG_PATCHES[chunk].start, BG_PATCHES[chunk].stop]}
+        configs[label, chunk] = background_config(p, sim_set="power", channel="70GHz", zone="high", chunk=chunk)
+        files[label, chunk] = (tmp_path / f"{label}{chunk}.spectra.npy", tmp_path / f"{label}{chunk}.rows.npz")
+        job = SimJob("power", None, "high", BG_PATCHES[chunk])
+        simulate_background(job, Channel.from_config("70GHz", block), patch, sky, 7, *files[label, chunk], config=configs[label, chunk])
+
+    def read(spectra, rows):
+        job = SimJob("power", "1000mJy", "high", BG_PATCHES["000"])
+        with BackgroundFiles(spectra, rows) as bg:
+            simulate_chunk(job, Channel("70GHz", 70.0, 14.0), patch, sky, 7, background=bg, background_config=configs["70GHz", "000"])
+
+    spectra, rows = files["70GHz", "000"]
+    read(spectra, rows)  # its own
+    shutil.copy(files["70GHz", "001"][1], rows)
+    fix = r": rm .*70GHz000.spectra.npy .*70GHz000.rows.npz and rerun"
+    with pytest.raises(ValueError, match=r"chunk is '001', this job needs '000' .*" + fix):
+        read(spectra, rows)
+    for source, target in zip(files["70GHz_other_beam", "000"], (spectra, rows), strict=True):
+        shutil.copy(source, target)
+    with pytest.raises(ValueError, match=r"config.instrument.fwhm_arcmin is 13.0, this job needs 14.0 .*: rm .*70GHz000.spectra.npy"):
+        read(spectra, rows)
+
+
+def test_the_background_rules_pass_the_configuration_slice_the_files_record():
+    """psng.simulation.simulate.BACKGROUND_PARAMS is the params of rule simulate_background, and
+    rule simulate_chunk has each of them (it rebuilds the slice to compare it with the files')."""
+    from psng.simulation.simulate import BACKGROUND_PARAMS
+
+    text = (REPO / "workflow" / "rules" / "simulation.smk").read_text()
+
+    def params_of(rule):
+        block = text.split(f"rule {rule}:", 1)[1].split("\nrule ", 1)[0]
+        lines = block.split("    params:\n", 1)[1].split("    script:", 1)[0].splitlines()
+        return [line.strip().split("=", 1)[0] for line in lines if re.match(r"^        \w+=", line)]
+
+    assert tuple(params_of("simulate_background")) == BACKGROUND_PARAMS
+    assert set(BACKGROUND_PARAMS) <= set(params_of("simulate_chunk"))
+
+
+# --- The pools every simulation job reads (rules rms_pool, foreground_pool) ----------------------
+
+
+def _write_pools(root):
+    """A 70 and a 100 GHz rms pool and foreground pool, as rules rms_pool and foreground_pool write them."""
+    import numpy as np
+
+    from psng.integrity import job_identity, save_npz
+    from psng.sky.foregrounds import ForegroundPool
+
+    rng = np.random.default_rng(3)
+    for channel in ("70GHz", "100GHz"):
+        maps = {zone: rng.uniform(1e-5, 4e-5, (4, 32, 32)).astype(np.float32) for zone in ("high", "low")}
+        save_npz(root / f"{channel}_rms_pool.npz", job_identity({"seed": 7}, channel=channel), **maps)
+        pool = ForegroundPool(rng.normal(size=(3, 32, 32)), np.full(3, 1 / 3), ("a", "b", "c"))
+        pool.save(root / f"{channel}_pool.npz", job_identity({"seed": 7}, channel=channel))
+
+
+def _open_pool(kind, path):
+    import numpy as np
+
+    from psng.sky.foregrounds import ForegroundPool
+    from psng.sky.scanning import RmsMapPool
+
+    if kind == "rms":
+        pool = RmsMapPool.load(path, ("high", "low"), channel="70GHz")
+        return pool.rms_map("high", np.random.default_rng(0))  # reads (and checks) the zone's maps
+    return ForegroundPool.load(path, channel="70GHz")
+
+
+@pytest.mark.parametrize("kind, name", [("rms", "{}_rms_pool.npz"), ("foreground", "{}_pool.npz")])
+@pytest.mark.parametrize("damage", ["another channel", "zeroed block", "truncated"])
+def test_a_pool_of_another_channel_or_damaged_is_refused(tmp_path, kind, name, damage):
+    """A pool copied from another channel was read on trust (the noise or foregrounds of one
+    channel in the other's patches, rc 0); zeroed bytes and a truncated file too, or as a bare
+    zip error.  Each is refused naming the file and its rm."""
+    _write_pools(tmp_path)
+    target = tmp_path / name.format("70GHz")
+    _open_pool(kind, target)  # intact
+    data = bytearray(target.read_bytes())
+    if damage == "another channel":
+        shutil.copy(tmp_path / name.format("100GHz"), target)
+    elif damage == "zeroed block":
+        data[len(data) // 3 : len(data) // 3 + 1024] = bytes(1024)
+        target.write_bytes(bytes(data))
+    else:
+        target.write_bytes(bytes(data[: len(data) // 2]))
+    with pytest.raises(ValueError) as err:
+        _open_pool(kind, target)
+    text = str(err.value)
+    assert str(target) in text and f"rm {target} and rerun the same snakemake command" in text, text
+    if damage == "another channel":
+        assert "'100GHz'" in text and "'70GHz'" in text
+
+
+# --- No stale chunks: the README's readers of results/patches see only the plan's files ---------
+
+
+def test_stale_files_are_the_visible_files_the_plan_does_not_list_and_move_aside(tmp_path, monkeypatch):
+    """psng.io.stale_files / move_stale: what a dataset reader sees beside the plan's files (a
+    hidden chunk being written is not stale) goes to results/stale/<stamp>/ with its path,
+    and the folders it leaves empty go."""
+    from psng.io import move_stale, stale_files
+
+    monkeypatch.chdir(tmp_path)
+    planned = [str(write_chunk(".", *ZONE_CELL, 0, 0, 3)), str(write_chunk(".", *ZONE_CELL, 1, 3, 5))]
+    old = [str(write_chunk(".", *ZONE_CELL, 2, 4, 5)), str(write_chunk(".", "power", "70GHz", "300mJy", "high", 0, 0, 2))]
+    hidden = Path("results/patches/power/70GHz/500mJy/high/.chunk003.parquet.tmp")
+    hidden.write_bytes(b"being written")
+    planned = [os.path.normpath(p) for p in planned]
+    assert stale_files(["results/patches", "results/nowhere"], planned) == sorted(os.path.normpath(p) for p in old)
+    where = move_stale(stale_files(["results/patches"], planned), stamp="T0")
+    assert where == os.path.join("results", "stale", "T0")
+    assert sorted(str(p) for p in Path(where).rglob("*.parquet")) == sorted(os.path.join(where, os.path.relpath(p, "results")) for p in old)
+    assert stale_files(["results/patches"], planned) == [] and hidden.exists()
+    assert not Path("results/patches/power/70GHz/300mJy").exists() and Path("results/patches").is_dir()
+    assert move_stale([]) is None
+
+
+def _readme_readers():
+    """The Python block of README.md's "Outputs and how to read them": the documented readers of results/patches."""
+    text = (REPO / "README.md").read_text()
+    section = text.split("## Outputs and how to read them", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert len(blocks) == 1 and "results/patches" in blocks[0], blocks
+    return blocks[0]
+
+
+#: A small plan on one channel (uniform noise, no foregrounds): 3 + 2 patches per zone of the
+#: gaussian and power sets, 2 half skies of 1 + 1 of the fit set, one flux limit.
+TINY = """
+channels: [70GHz]
+noise: {model: uniform}
+foregrounds: {enabled: false}
+source_counts: {model: dezotti2005}
+flux_limits_jy: [1.0]
+powerlaw_check: {flux_limits_jy: [1.0]}
+reporting: {flux_limits_jy: [1.0]}
+sets: {gaussian: {high: 3, low: 2}, power: {high: 3, low: 2}, fit: {half_skies: 2, high: 1, low: 1}}
+"""
+
+
+@pytest.mark.workflow
+def test_after_a_chunk_size_change_the_readmes_readers_see_no_stale_rows(tmp_path, monkeypatch, capsys):
+    """The tester's defect: after a change of chunk_size the README's pandas and DuckDB readers
+    of results/patches read the older chunking's files beside the new ones (3,572 duplicated
+    rows on config/test.yaml).  Here: the Monte Carlo of a tiny plan in chunks of 2, then of 3
+    (`--config chunk_size=3`, the same command otherwise); the README's own code, pyarrow's
+    dataset and DuckDB's glob then read each patch once, and the older files are in
+    results/stale/."""
+    import subprocess
+    import sys
+
+    from .conftest import copy_workflow
+
+    work = copy_workflow(tmp_path)
+    (work / "config" / "tiny.yaml").write_text(TINY)
+    run = [sys.executable, "-m", "snakemake", "--cores", "2", "--until", "simulate_chunk"]
+    run += ["--configfile", "config/test.yaml", "config/tiny.yaml"]
+    for chunk_size in (2, 3):
+        cmd = [*run, "--config", f"chunk_size={chunk_size}"]
+        proc = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    patches = {"gaussian": {"high": 3, "low": 2}, "power": {"high": 3, "low": 2}, "fit": {"high": 2, "low": 2}}
+    cases = {"gaussian": 1, "power": 2, "fit": 1}
+    keys = ["sim_set", "channel", "case", "zone", "patch", "component", "filter", "scale_arcmin", "dwt_level", "dwt_band"]
+    readers = {}
+    monkeypatch.chdir(work)
+    exec(_readme_readers(), readers)  # noqa: S102 - the README's own code
+    capsys.readouterr()  # (its DuckDB table, shown)
+    dataset = ds.dataset("results/patches", format="parquet").to_table().to_pandas()
+    globbed = readers["duckdb"].sql("select * from 'results/patches/**/*.parquet'").df()
+    stale = sorted(str(p.relative_to("results/stale")) for p in Path("results/stale").rglob("*.parquet"))
+    for name, df in {"README pandas": readers["df"], "pyarrow.dataset": dataset, "DuckDB glob": globbed}.items():
+        assert not df.duplicated(keys).any(), f"{name}: {int(df.duplicated(keys).sum())} duplicated rows"
+        n = df.groupby(["sim_set", "case", "zone"]).patch.nunique()
+        assert n.groupby(level="sim_set").size().to_dict() == {s: 2 * c for s, c in cases.items()}, name
+        for (sim_set, _case, zone), count in n.items():
+            assert count == patches[sim_set][zone], (name, sim_set, zone, count)
+    assert len(readers["df"]) == len(dataset) == len(globbed)
+    assert not readers["mhw2"].duplicated(keys).any()
+    # chunks of 2 leave chunk001 of every 3-patch zone (patch 2), now in chunk000; the run said so
+    assert "files of an older plan" in proc.stderr, proc.stderr[-3000:]
+    assert any(s.endswith("patches/gaussian/70GHz/gaussian/high/chunk001.parquet") for s in stale), stale
+
+
+# --- The checks' Monte Carlos: their files name what they hold, and the readers compare ----------
+
+
+def test_a_known_answer_file_copied_across_channels_is_refused(tmp_path, monkeypatch):
+    """The known-answer sky's files (rule simulate_powerlaw, read by powerlaw_check without a
+    plan) were read on trust: another channel's copied over one passed.  Its path names its
+    channel, case and zone, which its metadata must hold."""
+    monkeypatch.chdir(tmp_path)
+    files = {}
+    for channel in ("70GHz", "100GHz"):
+        path = Path("results/checks/powerlaw") / channel / "1000mJy" / "high.parquet"
+        params = {"sim_set": "fit", "channel": channel, "case": "1000mJy", "zone": "high", "patches": [0, 4]}
+        write_table(chunk_table("fit", channel, "1000mJy", "high", 0, 4), path, params)
+        files[channel] = str(path)
+    verify_patches(list(files.values()))
+    shutil.copy(files["100GHz"], files["70GHz"])
+    target = re.escape(files["70GHz"])
+    with pytest.raises(PatchFileError, match=target + r": holds fit/100GHz/1000mJy/high .*: rm " + target):
+        read_patches(list(files.values()))
+
+
+def test_a_source_counts_file_of_another_model_is_refused(tmp_path):
+    """The source-only patches (rule simulate_source_counts, read by counts_check and table4)
+    were read on trust: another model's file copied over one changed Table 4 with rc 0."""
+    from psng.io import read_checked
+
+    table = pa.table({"model": ["m"], "channel": ["70GHz"], "patch": [0], "k3": [1.0]})
+    paths = {}
+    for model in ("paper_fit", "dezotti2005"):
+        paths[model] = tmp_path / model / "70GHz.parquet"
+        write_table(table, paths[model], {"counts_model": model, "channel": "70GHz"}, schema=None)
+    assert len(read_checked(paths["paper_fit"], {"counts_model": "paper_fit", "channel": "70GHz"})) == 1
+    shutil.copy(paths["dezotti2005"], paths["paper_fit"])
+    target = re.escape(str(paths["paper_fit"]))
+    with pytest.raises(PatchFileError, match=target + r": holds counts_model 'dezotti2005', this job needs 'paper_fit' .*: rm " + target):
+        read_checked(paths["paper_fit"], {"counts_model": "paper_fit", "channel": "70GHz"})
+    paths["paper_fit"].write_bytes(paths["dezotti2005"].read_bytes()[:100])
+    with pytest.raises(PatchFileError, match=target + r": not a readable .*: rm " + target):
+        read_checked(paths["paper_fit"], {"counts_model": "paper_fit", "channel": "70GHz"})
+
+
+def test_the_hit_map_is_checked_against_its_digest(tmp_path):
+    """The coarse hit map (rule hit_map) stays a plain .npy file (the sphere's rules read it with
+    numpy.load); its digest is in hits.json beside it, which rms_pool and fig1 check: zeroed
+    bytes in it, or a file of another shape, were read on trust (every rms pool, hence every
+    patch's noise, changed with rc 0)."""
+    import numpy as np
+
+    from psng.integrity import IntermediateFileError, load_npy, save_npy
+
+    hits, digest = tmp_path / "hits.npy", tmp_path / "hits.json"
+    values = np.arange(12 * 16**2, dtype=np.float64)
+    save_npy(hits, digest, {"config_hash": "x"}, values)
+    assert (load_npy(hits, digest) == values).all() and (np.load(hits) == values).all()
+    fix = f"rm {hits} {digest} and rerun the same snakemake command"
+    with open(hits, "r+b") as f:
+        f.seek(1000)
+        f.write(bytes(512))
+    with pytest.raises(IntermediateFileError, match=re.escape(f"{hits}: differs from the digest in {digest}") + ".*" + re.escape(fix)):
+        load_npy(hits, digest)
+    hits.write_bytes(hits.read_bytes()[:100])
+    with pytest.raises(IntermediateFileError, match=re.escape(f"{hits}: not a readable .npy file") + ".*" + re.escape(fix)):
+        load_npy(hits, digest)
+    digest.write_text("{")
+    with pytest.raises(IntermediateFileError, match=re.escape(f"{digest}: not the digest of {hits}") + ".*" + re.escape(fix)):
+        load_npy(hits, digest)
+
+
+def test_the_simulation_jobs_json_inputs_must_be_their_channels(tmp_path):
+    """The optimal scales and the counts model a simulation job reads (SkyInputs.from_files):
+    another channel's copied over one was read on trust (a counts model of 100 GHz in the 70 GHz
+    patches, rc 0); a truncated one was a bare JSONDecodeError."""
+    import json
+
+    from psng.flatsky import FlatPatch
+    from psng.integrity import IntermediateFileError
+    from psng.simulation.simulate import SkyInputs
+    from psng.sky.counts import power_law, to_json_dict
+    from psng.sky.instrument import Channel
+
+    channel = Channel("70GHz", 70.0, 14.0, {"high": 2e-5, "low": 1e-5})
+    patch = FlatPatch(64, 3.0)
+    (tmp_path / "cl.txt").write_text("".join(f"{ell} {1e-10 / (ell + 20.0) ** 2}\n" for ell in range(400)))
+    scales = {"channel": "70GHz", **{f"mhw{n}": {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for n in (1, 2, 3)}}
+    (tmp_path / "scales.json").write_text(json.dumps(scales))
+    counts = to_json_dict(power_law(20.0, 2.3, 1e-3, 10.0, name="m"))
+    for ghz in (70.0, 100.0):
+        (tmp_path / f"counts{ghz:.0f}.json").write_text(json.dumps({**counts, "model": {"name": "m", "channel_ghz": ghz}}))
+    files = dict(cl=tmp_path / "cl.txt", scales=tmp_path / "scales.json", channel=channel, noise_model="uniform", patch=patch)
+    sky = SkyInputs.from_files(**files, counts=tmp_path / "counts70.json")
+    assert sky.counts is not None and sky.scales["channel"] == "70GHz"
+    with pytest.raises(IntermediateFileError, match=r"counts100.json: a counts model of 100.0 GHz, this job's channel is 70.0 GHz .*: rm "):
+        SkyInputs.from_files(**files, counts=tmp_path / "counts100.json")
+    other = Channel("100GHz", 100.0, 9.5, {"high": 2e-5, "low": 1e-5})
+    with pytest.raises(
+        IntermediateFileError, match=r"scales.json: channel is '70GHz', this job needs '100GHz' .*: rm .*scales.json and rerun"
+    ):
+        SkyInputs.from_files(**{**files, "channel": other})
+    (tmp_path / "scales.json").write_text(json.dumps(scales)[:50])
+    with pytest.raises(
+        IntermediateFileError, match=r"scales.json: not a readable JSON file, truncated or corrupt .*: rm .*scales.json and rerun"
+    ):
+        SkyInputs.from_files(**files)

@@ -14,7 +14,6 @@ and the fix.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
@@ -27,6 +26,7 @@ import pyarrow.parquet as pq
 
 from psng import __version__
 from psng.filters.statistics import KERNEL
+from psng.integrity import config_hash, rm_fix  # one definition for the patch files and the checked files
 
 __all__ = [
     "PATCH_SCHEMA",
@@ -38,7 +38,11 @@ __all__ = [
     "read_metadata",
     "verify_patches",
     "read_patches",
+    "read_checked",
     "pivot_unique",
+    "STALE_ROOT",
+    "stale_files",
+    "move_stale",
     "log_to",
     "save_figure",
 ]
@@ -114,12 +118,6 @@ def _validity(valid, n: int) -> tuple:
     return (pa.py_buffer(np.packbits(valid, bitorder="little")),)
 
 
-def config_hash(params: dict) -> str:
-    """SHA-256 of the canonical JSON of the configuration a job depends on."""
-    text = json.dumps(params, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
 def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Schema | None = PATCH_SCHEMA) -> None:
     """Write ``table`` (cast to ``schema``, by default :data:`PATCH_SCHEMA`; None: as it is)
     with provenance in the file metadata: ``psng.version``, ``psng.config_hash``,
@@ -153,6 +151,8 @@ def read_metadata(path: str | Path) -> dict:
 #: What a chunk file holds, in its ``psng.params`` metadata and in the plan.
 CELL_KEYS = ("sim_set", "channel", "case", "zone")
 _CHUNK_PATH = re.compile(r"(?P<sim_set>[^/]+)/(?P<channel>[^/]+)/(?P<case>[^/]+)/(?P<zone>[^/]+)/chunk\d+\.parquet$")
+#: The known-answer sky's files (rule simulate_powerlaw): their path names channel, case and zone.
+_POWERLAW_PATH = re.compile(r"checks/powerlaw/(?P<channel>[^/]+)/(?P<case>[^/]+)/(?P<zone>[^/]+)\.parquet$")
 
 
 class PatchFileError(ValueError):
@@ -181,9 +181,12 @@ def _spans(patches) -> str:
     return ", ".join(out) + (", ..." if len(runs) > 4 else "")
 
 
-def _cell_of_path(path: str) -> dict | None:
-    m = _CHUNK_PATH.search(path.replace(os.sep, "/"))
-    return m.groupdict() if m else None
+def _cell_of_path(path: str) -> dict:
+    """The keys of the cell that a file's path names (all of CELL_KEYS for a chunk file; channel,
+    case and zone for a known-answer file; none for another)."""
+    path = path.replace(os.sep, "/")
+    m = _POWERLAW_PATH.search(path) or _CHUNK_PATH.search(path)
+    return m.groupdict() if m else {}
 
 
 def _read_identity(path: str):
@@ -218,7 +221,8 @@ def verify_patches(files, expected: dict | None = None) -> None:
     exactly that range, and every planned file of each cell that ``files`` touch must be among
     them.  Without ``expected``, each file must hold the cell its path names
     (``<set>/<channel>/<case>/<zone>/chunkNNN.parquet``) and the patches its metadata says, and
-    no patch may be in two files of a cell.  Reads the footers and the ``patch`` column only.
+    no patch may be in two files of a cell (a known-answer file, ``checks/powerlaw/<channel>/<case>/<zone>.parquet``,
+    the cell its path names).  Reads the footers and the ``patch`` column only.
     """
     files = [str(f) for f in files]
     plan = {os.path.normpath(k): v for k, v in expected.items()} if expected is not None else None
@@ -233,12 +237,13 @@ def verify_patches(files, expected: dict | None = None) -> None:
         if want is not None:
             want_cell, want_span = {k: want[k] for k in CELL_KEYS}, [int(v) for v in want["patches"]]
         else:
-            want_cell, want_span = _cell_of_path(path) or held, span
+            want_cell, want_span = {**held, **_cell_of_path(path)}, span
         if held != want_cell or span != want_span:
             what = "/".join(str(held[k]) for k in CELL_KEYS)
             should = "/".join(str(want_cell[k]) for k in CELL_KEYS)
+            says = "the plan says" if want is not None else "its path says"
             raise PatchFileError(
-                f"{path}: holds {what} {_span(*span)}, the plan says {should} {_span(*want_span)} "
+                f"{path}: holds {what} {_span(*span)}, {says} {should} {_span(*want_span)} "
                 f"(a chunk file copied over another?): {_fix(path)}"
             )
         if patches.size != span[1] - span[0] or (patches.size and (patches[0] != span[0] or patches[-1] != span[1] - 1)):
@@ -278,6 +283,49 @@ def read_patches(files, expected: dict | None = None, **read_kwargs):
         raise
 
 
+def read_checked(path, expected: dict, **read_kwargs):
+    """``pandas.read_parquet`` of a result file whose ``psng.params`` metadata must hold ``expected``.
+
+    For the simulation files outside the plan of :func:`verify_patches` (e.g. the source-only
+    patches of rule simulate_source_counts, whose metadata names their ``counts_model`` and
+    ``channel``): a file copied over another, truncated or unreadable stops the job naming it
+    and the fix.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The Parquet file (written by :func:`write_table`).
+    expected : dict
+        Keys of its ``psng.params`` and the values the reader needs.
+    **read_kwargs
+        Passed to ``pandas.read_parquet`` (``columns=``, ``filters=``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The file's rows.
+
+    Raises
+    ------
+    PatchFileError
+        If the file is unreadable, has no ``psng.params`` or holds another value of a key.
+    """
+    import pandas as pd
+
+    fix = rm_fix(path)
+    try:
+        params = read_metadata(path)["psng.params"]
+    except (pa.ArrowException, OSError, KeyError, ValueError) as err:
+        raise PatchFileError(f"{path}: not a readable result file with psng.params, truncated or corrupt ({err!r}): {fix}") from None
+    for key, value in expected.items():
+        if params.get(key) != value:
+            raise PatchFileError(f"{path}: holds {key} {params.get(key)!r}, this job needs {value!r} (a file copied over another?): {fix}")
+    try:
+        return pd.read_parquet(path, **read_kwargs)
+    except (pa.ArrowException, OSError) as err:
+        raise PatchFileError(f"{path}: not a readable Parquet file, truncated or corrupt ({err}): {fix}") from None
+
+
 def pivot_unique(rows, index, columns, values):
     """``rows.pivot(index, columns, values)``, refusing duplicates: each (index, columns) cell
     must come from exactly one row.  Two rows for one cell mean a patch is in the dataset twice
@@ -289,6 +337,89 @@ def pivot_unique(rows, index, columns, values):
         first = rows.loc[dup, keys].drop_duplicates().head(3).to_dict("records")
         raise ValueError(f"{int(dup.sum())} rows share their {keys} with another row (first: {first}): duplicated patches in the inputs?")
     return rows.pivot(index=list(index), columns=list(columns), values=values)
+
+
+#: Where :func:`move_stale` puts the files of an older plan: ``results/stale/<UTC time>/`` and
+#: their path under ``results/``.
+STALE_ROOT = "results/stale"
+
+
+def stale_files(folders, planned) -> list[str]:
+    """The files under ``folders`` that a dataset reader sees and the plan does not list.
+
+    A reader of ``results/patches`` (``pandas.read_parquet`` of the folder, ``pyarrow.dataset``,
+    DuckDB's ``**/*.parquet``) reads every file whose name does not start with ``.`` or ``_``
+    (a chunk being written is hidden, :func:`write_table`); after a change of ``chunk_size``, of
+    a set's size or of the cases, the files of the older plan are such files.
+
+    Parameters
+    ----------
+    folders : sequence of str
+        The folders (relative to the working directory, as the plan names files), e.g.
+        ``results/patches``; a missing one holds nothing.
+    planned : iterable of str
+        Every file the plan's jobs write there (e.g. the keys of
+        :func:`psng.config.plan.patch_plan`).
+
+    Returns
+    -------
+    list of str
+        The visible files that are not planned, sorted, as ``folder/...`` paths.
+    """
+    wanted = {os.path.normpath(p) for p in planned}
+    out = []
+    for folder in folders:
+        for here, dirs, names in os.walk(folder):
+            dirs[:] = [d for d in dirs if not d.startswith((".", "_"))]  # hidden from the readers too
+            out += [p for p in (os.path.normpath(os.path.join(here, n)) for n in names if not n.startswith((".", "_"))) if p not in wanted]
+    return sorted(out)
+
+
+def move_stale(files, root: str = "results", stale_root: str = STALE_ROOT, stamp: str | None = None) -> str | None:
+    """Move files out of the readers' way, keeping their paths, into ``stale_root/<stamp>/``.
+
+    Each file goes to ``stale_root/stamp/<its path under root>``; the folders it leaves empty
+    are removed (up to ``root``'s subfolders).
+
+    Parameters
+    ----------
+    files : sequence of str
+        Paths under ``root`` (:func:`stale_files`).
+    root : str, optional
+        The results folder (default ``results``).
+    stale_root : str, optional
+        Where the moved files go (default :data:`STALE_ROOT`).
+    stamp : str, optional
+        The subfolder of this move (default the UTC time, ``YYYYMMDDTHHMMSSZ``).
+
+    Returns
+    -------
+    str or None
+        The folder the files went to; None if there were none.
+
+    Raises
+    ------
+    ValueError
+        If a file is not under ``root`` or is under ``stale_root``.
+    """
+    import time
+
+    if not files:
+        return None
+    stamp = stamp or time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    target_root = os.path.join(stale_root, stamp)
+    for path in files:
+        rel = os.path.relpath(path, root)
+        if rel.startswith(os.pardir) or os.path.normpath(path).startswith(os.path.normpath(stale_root) + os.sep):
+            raise ValueError(f"{path}: not a file of {root}/ outside {stale_root}/")
+        target = os.path.join(target_root, rel)
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        os.replace(path, target)
+        folder = os.path.dirname(path)
+        while folder and os.path.normpath(os.path.dirname(folder)) != os.path.normpath(root) and not os.listdir(folder):
+            os.rmdir(folder)
+            folder = os.path.dirname(folder)
+    return target_root
 
 
 def log_to(path: str | Path):
