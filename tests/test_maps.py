@@ -463,7 +463,11 @@ def bad_files(tmp_path_factory):
     (where / "text.fits").write_text("not a FITS file\n")
     fits.PrimaryHDU(np.zeros((4, 4))).writeto(where / "image.fits")
     write_map(where / "coarse.fits", np.zeros(hp.nside2npix(256)))
-    write_map(where / "good.fits", np.zeros(hp.nside2npix(512)))
+    # a plausible map (checked with the configuration, psng.sphere.healpix.map_values): CMB-like
+    # power through the 70 GHz beam (rms ~90 uK_CMB) and white noise
+    lmax, rng = 3 * 512 - 1, np.random.default_rng(8)
+    cmb = hp.alm2map(hp.almxfl(gaussian_alm(rng, _cl(lmax), lmax), map_window(14.0, lmax)), 512, lmax=lmax)
+    write_map(where / "good.fits", cmb + 3e-5 * rng.standard_normal(cmb.size))
     write_map(where / "mask1024.fits", np.ones(hp.nside2npix(1024)))
     return where
 

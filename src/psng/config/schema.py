@@ -17,7 +17,7 @@ import yaml
 
 from psng.config.models import MHW1_MAX_R_OVER_GAMMA, MIN_PATCH_FWHM, SAFE_PATCH_FWHM, even_ceil, noise_model_for
 from psng.labels import SET_FIT, ConfigError, case_label
-from psng.sphere.healpix import map_header
+from psng.sphere.healpix import map_values
 
 __all__ = ["ConfigError", "REPO_ROOT", "SCHEMA_PATH", "DEFAULT_CONFIG", "load", "merge", "validate", "check"]
 
@@ -298,7 +298,7 @@ def check(config: dict) -> None:
     if sum(weights.values()) <= 0:
         raise ConfigError(f"config key 'scales.noise_zone_weights': {weights}: must not all be zero")
     for name, entry in config["maps"].items():
-        map_header(config, name, entry)
+        map_values(config, name, entry)
 
 
 def _check_daubechies(wavelets, npix: int) -> None:
