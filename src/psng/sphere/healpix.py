@@ -977,8 +977,8 @@ def _check_level(sample: dict, header: dict, units: str, out: dict, fail) -> Non
         like = f"looks like {looks}, not {units}" if looks else f"is no CMB map's in {units}"
         fail(
             "units",
-            f"the map's rms {map_rms:.3g} (robust, over the kept sky) {like} (a CMB map's: ~{CMB_RMS_K:g} K_CMB = "
-            f"{CMB_RMS_K / T_CMB_K:.2g} dT_T, here from {MAP_RMS_RANGE_K[0]:g} to {MAP_RMS_RANGE_K[1]:g} K_CMB)",
+            f"the map's rms {map_rms:.3g} (robust, over the kept sky at |b| >= {LEVEL_B_MIN_DEG:g}) {like} (a CMB map's rms is "
+            f"~{CMB_RMS_K:.0e} K_CMB = {CMB_RMS_K / T_CMB_K:.1e} dT_T; accepted: {MAP_RMS_RANGE_K[0]:g} to {MAP_RMS_RANGE_K[1]:g} K_CMB)",
         )
     if not (np.isfinite(correlation) and correlation >= MIN_SIGNAL_CORRELATION):
         return  # noise-dominated: no CMB measured, the rms alone is checked
