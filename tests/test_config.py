@@ -422,7 +422,7 @@ def test_a_value_in_the_wrong_unit_is_refused_with_its_unit(good, change, start,
     ],
 )
 def test_a_size_beyond_the_machine_is_refused_with_the_estimate(good, monkeypatch, key, value, rule):
-    # The memory of the largest arrays of each kind of job (psng.config.plan.job_memory) against
+    # The memory of the largest arrays of each kind of job (psng.config.memory.job_memory) against
     # the machine's: a fixed 16 GiB here, so that the test does not depend on the machine.
     import psng.config.schema as schema
 
@@ -442,14 +442,14 @@ def test_a_size_beyond_the_machine_is_refused_with_the_estimate(good, monkeypatc
 
 
 def test_the_memory_estimate_holds_to_the_measured_peak(good, setup100, patch):
-    # psng.config.plan.job_memory is arithmetic on the shapes the jobs allocate; its coefficients
+    # psng.config.memory.job_memory is arithmetic on the shapes the jobs allocate; its coefficients
     # must follow the code.  tracemalloc's peak (numpy's arrays included) of a simulate_chunk job
     # (uniform noise, no foregrounds: the workspace term alone) and of a hit map must lie within a
     # factor 2 of the estimate (the estimate is for refusing sizes beyond a machine by orders of
     # magnitude, not for packing jobs).
     import tracemalloc
 
-    from psng.config.plan import SIMULATE_BYTES_PER_PIXEL, job_memory
+    from psng.config.memory import SIMULATE_BYTES_PER_PIXEL, job_memory
     from psng.simulation.simulate import SimJob, simulate_chunk
     from psng.sky.scanning import HIT_MAP_KEYS, ScanStrategy, coarse_hit_map, hit_map
 

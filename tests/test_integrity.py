@@ -566,7 +566,7 @@ foregrounds: {enabled: false}
 source_counts: {model: dezotti2005}
 flux_limits_jy: [1.0]
 powerlaw_check: {flux_limits_jy: [1.0]}
-reporting: {flux_limits_jy: [1.0]}
+reporting: {flux_limits_jy: [1.0], separation_flux_limits_jy: [1.0], fit_flux_limit_jy: 1.0}
 sets: {gaussian: {high: 3, low: 2}, power: {high: 3, low: 2}, fit: {half_skies: 2, high: 1, low: 1}}
 """
 

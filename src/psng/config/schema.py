@@ -20,7 +20,7 @@ from pathlib import Path
 
 import yaml
 
-from psng.config import plan
+from psng.config import memory, plan
 from psng.config.models import MHW1_MAX_R_OVER_GAMMA, MIN_BEAM_PIXELS, MIN_PATCH_FWHM, SAFE_PATCH_FWHM, even_ceil, noise_model_for
 from psng.labels import NOISE_ZONES, SET_FIT, SIM_SETS, ConfigError, case_label
 from psng.sphere.healpix import map_values
@@ -302,7 +302,7 @@ def check(config: dict) -> None:
     on the sphere, whose offsets include 0), noise-zone weights not all zero, known Daubechies
     wavelets with at least one DWT level on the patch, at most :data:`psng.config.plan.MAX_CHUNKS`
     jobs per set and zone, each map entry's header and a sample of its pixels (:func:`psng.sphere.healpix.map_values`), and
-    the largest arrays of every kind of job (:func:`psng.config.plan.job_memory`) within the
+    the largest arrays of every kind of job (:func:`psng.config.memory.job_memory`) within the
     machine's memory (:func:`machine_memory`).
 
     Parameters
@@ -510,7 +510,7 @@ def _size(nbytes) -> str:
 @functools.cache
 def _integer_minima(schema_path: str | Path = SCHEMA_PATH) -> dict:
     """Config key -> the ``minimum`` of each integer key of the schema (the floors of
-    :func:`psng.config.plan.job_memory`)."""
+    :func:`psng.config.memory.job_memory`)."""
     with open(schema_path) as f:
         schema = yaml.safe_load(f)
     out = {}
@@ -534,9 +534,9 @@ def _value_at(config: dict, key: str):
 
 
 def _check_memory(config: dict) -> None:
-    """The largest arrays of the largest job (:func:`psng.config.plan.job_memory`) within the machine's memory."""
+    """The largest arrays of the largest job (:func:`psng.config.memory.job_memory`) within the machine's memory."""
     total, source = machine_memory()
-    jobs = plan.job_memory(config, floors=_integer_minima())
+    jobs = memory.job_memory(config, floors=_integer_minima())
     rule = max(jobs, key=lambda r: jobs[r]["bytes"])
     job = jobs[rule]
     if job["bytes"] > total:
