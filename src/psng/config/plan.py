@@ -8,8 +8,6 @@ machine's.
 
 from __future__ import annotations
 
-import math
-
 from psng.labels import (
     CASE_GAUSSIAN,
     CASE_NOSOURCES,
