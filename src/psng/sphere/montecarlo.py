@@ -34,7 +34,7 @@ map is synthesised on the rings of the kept sky only (:attr:`psng.sphere.regions
 the same values at the kept pixels, to 2e-16, for 56 % of the time of a full-sky synthesis at
 nside 1024).
 
-Memory (what sets a job's peak, about 3.5 GiB at nside 2048): the four a_lm (CMB, noise,
+Memory (what sets a job's peak: 3.6 GiB at nside 2048 with foregrounds, 1.2 GiB at 1024, measured by benchmarks/sphere_montecarlo.py): the four a_lm (CMB, noise,
 foregrounds, faint sources: 0.3 GB each at nside 2048), the rms map (float32, 0.2 GB), the
 bright sources' (pixel, angle) pairs (8 bytes each, :class:`SourceProfiles`), and a few
 kept-sky maps (0.2 GB each); each filtered map is made, used and freed one at a time.
