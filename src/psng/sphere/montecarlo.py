@@ -34,18 +34,11 @@ map is synthesised on the rings of the kept sky only (:attr:`psng.sphere.regions
 the same values at the kept pixels, to 2e-16, for 56 % of the time of a full-sky synthesis at
 nside 1024).
 
-Memory (what sets a job's peak: 3.6 GiB at nside 2048 with foregrounds, 1.2 GiB at 1024, measured by benchmarks/sphere_montecarlo.py): the four a_lm (CMB, noise,
-foregrounds, faint sources: 0.3 GB each at nside 2048), the rms map (float32, 0.2 GB), the
-bright sources' (pixel, angle) pairs (8 bytes each, :class:`SourceProfiles`), and a few
-kept-sky maps (0.2 GB each); each filtered map is made, used and freed one at a time.
-
-The statistics (k2, k3, k4, skewness, kurtosis) are taken over each region of about the
-paper's patch area and over the whole kept sky |b| >= b_min (:mod:`psng.sphere.regions`),
-for every case: ``gaussian`` (CMB + noise, the null), ``nosources`` (CMB + noise +
-foregrounds) and each flux limit (all of it + sources below the limit), with the components
-(``cmb``, ``noise``; ``foregrounds``; ``sources``) beside the totals.  The cases share the
-sky (as the flat Monte Carlo's ``share_background``): the filtering of what they share is
-most of the cost, and the comparison between cases is then paired.
+Memory (what sets a job's peak: 3.6 GiB at nside 2048 with foregrounds, 1.2 GiB at 1024,
+measured by ``benchmarks/sphere_montecarlo.py``): the four a_lm (CMB, noise, foregrounds, faint
+sources: 0.3 GB each at nside 2048), the rms map (float32, 0.2 GB), the bright sources' (pixel,
+angle) pairs (8 bytes each, :class:`SourceProfiles`), and a few kept-sky maps (0.2 GB each);
+each filtered map is made, used and freed one at a time.
 """
 
 from __future__ import annotations
