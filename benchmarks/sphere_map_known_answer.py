@@ -2,7 +2,12 @@
 project at nside 1024 or 2048 from an exact power law, analysed by psng.sphere.maps (not Snakemake).
 
     OMP_NUM_THREADS=1 python benchmarks/sphere_map_known_answer.py [--nside 1024 2048] [--skies 10]
-        [--sub-level 1] [--iterations 3] [--offsets -1 0 1] [--seed 25] [--threads 1]
+        [--sub-level 1] [--iterations 3] [--offsets -1 0 1] [--seed 25] [--threads 1] [--cache DIR]
+
+With ``--cache DIR`` each sky's statistics rows are written to DIR as it finishes (one Parquet
+file and one JSON file per sky, named by every argument that changes them) and read back on a
+rerun, so a run at nside 2048 (about 20 minutes per sky on one core) can be stopped and resumed.
+The cache does not know the code: empty it after changing psng.
 
 For each sky k = 0 ... skies - 1 (streams of psng.seeds, purpose ``known_answer``):
 
@@ -78,6 +83,7 @@ def run(
     seed: int = 25,
     nthreads: int = 1,
     log=print,
+    cache: str | None = None,
 ) -> dict:
     """Make and analyse the known-answer maps (module docstring).
 
@@ -101,6 +107,8 @@ def run(
         Threads of ducc0.
     log : callable
         Progress lines.
+    cache : str, optional
+        A folder for each sky's rows (module docstring); None: nothing is kept.
 
     Returns
     -------
@@ -165,6 +173,15 @@ def run(
     gauss, maps, realised = [], {law: [] for law in LAWS}, {law: [] for law in LAWS}
     common = dict(map_name=NAME, channel=CHANNEL)
     for k in range(skies):
+        cached = _read_sky(cache, _sky_name(nside, sub_level, iterations, offsets, seed, k))
+        if cached is not None:
+            g_rows, m_rows, real = cached
+            gauss.append(g_rows)
+            for law in LAWS:
+                maps[law].append(m_rows[law])
+                realised[law].append(real[law])
+            log(f"sky {k}: read from {cache}")
+            continue
         t = time.perf_counter()
         key = dict(seed=seed, purpose=PURPOSE, channel=CHANNEL, zone=NAME, patch=k)
         sky = null_sky(stream(component="cmb", **key), stream(component="noise", **key), cl_obs, nside, rms)
@@ -192,6 +209,13 @@ def run(
             stats = analysis.statistics(sky + sources)
             maps[law].append(statistics_rows(stats, analysis, sim_set=MAP_SET, case=law, sky=k, **common))
             clock["process"] += time.perf_counter() - t
+        _write_sky(
+            cache,
+            _sky_name(nside, sub_level, iterations, offsets, seed, k),
+            gauss[-1],
+            {law: maps[law][-1] for law in LAWS},
+            {law: realised[law][-1] for law in LAWS},
+        )
         log(f"sky {k}: made {clock['make']:.0f} s, processed {clock['process']:.0f} s so far")
     gauss = pd.concat([t.to_pandas() for t in gauss], ignore_index=True)
     maps = {law: pd.concat([t.to_pandas() for t in tables], ignore_index=True) for law, tables in maps.items()}
@@ -230,6 +254,52 @@ def run(
             detected[what] = bool(table.loc[table["filter"] == "combined", "detected"].iloc[0])
         combined.append({"sky": k, "gaussian_detected": detected["gaussian"], f"{first}_detected": detected[first]})
     return {"per_sky": pd.DataFrame(rows), "truth": truth, "combined": pd.DataFrame(combined), "seconds": clock, "scales": r_opt}
+
+
+def _sky_name(nside: int, sub_level: int, iterations: int, offsets, seed: int, sky: int) -> str:
+    """The cache's file stem of one sky: every argument that changes its rows."""
+    return f"nside{nside}_sub{sub_level}_it{iterations}_off{'_'.join(f'{o:g}' for o in offsets)}_seed{seed}_sky{sky:03d}"
+
+
+def _write_sky(cache: str | None, name: str, gauss_rows, map_rows: dict, realised: dict) -> None:
+    """Write one sky's rows (the Gaussian sky's, each law's map's) and its realised truth to ``cache``."""
+    if cache is None:
+        return
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    os.makedirs(cache, exist_ok=True)
+    tables = [gauss_rows.append_column("law", pa.array([""] * gauss_rows.num_rows))]
+    tables += [t.append_column("law", pa.array([law] * t.num_rows)) for law, t in map_rows.items()]
+    path = os.path.join(cache, name)
+    pq.write_table(pa.concat_tables(tables), path + ".parquet.tmp")
+    with open(path + ".json.tmp", "w") as f:
+        json.dump({law: {q: float(v) for q, v in r.items()} for law, r in realised.items()}, f)
+    os.replace(path + ".json.tmp", path + ".json")
+    os.replace(path + ".parquet.tmp", path + ".parquet")  # last: a sky is cached only once both are whole
+
+
+def _read_sky(cache: str | None, name: str):
+    """One sky's rows from ``cache`` as (Gaussian rows, law -> map rows, law -> realised), or None."""
+    if cache is None:
+        return None
+    path = os.path.join(cache, name)
+    if not (os.path.exists(path + ".parquet") and os.path.exists(path + ".json")):
+        return None
+    import json
+
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path + ".parquet")
+    with open(path + ".json") as f:
+        realised = json.load(f)
+    if set(realised) != set(LAWS):
+        raise ValueError(f"{path}.json holds the laws {sorted(realised)}, this run has {sorted(LAWS)}: empty the cache {cache}")
+    rows = {law: table.filter(pc.equal(table["law"], law)).drop_columns(["law"]) for law in ["", *LAWS]}
+    return rows.pop(""), rows, realised
 
 
 def summary(result: dict, n_errors: float = 2.0) -> pd.DataFrame:
@@ -287,6 +357,7 @@ def main(argv=None) -> int:
     parser.add_argument("--offsets", type=float, nargs="+", default=[-1.0, 0.0, 1.0])
     parser.add_argument("--seed", type=int, default=25)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--cache", default=None, help="a folder for each sky's rows: a stopped run resumes (module docstring)")
     args = parser.parse_args(argv)
     pd.set_option("display.width", 250)
     pd.set_option("display.max_columns", 30)
@@ -301,6 +372,7 @@ def main(argv=None) -> int:
             seed=args.seed,
             nthreads=args.threads,
             log=lambda line: print(line, flush=True),
+            cache=args.cache,
         )
         table = summary(result)
         print(
