@@ -21,6 +21,7 @@ include: "workflow/rules/checks.smk"
 include: "workflow/rules/power.smk"
 include: "workflow/rules/cumulants.smk"
 include: "workflow/rules/sphere.smk"
+include: "workflow/rules/verify.smk"
 include: "workflow/rules/summary.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/maps.smk"
@@ -28,11 +29,13 @@ include: "workflow/rules/maps.smk"
 
 # Aggregate targets: `snakemake --cores 2 tables` (figures, checks) builds every table (figure,
 # check) and what it needs; `all` is these, the Monte Carlo, the summary and the report pages.
+# `snakemake --cores 2 verify` (workflow/rules/verify.smk) also fails where a check does.
 
 
 rule tables:
     input:
         rules.table1.output,
+        rules.table1_explained.output,
         rules.table2.output,
         rules.table3.output,
         rules.table4.output,
@@ -55,6 +58,7 @@ rule checks:
         foreground_outputs(),
         expand(rules.powerlaw_check.output[0], channel=config["channels"]),
         expand(rules.cumulant_fit.output.design, channel=config["channels"]),
+        rules.verify_report.output,
 
 
 # `snakemake --cores 2 sphere`: the Monte Carlo on the whole sphere (workflow/rules/sphere.smk;

@@ -180,9 +180,13 @@ powerlaw_check:     # known answer: sources from dn/dS = A S^-alpha through the 
   amplitude: 20.0                  # Jy^(alpha-1) sr^-1, close to the paper's Table 5
   alpha: 2.3
   flux_limits_jy: [1.0, 0.7]
-  half_skies: 10                   # of the fit set's size (84 + 42 patches)
-  tolerance_errors: 3.0            # means within this many errors of the mean (rms / sqrt(half skies)) of the truth:
-                                   # 0.3 % false failures per quantity (32 of them), yet a 10 % alpha bias at 100 GHz fails
+  half_skies: 50                   # of the fit set's size (84 + 42 patches): a 10 % alpha bias at 1 Jy fails with
+                                   # probability >= 0.9 at both channels (results/summary.md, "Checks that can fail the run")
+  tolerance_errors: 4.0            # means within this many errors of the mean (rms / sqrt(half skies)) of the truth:
+                                   # 2e-4 false failures per quantity (t, 49 dof), 0.7 % over the 32 of `snakemake verify`
+
+verify:             # `snakemake verify --cores 2` fails where a check does (psng.analysis.verify)
+  tolerance_errors: 4.0            # counts, eq. 14, noise, foreground checks: cells within 4 errors of the mean
 
 sphere:             # beyond the paper: the Monte Carlo on the whole sphere, `snakemake sphere --cores 2` (not in `all`)
   nside: 1024       # 3.4' pixels (the paper's scale); 2048 supported

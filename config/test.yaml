@@ -74,8 +74,8 @@ powerlaw_check:     # known answer: sources from dn/dS = A S^-alpha through the 
   alpha: 2.3
   flux_limits_jy: [1.0, 0.7]
   half_skies: 4
-  tolerance_errors: 3.0            # means within this many errors of the mean (rms / sqrt(half skies)) of the truth:
-                                   # 0.3 % false failures per quantity (32 of them), yet a 10 % alpha bias at 100 GHz fails
+  tolerance_errors: 4.0            # as config.yaml; with 4 half skies (t, 3 dof: 3 % false failures per quantity)
+                                   # `snakemake verify` measures little here: results/summary.md gives its rates
 
 sphere:             # beyond the paper: the Monte Carlo on the whole sphere, `snakemake sphere --cores 2` (not in `all`)
   nside: 1024       # 3.4' pixels (the paper's scale); 2048 supported

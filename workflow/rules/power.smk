@@ -39,6 +39,39 @@ rule table1:
         "../scripts/table1.py"
 
 
+# Table 1 explained (issue #26): each MHW cell's power predicted from the filtered source
+# cumulants (eqs 12-14, 18-23) on the nosources backgrounds, with our K_ps and with the paper's.
+
+
+rule table1_explained:
+    input:
+        table1=rules.table1.output.parquet,
+        power=patch_files([SET_POWER]),
+        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
+        paper_table1=paper_table("table1"),
+        paper_table3=paper_table("table3"),
+    output:
+        csv=report(
+            "results/tables/table1_explained.csv",
+            caption="../report/table1_explained.rst",
+            category="Tables",
+            subcategory="Table 1: power of the tests",
+        ),
+        parquet="results/tables/table1_explained.parquet",
+    log:
+        "results/logs/table1_explained.log",
+    benchmark:
+        "results/benchmarks/table1_explained.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        patch_plan=patch_plan_of([SET_POWER]),
+        instrument=instruments(BEAM),
+        pixel_arcmin=config["patch"]["pixel_arcmin"],
+    script:
+        "../scripts/table1_explained.py"
+
+
 rule fig2:
     input:
         table=rules.table1.output.parquet,

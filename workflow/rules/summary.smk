@@ -5,6 +5,7 @@ rule summary:
     input:
         scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
         table1=rules.table1.output.csv,
+        table1_explained=rules.table1_explained.output.csv,
         paper_table1=paper_table("table1"),
         table2=rules.table2.output.csv,
         table3=rules.table3.output.csv,
@@ -14,6 +15,7 @@ rule summary:
         + foreground_outputs()
         + [rules.counts_check.output[0]],
         eq14=rules.eq14_check.output[0],
+        verify=rules.verify_report.output[0],
         design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
         sphere=sphere_section(),
         products=[

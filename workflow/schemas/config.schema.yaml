@@ -257,7 +257,7 @@ properties:
         type: number
         exclusiveMinimum: 0
         maximum: 10
-        description: "a mean over half skies passes within this many errors of the mean (half-sky rms / sqrt(half skies)) of the truth (3: 0.3 % false failures per quantity; beyond 10 no bias the tables could show fails)"
+        description: "a mean over half skies passes within this many errors of the mean (half-sky rms / sqrt(half skies)) of the truth (4 with 50 half skies: Student's t with 49 dof gives 2e-4 false failures per quantity; beyond 10 no bias the tables could show fails)"
   sphere:
     type: object
     additionalProperties: false
@@ -283,6 +283,18 @@ properties:
         description: "scales of the cumulant fit, R_opt + offset (arcmin); must include 0 (the tests' scale)"
       foregrounds: {type: boolean, default: true, description: "Galactic foregrounds in the nosources and flux-limit cases (never in gaussian)"}
       iterations: {type: integer, minimum: 0, maximum: 10, default: 3, description: "Jacobi iterations of the analysis of pixel maps (healpy's map2alm iter)"}
+  verify:
+    type: object
+    additionalProperties: false
+    description: "snakemake verify: the checks that can fail the run (psng.analysis.verify); the known answer's tolerance is powerlaw_check.tolerance_errors"
+    default: {}
+    properties:
+      tolerance_errors:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 10
+        default: 4.0
+        description: "a cell of the counts, eq. 14, noise and foreground checks fails beyond this many errors of the mean of its prediction (4: 6e-5 false failures per cell for a normal law, about 1 % over the ~180 cells of a paper-scale run)"
   cumulant_fit:
     type: object
     additionalProperties: false

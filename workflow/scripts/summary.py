@@ -11,6 +11,7 @@ def main(snakemake):
     text = summary_page(
         scales=inp.scales,
         table1=inp.table1,
+        table1_explained=inp.table1_explained,
         paper_table1=inp.paper_table1,
         table2=inp.table2,
         table3=inp.table3,
@@ -18,6 +19,7 @@ def main(snakemake):
         recovery=inp.recovery,
         checks=inp.checks,
         eq14=inp.eq14,
+        verify=inp.verify,
         design=inp.design,
         benchmarks=read_benchmarks(p.benchmark_dir),
         plan=p.patch_plan,

@@ -32,11 +32,14 @@ __all__ = [
     "half_sky_critical_count",
     "half_sky_detection",
     "PAPER_EXAMPLE_POWER",
+    "PAPER_EXAMPLE_CELL",
     "FisherDiscriminant",
 ]
 
 #: the paper's half-sky example (section 3): MHW2 kurtosis at 70 GHz and 0.4 Jy has power 0.13
 PAPER_EXAMPLE_POWER = 0.13
+#: that example's cell of Table 1: (channel GHz, flux limit Jy, filter, statistic)
+PAPER_EXAMPLE_CELL = (70.0, 0.4, "mhw2", "kurtosis")
 
 
 def threshold(null_values, significance: float = 0.05) -> float:

@@ -32,6 +32,8 @@ __all__ = [
     "monte_carlo_section",
     "models_section",
     "table1_section",
+    "table1_explained_section",
+    "verify_section",
     "table2_section",
     "table3_section",
     "table5_section",
@@ -306,6 +308,111 @@ def table1_section(power: pd.DataFrame, paper: pd.DataFrame, channels, *, half_s
     return "\n".join(lines)
 
 
+def table1_explained_section(explained: pd.DataFrame) -> str:
+    """Table 1 explained: how much of each flagged cell's difference from the paper our counts cause.
+
+    Parameters
+    ----------
+    explained : pandas.DataFrame
+        ``results/tables/table1_explained.csv`` (:func:`psng.analysis.power_prediction.explain_power`).
+
+    Returns
+    -------
+    str
+        The section: the method in one paragraph, per channel the mean differences over all cells
+        and over the flagged ones, and the flagged cells.
+    """
+    if explained.empty:
+        return "No MHW cell with sources in Table 1.\n"
+    t = explained.copy()
+    lines = [
+        "Each MHW cell's power predicted from the filtered source cumulants: per patch, the `nosources` background's "
+        "filtered k2, k3, k4 plus the eq. 14 factors times the patch's own source pixel cumulants (eqs 12-14), the "
+        "statistic of eqs 18-23, the cell's threshold (from the gaussian set). `pred` uses our sources as simulated, "
+        "`pred_paper_kps` the same sources scaled to the paper's Table 3 K3_ps, K4_ps (`k3_ratio`, `k4_ratio`: paper / "
+        "ours). In points: `diff` = ours - paper, `pred_error` = predicted - simulated (the method's own error: eq. 14 "
+        "per patch and the neglected background x source cross terms), `counts` = pred - pred_paper_kps (the part of "
+        "`diff` our counts cause), `residual` = diff - counts. The counts are *calibrated* on Table 3's K_ps "
+        "(`paper_fit`), so `counts` measures where that calibration misses, not a prediction. `high`, `low`: our "
+        "simulated power within each noise zone. Method: `psng.analysis.power_prediction`; all cells: "
+        "`results/tables/table1_explained.csv`.",
+        "",
+    ]
+    agg = {"cells": ("diff_pct", "size"), "diff": ("diff_pct", "mean"), "counts": ("counts_pct", "mean")}
+    agg |= {"residual": ("residual_pct", "mean"), "pred_error": ("pred_error_pct", "mean"), "pred_error_abs": ("pred_abs", "mean")}
+    t["pred_abs"] = t["pred_error_pct"].abs()
+    both = []
+    for label, sel in (("all", t.index == t.index), ("flagged", t["flagged"].to_numpy(bool))):
+        both.append(t[sel].groupby("channel").agg(**agg).reset_index().assign(cells_of=label))
+    lines += ["Mean over cells, in points:", "", markdown_table(pd.concat(both, ignore_index=True)), ""]
+    flagged = t[t["flagged"].to_numpy(bool)]
+    if len(flagged):
+        cols = {
+            "channel": "channel",
+            "flux_limit_jy": "flux_limit_jy",
+            "filter": "filter",
+            "statistic": "statistic",
+            "power": "sim",
+            "power_high": "high",
+            "power_low": "low",
+            "power_pred": "pred",
+            "power_pred_paper_kps": "pred_paper_kps",
+            "power_paper": "paper",
+            "diff_pct": "diff",
+            "counts_pct": "counts",
+            "residual_pct": "residual",
+            "counts_share": "counts_share",
+            "k3_ps_ratio": "k3_ratio",
+            "k4_ps_ratio": "k4_ratio",
+        }
+        lines += [
+            "Flagged cells (beyond 2 sigma of the paper, and the paper's half-sky example), powers as fractions:",
+            "",
+            markdown_table(flagged[list(cols)].rename(columns=cols)),
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def verify_section(table: pd.DataFrame) -> str:
+    """Checks that can fail the run (``snakemake verify``): per check its cells, failures,
+    tolerance and false-failure rate, each failed cell, and the known answer's detectable biases.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        ``results/checks/verify.csv`` (:func:`psng.analysis.verify.verify_table`).
+
+    Returns
+    -------
+    str
+        The section.
+    """
+    from psng.analysis.verify import DETECTION_PROBABILITY, check_rates, failures
+
+    lines = [
+        "`snakemake verify --cores 2` exits non-zero, printing one line per failed cell, when a cell's pull (its "
+        "simulated mean less the prediction, in errors of that mean) is not finite or beyond its tolerance. The "
+        "false-failure rate of a check is at most the sum over its cells of P(|t_(n-1)| > tolerance) for a correct run "
+        "(`psng.analysis.verify`).",
+        "",
+        markdown_table(check_rates(table)),
+        "",
+    ]
+    failed = failures(table)
+    lines += ["Failed cells:", "", *[f"- {x}" for x in failed], ""] if failed else ["Every cell passes.", ""]
+    ka = table[(table["check"] == "known_answer") & table["cell"].str.contains(r" (?:alpha|a) \(", regex=True)]
+    if len(ka):
+        lines += [
+            f"Known answer: the smallest bias of alpha and A that fails its cell with probability {DETECTION_PROBABILITY:g} "
+            "((tolerance + z) errors of the mean, in percent of the truth):",
+            "",
+            markdown_table(ka[["cell", "n", "pull", "tolerance", "detectable_bias_pct"]]),
+            "",
+        ]
+    return "\n".join(lines)
+
+
 def models_section(models: dict) -> str:
     """The counts, foreground and noise models of each channel (``models``: channel ->
     :func:`psng.config.models.channel_models`), with every fallback and its reason."""
@@ -397,6 +504,7 @@ def summary_page(
     *,
     scales,
     table1,
+    table1_explained,
     paper_table1,
     table2,
     table3,
@@ -405,6 +513,7 @@ def summary_page(
     checks,
     eq14,
     design,
+    verify,
     benchmarks: dict,
     plan: dict,
     seed: int,
@@ -429,6 +538,8 @@ def summary_page(
         The optimal-scale files (rule optimal_scales).
     table1, table2, table3, table5 : str
         The tables' CSVs.
+    table1_explained : str
+        Table 1 explained (rule table1_explained).
     paper_table1 : str
         The paper's Table 1 (its directory is named as where the paper's values come from).
     recovery : list of str
@@ -439,6 +550,8 @@ def summary_page(
         The eq. 14 check (rule eq14_check).
     design : list of str
         The eq. 14 designs of rule cumulant_fit.
+    verify : str
+        The checks' verdicts (rule verify_report).
     benchmarks : dict
         :func:`read_benchmarks`.
     plan : dict
@@ -501,6 +614,9 @@ def summary_page(
             half_sky_patches=half_sky_patches,
             confidence=confidence,
         ),
+        "### Table 1 explained: the power predicted from the filtered source cumulants",
+        "",
+        table1_explained_section(pd.read_csv(table1_explained)),
         "## Table 2: cumulants of each component (noise, CMB predicted; sources, foregrounds calibrated)",
         "",
         table2_section(pd.read_csv(table2)),
@@ -520,6 +636,9 @@ def summary_page(
         "## Known answer: an exact power law through the whole chain",
         "",
         recovery_section(read_all(recovery, pd.read_csv), estimator),
+        "## Checks that can fail the run (`snakemake verify`)",
+        "",
+        verify_section(pd.read_csv(verify)),
     ]
     sections += [Path(path).read_text() for path in sphere]
     return "\n".join(sections)

@@ -1,0 +1,203 @@
+"""Checks that can fail the run: each check's cells against their tolerance (``snakemake verify``).
+
+Every check of the workflow compares a simulated mean with a prediction, in errors of that mean
+(a *pull*).  A cell passes when its pull is finite and |pull| <= its tolerance k; NaN fails (a
+comparison written as ``not |x| > k`` would pass it).  The checks and their cells:
+
+- ``known_answer`` (rule powerlaw_check): K3, K4, alpha, A of an exact power law through the
+  whole chain, per channel, flux limit and source (the MHWF fit, the source-only maps), the
+  run's estimator; pull ``offset_in_errors``, n = the half skies that gave a value;
+  k = ``powerlaw_check.tolerance_errors``;
+- ``counts`` (rule counts_check): the source-only maps' K3, K4 against eqs 27, 29 of each
+  counts model, per channel and flux limit; n = patches;
+- ``eq14`` (rule eq14_check): the filtered source maps' K3, K4 (and the pixel N) against eqs
+  13, 14, 27, 29; n = patches;
+- ``noise`` (rule noise_check): the gaussian set's noise K4 against the rms pool's 3 Var(sigma^2);
+- ``foregrounds`` (rule foreground_check): the half skies' foreground K3, K4 against the pool's
+  expectation; n = half skies;
+
+the last four with k = ``verify.tolerance_errors``.
+
+**False-failure rate.**  A mean of n values over its error of the mean follows Student's t with
+n - 1 degrees of freedom when the values are Gaussian (and a normal law as n grows: the means
+here are of >= 100 values at paper scale), so a cell of a correct run fails with probability
+p = 2 (1 - T_{n-1}(k)); a check of N cells fails with probability at most the sum of its cells'
+p (Bonferroni: the cells of one flux limit share their sources, so the bound is loose).  Both
+are in the table (:func:`verify_table`) and the summary.  At the test configuration's sizes
+(n = 2 half skies) p is large: there ``verify`` measures little, and says so.
+
+**Detectable bias.**  For the known answer, ``detectable_bias_pct`` is the smallest bias that
+fails the cell with probability 0.9: (k + z_0.9) errors of the mean (z_0.9 = 1.2816), in
+percent of the truth.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy import stats as sps
+
+__all__ = ["CHECKS", "DETECTION_PROBABILITY", "cell_false_failure", "verify_table", "failures", "check_rates", "report_lines"]
+
+CHECKS = ("known_answer", "counts", "eq14", "noise", "foregrounds")
+#: the probability with which ``detectable_bias_pct`` is detected
+DETECTION_PROBABILITY = 0.9
+COLUMNS = ["check", "cell", "pull", "n", "tolerance", "passed", "false_failure_rate", "detectable_bias_pct"]
+
+
+def cell_false_failure(tolerance: float, n) -> float:
+    """P(|pull| > tolerance) for a correct cell: Student's t with n - 1 degrees of freedom.
+
+    Parameters
+    ----------
+    tolerance : float
+        k, in errors of the mean.
+    n : int or None
+        The values behind the mean (>= 2); None or NaN: a normal law.
+
+    Returns
+    -------
+    float
+        The probability (NaN for n < 2: no error of the mean).
+    """
+    if n is None or not np.isfinite(n):
+        return float(2.0 * sps.norm.sf(tolerance))
+    if n < 2:
+        return float("nan")
+    return float(2.0 * sps.t.sf(tolerance, int(n) - 1))
+
+
+def _cells(check: str, labels, pulls, ns, tolerance: float, detectable=None) -> pd.DataFrame:
+    pulls = np.asarray(pulls, dtype=float)
+    ns = [None if n is None or not np.isfinite(n) else int(n) for n in ns]
+    out = pd.DataFrame(
+        {
+            "check": check,
+            "cell": list(labels),
+            "pull": pulls,
+            "n": [np.nan if n is None else n for n in ns],
+            "tolerance": float(tolerance),
+            "passed": np.isfinite(pulls) & (np.abs(np.nan_to_num(pulls, nan=np.inf)) <= tolerance),
+            "false_failure_rate": [cell_false_failure(tolerance, n) for n in ns],
+            "detectable_bias_pct": np.nan if detectable is None else np.asarray(detectable, dtype=float),
+        }
+    )
+    return out[COLUMNS]
+
+
+def _known_answer(recovery: pd.DataFrame, tolerance: float, estimator: str) -> pd.DataFrame:
+    r = recovery[recovery["estimator"] == estimator]
+    labels = [f"{x.channel} {x.flux_limit_jy:g} Jy {x.quantity} ({x.source})" for x in r.itertuples()]
+    n = (r["n_half_skies"] - r["n_excluded"]).to_numpy(float)
+    z = sps.norm.ppf(DETECTION_PROBABILITY)
+    detectable = 100 * (tolerance + z) * r["error_of_mean"].to_numpy(float) / r["truth"].abs().to_numpy(float)
+    return _cells("known_answer", labels, r["offset_in_errors"], n, tolerance, detectable)
+
+
+def _counts(counts: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    parts = []
+    for m in (3, 4):
+        labels = [f"{x.model} {x.channel} {x.flux_limit_jy:g} Jy K{m}" for x in counts.itertuples()]
+        pull = (counts[f"k{m}_sim_mean"] - counts[f"k{m}_integral"]) / counts[f"k{m}_sim_sem"]
+        parts.append(_cells("counts", labels, pull, counts["n_patches"].to_numpy(float), tolerance))
+    return pd.concat(parts, ignore_index=True)
+
+
+def _eq14(eq14: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    labels = [
+        f"{x.channel} {x.flux_limit_jy:g} Jy {x.filter}" + ("" if pd.isna(x.scale_arcmin) else f" {x.scale_arcmin:g}'") + f" {x.statistic}"
+        for x in eq14.itertuples()
+    ]
+    return _cells("eq14", labels, eq14["pull_counts"], eq14["n_patches"].to_numpy(float), tolerance)
+
+
+def _noise(noise: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    labels = [f"{x.channel} {x.zone} K4" for x in noise.itertuples()]
+    pull = (noise["k4_sim_mean"] - noise["k4_pool"]) / noise["k4_sim_sem"]
+    return _cells("noise", labels, pull, [None] * len(noise), tolerance)
+
+
+def _foregrounds(fg: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    labels = [f"{x.model} {x.channel} {x.statistic}" for x in fg.itertuples()]
+    pull = (fg["sim_half_sky_mean"] - fg["pool_expectation"]) / (fg["sim_half_sky_rms"] / np.sqrt(fg["n_half_skies"]))
+    return _cells("foregrounds", labels, pull, fg["n_half_skies"].to_numpy(float), tolerance)
+
+
+def verify_table(
+    *,
+    recovery: pd.DataFrame,
+    counts: pd.DataFrame,
+    eq14: pd.DataFrame,
+    noise: pd.DataFrame | None,
+    foregrounds: pd.DataFrame | None,
+    known_answer_tolerance: float,
+    tolerance: float,
+    estimator: str,
+) -> pd.DataFrame:
+    """Every cell of every check with its pull, tolerance and verdict (module docstring).
+
+    Parameters
+    ----------
+    recovery : pandas.DataFrame
+        The known-answer CSVs of every channel (rule powerlaw_check), concatenated.
+    counts, eq14 : pandas.DataFrame
+        ``results/checks/counts_models.csv``, ``results/checks/eq14_sources.csv``.
+    noise, foregrounds : pandas.DataFrame or None
+        ``results/checks/noise_k4.csv``, ``results/checks/foregrounds.csv``; None where the run
+        has no such check (uniform noise, no foregrounds).
+    known_answer_tolerance, tolerance : float
+        k of the known answer and of the other checks (errors of the mean).
+    estimator : str
+        The run's cumulant-fit estimator (the known answer's rows of it).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``check``, ``cell``, ``pull``, ``n``, ``tolerance``, ``passed``,
+        ``false_failure_rate`` (per cell), ``detectable_bias_pct`` (known answer).
+    """
+    parts = [
+        _known_answer(recovery, known_answer_tolerance, estimator),
+        _counts(counts, tolerance),
+        _eq14(eq14, tolerance),
+    ]
+    if noise is not None:
+        parts.append(_noise(noise, tolerance))
+    if foregrounds is not None:
+        parts.append(_foregrounds(foregrounds, tolerance))
+    return pd.concat(parts, ignore_index=True)
+
+
+def failures(table: pd.DataFrame) -> list[str]:
+    """One line per failed cell: the check, the cell, its pull, tolerance and n."""
+    out = []
+    for x in table[~table["passed"].astype(bool)].itertuples():
+        n = "" if pd.isna(x.n) else f", n = {int(x.n)}"
+        out.append(f"FAILED {x.check}: {x.cell}: pull {x.pull:+.2f} errors of the mean, tolerance {x.tolerance:g}{n}")
+    return out
+
+
+def check_rates(table: pd.DataFrame) -> pd.DataFrame:
+    """Per check: cells, failures, tolerance, the largest |pull| and the false-failure rate (at most
+    the sum of its cells')."""
+    t = table.assign(abs_pull=table["pull"].abs(), failed=~table["passed"].astype(bool))
+    g = t.groupby("check", sort=False)
+    out = g.agg(
+        cells=("cell", "size"),
+        failed=("failed", "sum"),
+        tolerance=("tolerance", "first"),
+        largest_abs_pull=("abs_pull", "max"),
+        false_failure_rate=("false_failure_rate", lambda p: float(min(1.0, np.sum(p)))),
+    )
+    return out.reset_index()
+
+
+def report_lines(table: pd.DataFrame) -> list[str]:
+    """What ``snakemake verify`` prints: one line per check (cells, failures, tolerance,
+    false-failure rate), then one per failed cell, or that every check passes."""
+    lines = [
+        f"{x.check}: {x.cells} cells, {x.failed} failed, tolerance {x.tolerance:g} errors of the mean, "
+        f"false-failure rate <= {x.false_failure_rate:.2g}"
+        for x in check_rates(table).itertuples()
+    ]
+    return lines + (failures(table) or ["verify: every check passes"])
