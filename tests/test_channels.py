@@ -124,17 +124,17 @@ def test_a_model_that_needs_no_paper_row_is_not_replaced(planck_all):
     assert channel_models(cfg, "30GHz", root=REPO)["foreground_model"] == "none"
 
 
+@pytest.mark.parametrize("block, key", [("source_counts", "fallback_model"), ("reporting", "fig3_counts_model")])
 @pytest.mark.parametrize(
     "fallback, message",
-    [
-        ("dezotti", r"^config key 'source_counts\.fallback_model': 'dezotti': not defined in 'counts_models'"),
-        ("toffolatti_standin", r"^config key 'source_counts\.fallback_model': 'toffolatti_standin': a cumulant_fit model"),
-    ],
+    [("dezotti", r"'dezotti': not defined in 'counts_models'"), ("toffolatti_standin", r"'toffolatti_standin': a cumulant_fit model")],
 )
-def test_a_bad_fallback_model_is_rejected_by_name(fallback, message):
+def test_a_bad_fallback_model_is_rejected_by_name(block, key, fallback, message):
+    """A model drawn in every channel (the fallback; Figure 3's paper counts) must be defined and
+    not a cumulant fit (which covers only the channels of its paper table's rows)."""
     bad = load(REPO / "config" / "config.yaml")
-    bad["source_counts"]["fallback_model"] = fallback
-    with pytest.raises(ConfigError, match=message):
+    bad.setdefault(block, {})[key] = fallback
+    with pytest.raises(ConfigError, match=rf"^config key '{block}\.{key}': {message}"):
         validate(bad)
 
 

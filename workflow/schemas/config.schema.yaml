@@ -328,6 +328,10 @@ properties:
         exclusiveMinimum: 0
         maximum: 100
         default: 1.0
+      fig3_counts_model:
+        description: "Figure 3's first panel, the paper's figure: the counts the power laws are drawn against (an entry of counts_models, a table or power_law model; the paper's: the De Zotti et al. 2005 counts). Its second panel draws them against the counts the run simulated"
+        type: string
+        default: dezotti2005
       separation_flux_limits_jy:
         description: "Table 4's Markdown page: the flux limits of its model-separation rows (each one of flux_limits_jy)"
         type: array

@@ -343,15 +343,19 @@ def check(config: dict) -> None:
     if counts["model"] not in config["counts_models"]:
         defined = ", ".join(config["counts_models"])
         raise ConfigError(f"config key 'source_counts.model': {counts['model']!r}: not defined in 'counts_models' (defined: {defined})")
-    fallback = counts["fallback_model"]
-    if fallback not in config["counts_models"]:
-        defined = ", ".join(config["counts_models"])
-        raise ConfigError(f"config key 'source_counts.fallback_model': {fallback!r}: not defined in 'counts_models' (defined: {defined})")
-    if config["counts_models"][fallback]["kind"] == "cumulant_fit":
-        raise ConfigError(
-            f"config key 'source_counts.fallback_model': {fallback!r}: a cumulant_fit model is fitted to paper rows, so it "
-            "cannot stand in for a channel without them (use a table or power_law model, e.g. dezotti2005)"
-        )
+    # a model drawn from, or drawn against, in every channel: a table or power_law model
+    for key, fallback in (
+        ("source_counts.fallback_model", counts["fallback_model"]),
+        ("reporting.fig3_counts_model", config["reporting"]["fig3_counts_model"]),
+    ):
+        if fallback not in config["counts_models"]:
+            defined = ", ".join(config["counts_models"])
+            raise ConfigError(f"config key '{key}': {fallback!r}: not defined in 'counts_models' (defined: {defined})")
+        if config["counts_models"][fallback]["kind"] == "cumulant_fit":
+            raise ConfigError(
+                f"config key '{key}': {fallback!r}: a cumulant_fit model is fitted to paper rows, so it "
+                "cannot stand in for a channel without them (use a table or power_law model, e.g. dezotti2005)"
+            )
     if counts["s_min_jy"] >= counts["s_max_jy"]:
         raise ConfigError(f"config key 'source_counts.s_min_jy': {counts['s_min_jy']}: must be below s_max_jy={counts['s_max_jy']}")
     for name, spec in config["counts_models"].items():
