@@ -2,6 +2,7 @@
 that depends on the configuration taken from the caller, the files' number format, and a
 table script run as a function of a stand-in snakemake object."""
 
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -11,7 +12,11 @@ import pytest
 from psng.flatsky import FlatPatch
 from psng.outputs.markdown import number_words
 from psng.outputs.tables import (
+    FIGURE3_FLUX_RANGE_JY,
+    counts_model_label,
     fallback_reasons,
+    figure3,
+    figure3_ratios,
     paper_values,
     read_all,
     read_by_channel,
@@ -21,6 +26,7 @@ from psng.outputs.tables import (
     table3_markdown,
     zone_mix,
 )
+from psng.sky.counts import power_law, to_json_dict
 from psng.theory import powerlaw_k3, powerlaw_k4
 from psng.units import flux_to_temperature_factor
 
@@ -173,3 +179,88 @@ def test_table5_script_as_a_function(tmp_path):
     assert len(pd.read_parquet(tmp_path / "halves.parquet")) == 6
     page = open(out["md"]).read()
     assert "## 70GHz, `gaussian_total` (default)" in page and "(2.19 +- 0.43)" in page
+
+
+def figure3_table5(channels=("70GHz", "100GHz")):
+    """Table 5's 1 Jy rows for Figure 3: ours alpha 2.3, A 20 (MHWF) and A 40 (source-only); the paper's 70 GHz row."""
+    return pd.DataFrame(dict(channel=list(channels), estimator="gaussian_total", flux_limit_jy=1.0, alpha_mean=2.3, a_mean=20.0,
+                             alpha_ps_mean=2.3, a_ps_mean=40.0, paper_alpha_mean=[2.19, np.nan], paper_a_mean=[24.3, np.nan],
+                             paper_alpha_ps_mean=[2.32, np.nan], paper_a_ps_mean=[22.1, np.nan]))  # fmt: skip
+
+
+def test_figure3_ratios_are_those_of_the_laws_to_the_counts():
+    """Figure 3's numbers (the legends' and the log's): A S^-alpha (eq. 26) over the counts at
+    0.1 and 1 Jy, the paper's range. Against counts that are the MHWF law itself the ratio is 1,
+    against twice the law the source-only law (A 40) is 1 too; the paper's own Table 5 laws are
+    drawn only in the paper's panel and only where the paper has the channel (70 GHz). A power
+    law is one node segment of SourceCounts, so the ratios are exact to rounding (1e-12)."""
+    assert FIGURE3_FLUX_RANGE_JY == (0.1, 1.0)
+    law = {ch: power_law(20.0, 2.3, 1e-3, 10.0, name="law") for ch in ("70GHz", "100GHz")}
+    double = {ch: power_law(40.0, 2.3, 1e-3, 10.0, name="double") for ch in ("70GHz", "100GHz")}
+    ratios = figure3_ratios(figure3_table5(), {"paper": law, "simulated": double}, flux_limit_jy=1.0, estimator="gaussian_total")
+    got = ratios.set_index(["panel", "channel", "fit"])
+    assert set(got.index) == {("paper", ch, f) for ch in ("70GHz", "100GHz") for f in ("mhwf", "source_only")} | {
+        ("paper", "70GHz", "paper_mhwf"),
+        ("paper", "70GHz", "paper_source_only"),
+    } | {("simulated", ch, f) for ch in ("70GHz", "100GHz") for f in ("mhwf", "source_only")}
+    assert got.loc[("paper", "100GHz", "mhwf"), ["ratio_lo", "ratio_hi"]].tolist() == pytest.approx([1.0, 1.0], rel=1e-12)
+    assert got.loc[("paper", "70GHz", "source_only"), ["ratio_lo", "ratio_hi"]].tolist() == pytest.approx([2.0, 2.0], rel=1e-12)
+    assert got.loc[("simulated", "70GHz", "source_only"), ["ratio_lo", "ratio_hi"]].tolist() == pytest.approx([1.0, 1.0], rel=1e-12)
+    # the paper's 70 GHz MHWF law, 24.3 S^-2.19, over 20 S^-2.3
+    paper = got.loc[("paper", "70GHz", "paper_mhwf")]
+    assert [paper.ratio_lo, paper.ratio_hi] == pytest.approx([24.3 / 20.0 * 0.1**0.11, 24.3 / 20.0], rel=1e-12)
+    assert set(got.counts_model) == {"law", "double"}
+
+
+def figure3_files(tmp_path):
+    """Counts files as rule counts_model writes them: the paper's (a table model) and the simulated (fitted to Table 3)."""
+    paths = {}
+    for panel, name, info in (
+        ("reference", "dezotti2005", {"kind": "table", "table": "data/source_counts/dezotti2005/radio_counts_{frequency}GHz.txt"}),
+        ("simulated", "paper_fit", {"kind": "cumulant_fit", "target": "data/paper/table3_cumulant_fit.csv", "columns": "k3_ps"}),
+    ):
+        for ch, amp in (("70GHz", 20.0), ("100GHz", 18.0)):
+            path = tmp_path / f"{name}_{ch}.json"
+            record = {**to_json_dict(power_law(amp, 2.2, 1e-3, 10.0, name=name)), "model": {"name": name, **info}}
+            path.write_text(json.dumps(record))
+            paths.setdefault(panel, []).append(str(path))
+    return paths
+
+
+def test_figure3_says_which_panel_is_which(tmp_path):
+    """The figure (rule fig3's script as a function) and its report caption: the left column is
+    the paper's Figure 3, against the De Zotti counts (reporting.fig3_counts_model); the right is
+    ours, against the counts simulated, labelled as calibrated to the paper's Table 3; both over
+    the paper's 0.1-1 Jy; the PNG and PDF are written."""
+    files = figure3_files(tmp_path)
+    figure3_table5().to_parquet(tmp_path / "t5.parquet")
+    out = [str(tmp_path / "fig3.png"), str(tmp_path / "fig3.pdf")]
+    sm = SimpleNamespace(
+        log=[str(tmp_path / "log.txt")],
+        input=SimpleNamespace(table5=str(tmp_path / "t5.parquet"), **files),
+        output=out,
+        params=SimpleNamespace(channels=["70GHz", "100GHz"], flux_limit_jy=1.0, estimator="gaussian_total"),
+    )
+    load_script("fig3_counts").main(sm)
+    assert all((tmp_path / f).stat().st_size > 0 for f in ("fig3.png", "fig3.pdf"))
+    assert "paper_mhwf" in (tmp_path / "log.txt").read_text()  # the ratios are logged
+
+    ref = dict(zip(["70GHz", "100GHz"], files["reference"], strict=True))
+    sim = dict(zip(["70GHz", "100GHz"], files["simulated"], strict=True))
+    fig = figure3(figure3_table5(), ref, sim, flux_limit_jy=1.0, estimator="gaussian_total")
+    axes = np.array(fig.axes).reshape(2, 2)
+    for row, ch in zip(axes, ("70GHz", "100GHz"), strict=True):
+        left, right = row
+        assert left.get_title() == f"{ch}, the paper's Figure 3: dezotti2005"
+        assert right.get_title() == f"{ch}, ours, the counts simulated: paper_fit"
+        assert left.get_xlim() == pytest.approx(FIGURE3_FLUX_RANGE_JY) and right.get_xlim() == pytest.approx(FIGURE3_FLUX_RANGE_JY)
+        legend = [t.get_text() for t in right.get_legend().get_texts()]
+        assert legend[0] == "counts: paper_fit, calibrated to the paper's Table 3"
+    # the paper's laws beside ours in the paper's panel only, where the paper has the channel
+    assert len(axes[0, 0].get_legend().get_texts()) == 5 and len(axes[1, 0].get_legend().get_texts()) == 3
+    title = fig.get_suptitle()
+    assert "Left: the paper's Figure 3, against the dezotti2005 counts" in title and "calibrated" in title
+    caption = (REPO / "workflow" / "report" / "fig3.rst").read_text()
+    for words in ("Left column, the paper's figure", "De\nZotti", "Right column,\nours", "*calibrated*", "0.1-1 Jy"):
+        assert words.replace("\n", " ") in " ".join(caption.split()), words
+    assert counts_model_label({"name": "x", "model": {"kind": "power_law"}}) == "x"

@@ -162,7 +162,12 @@ rule table5:
 rule fig3:
     input:
         table5=rules.table5.output.parquet,
-        counts=[counts_file(ch) for ch in config["channels"]],
+        # the paper's figure: the De Zotti counts (reporting.fig3_counts_model); ours: the counts simulated
+        reference=[
+            counts_file(ch, config["reporting"]["fig3_counts_model"])
+            for ch in config["channels"]
+        ],
+        simulated=[counts_file(ch) for ch in config["channels"]],
     output:
         report(
             "results/figures/fig3_counts_powerlaw.png",
@@ -178,7 +183,6 @@ rule fig3:
         "../../envs/psng.yaml"
     params:
         channels=config["channels"],
-        models={ch: m["counts_model"] for ch, m in channel_models().items()},
         flux_limit_jy=config["reporting"]["fit_flux_limit_jy"],
         estimator=config["cumulant_fit"]["estimator"],
     script:

@@ -1,6 +1,7 @@
-"""Figure 3: each channel's counts model against the power laws fitted at one flux limit
-(reporting.fit_flux_limit_jy; the paper's: 1 Jy), from the MHWF estimates and from the
-source-only cumulants, 0.01-1 Jy (psng.outputs.tables.figure3)."""
+"""Figure 3: the power laws fitted at one flux limit (reporting.fit_flux_limit_jy; the paper's:
+1 Jy), from the MHWF estimates and from the source-only cumulants, 0.1-1 Jy, against the
+paper's counts (reporting.fig3_counts_model: De Zotti) and against the counts the run simulated
+(psng.outputs.tables.figure3)."""
 
 import pandas as pd
 
@@ -10,11 +11,11 @@ from psng.outputs.tables import figure3
 
 def main(snakemake):
     log_to(snakemake.log[0])
-    p = snakemake.params
+    p, i = snakemake.params, snakemake.input
     fig = figure3(
-        pd.read_parquet(snakemake.input.table5),
-        dict(zip(p.channels, snakemake.input.counts, strict=True)),
-        p.models,
+        pd.read_parquet(i.table5),
+        dict(zip(p.channels, i.reference, strict=True)),
+        dict(zip(p.channels, i.simulated, strict=True)),
         flux_limit_jy=p.flux_limit_jy,
         estimator=p.estimator,
     )
