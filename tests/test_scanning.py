@@ -14,9 +14,14 @@ from psng.sky.scanning import (
     RmsMapPool,
     ScanRings,
     ScanStrategy,
+    grid_directions,
+    half_sky_k4,
+    histogram_k4,
+    hit_histogram,
     hit_map,
     hit_pool,
     patch_hits,
+    patch_hits_healpix,
     patch_projection,
     pixel_index,
     pool_k4,
@@ -97,6 +102,17 @@ def test_a_single_ring_through_the_patch_lands_on_its_column():
     assert ring_distance == pytest.approx(90.0 - 1.5 / 60.0, abs=1e-3 / 60.0)
 
 
+def whole_ring_samples(rings, horn):
+    """Every sample of the horn's whole circles, shape (rings, samples per spin, 3): the brute force."""
+    n_spin = rings.focal_plane.samples_per_spin(rings.strategy)
+    rho = np.radians(horn.ring_radius_deg)
+    k = np.arange(int(np.ceil(n_spin)))
+    psi = (k[None, :] + rings.sample_phase[:, None]) * 2 * np.pi / n_spin + np.radians(horn.phase_deg)
+    return np.cos(rho) * rings.axes[:, None, :] + np.sin(rho) * (
+        np.cos(psi)[..., None] * rings.u[:, None, :] + np.sin(psi)[..., None] * rings.v[:, None, :]
+    )
+
+
 def test_patch_hits_equal_a_brute_force_count_of_whole_rings():
     # The analytic arc selection loses and duplicates nothing: for 3 days of pointing
     # periods (72 rings) of the six 70 GHz horns, binning only the arcs near the patch
@@ -109,15 +125,9 @@ def test_patch_hits_equal_a_brute_force_count_of_whole_rings():
     lon, lat = 275.0, 10.0  # ~87.5 deg from the spin axes (longitude 187-190 deg): crossed by these rings
     h = patch_hits(rings, lon, lat, patch)
     proj = patch_projection(lon, lat, patch)
-    n_spin = LFI70.samples_per_spin(strategy)
     expect = np.zeros(patch.n_pixels, dtype=np.int64)
     for horn in LFI70.horns:
-        rho = np.radians(horn.ring_radius_deg)
-        k = np.arange(int(np.ceil(n_spin)))
-        psi = (k[None, :] + rings.sample_phase[:, None]) * 2 * np.pi / n_spin + np.radians(horn.phase_deg)
-        vec = np.cos(rho) * rings.axes[:, None, :] + np.sin(rho) * (
-            np.cos(psi)[..., None] * rings.u[:, None, :] + np.sin(psi)[..., None] * rings.v[:, None, :]
-        )
+        vec = whole_ring_samples(rings, horn)
         pix = pixel_index(proj, vec.reshape(-1, 3), patch)
         expect += np.bincount(pix[pix >= 0], minlength=patch.n_pixels) * strategy.spins_per_pointing * horn.detectors
     assert h.sum() > 0
@@ -218,6 +228,95 @@ def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
     assert k4[1] == pytest.approx(27 / 4 * 1e-20, rel=1e-12) and ratio[1] == pytest.approx(27 / 25, rel=1e-12)
 
 
+def test_histogram_k4_is_exact_for_the_hits_not_a_large_n_approximation():
+    """psng.sky.scanning.histogram_k4: K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2 over the pixels.
+    (1) Half the pixels with N = 1, half with N = 4: 1/N = 1, 1/4, mean 5/8, variance 9/64,
+    K4 / sigma^4 = 27/25 (pool_k4's two-rms map); mean rms 0.75 makes c = 1, v = 1, 1/4 and
+    K4 = 27/64.  Exact, so to rounding (1e-12).  (2) Issue #26's numbers: Poisson hits given
+    N >= 1 (counts 1e15 p(N), N = 1 ... 80: rounding 1e-12 of the sums E(1/N), E(1/N^2)
+    written out here) give 1.385 at lambda = 4.8 (the issue's "1.39"), more than twice the
+    large-lambda 3 / lambda = 0.625, and 0.63 (two figures, tolerance 0.005) at lambda = 9.7."""
+    from math import exp, factorial
+
+    two = np.ones((1, 8, 8), dtype=np.int64)
+    two[..., 4:] = 4
+    histogram = hit_histogram(two)
+    assert histogram.tolist() == [[0, 0], [1, 4], [32, 32]]
+    exact = histogram_k4(histogram, 0.75)
+    assert exact["k4_over_sigma4"][0] == pytest.approx(27 / 25, rel=1e-12) and exact["k4"][0] == pytest.approx(27 / 64, rel=1e-12)
+    n = np.arange(1, 81)
+    ratios = {}
+    for lam, quoted in ((4.8, 1.385), (9.7, 0.63)):
+        p = np.array([exp(-lam) * lam**k / factorial(k) for k in n])
+        poisson = np.stack([np.zeros_like(n), n, np.round(1e15 * p).astype(np.int64)])
+        ratios[lam] = histogram_k4(poisson, 1.0)["k4_over_sigma4"][0]
+        e1, e2 = (p / n).sum() / p.sum(), (p / n**2).sum() / p.sum()
+        assert ratios[lam] == pytest.approx(3 * (e2 - e1**2) / e1**2, rel=1e-9)
+        assert ratios[lam] == pytest.approx(quoted, abs=0.005)
+    assert ratios[4.8] > 2 * 3 / 4.8
+    with pytest.raises(ValueError, match="no hit"):
+        histogram_k4(np.array([[0, 0], [0, 3], [5, 5]]), 1.0)
+
+
+def test_histogram_k4_gives_the_mean_and_scatter_of_a_patch_sample_k4():
+    """The k4 of a patch is the sample cumulant m4 - 3 m2^2 of its pixels (psng.filters.statistics):
+    over 2000 noise maps of a 128^2 hit map (Poisson(3) + 1 hits, K4 / sigma^4 about 0.6) its
+    mean is histogram_k4's K4 (4 standard errors; the O(1/n) bias, about 6 sigma^4 / n, is 0.4 of
+    one) and its rms the delta-method sqrt(Var(k4)) (to 8 %: the rms of 2000 draws is good to
+    about 2 %, so 4 sigma; abs=0: pytest.approx's default 1e-12 would pass any (Delta T / T)^4).
+    The uniform-rms 24 sigma^8 / n is 3.7 times too small here."""
+    hits = 1 + np.random.default_rng(26).poisson(3.0, size=(1, 128, 128))
+    rms = rms_from_hits(hits, 2e-5)[0]
+    exact = histogram_k4(hit_histogram(hits), 2e-5)
+    assert exact["k4_over_sigma4"][0] > 0.4
+    k4 = cumulants(np.stack([noise_map(stream(26, "test", "70GHz", "noise", "high", i), rms) for i in range(2000)]))[:, 2]
+    assert abs(k4.mean() - exact["k4"][0]) < 4 * sem(k4)
+    assert k4.std(ddof=1) == pytest.approx(np.sqrt(exact["k4_variance"][0]), rel=0.08, abs=0)
+    assert np.sqrt(24 * exact["sigma2"][0] ** 4 / hits.size) < 0.8 * k4.std(ddof=1)
+
+
+def test_half_sky_k4_adds_the_pool_spread_to_the_sampling_noise():
+    """psng.sky.scanning.half_sky_k4: a patch's k4 varies by Var_j(k4_j) + E_j(Var(k4 | j)), the
+    mean of n patches by that over n.  Two maps, k4 = 1 and 3, sampling variances 0.5 and 1.5, n = 4:
+    mean 2, rms sqrt((1 + 1) / 4), exact (1e-12); a one-map pool keeps only sqrt(0.5 / 4).  A
+    Monte Carlo of 40000 such half skies (Gaussian k4 about each map's mean) agrees to 3 % (its
+    rms is good to 0.4 %)."""
+    mean, rms = half_sky_k4(np.array([1.0, 3.0]), np.array([0.5, 1.5]), 4)
+    assert mean == 2.0 and rms == pytest.approx(np.sqrt(0.5), rel=1e-12)
+    assert half_sky_k4(np.array([1.0]), np.array([0.5]), 4)[1] == pytest.approx(np.sqrt(0.125), rel=1e-12)
+    rng = np.random.default_rng(4)
+    j = rng.integers(2, size=(40000, 4))
+    draws = np.array([1.0, 3.0])[j] + np.sqrt(np.array([0.5, 1.5])[j]) * rng.standard_normal(j.shape)
+    assert draws.mean(axis=1).std() == pytest.approx(rms, rel=0.03)
+
+
+def test_healpix_hits_count_every_sample_of_the_pixels_under_the_patch():
+    """psng.sky.scanning.patch_hits_healpix: each patch pixel holds the hits of the HEALPix pixel
+    under its centre, counted from the same samples as patch_hits: integer equality with
+    binning every sample of the whole circles of 72 pointing periods (the brute force of
+    test_patch_hits_equal_a_brute_force_count_of_whole_rings) by healpy vec2pix.  At nside 1024
+    (3.4' pixels) the patch holds fewer distinct values than pixels; the hits of a patch pixel
+    are those of its 3' grid's pixel summed over a HEALPix cell, so the totals differ."""
+    patch = FlatPatch(32, 3.0)
+    strategy = ScanStrategy(duration_days=3.0)
+    axes = strategy.pointing_axes()
+    rings = ScanRings.from_axes(strategy, LFI70, axes, np.random.default_rng(5).random(len(axes)))
+    lon, lat, nside = 275.0, 10.0, 1024
+    h = patch_hits_healpix(rings, lon, lat, patch, nside)
+    proj = patch_projection(lon, lat, patch)
+    under = hp.vec2pix(nside, *grid_directions(proj, patch).T, nest=True)
+    counts = {}
+    for horn in LFI70.horns:
+        vec = whole_ring_samples(rings, horn)
+        pix = hp.vec2pix(nside, *vec.reshape(-1, 3).T, nest=True)
+        keep = np.isin(pix, under)
+        for p_, c in zip(*np.unique(pix[keep], return_counts=True), strict=True):
+            counts[p_] = counts.get(p_, 0) + int(c) * strategy.spins_per_pointing * horn.detectors
+    expect = np.array([counts.get(p_, 0) for p_ in under]).reshape(patch.npix, patch.npix)
+    assert h.sum() > 0 and (h == expect).all()
+    assert np.unique(under).size < patch.n_pixels and h.sum() != patch_hits(rings, lon, lat, patch).sum()
+
+
 def test_the_strategy_comes_from_its_slice_of_the_config():
     """ScanStrategy.from_config takes the strategy's keys of noise.scanning (STRATEGY_KEYS, the
     dataclass's fields; rule rms_pool) and refuses any other, naming it; the coarse hit map of
@@ -275,14 +374,24 @@ def test_the_noise_check_sets_the_pool_k4_beside_the_simulations_and_the_paper(t
     sigma[..., 4:] = 2.0
     quantiles = np.stack([np.asarray((0.05, 0.5, 0.95)), np.asarray((10.0, 20.0, 30.0))])
     arrays = {"high": sigma * 1e-5, "low": 2 * sigma * 1e-5}
+    hits = np.where(sigma == 1.0, 4, 1)  # rms proportional to 1 / sqrt(hits)
     for zone in ("high", "low"):
-        arrays |= {f"hit_quantiles_{zone}": quantiles, f"zero_hits_{zone}": np.int64(0)}
+        arrays |= {f"hit_quantiles_{zone}": quantiles, f"zero_hits_{zone}": np.int64(0), f"hit_histogram_{zone}": hit_histogram(hits)}
     save_npz(tmp_path / "pool.npz", {"channel": "70GHz"}, **arrays)
-    rows = pd.DataFrame({"channel": "70GHz", "zone": ["high"] * 3 + ["low"] * 3, "k3": 0.0, "k4": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]})
+    k4 = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    rows = pd.DataFrame({"channel": "70GHz", "zone": ["high"] * 3 + ["low"] * 3, "k2": 1.0, "k3": 0.0, "k4": k4})
     paper = pd.DataFrame({"channel_ghz": [70.0, 100.0], "component": ["noise_high", "noise_low"], "k3_mean": 0.0, "k4_mean": [4.0, 1.0]})
     table = noise_check(["70GHz"], {"70GHz": {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0}}, [tmp_path / "pool.npz"], rows, paper)
     high, low = table.set_index("zone").loc["high"], table.set_index("zone").loc["low"]
-    assert high.k4_pool == pytest.approx(27 / 4 * 1e-20, rel=1e-12) and low.k4_pool == pytest.approx(16 * 27 / 4 * 1e-20, rel=1e-12)
-    assert high.mean_rms == pytest.approx(np.sqrt(5 / 2) * 1e-5, rel=1e-12) and high.hits_q50 == 20.0
+    assert high.k4_pool == pytest.approx(27 / 4 * 1e-20, rel=1e-12, abs=0)  # abs=0: approx would pass any value below 1e-12
+    assert low.k4_pool == pytest.approx(16 * 27 / 4 * 1e-20, rel=1e-12, abs=0)
+    assert high.mean_rms == pytest.approx(np.sqrt(5 / 2) * 1e-5, rel=1e-12, abs=0) and high.hits_q50 == 20.0
     assert high.k4_sim_mean == 2.0 and high.k4_sim_sem == pytest.approx(1 / np.sqrt(3)) and high.ratio_to_paper == 0.5
+    # the hit histogram (N = 4 where sigma = 1, N = 1 where 2) gives the pool's K4 exactly, its
+    # ratio 27/25, and a patch's k4 rms from the sampling of 64 pixels alone (the maps are equal)
+    assert high.k4_hits == pytest.approx(high.k4_pool, rel=1e-6, abs=0) and high.k4_over_sigma4_hits == pytest.approx(27 / 25, rel=1e-12)
+    v = np.array([1.0, 4.0]) * 1e-10
+    e = [(v**k).mean() for k in (1, 2, 3, 4)]
+    assert high.k4_rms_hits == pytest.approx(np.sqrt((96 * e[3] + 72 * e[0] ** 2 * e[1] - 144 * e[0] * e[2]) / 64), rel=1e-9, abs=0)
+    assert high.k4_sim_rms == 1.0 and high.k4_over_sigma4_sim == 2.0
     assert np.isnan(low.k4_paper) and np.isnan(low.ratio_to_paper) and low.k4_sim_mean == 5.0

@@ -532,7 +532,10 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
     """The unfiltered noise K4 of each channel and zone (rule noise_check): pool, simulations, paper.
 
     From its rms-map pool (:func:`psng.sky.scanning.pool_k4`; the pool's hits per 3' pixel
-    beside it), from the gaussian set's noise maps, and from the paper's Table 2 noise rows.
+    beside it), from the pool's hit histograms (:func:`psng.sky.scanning.histogram_k4`: exact,
+    K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2 per map, and the rms of one patch's k4 that the pool
+    predicts, :func:`psng.sky.scanning.half_sky_k4` with one patch), from the gaussian set's
+    noise maps, and from the paper's Table 2 noise rows.
 
     Parameters
     ----------
@@ -553,14 +556,17 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
     pandas.DataFrame
         One row per channel and zone: ``mean_rms`` (rms of the pool's rms maps, Delta T / T),
         ``k4_pool``, ``k4_over_sigma4_pool``, the hits per 3' pixel at the 5, 50 and 95 %
-        quantiles and ``zero_hit_pixels``, the simulated ``k4_sim_mean`` and its standard error
-        ``k4_sim_sem``, ``k4_paper`` and ``ratio_to_paper`` (simulated over paper), and
+        quantiles and ``zero_hit_pixels``; from the hit histograms ``k4_hits``,
+        ``k4_over_sigma4_hits`` (means over the pool's maps) and ``k4_rms_hits`` (the predicted
+        rms of one patch's k4); the simulated ``k4_sim_mean``, its standard error ``k4_sim_sem``,
+        the rms of the patches' k4 ``k4_sim_rms`` and the mean of their k4 / k2^2
+        ``k4_over_sigma4_sim``; ``k4_paper`` and ``ratio_to_paper`` (simulated over paper), and
         ``k3_sim_mean``, ``k3_paper`` ((Delta T / T)^3, ^4).
     """
     from psng.integrity import load_npz
     from psng.labels import NOISE_ZONES, table2_noise_row
     from psng.sky.instrument import Channel
-    from psng.sky.scanning import pool_k4
+    from psng.sky.scanning import half_sky_k4, histogram_k4, pool_k4
 
     out = []
     for name, pool_file in zip(channels, pool_files, strict=True):
@@ -570,6 +576,8 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
             rms = pools[zone].astype(np.float64)
             k4, k4_over_sigma4 = pool_k4(rms)
             quantiles = dict(zip(*pools[f"hit_quantiles_{zone}"], strict=True))  # hits per 3' pixel
+            exact = histogram_k4(pools[f"hit_histogram_{zone}"], float(rms.mean()))  # the scale of rms_from_hits
+            _, k4_rms_hits = half_sky_k4(exact["k4"], exact["k4_variance"], 1)
             sims = rows[(rows.channel == name) & (rows.zone == zone)]
             ref = paper_rows[paper_rows.component == table2_noise_row(zone)]
             k4_paper = float(ref.k4_mean.iloc[0]) if len(ref) else np.nan
@@ -585,8 +593,13 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
                     hits_q50=float(quantiles[0.5]),
                     hits_q95=float(quantiles[0.95]),
                     zero_hit_pixels=int(pools[f"zero_hits_{zone}"]),
+                    k4_hits=float(exact["k4"].mean()),
+                    k4_over_sigma4_hits=float(exact["k4_over_sigma4"].mean()),
+                    k4_rms_hits=k4_rms_hits,
                     k4_sim_mean=float(sims.k4.mean()),
                     k4_sim_sem=float(sims.k4.std(ddof=1) / np.sqrt(len(sims))),
+                    k4_sim_rms=float(sims.k4.std(ddof=1)),
+                    k4_over_sigma4_sim=float((sims.k4 / sims.k2**2).mean()),
                     k4_paper=k4_paper,
                     ratio_to_paper=float(sims.k4.mean()) / k4_paper,
                     k3_sim_mean=float(sims.k3.mean()),

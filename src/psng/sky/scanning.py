@@ -50,9 +50,14 @@ __all__ = [
     "patch_projection",
     "pixel_index",
     "patch_hits",
+    "grid_directions",
+    "patch_hits_healpix",
     "hit_pool",
     "rms_from_hits",
     "pool_k4",
+    "hit_histogram",
+    "histogram_k4",
+    "half_sky_k4",
     "RmsMapPool",
     "HIT_QUANTILES",
     "coarse_hit_map",
@@ -597,19 +602,89 @@ def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatc
         Shape (npix, npix), int64: the hits (samples x spins, all detectors of the channel) in
         each pixel.
     """
+    proj = patch_projection(lon_deg, lat_deg, patch)
+    hits = np.zeros(patch.n_pixels, dtype=np.int64)
+    for block, weight in _patch_samples(rings, lon_deg, lat_deg, patch, 0.0):
+        pix = _pixel_index_xyz(proj, block[0], block[1], block[2], patch)
+        hits += np.bincount(pix[pix >= 0], minlength=patch.n_pixels) * weight
+    return hits.reshape(patch.npix, patch.npix)
+
+
+def _patch_samples(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatch, margin: float):
+    """The blocks of samples (:func:`_arc_samples`) of every horn near the patch centred on
+    (lon, lat), to ``margin`` (rad) past its corners, each with its weight (spins x detectors)."""
     import healpy as hp
 
-    proj = patch_projection(lon_deg, lat_deg, patch)
     centre = hp.ang2vec(lon_deg, lat_deg, lonlat=True)
     half = patch.npix * patch.pixel_rad / 2.0
-    radius = np.arctan(np.sqrt(2.0) * half) + 2 * patch.pixel_rad  # the patch's corners, with margin
-    hits = np.zeros(patch.n_pixels, dtype=np.int64)
+    radius = np.arctan(np.sqrt(2.0) * half) + 2 * patch.pixel_rad + margin  # the patch's corners, with margin
     for horn in rings.focal_plane.horns:
         weight = rings.strategy.spins_per_pointing * horn.detectors
         for block in _arc_samples(rings, horn, centre, radius):
-            pix = _pixel_index_xyz(proj, block[0], block[1], block[2], patch)
-            hits += np.bincount(pix[pix >= 0], minlength=patch.n_pixels) * weight
-    return hits.reshape(patch.npix, patch.npix)
+            yield block, weight
+
+
+def grid_directions(proj, patch: FlatPatch) -> np.ndarray:
+    """Unit vectors of the centres of the patch's pixels, in pixel order (row * npix + col).
+
+    The grid convention of :func:`patch_projection`: pixel [row, col] has its centre at
+    x = (col + 1/2) l - L/2, y = (row + 1/2) l - L/2 in the tangent plane.
+
+    Parameters
+    ----------
+    proj : healpy.projector.GnomonicProj
+        The patch's projection (:func:`patch_projection`).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (npix * npix, 3): the directions.
+    """
+    coords = (np.arange(patch.npix) + 0.5) * patch.pixel_rad - patch.npix * patch.pixel_rad / 2.0
+    x, y = np.meshgrid(coords, coords)
+    return np.array(proj.xy2vec(x.ravel(), y.ravel())).T
+
+
+def patch_hits_healpix(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatch, nside: int) -> np.ndarray:
+    """Hits of the patch centred on (lon, lat) counted in HEALPix pixels of ``nside``, put on the
+    patch grid by nearest pixel.
+
+    The channel's own samples (those of :func:`patch_hits`) are binned in the HEALPix pixels
+    (NESTED) that hold the centres of the patch's pixels; each patch pixel takes the hits of the
+    HEALPix pixel holding its centre (:func:`grid_directions`), as a gnomonic view of a HEALPix
+    map does (healpy ``gnomview``): a map made at ``nside`` and projected onto the 3' grid,
+    without interpolation.
+
+    Parameters
+    ----------
+    rings : ScanRings
+        The channel's pointing periods.
+    lon_deg, lat_deg : float
+        The patch's centre (deg, ecliptic).
+    patch : psng.flatsky.FlatPatch
+        The patch geometry.
+    nside : int
+        The HEALPix resolution of the hit map (e.g. 1024: 3.4' pixels, 2048: 1.7').
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (npix, npix), int64: the hits (samples x spins, all detectors) of the HEALPix
+        pixel under each patch pixel.
+    """
+    import healpy as hp
+
+    grid = grid_directions(patch_projection(lon_deg, lat_deg, patch), patch)
+    local, under = np.unique(hp.vec2pix(nside, grid[:, 0], grid[:, 1], grid[:, 2], nest=True), return_inverse=True)
+    counts = np.zeros(local.size, dtype=np.int64)
+    for block, weight in _patch_samples(rings, lon_deg, lat_deg, patch, hp.max_pixrad(nside)):  # the corners' cells
+        pix = hp.vec2pix(nside, block[0], block[1], block[2], nest=True)
+        at = np.minimum(np.searchsorted(local, pix), local.size - 1)
+        held = local[at] == pix
+        counts += np.bincount(at[held], minlength=local.size) * weight
+    return counts[under.reshape(-1)].reshape(patch.npix, patch.npix)
 
 
 def hit_pool(rings: ScanRings, coarse_hits: np.ndarray, zone: np.ndarray, n_maps: int, patch: FlatPatch, rng: np.random.Generator):
@@ -700,6 +775,111 @@ def pool_k4(rms_maps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     var = np.asarray(rms_maps, dtype=np.float64) ** 2
     k4 = 3 * var.var(axis=(-2, -1))
     return k4, k4 / var.mean(axis=(-2, -1)) ** 2
+
+
+def hit_histogram(hits: np.ndarray) -> np.ndarray:
+    """The histogram of the hits per pixel of each map of a pool: which counts occur, how often.
+
+    Parameters
+    ----------
+    hits : numpy.ndarray
+        Shape (n_maps, npix, npix), integer: the hits per pixel (:func:`hit_pool`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3, m), int64: per row the map's index, a hit count N that occurs in it and the
+        number of its pixels with N hits (sorted by map, then N).
+    """
+    hits = np.asarray(hits)
+    n_maps = hits.shape[0]
+    flat = hits.reshape(n_maps, -1).astype(np.int64)
+    rows = []
+    for j in range(n_maps):
+        values, counts = np.unique(flat[j], return_counts=True)
+        rows.append(np.stack([np.full(values.size, j, dtype=np.int64), values, counts.astype(np.int64)]))
+    return np.concatenate(rows, axis=1)
+
+
+def histogram_k4(histogram: np.ndarray, mean_rms: float) -> dict:
+    """The unfiltered noise K4 of each map of a pool, exactly, from its hit histogram.
+
+    The noise of a pixel with N hits is Gaussian with variance v = c^2 / N (:func:`rms_from_hits`:
+    rms = c / sqrt(N), c fixed by the pool's mean rms ``mean_rms``).  Over the n pixels of a map
+    the noise n_p = sqrt(v_p) g_p has <n^2> = E(v) and <n^4> = 3 E(v^2), so
+
+        K4 = 3 Var(v),   K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2
+
+    (E and Var over the map's pixels, i.e. weighted by the histogram; exact for any distribution
+    of N, with no large-N or Poisson approximation).  A patch's k4 is the sample cumulant
+    m4 - 3 m2^2 of its n pixels (:func:`psng.filters.statistics.moments`): its mean is K4 to
+    O(1/n) and its variance, to leading order in 1/n (delta method; Var(g^4) = 96,
+    Var(g^2) = 2, Cov(g^4, g^2) = 12),
+
+        Var(k4) = [96 E(v^4) + 72 E(v)^2 E(v^2) - 144 E(v) E(v^3)] / n   (24 v^4 / n if uniform).
+
+    Parameters
+    ----------
+    histogram : numpy.ndarray
+        Shape (3, m): map index, hits N (> 0), number of pixels (:func:`hit_histogram`).
+    mean_rms : float
+        The pool's mean rms per pixel (Delta T / T), as in :func:`rms_from_hits`.
+
+    Returns
+    -------
+    dict
+        Arrays of shape (n_maps,): ``k4`` (3 Var(v), (Delta T / T)^4), ``k4_over_sigma4``
+        (3 Var(1/N) / E(1/N)^2), ``k4_variance`` (Var(k4) of one patch, (Delta T / T)^8),
+        ``sigma2`` (E(v), (Delta T / T)^2) and ``pixels`` (n).
+
+    Raises
+    ------
+    ValueError
+        If a count of hits is not positive.
+    """
+    j, hits, count = (np.asarray(a) for a in histogram)
+    if (hits <= 0).any():
+        raise ValueError(f"{int(count[hits <= 0].sum())} pixels have no hit (unobserved); their noise rms is undefined")
+    n_maps = int(j.max()) + 1
+    n = np.bincount(j, weights=count, minlength=n_maps)
+    inv = 1.0 / hits.astype(np.float64)
+    c2 = (mean_rms * n.sum() / np.sum(count * np.sqrt(inv))) ** 2  # rms_from_hits: mean of c / sqrt(N) is mean_rms
+    e = [np.bincount(j, weights=count * (c2 * inv) ** k, minlength=n_maps) / n for k in (1, 2, 3, 4)]
+    var = e[1] - e[0] ** 2
+    return {
+        "k4": 3 * var,
+        "k4_over_sigma4": 3 * var / e[0] ** 2,
+        "k4_variance": (96 * e[3] + 72 * e[0] ** 2 * e[1] - 144 * e[0] * e[2]) / n,
+        "sigma2": e[0],
+        "pixels": n,
+    }
+
+
+def half_sky_k4(k4: np.ndarray, k4_variance: np.ndarray, n_patches: int) -> tuple[float, float]:
+    """The mean noise K4 of a half sky of ``n_patches`` patches, each drawing its rms map from a
+    pool, and its rms over half skies (Table 2's "rms deviation from ten half skies").
+
+    Each patch takes map j with probability 1 / n_maps (:class:`RmsMapPool`) and measures k4
+    with mean ``k4[j]`` and variance ``k4_variance[j]`` (:func:`histogram_k4`), so one patch's
+    k4 has variance Var_j(k4_j) + E_j(k4_variance_j), and the mean of n patches that over n.  A
+    pool of one map (one representative region per zone) leaves the sampling term alone.
+
+    Parameters
+    ----------
+    k4, k4_variance : numpy.ndarray
+        Shape (n_maps,): each map's K4 and the variance of one patch's k4 ((Delta T / T)^4, ^8).
+    n_patches : int
+        Patches of the zone in one half sky (the paper's 84 high, 42 low).
+
+    Returns
+    -------
+    mean : float
+        The half sky's expected mean K4 ((Delta T / T)^4).
+    rms : float
+        Its rms over half skies ((Delta T / T)^4).
+    """
+    k4, k4_variance = np.asarray(k4, dtype=np.float64), np.asarray(k4_variance, dtype=np.float64)
+    return float(k4.mean()), float(np.sqrt((k4.var() + k4_variance.mean()) / n_patches))
 
 
 @dataclass(frozen=True)
@@ -914,7 +1094,8 @@ def rms_pools(
         The arrays of the pool file, by zone: ``<zone>`` the rms maps (float32, Delta T / T,
         shape (pool_size, npix, npix)), ``centres_<zone>`` their centres (lon, lat; deg),
         ``hit_quantiles_<zone>`` the :data:`HIT_QUANTILES` and the hits per 3' pixel there,
-        ``zero_hits_<zone>`` the number of pixels without a hit.
+        ``zero_hits_<zone>`` the number of pixels without a hit, ``hit_histogram_<zone>`` each
+        map's histogram of hits per pixel (:func:`hit_histogram`, read by :func:`histogram_k4`).
 
     Raises
     ------
@@ -954,5 +1135,6 @@ def rms_pools(
         out[f"centres_{zone}"] = centres
         out[f"hit_quantiles_{zone}"] = np.stack([np.asarray(HIT_QUANTILES), q])
         out[f"zero_hits_{zone}"] = np.int64(n_zero)
+        out[f"hit_histogram_{zone}"] = hit_histogram(hits)  # the exact noise K4 of each map (histogram_k4)
     print(f"{time.perf_counter() - t0:.1f} s")
     return out
