@@ -60,6 +60,7 @@ rule rms_pool:
         pool_size=lambda w: scanning_key("pool_size"),
         scanning=lambda w: scanning_keys(scanning.STRATEGY_KEYS),
         scan=lambda w: config["instrument"][w.channel]["scan"],
+        pool_format=scanning.POOL_FORMAT,  # a new layout remakes existing pools
     script:
         "../scripts/rms_pool.py"
 

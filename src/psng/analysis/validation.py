@@ -572,6 +572,12 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
     for name, pool_file in zip(channels, pool_files, strict=True):
         paper_rows = Channel.from_config(name, instrument[name]).paper_rows(paper)
         _, pools = load_npz(pool_file, {"channel": name})  # the channel's pool, each array checked (psng.integrity)
+        missing = [f"hit_histogram_{z}" for z in NOISE_ZONES if f"hit_histogram_{z}" not in pools]
+        if missing:
+            raise ValueError(
+                f"{pool_file}: no {', '.join(missing)} (a pool made before psng.sky.scanning.POOL_FORMAT 2): "
+                "remake it with `snakemake --cores 2 --forcerun rms_pool`"
+            )
         for zone in NOISE_ZONES:
             rms = pools[zone].astype(np.float64)
             k4, k4_over_sigma4 = pool_k4(rms)

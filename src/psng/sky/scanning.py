@@ -199,6 +199,10 @@ class ScanStrategy:
 #: The keys of ``noise.scanning`` that make the strategy (rule rms_pool); the block's others are
 #: the coarse map's ``nside``, the zones' ``low_zone_fraction`` and the pools' ``pool_size``.
 STRATEGY_KEYS = tuple(ScanStrategy.__dataclass_fields__)
+#: The layout of the rms pool files (:func:`rms_pools`): raise it when their arrays change.  Rule
+#: rms_pool passes it as a param, so that Snakemake remakes the pools of an existing results/
+#: (version 2: each map's hit histogram, ``hit_histogram_<zone>``, read by the noise check).
+POOL_FORMAT = 2
 #: The keys of ``noise.scanning`` that the coarse hit map reads (rule hit_map): its ``nside`` and
 #: the strategy's coarse sampling, not the physical scan's repointing, spin and ring phase.
 HIT_MAP_KEYS = (
