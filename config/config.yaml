@@ -180,8 +180,9 @@ powerlaw_check:     # known answer: sources from dn/dS = A S^-alpha through the 
   amplitude: 20.0                  # Jy^(alpha-1) sr^-1, close to the paper's Table 5
   alpha: 2.3
   flux_limits_jy: [1.0, 0.7]
-  half_skies: 50                   # of the fit set's size (84 + 42 patches): a 10 % alpha bias at 1 Jy fails with
-                                   # probability >= 0.9 at both channels (results/summary.md, "Checks that can fail the run")
+  half_skies: 50                   # of the fit set's size (84 + 42 patches): enough that a 10 % alpha bias at 100 GHz
+                                   # and 1 Jy fails with probability >= 0.9; at 70 GHz the gaussian set's size limits it
+                                   # (results/summary.md, "Checks that can fail the run"; docs/models.md)
   tolerance_errors: 4.0            # means within this many errors of the mean (rms / sqrt(half skies)) of the truth:
                                    # 2e-4 false failures per quantity (t, 49 dof), 0.7 % over the 32 of `snakemake verify`
 

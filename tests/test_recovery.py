@@ -66,3 +66,42 @@ def test_the_workflow_steps_give_the_in_memory_check(tmp_path, setup100, patch, 
             assert truth[flux, f"k{m}"] == pytest.approx(integral, rel=2e-5)
         assert (truth[flux, "alpha"], truth[flux, "a"]) == (2.3, 20.0)
     assert np.isfinite(judged.offset_in_errors).all()
+
+
+def test_alpha_of_the_mean_cumulants_is_unbiased_where_the_mean_alpha_is_not():
+    """judge_pooled_powerlaw: eqs 32-34 applied to the mean K3, K4 over half skies.  400 synthetic
+    runs of 50 half skies, each half sky's K3, K4 the power law's (eqs 30-31, A = 20, alpha = 2.3,
+    1 Jy, 70 GHz) times 1 + Gaussian errors of 9 % and 12 % with correlation 0.8 (the 70 GHz MHWF
+    scatter).  Alpha of the means is biased at second order only: measured -0.007 (+- 0.0024 over
+    the runs), 0.15 of its own error 0.047, required under 0.25 of it (a shift that barely moves
+    the check's false-failure rate); its jackknife error agrees with its scatter over the runs to
+    15 % (an rms from 400 runs scatters by 3.5 %).  The mean of the half skies' alphas, which it
+    replaces in `snakemake verify`, is off by -0.047 (+- 0.0025), 0.93 of its own scatter over runs,
+    required above 0.6 of it: a correct chain would fail a 4-error check far more often than
+    Student's t says.  With the flux limit taken as 2 Jy (a wrong input), alpha of the means fails
+    by more than 10 errors in every run."""
+    from psng.analysis.recovery import judge_pooled_powerlaw
+    from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
+
+    g, area = flux_to_temperature_factor(70.0), (3.0 / 60 * np.pi / 180) ** 2
+    k3, k4 = powerlaw_k3(20.0, 2.3, 1.0, g, area), powerlaw_k4(20.0, 2.3, 1.0, g, area)
+    rng = np.random.default_rng(8)
+    cov = np.array([[0.09**2, 0.8 * 0.09 * 0.12], [0.8 * 0.09 * 0.12, 0.12**2]])
+    pooled, errors, mean_alpha, wrong = [], [], [], []
+    for _ in range(400):
+        e = rng.multivariate_normal([0.0, 0.0], cov, size=50)
+        per_half = pd.DataFrame(
+            {"estimator": "noise_only", "flux_limit_jy": 1.0, "k3": k3 * (1 + e[:, 0]), "k4": k4 * (1 + e[:, 1])}
+        ).assign(k3_ps=k3, k4_ps=k4)
+        out = judge_pooled_powerlaw(per_half, {1.0: {"alpha": 2.3, "a": 20.0}}, 4.0, g, area).set_index(["quantity", "source"])
+        pooled.append(out.loc[("alpha", "mhwf_of_means"), "mean"])
+        errors.append(out.loc[("alpha", "mhwf_of_means"), "error_of_mean"])
+        mean_alpha.append(np.mean(powerlaw_from_cumulants(per_half["k3"], per_half["k4"], 1.0, g, area)[0]))
+        told_2jy = per_half.assign(flux_limit_jy=2.0)  # sources cut at 1 Jy, the equations told 2 Jy
+        bad = judge_pooled_powerlaw(told_2jy, {2.0: {"alpha": 2.3, "a": 20.0}}, 4.0, g, area).set_index(["quantity", "source"])
+        wrong.append(bad.loc[("alpha", "mhwf_of_means"), "offset_in_errors"])
+    pooled, mean_alpha = np.array(pooled), np.array(mean_alpha)
+    assert abs(pooled.mean() - 2.3) < 0.25 * np.mean(errors), (pooled.mean(), np.mean(errors))
+    assert np.mean(errors) == pytest.approx(pooled.std(ddof=1), rel=0.15)
+    assert abs(mean_alpha.mean() - 2.3) > 0.6 * mean_alpha.std(ddof=1), (mean_alpha.mean(), mean_alpha.std(ddof=1))
+    assert np.all(np.abs(wrong) > 10), np.min(np.abs(wrong))

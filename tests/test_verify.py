@@ -16,13 +16,16 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _recovery(alpha_mean=2.3, error=0.03, n=50):
-    """A known-answer CSV (rule powerlaw_check's columns) with one channel, flux limit 1 Jy."""
+    """A known-answer CSV (rule powerlaw_check's columns) with one channel, flux limit 1 Jy: K3, K4
+    (mean over half skies), alpha, A of the means, and the mean of the half skies' alphas (not a
+    cell of verify: biased by eqs 32-34's nonlinearity), here 30 % off."""
     rows = []
-    for q, truth in (("k3", 7e-14), ("k4", 9e-17), ("alpha", 2.3), ("a", 20.0)):
-        mean = alpha_mean if q == "alpha" else truth
+    cells = [("k3", "mhwf", 7e-14), ("k4", "mhwf", 9e-17), ("alpha", "mhwf_of_means", 2.3), ("a", "mhwf_of_means", 20.0)]
+    for q, source, truth in [*cells, ("alpha", "mhwf", 2.3)]:
+        mean = alpha_mean if (q, source) == ("alpha", "mhwf_of_means") else 1.3 * truth if source == "mhwf" and q == "alpha" else truth
         err = error if q == "alpha" else 0.02 * truth
         rows.append(
-            dict(channel="100GHz", estimator="gaussian_total", flux_limit_jy=1.0, quantity=q, source="mhwf", truth=truth, mean=mean)
+            dict(channel="100GHz", estimator="gaussian_total", flux_limit_jy=1.0, quantity=q, source=source, truth=truth, mean=mean)
             | dict(n_half_skies=n, n_excluded=0, error_of_mean=err, offset_in_errors=(mean - truth) / err)
         )
     return pd.DataFrame(rows)
@@ -45,7 +48,7 @@ def _others():
 
 
 def _table(recovery):
-    return verify_table(recovery=recovery, **_others(), known_answer_tolerance=4.0, tolerance=4.0, estimator="gaussian_total")
+    return verify_table(recovery=recovery, **_others(), known_answer_tolerance=4.0, tolerance=4.0)
 
 
 def test_false_failure_rate_is_students_t():
@@ -58,13 +61,14 @@ def test_false_failure_rate_is_students_t():
 
 
 def test_a_correct_run_passes_and_a_biased_alpha_fails():
-    """The known answer with alpha on its truth passes every check; alpha 10 % high with an error of
-    the mean of 0.03 (a pull of 7.7) fails its cell, one line naming it; the rates add over cells."""
+    """The known answer with alpha on its truth passes every check (the mean of the half skies'
+    alphas, 30 % off, is not a cell); alpha 10 % high with an error of the mean of 0.03 (a pull of
+    7.7) fails its cell, one line naming it; the rates add over cells."""
     good = _table(_recovery())
     assert good["passed"].all() and failures(good) == []
     bad = _table(_recovery(alpha_mean=2.53))
     lines = failures(bad)
-    assert len(lines) == 1 and "known_answer: 100GHz 1 Jy alpha (mhwf)" in lines[0] and "+7.67" in lines[0]
+    assert len(lines) == 1 and "known_answer: 100GHz gaussian_total 1 Jy alpha (mhwf_of_means)" in lines[0] and "+7.67" in lines[0]
     rates = check_rates(bad).set_index("check")
     assert rates.loc["known_answer", "failed"] == 1 and rates.loc["counts", "cells"] == 2
     assert rates.loc["known_answer", "false_failure_rate"] == pytest.approx(4 * 2 * sps.t.sf(4.0, 49), rel=1e-9)
@@ -73,14 +77,15 @@ def test_a_correct_run_passes_and_a_biased_alpha_fails():
 def test_nan_fails():
     """A NaN pull (alpha undefined, or a zero error) is a failure, never a pass."""
     rec = _recovery()
-    rec.loc[rec["quantity"] == "alpha", "offset_in_errors"] = np.nan
+    rec.loc[rec["source"] == "mhwf_of_means", "offset_in_errors"] = np.nan
     assert failures(_table(rec)) and not _table(rec)["passed"].all()
 
 
 def test_the_detectable_bias_is_tolerance_plus_z_errors():
     """detectable_bias_pct of alpha: (4 + z_0.9) x 0.03 / 2.3 = 7.89 %."""
     t = _table(_recovery()).set_index("cell")
-    assert t.loc["100GHz 1 Jy alpha (mhwf)", "detectable_bias_pct"] == pytest.approx(100 * (4 + sps.norm.ppf(0.9)) * 0.03 / 2.3)
+    want = 100 * (4 + sps.norm.ppf(0.9)) * 0.03 / 2.3
+    assert t.loc["100GHz gaussian_total 1 Jy alpha (mhwf_of_means)", "detectable_bias_pct"] == pytest.approx(want)
 
 
 def test_the_verify_script_fails_on_a_biased_input_and_passes_otherwise(tmp_path):
@@ -95,7 +100,7 @@ def test_the_verify_script_fails_on_a_biased_input_and_passes_otherwise(tmp_path
         if fails:
             with pytest.raises(SystemExit, match="outside their tolerance"):
                 namespace["main"](fake)
-            assert "FAILED known_answer: 100GHz 1 Jy alpha (mhwf)" in log.read_text()
+            assert "FAILED known_answer: 100GHz gaussian_total 1 Jy alpha (mhwf_of_means)" in log.read_text()
         else:
             namespace["main"](fake)
             assert "every check passes" in log.read_text()

@@ -100,6 +100,15 @@ set-resources:
   table1:                 # 905 / 7.4, reads every patch table
     mem_mb: "max(3000, 25 * input.size_mb)"
     runtime: 10
+  table1_explained:       # 264 / 3.4, reads the power set's MHW and source rows
+    mem_mb: "max(1000, 10 * input.size_mb)"
+    runtime: 10
+  verify_report:          # 159 / 1.5
+    mem_mb: 1000
+    runtime: 10
+  verify:                 # no benchmark: reads results/checks/verify.csv
+    mem_mb: 1000
+    runtime: 10
   fig2:                   # 179 / 3.4
     mem_mb: 1000
     runtime: 10

@@ -49,6 +49,8 @@ localrules:
     table5,
     summary,
     report_pages,
+    verify_report,
+    verify,
 
 
 wildcard_constraints:

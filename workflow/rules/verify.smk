@@ -21,7 +21,6 @@ rule verify_report:
     params:
         known_answer_tolerance=config["powerlaw_check"]["tolerance_errors"],
         tolerance=config["verify"]["tolerance_errors"],
-        estimator=config["cumulant_fit"]["estimator"],
     script:
         "../scripts/verify_report.py"
 

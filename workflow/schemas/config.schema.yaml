@@ -294,7 +294,7 @@ properties:
         exclusiveMinimum: 0
         maximum: 10
         default: 4.0
-        description: "a cell of the counts, eq. 14, noise and foreground checks fails beyond this many errors of the mean of its prediction (4: 6e-5 false failures per cell for a normal law, about 1 % over the ~180 cells of a paper-scale run)"
+        description: "a cell of the counts, eq. 14, noise and foreground checks fails beyond this many errors of the mean of its prediction (4: 6e-5 false failures per cell for a normal law; at most 6 % summed over the ~570 cells of a paper-scale run, a loose bound as the cells of one flux limit share their sources; results/summary.md gives each check's)"
   cumulant_fit:
     type: object
     additionalProperties: false

@@ -18,7 +18,6 @@ def main(snakemake):
         foregrounds=pd.read_csv(inp.foregrounds[0]) if inp.foregrounds else None,
         known_answer_tolerance=p.known_answer_tolerance,
         tolerance=p.tolerance,
-        estimator=p.estimator,
     )
     save_table(table, snakemake.output[0])
 

@@ -43,6 +43,8 @@ __all__ = [
     "recovery_report",
     "powerlaw_recovery",
     "judge_recovery",
+    "judge_pooled_powerlaw",
+    "POOLED_SOURCES",
 ]
 
 #: The purpose of the check's random streams: a sky of its own, apart from the fit set's.
@@ -88,6 +90,8 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
     the truth: K3, K4 of the power law from eqs 30-31, and (alpha, A) themselves
     (:func:`judge_recovery`).  ``fit_inputs``: C, D and the noise means from the gaussian set
     (:func:`psng.analysis.cumulant_fit.fit_inputs`)."""
+    import pandas as pd
+
     from psng.analysis.cumulant_fit import estimate_patches, half_sky_summary, powerlaw_half_skies
 
     g = flux_to_temperature_factor(channel.frequency_ghz)
@@ -110,8 +114,93 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
     per_half_sky = int(sizes[0])
     floor = patches.groupby(["estimator", "flux_limit_jy"])[["k3", "k4", "k3_ps", "k4_ps"]].std() / np.sqrt(per_half_sky)
     out = judge_recovery(pl, truth, tolerance, floor)
+    pooled = judge_pooled_powerlaw(pl, truth, tolerance, g, patch.pixel_area_sr)
+    out = pd.concat([out, pooled], ignore_index=True)
     out.insert(0, "channel", channel.name)
     return out
+
+
+#: The sources of the rows of :func:`judge_pooled_powerlaw`: eqs 32-34 of the mean K3, K4 (of
+#: the MHWF estimates, of the source-only maps).
+POOLED_SOURCES = {"": "mhwf_of_means", "_ps": "source_only_of_means"}
+
+
+def judge_pooled_powerlaw(per_half: pd.DataFrame, truth: dict, tolerance: float, g_sr_per_jy: float, pixel_area_sr: float):
+    """alpha and A from eqs 32-34 of the *mean* K3, K4 over the half skies, against the truth.
+
+    Eqs 32-34 are nonlinear: where one half sky's K4 / K3 is noisy (70 GHz), the mean of the
+    half skies' alphas is biased and heavy-tailed (a few half skies near c = 1 give alpha far
+    off), so it is no test of the chain.  Applied to the means, the bias is of second order in
+    their errors.  The error is the jackknife over half skies (the leave-one-out means through
+    eqs 32-34) with, in quadrature, the change that the subtracted gaussian-set means' errors
+    (``k3_offset_error``, ``k4_offset_error``, common to every half sky) make.
+
+    Parameters
+    ----------
+    per_half : pandas.DataFrame
+        As :func:`judge_recovery` (``k3``, ``k4``, ``k3_ps``, ``k4_ps`` per half sky).
+    truth : dict
+        Flux limit -> {``alpha``, ``a``: the law's own}.
+    tolerance : float
+        Errors of the mean within which a value is ``recovered``.
+    g_sr_per_jy, pixel_area_sr : float
+        g(x) (sr Jy^-1) and A_p (sr) of eqs 32-34.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :func:`judge_recovery`, one row per estimator, flux limit, quantity
+        (``alpha``, ``a``) and source (:data:`POOLED_SOURCES`); ``rms`` is NaN.
+    """
+    import pandas as pd
+
+    from psng.theory import powerlaw_from_cumulants
+
+    def law(k3, k4, flux):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a, amp = powerlaw_from_cumulants(k3, k4, flux, g_sr_per_jy, pixel_area_sr)
+        return np.asarray(a, dtype=float), np.asarray(amp, dtype=float)
+
+    out = []
+    for (estimator, flux), block in per_half.groupby(["estimator", "flux_limit_jy"]):
+        for source, label in POOLED_SOURCES.items():
+            k3, k4 = block[f"k3{source}"].to_numpy(float), block[f"k4{source}"].to_numpy(float)
+            n = k3.size
+            value = dict(zip(("alpha", "a"), law(k3.mean(), k4.mean(), flux), strict=True))
+            loo = dict(zip(("alpha", "a"), law((k3.sum() - k3) / (n - 1), (k4.sum() - k4) / (n - 1), flux), strict=True))
+            shifted = {}
+            for m in ("k3", "k4"):
+                col = f"{m}{source}_offset_error"
+                delta = float(block[col].mean()) if col in block.columns else 0.0
+                args = {"k3": k3.mean(), "k4": k4.mean()}
+                args[m] = args[m] + delta
+                shifted[m] = dict(zip(("alpha", "a"), law(args["k3"], args["k4"], flux), strict=True))
+            for quantity in ("alpha", "a"):
+                true, mean = truth[flux][quantity], float(value[quantity])
+                jack = float(np.sqrt((n - 1) / n * np.sum((loo[quantity] - loo[quantity].mean()) ** 2)))
+                offset_part = [float(shifted[m][quantity]) - mean for m in ("k3", "k4")]
+                error = float(np.sqrt(jack**2 + sum(d**2 for d in offset_part)))
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    pull = float(np.float64(mean - true) / error)  # +-inf or nan where the error is 0 (exact inputs)
+                out.append(
+                    dict(
+                        estimator=estimator,
+                        flux_limit_jy=flux,
+                        quantity=quantity,
+                        source=label,
+                        truth=true,
+                        mean=mean,
+                        rms=np.nan,
+                        n_half_skies=n,
+                        n_excluded=0,
+                        half_sky_error=error * np.sqrt(n),
+                        error_of_mean=error,
+                        bias_pct=100 * (mean - true) / true,
+                        offset_in_errors=pull,
+                        recovered=bool(abs(mean - true) <= tolerance * error),
+                    )
+                )
+    return pd.DataFrame(out)
 
 
 def recovery_report(result: pd.DataFrame) -> str:

@@ -4,10 +4,12 @@ Every check of the workflow compares a simulated mean with a prediction, in erro
 (a *pull*).  A cell passes when its pull is finite and |pull| <= its tolerance k; NaN fails (a
 comparison written as ``not |x| > k`` would pass it).  The checks and their cells:
 
-- ``known_answer`` (rule powerlaw_check): K3, K4, alpha, A of an exact power law through the
-  whole chain, per channel, flux limit and source (the MHWF fit, the source-only maps), the
-  run's estimator; pull ``offset_in_errors``, n = the half skies that gave a value;
-  k = ``powerlaw_check.tolerance_errors``;
+- ``known_answer`` (rule powerlaw_check): an exact power law through the whole chain, per
+  channel, estimator, flux limit and source (the MHWF fit, the source-only maps): the mean K3,
+  K4 over the half skies, and alpha, A from eqs 32-34 of those means (``mhwf_of_means``,
+  ``source_only_of_means``: the mean of the half skies' alphas is biased by the equations'
+  nonlinearity, :func:`psng.analysis.recovery.judge_pooled_powerlaw`); pull
+  ``offset_in_errors``, n = the half skies; k = ``powerlaw_check.tolerance_errors``;
 - ``counts`` (rule counts_check): the source-only maps' K3, K4 against eqs 27, 29 of each
   counts model, per channel and flux limit; n = patches;
 - ``eq14`` (rule eq14_check): the filtered source maps' K3, K4 (and the pixel N) against eqs
@@ -85,9 +87,15 @@ def _cells(check: str, labels, pulls, ns, tolerance: float, detectable=None) -> 
     return out[COLUMNS]
 
 
-def _known_answer(recovery: pd.DataFrame, tolerance: float, estimator: str) -> pd.DataFrame:
-    r = recovery[recovery["estimator"] == estimator]
-    labels = [f"{x.channel} {x.flux_limit_jy:g} Jy {x.quantity} ({x.source})" for x in r.itertuples()]
+def _known_answer(recovery: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    from psng.analysis.recovery import POOLED_SOURCES
+
+    cumulants = recovery["quantity"].isin(["k3", "k4"]) & recovery["source"].isin(["mhwf", "source_only"])
+    laws = recovery["quantity"].isin(["alpha", "a"]) & recovery["source"].isin(list(POOLED_SOURCES.values()))
+    r = recovery[cumulants | laws]
+    # the source-only rows do not depend on the estimator: one cell each
+    r = r[~(r["source"].str.startswith("source_only") & r.duplicated(["channel", "flux_limit_jy", "quantity", "source"]))]
+    labels = [f"{x.channel} {x.estimator} {x.flux_limit_jy:g} Jy {x.quantity} ({x.source})" for x in r.itertuples()]
     n = (r["n_half_skies"] - r["n_excluded"]).to_numpy(float)
     z = sps.norm.ppf(DETECTION_PROBABILITY)
     detectable = 100 * (tolerance + z) * r["error_of_mean"].to_numpy(float) / r["truth"].abs().to_numpy(float)
@@ -132,7 +140,6 @@ def verify_table(
     foregrounds: pd.DataFrame | None,
     known_answer_tolerance: float,
     tolerance: float,
-    estimator: str,
 ) -> pd.DataFrame:
     """Every cell of every check with its pull, tolerance and verdict (module docstring).
 
@@ -147,8 +154,6 @@ def verify_table(
         has no such check (uniform noise, no foregrounds).
     known_answer_tolerance, tolerance : float
         k of the known answer and of the other checks (errors of the mean).
-    estimator : str
-        The run's cumulant-fit estimator (the known answer's rows of it).
 
     Returns
     -------
@@ -157,7 +162,7 @@ def verify_table(
         ``false_failure_rate`` (per cell), ``detectable_bias_pct`` (known answer).
     """
     parts = [
-        _known_answer(recovery, known_answer_tolerance, estimator),
+        _known_answer(recovery, known_answer_tolerance),
         _counts(counts, tolerance),
         _eq14(eq14, tolerance),
     ]
