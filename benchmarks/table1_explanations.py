@@ -114,7 +114,8 @@ def scores(table: pd.DataFrame, paper: pd.DataFrame, channels) -> pd.DataFrame:
                 d.append(100 * (x.power - p))
                 chi.append((x.power - p) ** 2 / var)
             rows.append(
-                dict(channel=channel.name, statistic=stat, candidate=cand, cells=len(d), mean_diff_pct=np.mean(d), chi2_per_cell=np.mean(chi))
+                dict(channel=channel.name, statistic=stat, candidate=cand, cells=len(d))
+                | dict(mean_diff_pct=np.mean(d), chi2_per_cell=np.mean(chi))
             )
     return pd.DataFrame(rows)
 
