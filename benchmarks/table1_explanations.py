@@ -82,9 +82,7 @@ def candidates(results: str, channels) -> pd.DataFrame:
                     src = power[(power["case"] == case) & (power["component"] == "sources")].set_index(["zone", "patch"])
                     common = g.index.intersection(src.index)
                     pos = g.index.get_indexer(common)
-                    noisy = predicted_statistic(
-                        s, {k: a[pos] for k, a in scaled.items()}, src.loc[common], designs[channel.name][f]
-                    )
+                    noisy = predicted_statistic(s, {k: a[pos] for k, a in scaled.items()}, src.loc[common], designs[channel.name][f])
                     cands = {
                         "as run": (cell["power"], len(v)),
                         "paper K_ps": (ex["power_pred_paper_kps"], len(v)),
