@@ -562,6 +562,12 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
         the rms of the patches' k4 ``k4_sim_rms`` and the mean of their k4 / k2^2
         ``k4_over_sigma4_sim``; ``k4_paper`` and ``ratio_to_paper`` (simulated over paper), and
         ``k3_sim_mean``, ``k3_paper`` ((Delta T / T)^3, ^4).
+
+    Raises
+    ------
+    ValueError
+        If a pool file has no hit histograms (made before
+        :data:`psng.sky.scanning.POOL_FORMAT` 2), naming it and the rule to rerun.
     """
     from psng.integrity import load_npz
     from psng.labels import NOISE_ZONES, table2_noise_row

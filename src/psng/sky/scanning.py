@@ -652,8 +652,9 @@ def grid_directions(proj, patch: FlatPatch) -> np.ndarray:
 
 
 def patch_hits_healpix(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatch, nside: int) -> np.ndarray:
-    """Hits of the patch centred on (lon, lat) counted in HEALPix pixels of ``nside``, put on the
-    patch grid by nearest pixel.
+    """Hits of a patch counted in HEALPix pixels of ``nside``, put on its grid by nearest pixel.
+
+    The patch is centred on (lon, lat).
 
     The channel's own samples (those of :func:`patch_hits`) are binned in the HEALPix pixels
     (NESTED) that hold the centres of the patch's pixels; each patch pixel takes the hits of the
@@ -860,8 +861,10 @@ def histogram_k4(histogram: np.ndarray, mean_rms: float) -> dict:
 
 
 def half_sky_k4(k4: np.ndarray, k4_variance: np.ndarray, n_patches: int) -> tuple[float, float]:
-    """The mean noise K4 of a half sky of ``n_patches`` patches, each drawing its rms map from a
-    pool, and its rms over half skies (Table 2's "rms deviation from ten half skies").
+    """The mean noise K4 of a half sky of pooled-rms patches, and its rms over half skies.
+
+    A half sky holds ``n_patches`` patches, each drawing its rms map from a pool; the rms over
+    half skies is Table 2's "rms deviation from ten half skies".
 
     Each patch takes map j with probability 1 / n_maps (:class:`RmsMapPool`) and measures k4
     with mean ``k4[j]`` and variance ``k4_variance[j]`` (:func:`histogram_k4`), so one patch's
