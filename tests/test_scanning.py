@@ -1,5 +1,7 @@
 """The scanning strategy, its hit maps and the anisotropic noise it implies (section 3)."""
 
+from pathlib import Path
+
 import healpy as hp
 import numpy as np
 import pytest
@@ -395,3 +397,27 @@ def test_the_noise_check_sets_the_pool_k4_beside_the_simulations_and_the_paper(t
     assert high.k4_rms_hits == pytest.approx(np.sqrt((96 * e[3] + 72 * e[0] ** 2 * e[1] - 144 * e[0] * e[2]) / 64), rel=1e-9, abs=0)
     assert high.k4_sim_rms == 1.0 and high.k4_over_sigma4_sim == 2.0
     assert np.isnan(low.k4_paper) and np.isnan(low.ratio_to_paper) and low.k4_sim_mean == 5.0
+
+
+def test_the_noise_check_names_a_pool_made_before_the_hit_histograms(tmp_path):
+    """A pool file of POOL_FORMAT 1 (no hit_histogram_<zone>, as every pool of an existing results/
+    made before it): the noise check refuses it naming the file, the missing arrays and the rule
+    to rerun, not with a KeyError; rule rms_pool takes POOL_FORMAT as a param, so Snakemake remakes
+    such pools by itself (its params changed)."""
+    import pandas as pd
+
+    from psng.analysis.validation import noise_check
+    from psng.integrity import save_npz
+    from psng.sky.scanning import POOL_FORMAT
+
+    repo = Path(__file__).resolve().parents[1]
+    assert POOL_FORMAT >= 2 and "pool_format=scanning.POOL_FORMAT" in (repo / "workflow" / "rules" / "noise.smk").read_text()
+    quantiles = np.stack([np.asarray((0.05, 0.5, 0.95)), np.asarray((10.0, 20.0, 30.0))])
+    arrays = {"high": np.ones((2, 8, 8)) * 1e-5, "low": np.ones((2, 8, 8)) * 1e-5}
+    for zone in ("high", "low"):
+        arrays |= {f"hit_quantiles_{zone}": quantiles, f"zero_hits_{zone}": np.int64(0)}
+    save_npz(tmp_path / "pool.npz", {"channel": "70GHz"}, **arrays)
+    rows = pd.DataFrame({"channel": "70GHz", "zone": ["high"], "k2": 1.0, "k3": 0.0, "k4": [1.0]})
+    paper = pd.DataFrame({"channel_ghz": [70.0], "component": ["noise_high"], "k3_mean": 0.0, "k4_mean": [4.0]})
+    with pytest.raises(ValueError, match=r"pool\.npz: no hit_histogram_high, hit_histogram_low .*--forcerun rms_pool"):
+        noise_check(["70GHz"], {"70GHz": {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0}}, [tmp_path / "pool.npz"], rows, paper)
