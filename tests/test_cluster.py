@@ -101,7 +101,8 @@ def test_site_default_resources_keep_the_rule_sizes(workdir):
     jobs = re.findall(r"^rule (\w+):\n(?:    .*\n)*?    resources: (.*)$", out, flags=re.M)
     # only for a config with maps, or for the target sphere
     map_rules = {r for r in sizes if r.startswith(("map_", "sphere_")) or r == "pixel_window"}
-    assert {rule for rule, _ in jobs} == set(sizes) - map_rules | {"all"}
+    # verify is not part of all (it fails the run where a check does; `snakemake verify`)
+    assert {rule for rule, _ in jobs} == set(sizes) - map_rules - {"verify"} | {"all"}
     for rule, res in jobs:
         if rule == "all":
             continue

@@ -157,29 +157,32 @@ def test_half_skies_outside_eqs_32_34_are_counted_not_dropped():
 
 
 def test_recovery_judged_against_the_error_of_the_mean_fails_a_10_percent_bias():
-    """The known-answer check judges a mean over n half skies against rms / sqrt(n).  With
-    ten half skies scattering as the paper's Table 5 at 100 GHz and 1 Jy (alpha rms 0.19),
-    that error is 0.06: an unbiased set passes (offset 0), and a set biased by +10 % in alpha
-    (0.23, 3.8 errors) fails under the default tolerance of 3 errors.  The scatter is exactly
-    the paper's (standardised draws), so the outcome does not hang on a random draw."""
+    """The known-answer check judges a mean over n half skies against rms / sqrt(n).  With the
+    configured half skies (50) scattering as the paper's Table 5 at 100 GHz and 1 Jy (alpha rms
+    0.19), that error is 0.027: an unbiased set passes (offset 0), and a set biased by +10 % in
+    alpha (0.23, 8.6 errors) fails under the configured tolerance (4 errors); so does one of the
+    old ten half skies only beyond 3.8 errors, under that tolerance not (shown).  The scatter is
+    exactly the paper's (standardised draws), so the outcome does not hang on a random draw."""
     from psng.analysis.recovery import judge_recovery
 
     paper = pd.read_csv(Path(__file__).parents[1] / "data/paper/table5_powerlaw_fit.csv", comment="#")
     rms = float(paper[(paper.channel_ghz == 100) & (paper.flux_limit_jy == 1.0)].alpha_rms.iloc[0])
-    z = np.random.default_rng(5).standard_normal(10)
-    z = (z - z.mean()) / z.std(ddof=1)
-    tolerance = load_config(Path(__file__).parents[1] / "config/config.yaml")["powerlaw_check"]["tolerance_errors"]
+    check = load_config(Path(__file__).parents[1] / "config/config.yaml")["powerlaw_check"]
+    tolerance = check["tolerance_errors"]
 
-    def judged(bias):
-        values = 2.3 * (1 + bias) + rms * z
-        per_half = pd.DataFrame(dict(estimator="gaussian_total", flux_limit_jy=1.0, half_sky=range(10), alpha=values, alpha_ps=2.3))
+    def judged(bias, n):
+        z = np.random.default_rng(5).standard_normal(n)
+        values = 2.3 * (1 + bias) + rms * (z - z.mean()) / z.std(ddof=1)
+        per_half = pd.DataFrame(dict(estimator="gaussian_total", flux_limit_jy=1.0, half_sky=range(n), alpha=values, alpha_ps=2.3))
         out = judge_recovery(per_half, {1.0: {"alpha": 2.3}}, tolerance)
         return out[out.source == "mhwf"].iloc[0]
 
-    fair, biased = judged(0.0), judged(0.10)
+    n = check["half_skies"]
+    fair, biased = judged(0.0, n), judged(0.10, n)
     assert fair.recovered and fair.offset_in_errors == pytest.approx(0.0, abs=1e-9)
-    assert fair.error_of_mean == pytest.approx(rms / np.sqrt(10))
-    assert not biased.recovered and biased.offset_in_errors == pytest.approx(0.23 / (rms / np.sqrt(10)))
+    assert fair.error_of_mean == pytest.approx(rms / np.sqrt(n))
+    assert not biased.recovered and biased.offset_in_errors == pytest.approx(0.23 / (rms / np.sqrt(n)))
+    assert judged(0.10, 10).recovered  # ten half skies: 3.8 errors, inside 4
 
 
 @pytest.fixture(scope="module")

@@ -171,7 +171,7 @@ def test_the_plan_is_the_workflow_file_list():
 
 # The scripts of the rules whose inputs are chunk files (patch_files / channel_patch_files).
 # (map_gaussianity no longer reads the flat sets: its combined test is trained on its own null and training skies)
-PATCH_READERS = {"table1", "table2", "cumulant_fit", "noise_check", "powerlaw_check", "eq14_check", "foreground_check"}
+PATCH_READERS = {"table1", "table1_explained", "table2", "cumulant_fit", "noise_check", "powerlaw_check", "eq14_check", "foreground_check"}
 
 
 def test_every_chunk_reader_of_the_workflow_verifies_its_inputs():

@@ -113,9 +113,10 @@ def test_beam_reaches_the_scales(touched):
 
 
 def test_tests_block_and_estimator_rerun_only_their_tables(touched):
-    assert rules(rerun(touched, {"tests": {"significance": 0.1}})) == {"table1", "fig2", "summary", "report_pages"}
+    # Table 1 and what reads it (Figure 2, Table 1 explained, the summary), nothing simulated
+    assert rules(rerun(touched, {"tests": {"significance": 0.1}})) == {"table1", "table1_explained", "fig2", "summary", "report_pages"}
     # the intervals' confidence: Table 1, Figure 2's bands and the summary's text (their own params), nothing simulated
-    assert rules(rerun(touched, {"tests": {"confidence": 0.9}})) == {"table1", "fig2", "summary", "report_pages"}
+    assert rules(rerun(touched, {"tests": {"confidence": 0.9}})) == {"table1", "table1_explained", "fig2", "summary", "report_pages"}
     estimator = rerun(touched, {"cumulant_fit": {"estimator": "noise_only"}})
     assert rules(estimator) == {"table3", "table4", "table5", "fig3", "summary", "report_pages"}
 
@@ -128,12 +129,20 @@ def test_noise_model_reruns_every_simulation(touched):
 
 
 def test_known_answer_keys_rerun_only_what_uses_them(touched):
-    # the tolerance judges the simulated rows: no simulation reruns
-    assert rules(rerun(touched, {"powerlaw_check": {"tolerance_errors": 2.0}})) == {"powerlaw_check", "summary", "report_pages"}
+    # the tolerance judges the simulated rows: no simulation reruns (verify's report holds it too)
+    assert rules(rerun(touched, {"powerlaw_check": {"tolerance_errors": 2.0}})) == {
+        "powerlaw_check",
+        "verify_report",
+        "summary",
+        "report_pages",
+    }
+    # verify's own tolerance: its report and the summary only
+    assert rules(rerun(touched, {"verify": {"tolerance_errors": 3.0}})) == {"verify_report", "summary", "report_pages"}
     # the amplitude changes the sky of every job of the check, and nothing else
     assert rules(rerun(touched, {"powerlaw_check": {"amplitude": 25.0}})) == {
         "simulate_powerlaw",
         "powerlaw_check",
+        "verify_report",
         "summary",
         "report_pages",
     }
