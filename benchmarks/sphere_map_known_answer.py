@@ -6,8 +6,9 @@ project at nside 1024 or 2048 from an exact power law, analysed by psng.sphere.m
 
 With ``--cache DIR`` each sky's statistics rows are written to DIR as it finishes (one Parquet
 file and one JSON file per sky, named by every argument that changes them) and read back on a
-rerun, so a run at nside 2048 (about 20 minutes per sky on one core) can be stopped and resumed.
-The cache does not know the code: empty it after changing psng.
+rerun, so a run at nside 2048 (about 20 minutes per sky on one core) can be stopped and resumed;
+with ``--reverse`` a second process on the same cache makes the skies from the last one down, and
+the two share the work.  The cache does not know the code: empty it after changing psng.
 
 For each sky k = 0 ... skies - 1 (streams of psng.seeds, purpose ``known_answer``):
 
@@ -84,6 +85,7 @@ def run(
     nthreads: int = 1,
     log=print,
     cache: str | None = None,
+    reverse: bool = False,
 ) -> dict:
     """Make and analyse the known-answer maps (module docstring).
 
@@ -109,6 +111,9 @@ def run(
         Progress lines.
     cache : str, optional
         A folder for each sky's rows (module docstring); None: nothing is kept.
+    reverse : bool
+        Make the skies last first (a second process on the same ``cache`` then shares the work:
+        each reads the skies the other has finished); the results do not depend on the order.
 
     Returns
     -------
@@ -170,18 +175,15 @@ def run(
         truth[law] = {f"k{m}": source_pixel_cumulant(m, counts[law], S_LIM_JY, g, area) for m in (3, 4)} | {"alpha": alpha, "a": a}
     kept_sr = regions.n_kept * 4 * np.pi / (12 * nside**2)
     cl_obs = observed_cl(cl, window)
-    gauss, maps, realised = [], {law: [] for law in LAWS}, {law: [] for law in LAWS}
+    by_sky = {}  # sky -> (Gaussian rows, law -> map rows, law -> realised truth)
     common = dict(map_name=NAME, channel=CHANNEL)
-    for k in range(skies):
+    for k in sorted(range(skies), reverse=reverse):
         cached = _read_sky(cache, _sky_name(nside, sub_level, iterations, offsets, seed, k))
         if cached is not None:
-            g_rows, m_rows, real = cached
-            gauss.append(g_rows)
-            for law in LAWS:
-                maps[law].append(m_rows[law])
-                realised[law].append(real[law])
+            by_sky[k] = cached
             log(f"sky {k}: read from {cache}")
             continue
+        gauss, maps, realised = [], {law: [] for law in LAWS}, {law: [] for law in LAWS}
         t = time.perf_counter()
         key = dict(seed=seed, purpose=PURPOSE, channel=CHANNEL, zone=NAME, patch=k)
         sky = null_sky(stream(component="cmb", **key), stream(component="noise", **key), cl_obs, nside, rms)
@@ -209,16 +211,13 @@ def run(
             stats = analysis.statistics(sky + sources)
             maps[law].append(statistics_rows(stats, analysis, sim_set=MAP_SET, case=law, sky=k, **common))
             clock["process"] += time.perf_counter() - t
-        _write_sky(
-            cache,
-            _sky_name(nside, sub_level, iterations, offsets, seed, k),
-            gauss[-1],
-            {law: maps[law][-1] for law in LAWS},
-            {law: realised[law][-1] for law in LAWS},
-        )
+        by_sky[k] = (gauss[-1], {law: maps[law][-1] for law in LAWS}, {law: realised[law][-1] for law in LAWS})
+        _write_sky(cache, _sky_name(nside, sub_level, iterations, offsets, seed, k), *by_sky[k])
         log(f"sky {k}: made {clock['make']:.0f} s, processed {clock['process']:.0f} s so far")
-    gauss = pd.concat([t.to_pandas() for t in gauss], ignore_index=True)
-    maps = {law: pd.concat([t.to_pandas() for t in tables], ignore_index=True) for law, tables in maps.items()}
+    order = range(skies)  # the skies in order, whatever order they were made in
+    gauss = pd.concat([by_sky[k][0].to_pandas() for k in order], ignore_index=True)
+    maps = {law: pd.concat([by_sky[k][1][law].to_pandas() for k in order], ignore_index=True) for law in LAWS}
+    realised = {law: [by_sky[k][2][law] for k in order] for law in LAWS}
     first = next(iter(LAWS))
     rows, combined = [], []
     for k in range(skies):
@@ -358,6 +357,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=25)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--cache", default=None, help="a folder for each sky's rows: a stopped run resumes (module docstring)")
+    parser.add_argument("--reverse", action="store_true", help="make the skies last first (a second process on the same --cache)")
     args = parser.parse_args(argv)
     pd.set_option("display.width", 250)
     pd.set_option("display.max_columns", 30)
@@ -373,6 +373,7 @@ def main(argv=None) -> int:
             nthreads=args.threads,
             log=lambda line: print(line, flush=True),
             cache=args.cache,
+            reverse=args.reverse,
         )
         table = summary(result)
         print(
