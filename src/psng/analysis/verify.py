@@ -39,9 +39,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-__all__ = ["CHECKS", "DETECTION_PROBABILITY", "cell_false_failure", "verify_table", "failures", "check_rates", "report_lines"]
+__all__ = ["DETECTION_PROBABILITY", "cell_false_failure", "verify_table", "failures", "check_rates", "report_lines"]
 
-CHECKS = ("known_answer", "counts", "eq14", "noise", "foregrounds")
 #: the probability with which ``detectable_bias_pct`` is detected
 DETECTION_PROBABILITY = 0.9
 COLUMNS = ["check", "cell", "pull", "n", "tolerance", "passed", "false_failure_rate", "detectable_bias_pct"]
