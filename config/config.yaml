@@ -191,7 +191,7 @@ verify:             # `snakemake verify --cores 2` fails where a check does (psn
 
 sphere:             # beyond the paper: the Monte Carlo on the whole sphere, `snakemake sphere --cores 2` (not in `all`)
   nside: 1024       # 3.4' pixels (the paper's scale); 2048 supported
-  skies: 3          # full skies per channel, each with every case (3: the target in <= 15 min on 2 cores); config/cluster.yaml: the paper's 1000
+  skies: 2          # full skies per channel, each with every case (2: the target in <= 15 min on 2 cores from a fresh clone); config/cluster.yaml: the paper's 1000
   b_min_deg: 30.0   # the kept sky |b| >= 30 deg: half the sphere (the paper's half sky)
   region_nside: 4   # regions: the 80 nside-4 superpixels wholly in the kept sky, 214.9 deg^2 each
   fit_offsets_arcmin: [-1.0, 0.0, 1.0]   # cumulant fit on the sphere: R_opt + these, as scales.fit_offsets_arcmin

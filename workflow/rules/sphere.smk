@@ -1,5 +1,11 @@
 # Beyond the paper: its Monte Carlo on the whole sphere (HEALPix), `snakemake sphere --cores 2`
 # (not in `all`).  One job per channel and sky; each writes every case of its sky.
+# SPHERE_PRIORITY: the sphere's chain runs before the flat jobs that are ready beside it, so its long
+# sky jobs start early and the short flat jobs fill the cores at the end (order only: the results
+# are the same bits).
+SPHERE_PRIORITY = 10
+
+
 wildcard_constraints:
     sky=r"\d{4}",
     nside=r"\d+",
@@ -25,6 +31,7 @@ rule sphere_spectrum:
         "results/logs/sphere/spectrum_nside{nside}.log",
     benchmark:
         "results/benchmarks/sphere/spectrum_nside{nside}.tsv"
+    priority: SPHERE_PRIORITY
     conda:
         "../../envs/psng.yaml"
     params:
@@ -42,6 +49,7 @@ rule sphere_noise:
         "results/logs/sphere/noise/{channel}_nside{nside}.log",
     benchmark:
         "results/benchmarks/sphere/noise/{channel}_nside{nside}.tsv"
+    priority: SPHERE_PRIORITY
     conda:
         "../../envs/psng.yaml"
     params:
@@ -61,6 +69,7 @@ rule sphere_scales:
         "results/logs/sphere/scales/{channel}_nside{nside}.log",
     benchmark:
         "results/benchmarks/sphere/scales/{channel}_nside{nside}.tsv"
+    priority: SPHERE_PRIORITY
     conda:
         "../../envs/psng.yaml"
     params:
@@ -88,6 +97,7 @@ rule sphere_sky:
         "results/logs/sphere/sky/{channel}_nside{nside}_sky{sky}.log",
     benchmark:
         "results/benchmarks/sphere/sky/{channel}_nside{nside}_sky{sky}.tsv"
+    priority: SPHERE_PRIORITY
     conda:
         "../../envs/psng.yaml"
     params:

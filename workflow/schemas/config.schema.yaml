@@ -268,7 +268,7 @@ properties:
         enum: [1024, 2048]
         default: 1024
         description: "HEALPix resolution of the simulated maps (1024: 3.4' pixels, the paper's scale; the MHW optimum needs the beam resolved, lmax = 3 nside - 1)"
-      skies: {type: integer, minimum: 2, maximum: 100000, default: 3, description: "full skies per channel, each with every case (gaussian, nosources, each flux limit)"}
+      skies: {type: integer, minimum: 2, maximum: 100000, default: 2, description: "full skies per channel, each with every case (gaussian, nosources, each flux limit)"}
       b_min_deg: {type: number, minimum: 0, exclusiveMaximum: 80, default: 30.0, description: "Galactic mask: pixels at |b| < b_min_deg are not used by any statistic"}
       region_nside:
         enum: [2, 4, 8, 16]
