@@ -105,3 +105,43 @@ def test_alpha_of_the_mean_cumulants_is_unbiased_where_the_mean_alpha_is_not():
     assert np.mean(errors) == pytest.approx(pooled.std(ddof=1), rel=0.15)
     assert abs(mean_alpha.mean() - 2.3) > 0.6 * mean_alpha.std(ddof=1), (mean_alpha.mean(), mean_alpha.std(ddof=1))
     assert np.all(np.abs(wrong) > 10), np.min(np.abs(wrong))
+
+
+def test_the_common_offsets_enter_the_error_of_the_mean_of_the_half_skies_alphas():
+    """judge_recovery with with_law_offset_errors: the subtracted gaussian-set mean is one draw common
+    to every half sky, so its error does not average down over half skies and belongs in the error
+    of the mean of the half skies' alphas and As (eqs 32-34 at the mean K3, K4,
+    law_offset_errors).  400 synthetic runs of 50 half skies (the power law of A = 20, alpha = 2.3
+    at 70 GHz, 1 Jy; each half sky's K3, K4 with 2 % independent Gaussian errors; in each run
+    every K3 moved by one common draw of 3 %, the stated k3_offset_error): the pulls
+    (mean - truth) / error_of_mean of alpha and A then scatter with an rms of 1, required within
+    15 % (an rms from 400 runs scatters by 3.5 %, and the 2 % errors keep eqs 32-34's
+    nonlinearity far below that).  Without the offset errors (the rows before this check existed,
+    a deliberately wrong error), the same pulls scatter by 8 (alpha) and 6 (A), required above 5."""
+    from psng.analysis.recovery import judge_recovery, with_law_offset_errors
+    from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
+
+    g, area = flux_to_temperature_factor(70.0), (3.0 / 60 * np.pi / 180) ** 2
+    k3, k4 = powerlaw_k3(20.0, 2.3, 1.0, g, area), powerlaw_k4(20.0, 2.3, 1.0, g, area)
+    truth = {1.0: {"alpha": 2.3, "a": 20.0}}
+    rng = np.random.default_rng(11)
+    pulls, naive = {"alpha": [], "a": []}, {"alpha": [], "a": []}
+    for _ in range(400):
+        common = 0.03 * rng.standard_normal()
+        e = 0.02 * rng.standard_normal((50, 2))
+        k3s, k4s = k3 * (1 + common + e[:, 0]), k4 * (1 + e[:, 1])
+        alpha, a = powerlaw_from_cumulants(k3s, k4s, 1.0, g, area)
+        per_half = pd.DataFrame(
+            dict(
+                estimator="noise_only", flux_limit_jy=1.0, k3=k3s, k4=k4s, alpha=alpha, a=a, k3_offset_error=0.03 * k3, k4_offset_error=0.0
+            )
+        ).assign(k3_ps=k3, k4_ps=k4, alpha_ps=2.3, a_ps=20.0)
+        judged = judge_recovery(with_law_offset_errors(per_half, g, area), truth, 4.0).set_index(["quantity", "source"])
+        plain = judge_recovery(per_half.drop(columns=["k3_offset_error", "k4_offset_error"]), truth, 4.0).set_index(["quantity", "source"])
+        for q in pulls:
+            pulls[q].append(judged.loc[(q, "mhwf"), "offset_in_errors"])
+            naive[q].append(plain.loc[(q, "mhwf"), "offset_in_errors"])
+    for q in pulls:
+        assert np.all(np.isfinite(pulls[q])), q
+        assert np.std(pulls[q], ddof=1) == pytest.approx(1.0, rel=0.15), (q, np.std(pulls[q], ddof=1))
+        assert np.std(naive[q], ddof=1) > 5, (q, np.std(naive[q], ddof=1))

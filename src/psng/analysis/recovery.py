@@ -7,9 +7,12 @@ below 1e-5 here), and (alpha, A) themselves.  A bias is judged against the error
 *mean* over the n half skies, rms / sqrt(n) (for K3 and K4 the half-sky rms is floored at
 the patch scatter over sqrt(patches per half sky), robust where a few half skies give a
 poor rms): the check passes when every mean lies within ``tolerance`` of those errors of
-the truth (:func:`judge_recovery`).  With ten half skies at 100 GHz and 1 Jy that error is
-a few per cent of alpha (0.06 for 2.3), so a 10 % bias (about 4 errors) fails the
-default tolerance of 3 errors.
+the truth (:func:`judge_recovery`).  The subtracted gaussian-set means are common to every
+half sky: their errors (``k3_offset_error``, ``k4_offset_error``) enter every error of the
+mean in quadrature, for alpha and A through eqs 32-34 at the mean K3, K4
+(:func:`law_offset_errors`).  Eqs 32-34 are nonlinear, so the mean of the half skies' alphas is
+biased by about its own error where K4 / K3 is noisy; :func:`judge_pooled_powerlaw` applies
+them to the mean K3, K4 instead, and those rows are the ones ``snakemake verify`` judges.
 
 The workflow runs it in two steps: rule simulate_powerlaw, one job per channel, flux limit
 and noise zone (:func:`powerlaw_job`, :func:`simulate_powerlaw`), and rule powerlaw_check,
@@ -44,6 +47,8 @@ __all__ = [
     "powerlaw_recovery",
     "judge_recovery",
     "judge_pooled_powerlaw",
+    "law_offset_errors",
+    "with_law_offset_errors",
     "POOLED_SOURCES",
 ]
 
@@ -113,6 +118,7 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
         raise ValueError(f"{channel.name}: the half skies of the power-law check hold different numbers of patches ({sorted(sizes)})")
     per_half_sky = int(sizes[0])
     floor = patches.groupby(["estimator", "flux_limit_jy"])[["k3", "k4", "k3_ps", "k4_ps"]].std() / np.sqrt(per_half_sky)
+    pl = with_law_offset_errors(pl, g, patch.pixel_area_sr)
     out = judge_recovery(pl, truth, tolerance, floor)
     pooled = judge_pooled_powerlaw(pl, truth, tolerance, g, patch.pixel_area_sr)
     out = pd.concat([out, pooled], ignore_index=True)
@@ -123,6 +129,79 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
 #: The sources of the rows of :func:`judge_pooled_powerlaw`: eqs 32-34 of the mean K3, K4 (of
 #: the MHWF estimates, of the source-only maps).
 POOLED_SOURCES = {"": "mhwf_of_means", "_ps": "source_only_of_means"}
+
+
+def _law(k3, k4, flux, g_sr_per_jy, pixel_area_sr):
+    """(alpha, A) of eqs 32-34 as float arrays (NaN where they have no solution)."""
+    from psng.theory import powerlaw_from_cumulants
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, amp = powerlaw_from_cumulants(k3, k4, flux, g_sr_per_jy, pixel_area_sr)
+    return {"alpha": np.asarray(a, dtype=float), "a": np.asarray(amp, dtype=float)}
+
+
+def law_offset_errors(block: pd.DataFrame, source: str, flux: float, g_sr_per_jy: float, pixel_area_sr: float) -> dict:
+    """The errors of alpha and A that the subtracted gaussian-set means make, common to every half sky.
+
+    Eqs 32-34 at the half skies' mean K3, K4 moved up and down by K3's ``k3{source}_offset_error``
+    (then K4's): half the difference, a central difference, which the curvature of eqs 32-34
+    leaves right to second order (a one-sided step of 3 % in K3 at 70 GHz, 1 Jy gives alpha's
+    change 8 % short); a side without a solution leaves the other side's step.  The two changes
+    add in quadrature (the two offsets' errors taken as independent, as the rows give no
+    covariance).  Zero where the rows carry no offset error (the source-only maps subtract
+    nothing).
+
+    Parameters
+    ----------
+    block : pandas.DataFrame
+        One estimator and flux limit's half skies (``k3{source}``, ``k4{source}`` and, optionally,
+        their ``_offset_error`` columns).
+    source : str
+        ``""`` (the MHWF estimates) or ``"_ps"`` (the source-only maps).
+    flux : float
+        The flux limit (Jy).
+    g_sr_per_jy, pixel_area_sr : float
+        g(x) (sr Jy^-1) and A_p (sr) of eqs 32-34.
+
+    Returns
+    -------
+    dict
+        ``{"alpha": error, "a": error}`` (alpha's unit 1, A's Jy^-1 sr^-1).
+    """
+    k3, k4 = float(block[f"k3{source}"].mean()), float(block[f"k4{source}"].mean())
+    centre = _law(k3, k4, flux, g_sr_per_jy, pixel_area_sr)
+    parts = {"alpha": 0.0, "a": 0.0}
+    for m in ("k3", "k4"):
+        col = f"{m}{source}_offset_error"
+        delta = float(block[col].mean()) if col in block.columns else 0.0
+        if delta == 0.0:
+            continue
+        side = {}
+        for sign in (1.0, -1.0):
+            moved = {"k3": k3, "k4": k4}
+            moved[m] += sign * delta
+            side[sign] = _law(moved["k3"], moved["k4"], flux, g_sr_per_jy, pixel_area_sr)
+        for q in parts:
+            up, down = float(side[1.0][q]), float(side[-1.0][q])
+            if np.isfinite(up) and np.isfinite(down):
+                step = 0.5 * (up - down)
+            else:  # one side has no solution of eqs 32-34: the other side's step (NaN if neither)
+                step = up - float(centre[q]) if np.isfinite(up) else float(centre[q]) - down
+            parts[q] += step**2
+    return {q: float(np.sqrt(v)) for q, v in parts.items()}
+
+
+def with_law_offset_errors(per_half: pd.DataFrame, g_sr_per_jy: float, pixel_area_sr: float) -> pd.DataFrame:
+    """``per_half`` with ``alpha_offset_error``, ``a_offset_error`` and their ``_ps`` twins
+    (:func:`law_offset_errors` per estimator and flux limit), which :func:`judge_recovery` adds
+    to the mean of the half skies' alphas and As in quadrature."""
+    out = per_half.copy()
+    for (_, flux), block in per_half.groupby(["estimator", "flux_limit_jy"]):
+        for source in POOLED_SOURCES:
+            errors = law_offset_errors(block, source, flux, g_sr_per_jy, pixel_area_sr)
+            for q, error in errors.items():
+                out.loc[block.index, f"{q}{source}_offset_error"] = error
+    return out
 
 
 def judge_pooled_powerlaw(per_half: pd.DataFrame, truth: dict, tolerance: float, g_sr_per_jy: float, pixel_area_sr: float):
@@ -154,32 +233,18 @@ def judge_pooled_powerlaw(per_half: pd.DataFrame, truth: dict, tolerance: float,
     """
     import pandas as pd
 
-    from psng.theory import powerlaw_from_cumulants
-
-    def law(k3, k4, flux):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a, amp = powerlaw_from_cumulants(k3, k4, flux, g_sr_per_jy, pixel_area_sr)
-        return np.asarray(a, dtype=float), np.asarray(amp, dtype=float)
-
     out = []
     for (estimator, flux), block in per_half.groupby(["estimator", "flux_limit_jy"]):
         for source, label in POOLED_SOURCES.items():
             k3, k4 = block[f"k3{source}"].to_numpy(float), block[f"k4{source}"].to_numpy(float)
             n = k3.size
-            value = dict(zip(("alpha", "a"), law(k3.mean(), k4.mean(), flux), strict=True))
-            loo = dict(zip(("alpha", "a"), law((k3.sum() - k3) / (n - 1), (k4.sum() - k4) / (n - 1), flux), strict=True))
-            shifted = {}
-            for m in ("k3", "k4"):
-                col = f"{m}{source}_offset_error"
-                delta = float(block[col].mean()) if col in block.columns else 0.0
-                args = {"k3": k3.mean(), "k4": k4.mean()}
-                args[m] = args[m] + delta
-                shifted[m] = dict(zip(("alpha", "a"), law(args["k3"], args["k4"], flux), strict=True))
+            value = _law(k3.mean(), k4.mean(), flux, g_sr_per_jy, pixel_area_sr)
+            loo = _law((k3.sum() - k3) / (n - 1), (k4.sum() - k4) / (n - 1), flux, g_sr_per_jy, pixel_area_sr)
+            offset = law_offset_errors(block, source, flux, g_sr_per_jy, pixel_area_sr)
             for quantity in ("alpha", "a"):
                 true, mean = truth[flux][quantity], float(value[quantity])
                 jack = float(np.sqrt((n - 1) / n * np.sum((loo[quantity] - loo[quantity].mean()) ** 2)))
-                offset_part = [float(shifted[m][quantity]) - mean for m in ("k3", "k4")]
-                error = float(np.sqrt(jack**2 + sum(d**2 for d in offset_part)))
+                error = float(np.hypot(jack, offset[quantity]))
                 with np.errstate(divide="ignore", invalid="ignore"):
                     pull = float(np.float64(mean - true) / error)  # +-inf or nan where the error is 0 (exact inputs)
                 out.append(
