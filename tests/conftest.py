@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 import shutil
+from decimal import Decimal
 from pathlib import Path
 
 import numpy as np
 import pytest
+from _pytest.python_api import ApproxDecimal, ApproxScalar
 
 from psng.config.models import sky_inputs_of
 from psng.config.schema import load, validate
@@ -16,6 +18,15 @@ from psng.simulation.simulate import SimJob, simulate_chunk
 from psng.sky.spectra import camb_lensed_tt
 
 REPO = Path(__file__).resolve().parents[1]
+
+# pytest.approx's default ABSOLUTE tolerance is 1e-12, and it applies even with rel= given (the tolerance is
+# max(rel * |expected|, abs)). This project's quantities are tiny (cumulants of Delta T/T maps are 1e-14 ... 1e-25),
+# so `x == pytest.approx(1e-14, rel=0.01)` would pass for any x in [-1e-12, 1e-12]: a test that cannot fail.
+# Default abs is 0 for the whole suite: tolerance is relative unless a test gives an explicit abs= sized to its
+# quantity's scale (needed when the expected value is 0). ApproxScalar.tolerance reads the class attribute;
+# ApproxDecimal has its own. tests/test_approx_tolerance.py fails if this override is not in effect.
+ApproxScalar.DEFAULT_ABSOLUTE_TOLERANCE = 0.0
+ApproxDecimal.DEFAULT_ABSOLUTE_TOLERANCE = Decimal(0)
 
 
 def copy_workflow(dest: Path) -> Path:
