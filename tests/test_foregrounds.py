@@ -332,7 +332,7 @@ def test_pool_check_against_the_pool_the_patches_and_table2():
     # a frequency the paper did not simulate: no paper value (NaN), the pool's columns as ever
     other = pool_check(ForegroundPool(maps, weights), np.ones(patch.ell.shape), sims, paper, 143.0)
     assert other.paper_mean.isna().all() and other.ratio_to_paper.isna().all()
-    assert np.allclose(other.pool_expectation, table.pool_expectation.to_numpy(), rtol=1e-12)
+    assert np.allclose(other.pool_expectation, table.pool_expectation.to_numpy(), rtol=1e-12, atol=0)
 
 
 def test_a_channels_pool_under_each_model(tmp_path):
@@ -367,4 +367,4 @@ def test_a_channels_pool_under_each_model(tmp_path):
     table = foreground_check(["70GHz"], {"70GHz": beam}, {"70GHz": "literature"}, [tmp_path / "pool.npz"], sims, paper, patch)
     assert list(table.columns[:2]) == ["model", "channel"] and set(table.model) == {"literature"}
     alone = pool_check(literature, Channel.from_config("70GHz", beam).beam_transfer(patch), sims, paper, 70.0)
-    assert np.allclose(table.pool_expectation, alone.pool_expectation, rtol=1e-12)
+    assert np.allclose(table.pool_expectation, alone.pool_expectation, rtol=1e-12, atol=0)  # K3, K4 of Delta T / T: ~1e-19

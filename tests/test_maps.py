@@ -372,7 +372,7 @@ def test_a_maps_jobs_refuse_a_mask_without_regions_and_read_the_noise_as_their_r
     noise_rms = {"high": 3.51e-5, "low": 2.19e-5}
     rms_file = write_map(tmp_path / "rms.fits", rms, units="dT_T")
     given = null_rms(entry_for(sky, rms="rms.fits", units="dT_T"), noise_rms, nside, 3.0, rms_file=rms_file)
-    assert (given[:10] == 0).all() and np.allclose(given[10:], 2e-5, rtol=1e-12)
+    assert (given[:10] == 0).all() and np.allclose(given[10:], 2e-5, rtol=1e-12, atol=0)
     hits = np.random.default_rng(1).uniform(1, 2, hp.nside2npix(16))
     np.save(tmp_path / "hits.npy", hits)
     zones = null_rms(entry_for(sky), noise_rms, nside, 3.0, hits_file=tmp_path / "hits.npy", low_zone_fraction=1 / 3)

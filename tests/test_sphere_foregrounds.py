@@ -354,7 +354,7 @@ def test_calibration_is_read_as_the_flat_pool_reads_it(components, calibration_f
     same = replace(fields, components=tuple(replace(c, contrast=record["contrast"]) for c in components))
     scale = np.abs(calibrated).max()  # rounding of a sum of components: 1e-13 of the map's largest value
     np.testing.assert_allclose(calibrated, record["amplitude_factor"] * foreground_map(same, 70.0, B_MIN), rtol=0, atol=1e-13 * scale)
-    assert not np.allclose(foreground_map(fields, 70.0, B_MIN), foreground_map(same, 70.0, B_MIN))
+    assert not np.allclose(foreground_map(fields, 70.0, B_MIN), foreground_map(same, 70.0, B_MIN), atol=0)  # Delta T / T: up to ~1e-5
     with pytest.raises(ValueError, match="100.0 GHz"):
         foreground_map(fields, 100.0, B_MIN, record)
     with pytest.raises(ValueError, match="contrast"):

@@ -206,7 +206,7 @@ def test_the_gaussian_case_is_gaussian_and_cases_share_the_sky(powerlaw_skies):
     whole = rows[rows["region"] == -1]
     g = whole[(whole["case"] == "gaussian")].pivot_table(index=["sky", "filter"], columns="component", values="k2")
     # k2 of the sum = k2(cmb) + k2(noise) + 2 cov: the two are independent, so within a few 1e-3
-    assert np.allclose(g["total"], g["cmb"] + g["noise"], rtol=2e-2)
+    assert np.allclose(g["total"], g["cmb"] + g["noise"], rtol=2e-2, atol=0)  # atol=0: k2 here is ~3e-17, far below the default 1e-8
     nos = whole[(whole["case"] == "nosources") & (whole["component"] == "total")].set_index(["sky", "filter"])["k2"]
     assert np.allclose(nos.sort_index(), g["total"].sort_index(), rtol=0, atol=0)
 

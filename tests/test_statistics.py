@@ -162,4 +162,4 @@ def test_source_map_moments_from_the_occupied_pixels_alone():
         dense = cut.pixel_map(patch, 70.0)
         np.testing.assert_allclose(cut.pixel_moments(patch, 70.0), moments(dense), rtol=1e-12)
     occupied = dense[dense != 0].reshape(1, -1)
-    assert not np.allclose(moments(occupied), moments(dense), rtol=1e-3)
+    assert not np.allclose(moments(occupied), moments(dense), rtol=1e-3, atol=0)  # atol=0: the moments are 1e-8 ... 1e-12
