@@ -68,7 +68,7 @@ def test_intact_chunks_read_as_pandas_reads_them(cells):
     verify_patches(files, expected=cells)
     filters = [("filter", "==", "beam")]
     got = read_patches(files, expected=cells, columns=["case", "patch", "k2"], filters=filters)
-    pd.testing.assert_frame_equal(got, pd.read_parquet(files, columns=["case", "patch", "k2"], filters=filters))
+    pd.testing.assert_frame_equal(got, pd.read_parquet(files, columns=["case", "patch", "k2"], filters=filters), check_exact=True)
     assert sorted(got[got["case"] == "500mJy"].patch) == list(range(12))
 
 
@@ -147,7 +147,7 @@ def test_an_interrupted_write_leaves_nothing_a_dataset_reader_reads(tmp_path, mo
     assert leftovers, "the interrupted write left no temporary file: the test does not test"
     assert all(p.name.startswith((".", "_")) for p in leftovers), leftovers
     expect = pd.read_parquet(good)
-    pd.testing.assert_frame_equal(pd.read_parquet(root), expect)
+    pd.testing.assert_frame_equal(pd.read_parquet(root), expect, check_exact=True)
     assert ds.dataset(root, format="parquet").count_rows() == len(expect)
     duckdb = pytest.importorskip("duckdb")
     n = duckdb.sql(f"select count(*) n from '{root}/**/*.parquet'").df().n[0]

@@ -55,7 +55,7 @@ def test_files_keep_six_significant_figures_and_full_precision(tmp_path):
     frame = pd.DataFrame({"x": [1.0 / 3.0, 2.5e-17]})
     save_table(frame, tmp_path / "t.csv", tmp_path / "t.parquet")
     assert (tmp_path / "t.csv").read_text().splitlines() == ["x", "0.333333", "2.5e-17"]
-    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "t.parquet"), frame)
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "t.parquet"), frame, check_exact=True)
     assert read_all([tmp_path / "t.parquet", tmp_path / "t.parquet"]).x.tolist() == [1.0 / 3.0, 2.5e-17] * 2
     assert list(read_by_channel(["a"], [tmp_path / "t.csv"], pd.read_csv)) == ["a"]
 
