@@ -183,13 +183,13 @@ def run(
             by_sky[k] = cached
             log(f"sky {k}: read from {cache}")
             continue
-        gauss, maps, realised = [], {law: [] for law in LAWS}, {law: [] for law in LAWS}
+        sky_maps, sky_realised = {}, {}  # law -> this sky's map rows, realised truth
         t = time.perf_counter()
         key = dict(seed=seed, purpose=PURPOSE, channel=CHANNEL, zone=NAME, patch=k)
         sky = null_sky(stream(component="cmb", **key), stream(component="noise", **key), cl_obs, nside, rms)
         clock["make"] += time.perf_counter() - t
         t = time.perf_counter()
-        gauss.append(statistics_rows(analysis.statistics(sky), analysis, sim_set=NULL_SET, case=CASE_GAUSSIAN, sky=k, **common))
+        sky_gauss = statistics_rows(analysis.statistics(sky), analysis, sim_set=NULL_SET, case=CASE_GAUSSIAN, sky=k, **common)
         clock["process"] += time.perf_counter() - t
         for law in LAWS:
             t = time.perf_counter()
@@ -205,13 +205,13 @@ def run(
                 nthreads=nthreads,
             )
             kept = np.abs(np.cos(colatitude)) >= np.sin(np.radians(B_MIN_DEG))
-            realised[law].append({f"k{m}": area ** (1 - m) * g**m * np.sum(flux[kept] ** m) / kept_sr for m in (3, 4)})
+            sky_realised[law] = {f"k{m}": area ** (1 - m) * g**m * np.sum(flux[kept] ** m) / kept_sr for m in (3, 4)}
             clock["make"] += time.perf_counter() - t
             t = time.perf_counter()
             stats = analysis.statistics(sky + sources)
-            maps[law].append(statistics_rows(stats, analysis, sim_set=MAP_SET, case=law, sky=k, **common))
+            sky_maps[law] = statistics_rows(stats, analysis, sim_set=MAP_SET, case=law, sky=k, **common)
             clock["process"] += time.perf_counter() - t
-        by_sky[k] = (gauss[-1], {law: maps[law][-1] for law in LAWS}, {law: realised[law][-1] for law in LAWS})
+        by_sky[k] = (sky_gauss, sky_maps, sky_realised)
         _write_sky(cache, _sky_name(nside, sub_level, iterations, offsets, seed, k), *by_sky[k])
         log(f"sky {k}: made {clock['make']:.0f} s, processed {clock['process']:.0f} s so far")
     order = range(skies)  # the skies in order, whatever order they were made in
