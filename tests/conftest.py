@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _pytest.python_api import ApproxDecimal, ApproxScalar
 
 from psng.config.models import sky_inputs_of
 from psng.config.schema import load, validate
@@ -24,7 +23,11 @@ REPO = Path(__file__).resolve().parents[1]
 # so `x == pytest.approx(1e-14, rel=0.01)` would pass for any x in [-1e-12, 1e-12]: a test that cannot fail.
 # Default abs is 0 for the whole suite: tolerance is relative unless a test gives an explicit abs= sized to its
 # quantity's scale (needed when the expected value is 0). ApproxScalar.tolerance reads the class attribute;
-# ApproxDecimal has its own. tests/test_approx_tolerance.py fails if this override is not in effect.
+# ApproxDecimal has its own. The classes are taken from what the public pytest.approx returns, not imported from
+# their private module (pytest 9.0.3 has them in _pytest.python_api, 9.2.0 in _pytest.approx).
+# tests/test_approx_tolerance.py fails if this override is not in effect.
+ApproxScalar = type(pytest.approx(1.0))
+ApproxDecimal = type(pytest.approx(Decimal(1)))
 ApproxScalar.DEFAULT_ABSOLUTE_TOLERANCE = 0.0
 ApproxDecimal.DEFAULT_ABSOLUTE_TOLERANCE = Decimal(0)
 
