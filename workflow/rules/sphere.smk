@@ -153,6 +153,9 @@ rule sphere_comparison:
         table1=rules.table1.output.csv,
         table3=rules.table3.output.csv,
         table5=rules.table5.output.csv,
+        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
+        sphere_scales=sphere_files(rules.sphere_scales.output[0]),
+        window=expand(rules.pixel_window.output[0], nside=SPHERE["nside"]),
     output:
         "results/sphere/comparison.md",
     log:
@@ -164,5 +167,7 @@ rule sphere_comparison:
     params:
         sphere=SPHERE,
         estimator=config["cumulant_fit"]["estimator"],
+        instrument=instruments(BEAM),
+        pixel_arcmin=config["patch"]["pixel_arcmin"],
     script:
         "../scripts/sphere_comparison.py"

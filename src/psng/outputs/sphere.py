@@ -7,10 +7,12 @@ import numpy as np
 import pandas as pd
 
 from psng.analysis.power_table import detection_limits
-from psng.labels import MHW_FILTERS
+from psng.labels import MHW_FILTERS, mhw_order
 from psng.outputs.markdown import fmt, markdown_table
+from psng.theory import mhw_cumulant_factor
+from psng.units import arcmin_to_rad
 
-__all__ = ["power_side_by_side", "detection_side_by_side", "errors_side_by_side", "comparison_section"]
+__all__ = ["power_side_by_side", "detection_side_by_side", "errors_side_by_side", "source_response", "comparison_section"]
 
 
 def power_side_by_side(flat: pd.DataFrame, sphere: pd.DataFrame) -> pd.DataFrame:
@@ -45,6 +47,64 @@ def errors_side_by_side(flat3: pd.DataFrame, flat5: pd.DataFrame, sphere3: pd.Da
     return flat.merge(s, on=["channel", "flux_limit_jy"], suffixes=("_flat", "_sphere"))
 
 
+def source_response(flat_scales: dict, sphere_scales: dict, fwhm_arcmin: dict, window_l: np.ndarray, pixel_arcmin: float) -> pd.DataFrame:
+    """Per channel and MHW filter at R_opt: the filtered map's K3 and K4 per unit source cumulant
+    K_ps (eq. 14, A_p^(m-1) int K^m) on the flat patches and on the sphere, and their ratios.
+
+    The flat patches' sources see the beam alone (eq. 14 at the flat R_opt,
+    :func:`psng.theory.mhw_cumulant_factor`, as the flat cumulant fit uses it). The sphere's are
+    pixel-averaged over HEALPix pixels as in Planck maps: their kernel is f_l b_l w_l at the
+    sphere's R_opt (:meth:`psng.sphere.filters.SphereKernel.cumulant_factor`, as
+    :func:`psng.sphere.tables.design_matrix` uses it). ``k3_ratio`` = d3_sphere / d3_flat is the
+    fraction of the flat patches' filtered K3 that the same sources give the sphere's filtered
+    map; ``k3_ratio_without_w_l`` the same with the sphere's kernel f_l b_l (the share of the
+    scales alone: the pixel window is the rest).
+
+    Parameters
+    ----------
+    flat_scales, sphere_scales : dict
+        Channel -> the optimal-scale file of rule optimal_scales (flat; ``gamma_arcmin`` and per
+        filter ``scale_arcmin``) and of rule sphere_scales (per filter ``scale_arcmin``).
+    fwhm_arcmin : dict
+        Channel -> beam FWHM (arcmin).
+    window_l : numpy.ndarray
+        The sphere's pixel window w_l, l = 0 ... lmax at least (lmax = 3 nside - 1).
+    pixel_arcmin : float
+        The side of the paper's pixel (arcmin; A_p of eq. 14).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``channel``, ``filter``, ``scale_arcmin_flat``, ``scale_arcmin_sphere`` and per m = 3, 4:
+        ``d{m}_flat``, ``d{m}_sphere`` (dimensionless), ``k{m}_ratio``, ``k{m}_ratio_without_w_l``.
+    """
+    from psng.sphere.filters import SphereKernel, map_window
+    from psng.sphere.tables import design_matrix
+
+    pixel = float(arcmin_to_rad(pixel_arcmin))
+    lmax = int(sphere_scales[next(iter(sphere_scales))]["lmax"])
+    out = []
+    for channel in sorted(sphere_scales):
+        flat, sph = flat_scales[channel], sphere_scales[channel]
+        gamma = float(arcmin_to_rad(flat["gamma_arcmin"]))
+        cols = pd.DataFrame({"filter": list(MHW_FILTERS), "scale_arcmin": [float(sph[f]["scale_arcmin"]) for f in MHW_FILTERS]})
+        designs = {}
+        windows = {"sphere": map_window(fwhm_arcmin[channel], lmax, window_l), "no_w_l": map_window(fwhm_arcmin[channel], lmax, None)}
+        for name, window in windows.items():
+            kernels = {(f, r): SphereKernel.mhw(mhw_order(f), r, window) for f, r in zip(cols["filter"], cols["scale_arcmin"], strict=True)}
+            designs[name] = design_matrix(cols, kernels, pixel_arcmin).set_index("filter")
+        for filt, r_sphere in zip(cols["filter"], cols["scale_arcmin"], strict=True):
+            r_flat = float(flat[filt]["scale_arcmin"])
+            row = {"channel": channel, "filter": filt, "scale_arcmin_flat": r_flat, "scale_arcmin_sphere": r_sphere}
+            for m in (3, 4):
+                d_flat = mhw_cumulant_factor(m, mhw_order(filt), float(arcmin_to_rad(r_flat)), pixel, gamma)
+                d_sphere, d_no_w = designs["sphere"].loc[filt, f"d{m}"], designs["no_w_l"].loc[filt, f"d{m}"]
+                row.update({f"d{m}_flat": d_flat, f"d{m}_sphere": d_sphere})
+                row.update({f"k{m}_ratio": d_sphere / d_flat, f"k{m}_ratio_without_w_l": d_no_w / d_flat})
+            out.append(row)
+    return pd.DataFrame(out)
+
+
 def comparison_section(
     sphere_table1: pd.DataFrame,
     sphere_table3: pd.DataFrame,
@@ -53,6 +113,7 @@ def comparison_section(
     table5: pd.DataFrame,
     sphere: dict,
     estimator: str,
+    response: pd.DataFrame,
 ) -> str:
     """The Markdown section (module docstring).
 
@@ -66,12 +127,16 @@ def comparison_section(
         The ``sphere`` config block (nside, skies, b_min_deg, region_nside).
     estimator : str
         The cumulant fit's estimator shown (the flat default).
+    response : pandas.DataFrame
+        :func:`source_response` of the channels.
 
     Returns
     -------
     str
         The section, starting with its heading.
     """
+    from psng.sphere.healpix import pixel_side_arcmin
+
     t1 = sphere_table1
     n_regions = int(t1["regions_per_sky"].iloc[0]) if not t1.empty else 0
     skies = int(t1["skies"].max()) if not t1.empty else 0
@@ -96,6 +161,18 @@ def comparison_section(
         "differ by more than 2 combined errors",
         "",
         markdown_table(power[power["case"] != "gaussian"]),
+        "",
+        "### What the same sources give each filtered map (computed from the two kernels, not fitted)",
+        "",
+        "The flat patches put each source's flux into the 3' pixel that holds it and then apply the beam (eq. 28): their "
+        "filtered K3, K4 per unit source cumulant are eq. 14 at the flat R_opt, the beam alone. The sphere's sources are "
+        f"pixel-averaged over HEALPix pixels of nside {sphere['nside']} ({fmt(pixel_side_arcmin(sphere['nside']), 3)}' "
+        "on a side), as in Planck maps: their kernel is f_l b_l w_l at the sphere's R_opt. `k3_ratio`, `k4_ratio`: the "
+        "sphere's filtered K3, K4 over the flat's for the same sources; `_without_w_l`: the same without the pixel window "
+        "(the share of the two optimal scales alone). Where a ratio is below 1 the sources weigh less against the same "
+        "CMB and noise on the sphere, which lowers the power where it is not saturated; the larger regions raise it.",
+        "",
+        markdown_table(response),
         "",
         f"### Tables 3 and 5: K3, K4 and alpha over half skies (flat) and skies (sphere), estimator `{estimator}`",
         "",
