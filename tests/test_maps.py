@@ -36,6 +36,7 @@ from psng.sphere.maps import (
     statistics_rows,
 )
 from psng.sphere.montecarlo import filter_columns
+from psng.sphere.regions import region_statistics
 
 from .conftest import REPO
 
@@ -141,10 +142,11 @@ def _cl(lmax):
 
 
 def test_the_filtered_map_is_the_harmonic_filter_of_the_filled_map_on_kept_pixels_only():
-    """MapAnalysis: the masked pixels take the kept pixels' mean, then analysis, f_l, synthesis on
-    the kept rings: equal (1e-12 of the rms) to the full-sky synthesis of a_lm f_l of the filled
-    map at the kept pixels; changing the masked pixels' values (to 1e3 or NaN) changes no
-    statistic (bit for bit), changing one kept pixel does."""
+    """MapAnalysis: the monopole and dipole fitted over the kept pixels removed, the masked pixels
+    take the kept pixels' mean, then analysis, f_l, synthesis on the kept rings: equal (1e-12 of
+    the rms) to the full-sky synthesis of a_lm f_l of the filled map at the kept pixels; changing
+    the masked pixels' values (to 1e3 or NaN) changes no statistic (bit for bit), changing one
+    kept pixel does."""
     nside, fwhm = 64, 90.0
     lmax = 3 * nside - 1
     window = map_window(fwhm, lmax)
@@ -155,7 +157,12 @@ def test_the_filtered_map_is_the_harmonic_filter_of_the_filled_map_on_kept_pixel
     rng = np.random.default_rng(2)
     sky = synthesis(hp.almxfl(gaussian_alm(rng, _cl(lmax), lmax), window), nside, lmax) + 1e-5 * rng.standard_normal(12 * nside**2)
     filled = setup.filled(sky)
-    assert np.all(filled[~setup.keep] == sky[setup.keep].mean()) and np.array_equal(filled[setup.keep], sky[setup.keep])
+    kept = np.flatnonzero(setup.keep)
+    basis = np.vstack([np.ones(kept.size), *hp.pix2vec(nside, kept)]).T
+    fit = np.linalg.lstsq(basis, sky[kept], rcond=None)[0]  # the l <= 1 least squares, by LAPACK
+    assert np.allclose(setup.monopole_dipole(sky), fit, rtol=1e-10, atol=0)
+    assert np.max(np.abs(filled[kept] - (sky[kept] - basis @ fit))) < 1e-12 * sky.std()
+    assert np.all(filled[~setup.keep] == filled[setup.keep].mean()) and abs(filled[setup.keep].mean()) < 1e-12 * sky.std()
     alm = analysis(filled, lmax, 2)
     for column in setup.columns:
         direct = synthesis(hp.almxfl(alm, column.kernel.filter_l), nside, lmax)[regions.order]
@@ -171,6 +178,36 @@ def test_the_filtered_map_is_the_harmonic_filter_of_the_filled_map_on_kept_pixel
     changed[regions.order[0]] += 1e-4
     moved = setup.statistics(changed)
     assert np.all(np.isfinite(moved)) and not np.allclose(moved, stats, rtol=1e-6, atol=0)  # (a NaN must not pass as "changed")
+
+
+def test_a_kept_monopole_and_dipole_change_no_statistic():
+    """A map that keeps the CMB monopole (1 K in Delta T / T) and the solar dipole (3.36 mK toward
+    (l, b) = (264, 48) deg) gives the statistics of the map without them: k2 to 1e-9 relative and
+    the skewness and kurtosis to 1e-8 (the l <= 1 fit is linear, so it removes them exactly; what
+    is left is the rounding of a 1 K offset on a 1e-5 map, 1e-11 of each pixel).
+    Deliberately wrong: filling the mask without removing them (the old fill) steps the map by up
+    to the dipole at the mask's edge, which the null has not, and the whole kept sky's kurtosis
+    of every filter goes far from 3."""
+    nside, fwhm = 64, 90.0
+    lmax = 3 * nside - 1
+    window = map_window(fwhm, lmax)
+    setup = MapAnalysis(map_regions(nside, 30.0, 4), filter_columns({"mhw1": 60.0, "mhw2": 80.0, "mhw3": 100.0}, [0.0], window), 0)
+    rng = np.random.default_rng(5)
+    sky = synthesis(hp.almxfl(gaussian_alm(rng, _cl(lmax), lmax), window), nside, lmax) + 1e-5 * rng.standard_normal(12 * nside**2)
+    pixels = np.arange(12 * nside**2)
+    dipole = 3.36e-3 / 2.7255 * (hp.ang2vec(264.0, 48.0, lonlat=True) @ np.array(hp.pix2vec(nside, pixels)))
+    with_dipole = sky + 1.0 + dipole
+    clean = setup.statistics(sky)
+    got = setup.statistics(with_dipole)
+    np.testing.assert_allclose(got[..., 0], clean[..., 0], rtol=1e-9, atol=0)
+    assert np.max(np.abs(got[..., 3:] - clean[..., 3:])) < 1e-8  # k3, k4 in units of k2 (a k3 near 0 has no scale of its own)
+    assert np.all(np.abs(clean[:, -1, 4] - 3.0) < 0.5)
+
+    old_fill = with_dipole.copy()
+    old_fill[~setup.keep] = with_dipole[setup.keep].mean()
+    alm = analysis(old_fill, lmax, 0)
+    wrong = np.stack([region_statistics(setup.filtered(alm, c), setup.regions) for c in setup.columns])
+    assert np.all(np.isfinite(wrong[:, -1, 4])) and np.all(np.abs(wrong[:, -1, 4] - clean[:, -1, 4]) > 1.0)
 
 
 def test_nested_and_delta_t_over_t_maps_give_the_same_statistics(tmp_path):

@@ -9,9 +9,10 @@ on the sphere, by the filters, regions and fit of the full-sky Monte Carlo
   ``region_nside`` (4: 214.9 deg^2, about the paper's patch) that lie *wholly* in the kept sky
   (a superpixel with one masked pixel is not a region; its kept pixels still count in the
   whole-sky statistics).
-- **The filtering** (:class:`MapAnalysis`): the masked pixels (the |b| cut, the mask, the
-  unobserved ones) are filled with the mean of the kept pixels, so that the mask adds no step
-  of the map's mean to the filtered maps; the filled map is analysed (a_lm to lmax = 3 nside - 1
+- **The filtering** (:class:`MapAnalysis`): the monopole and dipole fitted over the kept
+  pixels are removed, and the masked pixels (the |b| cut, the mask, the unobserved ones) are
+  filled with the mean of the kept pixels, so that the mask adds no step of the map's mean or
+  dipole to the filtered maps; the filled map is analysed (a_lm to lmax = 3 nside - 1
   with ``iterations`` Jacobi steps, :func:`psng.sphere.filters.analysis`), multiplied by each
   filter's f_l (MHW1-3 at the map's own optimal scales R_opt on the sphere and at R_opt + the
   fit's offsets), and synthesised on the rings that hold kept pixels.  The statistics (k2, k3,
@@ -241,6 +242,10 @@ def map_regions(nside: int, b_min_deg: float, region_nside: int, keep: np.ndarra
     return Regions(base.nside, base.region_nside, base.b_min_deg, order, base.superpixels[whole], zones)
 
 
+#: Pixels per chunk of unit vectors in :meth:`MapAnalysis.monopole_dipole` (4M: 96 MiB of vectors).
+_VECTOR_CHUNK = 1 << 22
+
+
 class MapAnalysis:
     """How a map and its null are filtered and where their statistics are taken (module docstring).
 
@@ -293,8 +298,51 @@ class MapAnalysis:
         """The map's resolution."""
         return self.regions.nside
 
+    def _kept_unit_vectors(self):
+        """(slice of the kept pixels, their unit vectors, shape (3, n)) in chunks of
+        :data:`_VECTOR_CHUNK` pixels, the kept pixels in RING order (as ``sky[self.keep]``)."""
+        import healpy as hp
+
+        pixels = np.flatnonzero(self.keep)
+        for a in range(0, pixels.size, _VECTOR_CHUNK):
+            yield slice(a, a + _VECTOR_CHUNK), np.array(hp.pix2vec(self.nside, pixels[a : a + _VECTOR_CHUNK]))
+
+    def monopole_dipole(self, sky: np.ndarray) -> np.ndarray:
+        """The monopole and dipole of the map over the kept pixels: (a, d_x, d_y, d_z) of the
+        least-squares fit a + d . n (n the pixel's unit vector, Galactic), in the map's units.
+
+        The sums of the normal equations are numpy's (not BLAS'), so the fit is the same to
+        the bit whatever the number of threads.
+
+        Parameters
+        ----------
+        sky : numpy.ndarray
+            The map (RING); only its kept pixels are read.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (4,): a, d_x, d_y, d_z.
+        """
+        kept = np.asarray(sky, dtype=np.float64)[self.keep]
+        normal, rhs = np.zeros((4, 4)), np.zeros(4)
+        for part, n in self._kept_unit_vectors():
+            basis = (np.ones(n.shape[1]), n[0], n[1], n[2])
+            for i in range(4):
+                rhs[i] += np.sum(basis[i] * kept[part])
+                for j in range(i, 4):
+                    normal[i, j] += np.sum(basis[i] * basis[j])
+        normal = np.triu(normal) + np.triu(normal, 1).T
+        return np.linalg.solve(normal, rhs)
+
     def filled(self, sky: np.ndarray) -> np.ndarray:
-        """The map with every pixel outside the kept sky set to the mean of the kept pixels.
+        """The map less its monopole and dipole over the kept pixels (:meth:`monopole_dipole`),
+        every pixel outside the kept sky set to the mean of the kept pixels (0 to rounding).
+
+        A map that keeps a dipole (the solar dipole is 3.36 mK) would otherwise step by up to
+        that much at the mask's edge, against no step in the null: the filtered maps near the
+        edge would make the map non-Gaussian whatever its sources. The CMB's own l <= 1 is
+        removed from the map and the null alike.
 
         Parameters
         ----------
@@ -304,7 +352,7 @@ class MapAnalysis:
         Returns
         -------
         numpy.ndarray
-            A float64 copy, filled.
+            A float64 copy, less its monopole and dipole, filled.
 
         Raises
         ------
@@ -317,6 +365,10 @@ class MapAnalysis:
         kept = x[self.keep]
         if not np.all(np.isfinite(kept)):
             raise ValueError(f"{int(np.sum(~np.isfinite(kept)))} kept pixels are not finite")
+        a, dx, dy, dz = self.monopole_dipole(x)
+        for part, n in self._kept_unit_vectors():
+            kept[part] -= a + dx * n[0] + dy * n[1] + dz * n[2]
+        x[self.keep] = kept
         x[~self.keep] = kept.mean()
         return x
 
