@@ -308,8 +308,10 @@ class MapAnalysis:
             yield slice(a, a + _VECTOR_CHUNK), np.array(hp.pix2vec(self.nside, pixels[a : a + _VECTOR_CHUNK]))
 
     def monopole_dipole(self, sky: np.ndarray) -> np.ndarray:
-        """The monopole and dipole of the map over the kept pixels: (a, d_x, d_y, d_z) of the
-        least-squares fit a + d . n (n the pixel's unit vector, Galactic), in the map's units.
+        """The monopole and dipole of the map over the kept pixels, in the map's units.
+
+        (a, d_x, d_y, d_z) of the least-squares fit a + d . n, n the pixel's unit vector
+        (Galactic).
 
         The sums of the normal equations are numpy's (not BLAS'), so the fit is the same to
         the bit whatever the number of threads.
@@ -336,8 +338,9 @@ class MapAnalysis:
         return np.linalg.solve(normal, rhs)
 
     def filled(self, sky: np.ndarray) -> np.ndarray:
-        """The map less its monopole and dipole over the kept pixels (:meth:`monopole_dipole`),
-        every pixel outside the kept sky set to the mean of the kept pixels (0 to rounding).
+        """The map less its monopole and dipole, every pixel outside the kept sky set to the kept mean.
+
+        The monopole and dipole are :meth:`monopole_dipole`'s; the kept mean is then 0 to rounding.
 
         A map that keeps a dipole (the solar dipole is 3.36 mK) would otherwise step by up to
         that much at the mask's edge, against no step in the null: the filtered maps near the
