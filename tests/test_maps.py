@@ -29,6 +29,7 @@ from psng.sphere.maps import (
     NULL_SET,
     MapAnalysis,
     MapEntry,
+    _removed_dipole_line,
     map_regions,
     observed_cl,
     read_null,
@@ -202,6 +203,9 @@ def test_a_kept_monopole_and_dipole_change_no_statistic():
     np.testing.assert_allclose(got[..., 0], clean[..., 0], rtol=1e-9, atol=0)
     assert np.max(np.abs(got[..., 3:] - clean[..., 3:])) < 1e-8  # k3, k4 in units of k2 (a k3 near 0 has no scale of its own)
     assert np.all(np.abs(clean[:, -1, 4] - 3.0) < 0.5)
+
+    line = _removed_dipole_line("demo", setup.monopole_dipole(with_dipole) - setup.monopole_dipole(sky))
+    assert "monopole 2.725e+06 uK_CMB and dipole 3359 uK_CMB toward (l, b) = (264.0, 48.0) deg" in line, line  # T_CMB 2.725 K
 
     old_fill = with_dipole.copy()
     old_fill[~setup.keep] = with_dipole[setup.keep].mean()

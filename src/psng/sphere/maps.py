@@ -1453,6 +1453,24 @@ def scales_job(entry: MapEntry, files: dict, beam: dict, noise: dict, output) ->
     return record
 
 
+def _removed_dipole_line(name: str, fit: np.ndarray) -> str:
+    """The log line of what :meth:`MapAnalysis.filled` removes from a map (uK_CMB).
+
+    ``fit`` is :meth:`MapAnalysis.monopole_dipole`'s (Delta T / T): the monopole, and the
+    dipole's amplitude and direction.
+    """
+    import healpy as hp
+
+    from psng.units import T_CMB_K
+
+    amplitude = float(np.linalg.norm(fit[1:]))
+    lon, lat = hp.vec2ang(fit[1:] / amplitude, lonlat=True) if amplitude > 0 else (np.array([np.nan]), np.array([np.nan]))
+    return (
+        f"map {name}: monopole {fit[0] * T_CMB_K * 1e6:.4g} uK_CMB and dipole {amplitude * T_CMB_K * 1e6:.4g} uK_CMB toward "
+        f"(l, b) = ({lon[0]:.1f}, {lat[0]:.1f}) deg over the kept sky, removed before the filters (as from the null's skies)"
+    )
+
+
 def map_job(entry: MapEntry, files: dict, beam: dict, params: dict, output, nthreads: int = 1) -> pa.Table:
     """Rule map_statistics: the map's rows (its regions and whole kept sky per filter column), written.
 
@@ -1482,6 +1500,7 @@ def map_job(entry: MapEntry, files: dict, beam: dict, params: dict, output, nthr
     setup = analysis_of(entry, files["keep"], files["scales"], beam["fwhm_arcmin"], files.get("window"), nthreads)
     t0 = time.perf_counter()
     sky = read_map(files["map"], entry.units)
+    print(_removed_dipole_line(entry.name, setup.monopole_dipole(sky)))
     table = statistics_rows(
         setup.statistics(sky), setup, map_name=entry.name, channel=entry.channel, sim_set=MAP_SET, case=CASE_MAP, sky=-1
     )
