@@ -3,6 +3,9 @@ that ``snakemake sphere`` adds (rule sphere_comparison), generated from both run
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -12,7 +15,7 @@ from psng.outputs.markdown import fmt, markdown_table
 from psng.theory import mhw_cumulant_factor
 from psng.units import arcmin_to_rad
 
-__all__ = ["power_side_by_side", "detection_side_by_side", "errors_side_by_side", "source_response", "comparison_section"]
+__all__ = ["power_side_by_side", "detection_side_by_side", "errors_side_by_side", "source_response", "comparison_section", "comparison_job"]
 
 
 def power_side_by_side(flat: pd.DataFrame, sphere: pd.DataFrame) -> pd.DataFrame:
@@ -180,3 +183,45 @@ def comparison_section(
         "",
     ]
     return "\n".join(lines)
+
+
+def comparison_job(files: dict, params: dict) -> str:
+    """Rule sphere_comparison: the flat-vs-sphere section of ``results/summary.md`` (this module).
+
+    Parameters
+    ----------
+    files : dict
+        ``sphere_table1``, ``sphere_table3`` (rule sphere_tables), ``table1``, ``table3``,
+        ``table5`` (the flat tables), ``scales`` (the flat optimal-scale files),
+        ``sphere_scales`` (rule sphere_scales' files) and ``window`` (the pixel window).
+    params : dict
+        ``sphere`` (the config block), ``estimator``, ``instrument`` (beam per channel) and
+        ``pixel_arcmin``.
+
+    Returns
+    -------
+    str
+        The Markdown section (:func:`psng.outputs.sphere.comparison_section`), with the source
+        response (:func:`psng.outputs.sphere.source_response`).
+    """
+    from psng.sphere.jobs import read_window
+
+    def by_channel(paths):
+        return {data["channel"]: data for data in (json.loads(Path(p).read_text()) for p in np.atleast_1d(paths))}
+
+    lmax = 3 * int(params["sphere"]["nside"]) - 1
+    window = read_window(np.atleast_1d(files["window"])[0], lmax)
+    fwhm = {channel: beam["fwhm_arcmin"] for channel, beam in params["instrument"].items()}
+    response = source_response(by_channel(files["scales"]), by_channel(files["sphere_scales"]), fwhm, window, params["pixel_arcmin"])
+    print(response.to_string())
+    tables = {k: pd.read_csv(files[k]) for k in ("sphere_table1", "sphere_table3", "table1", "table3", "table5")}
+    return comparison_section(
+        tables["sphere_table1"],
+        tables["sphere_table3"],
+        tables["table1"],
+        tables["table3"],
+        tables["table5"],
+        params["sphere"],
+        params["estimator"],
+        response,
+    )

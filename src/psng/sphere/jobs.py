@@ -27,7 +27,6 @@ __all__ = [
     "sky_job",
     "read_skies",
     "tables_job",
-    "comparison_job",
 ]
 
 
@@ -454,45 +453,3 @@ def tables_job(files: dict, params: dict) -> dict:
         per_sky.append(fit.assign(channel=channel))
     per_sky = pd.concat(per_sky, ignore_index=True)
     return {"table1": table1, "table3": powerlaw_table(per_sky), "per_sky": per_sky}
-
-
-def comparison_job(files: dict, params: dict) -> str:
-    """Rule sphere_comparison: the flat-vs-sphere section of ``results/summary.md`` (:mod:`psng.outputs.sphere`).
-
-    Parameters
-    ----------
-    files : dict
-        ``sphere_table1``, ``sphere_table3`` (rule sphere_tables), ``table1``, ``table3``,
-        ``table5`` (the flat tables), ``scales`` (the flat optimal-scale files),
-        ``sphere_scales`` (rule sphere_scales' files) and ``window`` (the pixel window).
-    params : dict
-        ``sphere`` (the config block), ``estimator``, ``instrument`` (beam per channel) and
-        ``pixel_arcmin``.
-
-    Returns
-    -------
-    str
-        The Markdown section (:func:`psng.outputs.sphere.comparison_section`), with the source
-        response (:func:`psng.outputs.sphere.source_response`).
-    """
-    from psng.outputs.sphere import comparison_section, source_response
-
-    def by_channel(paths):
-        return {data["channel"]: data for data in (json.loads(Path(p).read_text()) for p in np.atleast_1d(paths))}
-
-    lmax = 3 * int(params["sphere"]["nside"]) - 1
-    window = read_window(np.atleast_1d(files["window"])[0], lmax)
-    fwhm = {channel: beam["fwhm_arcmin"] for channel, beam in params["instrument"].items()}
-    response = source_response(by_channel(files["scales"]), by_channel(files["sphere_scales"]), fwhm, window, params["pixel_arcmin"])
-    print(response.to_string())
-    tables = {k: pd.read_csv(files[k]) for k in ("sphere_table1", "sphere_table3", "table1", "table3", "table5")}
-    return comparison_section(
-        tables["sphere_table1"],
-        tables["sphere_table3"],
-        tables["table1"],
-        tables["table3"],
-        tables["table5"],
-        params["sphere"],
-        params["estimator"],
-        response,
-    )
