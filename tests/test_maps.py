@@ -182,10 +182,10 @@ def test_the_filtered_map_is_the_harmonic_filter_of_the_filled_map_on_kept_pixel
 
 
 def test_a_kept_monopole_and_dipole_change_no_statistic():
-    """A map that keeps the CMB monopole (1 K in Delta T / T) and the solar dipole (3.36 mK toward
+    """A map that keeps the CMB monopole (1 in Delta T / T: T_CMB itself) and the solar dipole (3.36 mK toward
     (l, b) = (264, 48) deg) gives the statistics of the map without them: k2 to 1e-9 relative and
     the skewness and kurtosis to 1e-8 (the l <= 1 fit is linear, so it removes them exactly; what
-    is left is the rounding of a 1 K offset on a 1e-5 map, 1e-11 of each pixel).
+    is left is the rounding of an offset of 1 on a map of 1e-5, 1e-11 of each pixel).
     Deliberately wrong: filling the mask without removing them (the old fill) steps the map by up
     to the dipole at the mask's edge, which the null has not, and the whole kept sky's kurtosis
     of every filter goes far from 3."""
