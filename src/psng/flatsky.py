@@ -1,15 +1,8 @@
 """The flat sky patch: pixel grid, Fourier grid and Gaussian random fields on it.
 
-The patch is periodic (a torus), ``npix`` x ``npix`` pixels of ``pixel_arcmin``.  Fourier
-transforms use the half-plane layout of a real FFT (``ducc0.fft.r2c`` over both axes):
-shape ``(npix, npix // 2 + 1)``.  A wavenumber |k| in rad^-1 is the flat-sky multipole l.
-
-Normalisation: with the unnormalised forward DFT X_k = sum_j x_j exp(-i k.r_j), a stationary
-field of power spectrum P(k) (sr) has E|X_k|^2 = N_pix P(k) / A_p, and its variance per pixel
-is (1/L^2) sum_k P(k), L^2 = N_pix A_p the patch area.
-
-Units: a map in Delta T / T has P(k), and C_l, in (Delta T / T)^2 sr (a variance per unit
-area of the l plane; "sr" for short in the names, ``power_sr``).
+A periodic ``npix`` x ``npix`` patch; Fourier transforms on the half-plane grid of a real FFT
+(``ducc0``), where |k| in rad^-1 is the flat-sky multipole l.  The normalisation and the units of
+P(k): ``docs/models.md``, "The flat patch".
 """
 
 from __future__ import annotations
@@ -28,8 +21,8 @@ __all__ = ["FlatPatch", "forward", "inverse", "cl_on_grid"]
 def forward(maps: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Real-to-complex DFT over the last two axes, unnormalised, in the maps' precision.
 
-    X_k = sum_j x_j exp(-i k.r_j) on the half-plane layout (see the module docstring); float32
-    maps give complex64, anything but float32 is taken as float64 (complex128).
+    X_k = sum_j x_j exp(-i k.r_j) on the half-plane grid, shape ``(npix, npix // 2 + 1)``;
+    float32 maps give complex64, anything else is taken as float64 (complex128).
 
     Parameters
     ----------
@@ -73,6 +66,13 @@ def inverse(spectra: np.ndarray, npix: int, out: np.ndarray | None = None, *, sc
     numpy.ndarray
         Real maps, shape ``(..., npix, npix)``, float32 for complex64 spectra, else float64, in
         the units of the maps :func:`forward` was given (Delta T / T).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.arange(64.0 * 64).reshape(64, 64)
+    >>> forward(x).shape, bool(np.allclose(inverse(forward(x), 64), x))
+    ((64, 33), True)
     """
     return ducc0.fft.c2r(spectra, axes=(-2, -1), lastsize=npix, forward=False, inorm=2, out=out, allow_overwriting_input=scratch_input)
 
@@ -92,6 +92,22 @@ class FlatPatch:
     ------
     ValueError
         If ``npix`` is odd or below 8, or ``pixel_arcmin`` is not positive.
+
+    Examples
+    --------
+    A Gaussian field of white power P(k) = 1e-12 (Delta T / T)^2 sr (zero at k = 0): its pixel
+    variance is :meth:`variance_of` the power, to the scatter of one 64 x 64 patch.
+
+    >>> import numpy as np
+    >>> from psng.seeds import stream
+    >>> patch = FlatPatch(npix=64, pixel_arcmin=3.0)
+    >>> patch.side_deg, patch.spectrum_shape
+    (3.2, (64, 33))
+    >>> power = np.where(patch.ell > 0, 1e-12, 0.0)
+    >>> rng = stream(0, "example", "70GHz", "cmb", "deep", 0)
+    >>> field = inverse(patch.gaussian_field_spectrum(rng, np.sqrt(power)), patch.npix)
+    >>> print(f"{patch.variance_of(power):.4g} {field.var():.4g}")
+    1.313e-06 1.323e-06
     """
 
     npix: int = 256
@@ -256,6 +272,14 @@ def cl_on_grid(cl: np.ndarray, ell_grid: np.ndarray) -> np.ndarray:
     ------
     ValueError
         If ``ell_grid`` reaches beyond the last tabulated l.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> patch = FlatPatch(npix=64)
+    >>> power = cl_on_grid(np.full(6001, 1e-15), patch.ell)
+    >>> power.shape, float(power[0, 0]), float(power[0, 1])
+    ((64, 33), 0.0, 1e-15)
     """
     lmax = cl.size - 1
     if ell_grid.max() > lmax:

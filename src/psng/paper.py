@@ -1,9 +1,7 @@
-"""The paper's published tables, by name.
+"""The paper's published tables, by name (``data/paper/*.csv``; ``data/paper/README.md`` gives each number's source).
 
-The paper's published tables, as the project holds them (``data/paper/*.csv``, with ``#``
-comments; ``data/paper/README.md`` says where each number comes from).  Every reader names a
-table by its key here, never by its path; a channel's rows are matched by frequency
-(:meth:`psng.sky.instrument.Channel.paper_rows`).
+Every reader names a table by its key here, never by its path; a channel's rows are matched by
+frequency (:meth:`psng.sky.instrument.Channel.paper_rows`).
 """
 
 from __future__ import annotations
@@ -40,6 +38,11 @@ def paper_table_path(name: str) -> str:
     ------
     KeyError
         If ``name`` is not a key of :data:`PAPER_TABLES`.
+
+    Examples
+    --------
+    >>> paper_table_path("table3")
+    'data/paper/table3_cumulant_fit.csv'
     """
     if name not in PAPER_TABLES:
         raise KeyError(f"no paper table {name!r} (known: {', '.join(PAPER_TABLES)})")
@@ -63,6 +66,14 @@ def read_paper_table(path: str | Path):
     pandas.DataFrame
         The table's rows, columns as in its header (units in the column names: ``channel_ghz``,
         ``flux_limit_jy``, ...).
+
+    Examples
+    --------
+    From the repository root:
+
+    >>> table = read_paper_table(paper_table_path("table1"))
+    >>> len(table), list(table.columns[:4])
+    (22, ['channel_ghz', 'flux_limit_jy', 's_mhw1', 's_mhw2'])
     """
     import pandas as pd
 

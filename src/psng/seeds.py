@@ -1,12 +1,8 @@
-"""Named random streams.
+"""Named random streams: one ``numpy.random.Generator`` per (seed, purpose, channel, component, zone, patch).
 
-Every draw comes from a ``numpy.random.Generator`` built from
-``SeedSequence(seed, spawn_key=(purpose, channel, component, zone, patch))``, with each
-label turned into an integer by CRC-32 of its UTF-8 text.  A patch is therefore the same
-whatever the chunking, the number of cores or the order of jobs, and the sets of the
-Monte Carlo (``purpose``: the Gaussian null/covariance set, the power-test set, the
-cumulant-fit set) are independent of each other.  The flux limit is not part of the key:
-within a set, the sources of a patch are drawn once and cut at each flux limit.
+A patch is the same whatever the chunking, the cores or the order of jobs, and the sets of the
+Monte Carlo are independent.  The flux limit is not part of the key: within a set, a patch's
+sources are drawn once and cut at each flux limit.
 """
 
 from __future__ import annotations
@@ -30,6 +26,11 @@ def label_key(label: str) -> int:
     -------
     int
         An integer in [0, 2^32), the same on every machine and in every process.
+
+    Examples
+    --------
+    >>> label_key("cmb")
+    3326065141
     """
     return zlib.crc32(label.encode("utf-8"))
 
@@ -38,7 +39,7 @@ def stream(seed: int, purpose: str, channel: str, component: str, zone: str, pat
     """The random generator of one component of one patch.
 
     Built from ``SeedSequence(seed, spawn_key=(purpose, channel, component, zone, patch))``,
-    each label turned into an integer by :func:`label_key` (see the module docstring).
+    each label turned into an integer by :func:`label_key`.
 
     Parameters
     ----------
@@ -67,6 +68,17 @@ def stream(seed: int, purpose: str, channel: str, component: str, zone: str, pat
     ------
     ValueError
         If ``seed`` or ``patch`` is negative.
+
+    Examples
+    --------
+    The same key gives the same numbers in any process; another component, other numbers:
+
+    >>> a = stream(1, "power", "70GHz", "cmb", "deep", 3).standard_normal(2)
+    >>> b = stream(1, "power", "70GHz", "cmb", "deep", 3).standard_normal(2)
+    >>> bool((a == b).all()), [round(float(v), 6) for v in a]
+    (True, [-1.567335, 0.011761])
+    >>> round(float(stream(1, "power", "70GHz", "noise", "deep", 3).standard_normal()), 6)
+    0.23508
     """
     if seed < 0 or patch < 0:
         raise ValueError(f"seed and patch must be >= 0, got seed={seed}, patch={patch}")

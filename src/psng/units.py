@@ -1,8 +1,7 @@
 """Units and conversions, all in one place.
 
-Maps are in thermodynamic Delta T / T throughout.  Angles are carried in radians inside
-the package; names ending in ``_arcmin`` are arcminutes.  Fluxes are in Jy and source
-counts dn/dS in Jy^-1 sr^-1.
+Maps are in thermodynamic Delta T / T; angles in radians (names ending in ``_arcmin`` are
+arcminutes); fluxes in Jy; source counts dn/dS in Jy^-1 sr^-1.
 """
 
 from __future__ import annotations
@@ -44,6 +43,11 @@ def arcmin_to_rad(arcmin):
     -------
     float or numpy.ndarray
         The same angle (rad), as float64 (a numpy scalar for a scalar input).
+
+    Examples
+    --------
+    >>> round(float(arcmin_to_rad(60.0)), 9)  # one degree
+    0.017453293
     """
     return np.asarray(arcmin, dtype=float) * ARCMIN_RAD
 
@@ -60,6 +64,11 @@ def rad_to_arcmin(rad):
     -------
     float or numpy.ndarray
         The same angle (arcmin), as float64 (a numpy scalar for a scalar input).
+
+    Examples
+    --------
+    >>> round(float(rad_to_arcmin(arcmin_to_rad(14.0))), 9)
+    14.0
     """
     return np.asarray(rad, dtype=float) / ARCMIN_RAD
 
@@ -77,7 +86,12 @@ def dimensionless_frequency(frequency_ghz, t_cmb_k=T_CMB_K):
     Returns
     -------
     float or numpy.ndarray
-        x (dimensionless): 1.23 at 70 GHz, 1.76 at 100 GHz.
+        x (dimensionless).
+
+    Examples
+    --------
+    >>> [round(float(x), 4) for x in dimensionless_frequency([70.0, 100.0])]
+    [1.2328, 1.7612]
     """
     return H_PLANCK * np.asarray(frequency_ghz, dtype=float) * 1e9 / (K_BOLTZMANN * t_cmb_k)
 
@@ -100,6 +114,11 @@ def flux_to_temperature_factor(frequency_ghz, t_cmb_k=T_CMB_K):
     -------
     float or numpy.ndarray
         g(x) (sr Jy^-1, i.e. (Delta T / T) sr per Jy).
+
+    Examples
+    --------
+    >>> print(f"{flux_to_temperature_factor(70.0):.4g} sr/Jy")
+    2.762e-09 sr/Jy
     """
     x = dimensionless_frequency(frequency_ghz, t_cmb_k)
     g_si = 2.0 * (H_PLANCK * C_LIGHT) ** 2 / (K_BOLTZMANN * t_cmb_k) ** 3 * np.sinh(x / 2) ** 2 / x**4
@@ -124,5 +143,12 @@ def jy_to_delta_t_over_t(flux_jy, frequency_ghz, solid_angle_sr, t_cmb_k=T_CMB_K
     -------
     float or numpy.ndarray
         g(x) S / Omega (Delta T / T, dimensionless).
+
+    Examples
+    --------
+    A 1 Jy source at 70 GHz in one 1.5' x 1.5' pixel:
+
+    >>> print(f"{jy_to_delta_t_over_t(1.0, 70.0, (1.5 * ARCMIN_RAD) ** 2):.4g}")
+    0.01451
     """
     return np.asarray(flux_jy, dtype=float) * flux_to_temperature_factor(frequency_ghz, t_cmb_k) / solid_angle_sr

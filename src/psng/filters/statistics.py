@@ -1,15 +1,9 @@
 """One-point statistics of maps: cumulants, skewness (eq. 8) and kurtosis (eq. 9).
 
-k2 = mu2, k3 = mu3, k4 = mu4 - 3 mu2^2 (sample central moments over the pixels, the
-convention of the paper's section 2), skewness s = mu3 / sigma^3, kurtosis k = mu4 / sigma^4
-(3 for a Gaussian).
-
-The central moments are computed from the power sums sum x^p, accumulated in float64, and the
-exact binomial conversion; a map whose mean is not small beside its rms is summed again about
-its mean, so the conversion never loses precision.  The sums are taken by a compiled kernel
-(``psng.filters._moments``, src/psng/_moments.c: one read of each map) where it was built, else by the
-same computation in numpy (:func:`_moments_numpy`, slower; :data:`KERNEL` says which).  Hot
-loops collect :func:`moments` per map and convert them all at once with :func:`from_moments`.
+k2 = mu2, k3 = mu3, k4 = mu4 - 3 mu2^2 over the pixels; s = mu3 / sigma^3, k = mu4 / sigma^4 (3
+for a Gaussian).  The power sums are taken by the compiled kernel ``psng.filters._moments`` where
+it was built, else in numpy (:data:`KERNEL` says which); how they are summed: ``docs/models.md``,
+"Beam, wavelets and optimal scales".
 """
 
 from __future__ import annotations
@@ -54,6 +48,12 @@ def crop_border(maps: np.ndarray, border: int) -> np.ndarray:
     ------
     ValueError
         If ``border`` is negative or leaves no pixels.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> crop_border(np.zeros((8, 8)), 2).shape
+    (4, 4)
     """
     if border < 0:
         raise ValueError(f"border must be >= 0, got {border}")
@@ -139,6 +139,12 @@ def moments(maps: np.ndarray, border: int = 0) -> np.ndarray:
     ------
     ValueError
         If ``border`` is negative or leaves no pixels (:func:`crop_border`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> [float(m) for m in moments(np.array([[0.0, 1.0], [2.0, 5.0]]))]  # mean 2
+    [3.5, 4.5, 24.5]
     """
     x = crop_border(np.asarray(maps), border)
     lead, (rows, cols) = x.shape[:-2], x.shape[-2:]
@@ -171,6 +177,12 @@ def moments_of_each(maps) -> np.ndarray:
     -------
     numpy.ndarray
         Shape ``(len(maps), 3)``: mu2, mu3, mu4 of each map (u^2, u^3, u^4), float64.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> moments_of_each([np.array([[0.0, 1.0], [2.0, 5.0]]), np.ones((3, 5))]).tolist()
+    [[3.5, 4.5, 24.5], [0.0, 0.0, 0.0]]
     """
     out = np.empty((len(maps), 3))
     for i, m in enumerate(maps):
@@ -198,6 +210,13 @@ def from_moments(central: np.ndarray) -> np.ndarray:
     numpy.ndarray
         Shape ``(..., 5)``, in the order of :data:`STATISTICS`: k2 (u^2), k3 (u^3), k4 (u^4),
         skewness and kurtosis (dimensionless; kurtosis 3 for a Gaussian).
+
+    Examples
+    --------
+    The central moments of a unit Gaussian (mu4 = 3 mu2^2):
+
+    >>> from_moments([1.0, 0.0, 3.0]).tolist()
+    [1.0, 0.0, 0.0, 0.0, 3.0]
     """
     central = np.asarray(central, dtype=np.float64)
     m2, m3, m4 = central[..., 0], central[..., 1], central[..., 2]
@@ -234,5 +253,17 @@ def cumulants(maps: np.ndarray, border: int = 0) -> np.ndarray:
     ------
     ValueError
         If ``border`` is negative or leaves no pixels (:func:`crop_border`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> dict(zip(STATISTICS, (round(float(v), 6) for v in cumulants(np.array([[0.0, 1.0], [2.0, 5.0]])))))
+    {'k2': 3.5, 'k3': 4.5, 'k4': -12.25, 'skewness': 0.687243, 'kurtosis': 2.0}
+
+    A Gaussian map: skewness near 0, kurtosis near 3 (to the scatter of 65536 pixels):
+
+    >>> k = cumulants(np.random.default_rng(0).standard_normal((256, 256)))
+    >>> print(f"{k[3]:.2f} {k[4]:.2f}")
+    -0.01 3.02
     """
     return from_moments(moments(maps, border))

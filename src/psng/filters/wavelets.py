@@ -1,17 +1,8 @@
-"""The instrumental beam and the Mexican Hat Wavelet Family (MHWF).
+"""The instrumental beam (eq. 4), the Mexican Hat Wavelet Family (eqs 1-3, 5) and its optimal scales (eqs 6-7).
 
-- eq. 4: Gaussian beam dispersion gamma = FWHM / sqrt(8 ln 2);
-- eqs 1-2: psi_n(x) = (-1)^n / (2^n n!) Laplacian^n phi(x), phi the 2D unit Gaussian;
-  in closed form psi_n(x) = L_n(x^2/2) exp(-x^2/2) / (2 pi) with L_n the Laguerre
-  polynomial (tested against the Hankel transform of eq. 3);
-- eq. 3: psi_n^(k) = k^2n exp(-k^2/2) / (2^n n!);
-- eq. 5: Psi_n(x; R) = R^-2 psi_n(x/R), whose transform is psi_n^(k R);
-- eq. 7: I_w / I_g = beta^2n / (1 + beta^2)^(n+1), beta = R / gamma;
-- eq. 6: amplification lambda = (I_w / sigma_w) / (I_g / sigma_g), sigma from the
-  background spectrum (CMB x beam^2 + noise) on the patch's Fourier grid;
-- the optimal scale R_n maximises lambda.
-
-Transfer functions act on the half-plane Fourier grid of :class:`psng.flatsky.FlatPatch`.
+Transfer functions act on the half-plane Fourier grid of :class:`psng.flatsky.FlatPatch`.  The
+family, its closed forms and the amplification: ``docs/models.md``, "Beam, wavelets and optimal
+scales".
 """
 
 from __future__ import annotations
@@ -48,6 +39,11 @@ def beam_sigma_arcmin(fwhm_arcmin: float) -> float:
     -------
     float or numpy.ndarray
         gamma (arcmin).
+
+    Examples
+    --------
+    >>> round(float(beam_sigma_arcmin(14.0)), 4)  # the 70 GHz beam
+    5.9453
     """
     return fwhm_arcmin / np.sqrt(8.0 * np.log(2.0))
 
@@ -86,6 +82,12 @@ def mhw_transfer(ell: np.ndarray, n: int, scale_rad: float) -> np.ndarray:
     -------
     numpy.ndarray
         psi_n^(l R) (dimensionless, 0 at l = 0), the shape of ``ell``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> [round(float(v), 6) for v in mhw_transfer(np.array([0.0, 1.0, 2.0]), 1, 1.0)]
+    [0.0, 0.303265, 0.270671]
     """
     kr2 = (ell * scale_rad) ** 2
     return kr2**n * np.exp(-0.5 * kr2) / (2.0**n * factorial(n))
@@ -106,6 +108,11 @@ def mhw_real(x: np.ndarray, n: int) -> np.ndarray:
     numpy.ndarray
         psi_n(x) (dimensionless: per unit x^2, the kernel Psi_n(r; R) = R^-2 psi_n(r / R) of
         eq. 5 is then per rad^2, i.e. sr^-1 for R in rad).
+
+    Examples
+    --------
+    >>> round(float(mhw_real(0.0, 1)), 6)  # L_1(0) / (2 pi)
+    0.159155
     """
     from scipy import special
 
@@ -130,6 +137,11 @@ def peak_ratio(n: int, beta: float) -> float:
     -------
     float
         I_w / I_g (dimensionless).
+
+    Examples
+    --------
+    >>> peak_ratio(2, 1.0)  # 1 / 2^3
+    0.125
     """
     return beta ** (2 * n) / (1.0 + beta**2) ** (n + 1)
 
@@ -201,6 +213,20 @@ def optimal_scale(
     ------
     ValueError
         If the amplification peaks at an edge of ``beta_range``.
+
+    Examples
+    --------
+    A 14' beam on a 128 x 128 patch of 3' pixels, the background a beam-smoothed white
+    component plus white noise:
+
+    >>> from psng.flatsky import FlatPatch
+    >>> from psng.units import arcmin_to_rad
+    >>> patch = FlatPatch(128, 3.0)
+    >>> gamma = beam_sigma_arcmin(14.0)
+    >>> background = 1e-14 * beam_transfer(patch.ell, float(arcmin_to_rad(gamma))) ** 2 + 1e-16
+    >>> best = optimal_scale(2, gamma, patch.ell, background, patch.hermitian_weight)
+    >>> {key: round(value, 3) for key, value in best.items()}
+    {'scale_arcmin': 6.146, 'r_over_gamma': 1.034, 'amplification': 1.23}
     """
     from scipy import optimize
 
@@ -242,6 +268,11 @@ def mixed_noise_variance(noise_rms: dict, zone_weights: dict) -> float:
     ------
     KeyError
         If a zone of ``zone_weights`` has no rms in ``noise_rms``.
+
+    Examples
+    --------
+    >>> print(f"{mixed_noise_variance({'deep': 1e-5, 'shallow': 2e-5}, {'deep': 1, 'shallow': 2}):.4g}")
+    3e-10
     """
     return sum(zone_weights[z] * noise_rms[z] ** 2 for z in zone_weights) / sum(zone_weights.values())
 
