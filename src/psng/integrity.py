@@ -1,21 +1,10 @@
 """Checked intermediate files: a job reads only what the job that wrote the file wrote.
 
-The NumPy files that one job writes and later jobs read (the background files of the Monte
-Carlo, the noise rms pools, the foreground region pools, the coarse hit map) carry, in a ``meta`` entry of their
-``.npz`` file (or, for a ``.npy`` file that other code reads as it is, in a JSON file beside
-it: :func:`save_npy`), their identity (the JSON values that say whose file it is: set, channel, zone,
-chunk, patches, seed, the SHA-256 of the writing job's configuration slice, as the patch
-files' ``psng.config_hash``) and the SHA-256 of every array's bytes.  A reader opens the file
-with :func:`load_npz`, which compares the identity with what the reading job expects and each
-array with its digest, and turns everything that can go wrong (a truncated or unreadable
-file, another job's file copied over it, flipped or zeroed bytes) into one
-:class:`IntermediateFileError` whose message names the file and the ``rm`` that fixes it:
-removing an output makes Snakemake run its job again.
-
-SHA-256 is OpenSSL's (``hashlib``), about 1.3 GB/s of one core on these machines: 0.2 ms per
-patch spectrum (264 kB) at each end, about 5 % of the loop of a flux limit's job, which reads one
-per patch (the measurements: ``docs/architecture.md``, "Checked files").  The digests are of the
-bytes as written, so the checks change no number.
+A ``.npz`` file (or a ``.npy`` with a JSON file beside it) carries its identity (whose file it is:
+cell, seed, the SHA-256 of the writing job's configuration slice) and the SHA-256 of every
+array's bytes; the reader checks both and turns any damage into one
+:class:`IntermediateFileError` naming the file and the ``rm`` that fixes it.  Which files, and
+what each reader checks: ``docs/architecture.md``, "Checked files".
 """
 
 from __future__ import annotations
@@ -57,6 +46,11 @@ def rm_fix(*paths) -> str:
     -------
     str
         ``"rm A B and rerun the same snakemake command"``.
+
+    Examples
+    --------
+    >>> rm_fix("a.npz", "a.json")
+    'rm a.npz a.json and rerun the same snakemake command'
     """
     return f"rm {' '.join(str(p) for p in paths)} and rerun the same snakemake command"
 
@@ -76,6 +70,11 @@ def config_hash(params: dict) -> str:
     -------
     str
         64 hexadecimal digits of the SHA-256 of the JSON with sorted keys and no spaces.
+
+    Examples
+    --------
+    >>> config_hash({"seed": 1, "channel": "70GHz"}) == config_hash({"channel": "70GHz", "seed": 1})
+    True
     """
     text = json.dumps(params, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
@@ -182,6 +181,22 @@ def load_npz(path, expected: dict | None = None, fix: str | None = None, names=N
         If the file cannot be read (truncated, not a ``.npz``, a member damaged), has no
         ``meta`` of :func:`save_npz`, is another job's (:func:`check_identity`) or an array
         differs from its digest.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import numpy as np
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = pathlib.Path(tmp.name, "pool.npz")
+    >>> save_npz(path, job_identity({"seed": 1}, channel="70GHz"), maps=np.zeros((2, 4)))
+    >>> meta, arrays = load_npz(path, expected={"channel": "70GHz"})
+    >>> meta["channel"], arrays["maps"].shape
+    ('70GHz', (2, 4))
+    >>> load_npz(path, expected={"channel": "100GHz"})
+    Traceback (most recent call last):
+    ...
+    psng.integrity.IntermediateFileError: ...pool.npz: channel is '70GHz', this job needs '100GHz' (another job's file copied over it?): rm ...
+    >>> tmp.cleanup()
     """
     fix = fix or rm_fix(path)
     try:

@@ -1,15 +1,8 @@
-"""The Parquet layout of per-patch results.
+"""The Parquet layout of the per-patch results (:data:`PATCH_SCHEMA`), their checks, logs and figures.
 
-One file per Monte Carlo job, tidy (long) layout: one row per (patch, component, filter,
-scale).  All files under ``results/patches/`` share :data:`PATCH_SCHEMA` and read as one
-dataset with pandas, pyarrow or DuckDB.  A file being written is ``.chunkNNN.parquet.tmp``
-until it is complete: hidden from those readers (pyarrow datasets skip names starting with
-``.`` or ``_``; ``*.parquet`` globs do not match it).
-
-The workflow's readers go through :func:`read_patches`, which first checks each file against
-the plan (:func:`verify_patches`): a file copied over another, truncated, or holding other
-patches than its metadata says stops the job with a :class:`PatchFileError` naming the file
-and the fix.
+One file per Monte Carlo job, one row per (patch, component, filter, scale); every reader goes
+through :func:`read_patches`, which checks each file against the plan first.  The layout and the
+checks: ``docs/architecture.md``, "Data flow".
 """
 
 from __future__ import annotations
@@ -76,9 +69,8 @@ def column(values, valid=None) -> pa.Array:
     """A pyarrow array of the numpy array ``values`` (1-D; its dtype gives the arrow type), null
     where the boolean ``valid`` is False, built on the array's own buffer.
 
-    ``pa.array`` of any numpy array or list imports pandas on its first call (pyarrow asks
-    whether the values are a pandas categorical), 0.3-0.6 s on these machines, a tenth of a
-    simulation job's time.  :func:`column` and :func:`string_column` build the same
+    ``pa.array`` of a numpy array imports pandas on its first call (pyarrow asks whether the
+    values are a pandas categorical); :func:`column` and :func:`string_column` build the same
     arrays from buffers, so a simulation job never imports pandas."""
     values = np.ascontiguousarray(values)
     if values.ndim != 1:
@@ -122,14 +114,35 @@ def write_table(table: pa.Table, path: str | Path, params: dict, schema: pa.Sche
     """Write ``table`` (cast to ``schema``, by default :data:`PATCH_SCHEMA`; None: as it is)
     with provenance in the file metadata: ``psng.version``, ``psng.config_hash``,
     ``psng.params`` (the job's configuration) and ``psng.moments_kernel`` (the kernel of the
-    moments, :data:`psng.filters.statistics.KERNEL`: the two round differently)."""
+    moments, :data:`psng.filters.statistics.KERNEL`: the two round differently).
+
+    The file is written as a hidden ``.<name>.tmp`` and renamed when complete, so that dataset
+    readers (pyarrow, pandas, DuckDB ``*.parquet`` globs) never see a partial file.
+
+    Examples
+    --------
+    One row of a power-set chunk, written and read back through the checks of :func:`read_patches`:
+
+    >>> import tempfile, pathlib
+    >>> row = dict(sim_set="power", channel="70GHz", case="400mJy", flux_limit_jy=0.4, zone="high", patch=0,
+    ...            component="total", filter="mhw2", k2=1e-10, k3=2e-16, k4=3e-21, skewness=0.02, kurtosis=3.0)
+    >>> params = {"sim_set": "power", "channel": "70GHz", "case": "400mJy", "zone": "high", "patches": [0, 1]}
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = pathlib.Path(tmp.name, "power/70GHz/400mJy/high/chunk000.parquet")
+    >>> write_table(pa.Table.from_pylist([row], schema=PATCH_SCHEMA), path, params)
+    >>> read_metadata(path)["psng.params"]["patches"]
+    [0, 1]
+    >>> read_patches([path])[["case", "filter", "k2"]].to_dict("records")
+    [{'case': '400mJy', 'filter': 'mhw2', 'k2': 1e-10}]
+    >>> tmp.cleanup()
+    """
     meta = {
         b"psng.version": __version__.encode(),
         b"psng.moments_kernel": KERNEL.encode(),
         b"psng.config_hash": config_hash(params).encode(),
         b"psng.params": json.dumps(params, sort_keys=True, default=str).encode(),
     }
-    if schema is not None and not table.schema.equals(schema):  # (a cast imports pyarrow.compute: 0.06 s)
+    if schema is not None and not table.schema.equals(schema):  # a cast imports pyarrow.compute: skip it where not needed
         table = table.cast(schema)
     table = table.replace_schema_metadata(meta)
     path = Path(path)
@@ -267,7 +280,11 @@ def verify_patches(files, expected: dict | None = None) -> None:
 
 def read_patches(files, expected: dict | None = None, **read_kwargs):
     """:func:`verify_patches`, then ``pandas.read_parquet(files, **read_kwargs)`` (e.g.
-    ``columns=``, ``filters=``); a file that fails to read is named with the fix."""
+    ``columns=``, ``filters=``); a file that fails to read is named with the fix.
+
+    A file copied over another, truncated, or holding other patches than its metadata says
+    stops the job with a :class:`PatchFileError` naming the file and the fix (example:
+    :func:`write_table`)."""
     import pandas as pd
 
     files = [str(f) for f in files]
