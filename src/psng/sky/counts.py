@@ -1,12 +1,8 @@
 """Extragalactic source-count models dn/dS (Jy^-1 sr^-1).
 
-Every model is a :class:`SourceCounts`: dn/dS interpolated linearly in log S - log dn/dS
-between nodes, i.e. an exact power law on each segment, between ``s_min_jy`` and
-``s_max_jy``.  Moments and Poisson sampling are then exact (no quadrature error):
-
-- a single power law dn/dS = A S^-alpha (eq. 26 of the paper) is one segment;
-- a tabulated model (De Zotti et al. 2005) is read from columns log10 S and
-  log10(S^2.5 dn/dS).
+A :class:`SourceCounts` is a power law on each segment between nodes in log S (a single power
+law, eq. 26, is one segment), so its moments and its Poisson sampling are exact.  The models:
+``docs/models.md``, "Point-source counts".
 """
 
 from __future__ import annotations
@@ -48,6 +44,20 @@ class SourceCounts:
     ValueError
         If there are fewer than two nodes, the arrays differ in length, the fluxes are not
         positive and increasing, or a dn/dS is not positive.
+
+    Examples
+    --------
+    The moments of a power law dn/dS = A S^-alpha (eq. 26) against their closed form
+    A (S_lim^q - S_min^q) / q, q = p + 1 - alpha:
+
+    >>> counts = power_law(amplitude=30.0, alpha=2.2, s_min_jy=1e-3, s_max_jy=10.0)
+    >>> def closed(p, s_lim):
+    ...     q = p + 1 - 2.2
+    ...     return 30.0 * (s_lim**q - 1e-3**q) / q
+    >>> [f"{counts.moment(p, 0.5):.6g} {closed(p, 0.5):.6g}" for p in (0.0, 3.0)]
+    ['99469.4 99469.4', '4.78618 4.78618']
+    >>> counts.dnds([0.5, 20.0]).round(4).tolist()  # zero above S_max
+    [137.8438, 0.0]
     """
 
     s_nodes_jy: np.ndarray
@@ -161,6 +171,18 @@ class SourceCounts:
         -------
         numpy.ndarray
             The fluxes S (Jy), float64, one per source.
+
+        Examples
+        --------
+        >>> from psng.flatsky import FlatPatch
+        >>> from psng.seeds import stream
+        >>> counts = power_law(30.0, 2.2, 1e-3, 10.0)
+        >>> area = FlatPatch().area_sr
+        >>> print(f"{counts.expected_number(area):.1f}")
+        4967.2
+        >>> flux = counts.sample(stream(0, "example", "70GHz", "sources", "high", 0), area)
+        >>> flux.size, bool(flux.min() >= 1e-3 and flux.max() <= 10.0)
+        (4987, True)
         """
         per_segment = self._segment_moments(0.0, self.s_max_jy)
         n = rng.poisson(solid_angle_sr * per_segment.sum())

@@ -1,15 +1,8 @@
-"""Counts models calibrated on the paper's published point-source cumulants.
+"""Counts models calibrated on the paper's published point-source cumulants (eqs 27, 29).
 
-The paper simulated a private version of the De Zotti et al. (2005) counts; what it
-published of them are the point-source-only cumulants K3_ps(S_lim) and K4_ps(S_lim) of
-its Table 3 (and, for the Toffolatti et al. 1998 counts, of its Table 4).  Since
-dK_m/dS_lim = g^m A_p^(1-m) S_lim^m dn/dS(S_lim) (eqs 27 and 29), these curves pin down
-dn/dS between 0.1 and 1 Jy.  :func:`fit_log_parabola` finds the log-parabola of
-:func:`psng.sky.counts.log_parabola` whose eqs 27 and 29 reproduce them, by least squares
-in log K with the standard error of the mean over the ten half skies (rms / sqrt(10))
-as the error of each point.  Points are treated as independent (they are not: the
-cumulants at successive flux limits share their fainter sources), so chi^2 / dof is a
-measure of shape, not a probability.
+:func:`fit_log_parabola` finds the log-parabola dn/dS whose K3_ps, K4_ps reproduce the paper's
+Table 3 (or Table 4); :func:`build_model` builds each kind of ``counts_models`` entry.  The fit
+and its errors: ``docs/models.md``, "Point-source counts".
 """
 
 from __future__ import annotations

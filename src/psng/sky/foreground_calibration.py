@@ -1,25 +1,8 @@
 """The ``paper_table2`` foreground model: the synthetic region maps calibrated on Table 2.
 
-No public amplitude at 70-100 GHz gives the paper's foreground K4 (~1.5e-21 after the beam),
-and the Planck Reference Sky it used is not available, so, as for the source counts
-(:mod:`psng.sky.counts_calibration`), the foregrounds can be calibrated on the paper's own numbers: its
-Table 2 foreground row, K3 and K4 of the beam-filtered foreground map (mean over patches).
-
-What is calibrated, per channel: one contrast c (the log-normal sigma_I / <I>, set for every
-component) and one amplitude factor a (every component's map times a: power times a^2); what
-is kept: the literature model's fields, spectra, SEDs, regions and their weights
-(:class:`psng.sky.foregrounds.RegionFields`).  The fitted quantity is the pool expectation, the
-weighted mean over the region maps of each map's K3 and K4 after the beam
-(:func:`pool_cumulants`), the quantity Table 2 averages.  It is solved exactly:
-
-* K3 scales as a^3 and K4 as a^4, so rho = |K3| / K4^(3/4) depends on c alone;
-  :func:`calibrate` scans c over ``contrast_bounds`` and finds the root of
-  rho(c) = |K3_target| / K4_target^(3/4) with Brent's method (the smallest root if there are
-  several);
-* then a = (K4_target / K4(c))^(1/4).
-
-The sign of K3 is not fitted: a positive emission with sigma ∝ <I> is positively skewed
-while the paper's K3 is negative, so |K3| is matched and the signs are reported.
+Per channel, one log-normal contrast c and one amplitude factor a, fitted so that the pool's
+expected K3 and K4 after the beam match the paper's Table 2 foreground row (|K3| and K4; the sign
+is reported, not fitted).  The method: ``docs/models.md``, "Galactic foregrounds".
 """
 
 from __future__ import annotations

@@ -1,35 +1,9 @@
 """Galactic foregrounds: a synthetic high-latitude sky of synchrotron, free-free and dust.
 
-The paper (section 3) added free-free, synchrotron and dust emission from the Planck
-Reference Sky: 12 patches at Galactic latitude b > 30 deg, "each one used according to its
-representativeness".  That sky is not public, so this module builds its stand-in, with every
-number taken from the configuration (``foregrounds`` block, sources in ``docs/models.md``):
-
-1. **Angular spectrum.**  Each component c has a power-law spectrum
-   C_l = C_* (l / l_*)^(-alpha_c) at its reference frequency nu_c, normalised either by
-   D_l = l(l+1) C_l / 2 pi at a pivot multipole or by an rms measured in a beam
-   (:meth:`ForegroundComponent.cl_uk2`).
-2. **Regions.**  The high-latitude sky |b| > b_min is cut into latitude bands, north and
-   south (10 deg bands above 30 deg: 12 regions).  A region's weight is its share of the
-   area; its power scales as csc^(2p)|b| averaged over the band (p = 1: a plane-parallel
-   slab, whose brightness goes as csc|b| and whose fluctuations follow the brightness,
-   sigma ∝ <I>), normalised so that the mean over the sky fraction in which the amplitude was
-   measured is the published amplitude (:func:`latitude_power_factor`; per direction,
-   :func:`latitude_power`).
-3. **Non-Gaussianity.**  Emission is positive and its fluctuations grow with its level, so a
-   Gaussian field G (unit variance) becomes a log-normal intensity,
-   I / <I> = exp(s G - s^2 / 2) with s^2 = ln(1 + c^2), c = sigma_I / <I> the
-   component's ``contrast``; the map is the fluctuation I - <I> scaled to the region's rms
-   (:func:`lognormal_fluctuation`).  Its skewness c^3 + 3c and excess kurtosis
-   c^8 + 6c^6 + 15c^4 + 16c^2 are those of the log-normal; c = 0 is the Gaussian field.
-4. **Frequency scaling.**  From nu_c to the channel by the component's SED in antenna
-   temperature (a power law T_A ∝ nu^beta, or a modified black body nu^beta_d B_nu(T_d) / nu^2),
-   then to thermodynamic Delta T / T with :func:`rj_to_thermodynamic`.  The underlying
-   fields are shared by all channels, so the 70 and 100 GHz foregrounds are the same sky.
-
-As in the paper, each channel has one map per region (``realisations_per_region``: 1), and a
-simulated patch takes region r with probability equal to its weight
-(:class:`ForegroundPool`).
+The stand-in for the paper's Planck Reference Sky patches (section 3): per component a power-law
+C_l, latitude regions weighted by area, a log-normal transform, an SED to each channel; every
+number from the configuration's ``foregrounds`` block.  The model and its sources:
+``docs/models.md``, "Galactic foregrounds".
 """
 
 from __future__ import annotations

@@ -1,7 +1,6 @@
 """An instrument channel (beam, eq. 4; noise rms) and the noise model of its patches.
 
-The channel is built from its ``instrument.<name>`` block of the configuration, the noise
-model from ``noise.model``.
+Built from the configuration's ``instrument.<name>`` block and ``noise.model``.
 """
 
 from __future__ import annotations
@@ -35,6 +34,15 @@ class Channel:
         Zone -> mean noise rms per 3' pixel (Delta T / T); None where the channel's noise
         comes from a scan (not compared: two channels equal in name, frequency and beam are
         equal).
+    
+    Examples
+    --------
+    >>> from psng.paper import paper_table_path, read_paper_table
+    >>> channel = Channel.from_config("70GHz", {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0})
+    >>> round(channel.gamma_arcmin, 4)
+    5.9453
+    >>> len(channel.paper_rows(read_paper_table(paper_table_path("table3"))))  # from the repository root
+    10
     """
 
     name: str

@@ -1,11 +1,7 @@
 """Instrumental noise of a simulated patch: white Gaussian noise of a per-pixel rms map.
 
-Gaussian, white, not beam-convolved, with a per-pixel rms map drawn from a noise model of the
-channel's zone (``high`` or ``low`` noise).
-
-Noise models share one interface, :class:`NoiseModel`: ``rms_map(zone, rng)`` returns the
-per-pixel rms of one patch.  :class:`UniformNoise` is a constant rms per zone; maps from a
-scanning strategy (:class:`psng.sky.scanning.RmsMapPool`) plug in through the same method.
+Every noise model is a :class:`NoiseModel` (``rms_map(zone, rng)``: one patch's rms map):
+:class:`UniformNoise` (one rms per zone) or the scan's :class:`psng.sky.scanning.RmsMapPool`.
 """
 
 from __future__ import annotations
@@ -67,6 +63,15 @@ class UniformNoise:
         The patch the rms maps cover.
     rms_by_zone : dict
         Zone -> noise rms per pixel (Delta T / T).
+    
+    Examples
+    --------
+    >>> from psng.flatsky import FlatPatch
+    >>> from psng.seeds import stream
+    >>> model = UniformNoise(FlatPatch(64), {"high": 3.51e-5, "low": 2.19e-5})
+    >>> noise = noise_map(stream(0, "example", "70GHz", "noise", "high", 0), model.rms_map("high"))
+    >>> noise.shape, f"{noise.std():.3g}"
+    ((64, 64), '3.55e-05')
     """
 
     patch: FlatPatch

@@ -1,8 +1,7 @@
 """Extragalactic point sources of a simulated patch, in Delta T / T (eq. 28).
 
-A Poisson draw from a counts model, uniform positions, each source in the pixel that contains
-it, Delta T / T = g(x) S / A_p (eq. 28).  The CMB field itself is
-:meth:`psng.flatsky.FlatPatch.gaussian_field_spectrum` of the C_l of :mod:`psng.sky.spectra`.
+A Poisson draw from a counts model, uniform positions, each source in its pixel at
+Delta T / T = g(x) S / A_p; ``docs/models.md``, "Point-source counts".
 """
 
 from __future__ import annotations
@@ -195,6 +194,25 @@ def draw_point_sources(rng: np.random.Generator, counts: SourceCounts, patch: Fl
     -------
     PointSources
         The fluxes (Jy) and pixels of the draw.
+
+    Examples
+    --------
+    One draw, cut at 0.1 Jy; :meth:`PointSources.pixel_moments` equals the moments of the
+    full pixel map:
+
+    >>> import numpy as np
+    >>> from psng.filters.statistics import moments
+    >>> from psng.flatsky import FlatPatch
+    >>> from psng.seeds import stream
+    >>> from psng.sky.counts import power_law
+    >>> patch = FlatPatch()
+    >>> rng = stream(0, "example", "70GHz", "sources", "high", 0)
+    >>> sources = draw_point_sources(rng, power_law(30.0, 2.2, 1e-3, 10.0), patch)
+    >>> faint = sources.below(0.1)
+    >>> sources.flux_jy.size, faint.flux_jy.size
+    (4987, 4959)
+    >>> bool(np.allclose(faint.pixel_moments(patch, 70.0), moments(faint.pixel_map(patch, 70.0))))
+    True
     """
     flux = counts.sample(rng, patch.area_sr)
     pixel = rng.integers(0, patch.n_pixels, size=flux.size)

@@ -1,18 +1,7 @@
-"""The CMB temperature power spectrum from CAMB.
+"""The CMB temperature power spectrum from CAMB, for the paper's WMAP first-year model.
 
-Default cosmology: the paper's "standard model", the WMAP first-year best fit of Spergel et
-al. (2003, ApJS 148, 175; power-law LCDM, WMAP data alone): Omega_b h^2 = 0.024,
-Omega_m h^2 = 0.14, h = 0.72, n_s = 0.99, tau = 0.166, A = 0.9.
-
-Mapping of A to CAMB: WMAP-1 normalises the primordial curvature power at
-k_0 = 0.05 Mpc^-1 as Delta^2_R(k_0) = 2.95e-9 A (Verde et al. 2003, ApJS 148, 195, eq. 3),
-so A_s = 2.95e-9 * 0.9 = 2.655e-9 with CAMB's pivot_scalar = 0.05 Mpc^-1.  Cold dark matter
-is Omega_c h^2 = Omega_m h^2 - Omega_b h^2 with massless neutrinos (the WMAP-1 fits had
-no neutrino mass), in a flat universe.
-
-Units: C_l are CAMB's raw C_l of Delta T / T, written "(Delta T / T)^2" in the files; as a
-power per unit area of the l plane they are (Delta T / T)^2 sr, the units of
-:mod:`psng.flatsky`'s P(k).
+C_l are CAMB's raw C_l of Delta T / T, in (Delta T / T)^2 sr as :mod:`psng.flatsky`'s P(k).  The
+cosmology and its mapping to CAMB's parameters: ``docs/models.md``, "CMB".
 """
 
 from __future__ import annotations
