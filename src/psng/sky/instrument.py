@@ -39,7 +39,7 @@ class Channel:
     --------
     >>> from psng.paper import paper_table_path, read_paper_table
     >>> channel = Channel.from_config("70GHz", {"frequency_ghz": 70.0, "fwhm_arcmin": 14.0})
-    >>> round(channel.gamma_arcmin, 4)
+    >>> round(float(channel.gamma_arcmin), 4)
     5.9453
     >>> len(channel.paper_rows(read_paper_table(paper_table_path("table3"))))  # from the repository root
     10
