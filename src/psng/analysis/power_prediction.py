@@ -1,34 +1,9 @@
-"""Table 1 explained: each test's power predicted from the filtered source cumulants (issue #26).
+"""Table 1 explained: each test's power predicted from the filtered source cumulants (eqs 12-14, 18-23).
 
-The cumulants of independent fields add (the paper's section 2.3).  A patch of the ``power`` set
-is a background B (CMB + noise + foregrounds) plus sources; filtered with MHWn at its optimal
-scale, its variance and cumulants are, per patch,
-
-    sigma_w^2 = k2(B_w) + D_2 k2_ps,   K3_w = k3(B_w) + D_3 k3_ps,   K4_w = k4(B_w) + D_4 k4_ps,
-
-with k_m,ps the patch's *unfiltered* (pixel) source cumulants and D_m = K^w_m / K_m the eq. 14
-factor of the beam and wavelet at that scale (eq. 12 for m = 2 too: sources are uncorrelated).
-The statistics are those of eqs 18-23, s_w = K3_w / sigma_w^3 and k_w = K4_w / sigma_w^4 + 3,
-and the power is the share of patches above the test's threshold (the table's, from the
-``gaussian`` set).
-
-What the prediction takes (:func:`explain_power`):
-
-- **background**: each patch's filtered total in the ``nosources`` case, the very backgrounds
-  the flux-limit cases add their sources to (they share the background files), so the
-  prediction with our own sources differs from the simulation only by eq. 14 applied patch by
-  patch and by the neglected cross terms (the sample moments of B x sources, zero in mean);
-- **sources**: each patch's pixel k2, k3, k4 of the case's source map (the Poisson fluctuation
-  from patch to patch is kept: it sets the power as much as the mean does);
-- **the paper's K_ps**: the same source cumulants scaled by K_m,ps(paper's Table 3) / K_m,ps(ours)
-  (our mean over the case's patches), m = 3, 4; k2_ps unscaled (the paper gives none).
-
-So ``power_pred`` - ``power`` is the error of the prediction itself, ``power_pred`` -
-``power_pred_paper_kps`` the part of our difference from the paper that our source counts cause
-(``counts_pct``), and the rest (``residual_pct``) is what the counts do not explain.
-``power_high`` and ``power_low`` are the simulated power within each noise zone (the pooled
-threshold): the paper's Table 1 mixes the zones 2:1 as we do, so a difference the counts do
-not explain may lie in what each zone holds.
+Per patch, the ``nosources`` background's filtered cumulants plus D_m times the patch's own
+source cumulants, with our K_ps and with the paper's; the difference is the share of our
+difference from the paper that the counts cause.  The method: ``docs/models.md``, "The tests of
+section 3", Table 1 explained.
 """
 
 from __future__ import annotations
@@ -117,7 +92,10 @@ def source_designs(scale_files, channels, pixel_arcmin: float) -> dict:
 
 
 def predicted_statistic(statistic: str, background: dict, sources: dict, design: dict, scale: dict | None = None) -> np.ndarray:
-    """The per-patch statistic of background plus sources (eqs 12, 14, 18-23; module docstring).
+    """The per-patch statistic of background plus sources (eqs 12, 14, 18-23).
+
+    K_m = k_m(background) + scale_m D_m k_m(sources), m = 2, 3, 4; the skewness is
+    K3 / K2^(3/2), the kurtosis K4 / K2^2 + 3.
 
     Parameters
     ----------
@@ -141,6 +119,14 @@ def predicted_statistic(statistic: str, background: dict, sources: dict, design:
     ------
     ValueError
         If ``statistic`` is neither, or the summed variance is not positive.
+
+    Examples
+    --------
+    >>> background = {"k2": [1.0], "k3": [0.0], "k4": [0.0]}
+    >>> sources = {"k2": [0.5], "k3": [0.1], "k4": [0.2]}
+    >>> design = {2: 2.0, 3: 1.0, 4: 3.0}
+    >>> predicted_statistic("kurtosis", background, sources, design).tolist()  # 3 * 0.2 / 2^2 + 3
+    [3.15]
     """
     scale = {} if scale is None else scale
     k = {m: np.asarray(background[f"k{m}"], float) + scale.get(m, 1.0) * design[m] * np.asarray(sources[f"k{m}"], float) for m in _ORDERS}

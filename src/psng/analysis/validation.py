@@ -1,17 +1,9 @@
-"""Checks of the analytic relations against the simulated source-only maps.
+"""Checks of the analytic relations and the models against the simulated source-only maps.
 
-For each channel, flux limit and filter, the mean over the fit set's patches of the
-source-only K3 and K4 is set beside
-
-- the counts integrals (eqs 27 and 29) for the pixel map, times the filter factor of
-  eq. 13 (beam) or eq. 14 (beam + MHWn at scale R);
-- the same filter factor times the measured mean pixel cumulant (eq. 14 alone).
-
-``pull`` is (measured - predicted) / standard error of the mean over patches.
-
-The counts models against eqs 27 and 29 and the paper (rule counts_check) and Table 4 (rule
-table4) share one set of source-only patches per model and channel
-(:func:`simulate_source_counts`, rule simulate_source_counts).
+Eq. 14 (with eqs 13, 27, 29) on the fit set's source rows, the counts models against eqs 27, 29
+and the paper (Table 4, their separation), the noise check; ``pull`` is (measured - predicted) /
+standard error of the mean over patches.  What each check compares: ``docs/models.md``, "The
+analytic relations" and "Point-source counts".
 """
 
 from __future__ import annotations
@@ -70,6 +62,18 @@ def filter_factor(m: int, filter_name: str, scale_arcmin, pixel_rad: float, gamm
     ------
     ValueError
         If the filter is none of those.
+
+    Examples
+    --------
+    The beam's factor of eq. 13, A_p^(m-1) / (m (2 pi gamma^2)^(m-1)), for 3' pixels and a 14' beam:
+
+    >>> import numpy as np
+    >>> from psng.filters.wavelets import beam_sigma_arcmin
+    >>> pixel, gamma = float(arcmin_to_rad(3.0)), float(arcmin_to_rad(beam_sigma_arcmin(14.0)))
+    >>> f"{filter_factor(2, 'beam', None, pixel, gamma):.4g}", f"{pixel**2 / (2 * 2 * np.pi * gamma**2):.4g}"
+    ('0.02026', '0.02026')
+    >>> filter_factor(3, "pixel", None, pixel, gamma)
+    1.0
     """
     if filter_name == "pixel":
         return 1.0

@@ -1,31 +1,11 @@
 """The files of a background job (rule simulate_background): the case-independent part of a chunk.
 
-The case-independent part of a chunk of patches, written once for the jobs of every flux limit
-of the set.
-
-Two standard NumPy files per job (path patterns :data:`psng.config.plan.BACKGROUND_FILES`):
-
-- ``chunkNNN.spectra.npy``: the patches' observed spectra of CMB + noise + foregrounds, one
-  (patches, *spectrum shape) complex array, written a patch at a time as the job draws them
-  (``numpy.lib.format.open_memmap``: one spectrum in memory, whatever the chunk's size) and read
-  a patch at a time, memory-mapped (``numpy.load(mmap_mode="r")``);
-- ``chunkNNN.rows.npz``: per patch, the background components' rows, what the total's pixel row
-  needs of their pixel-level sum, the foreground map drawn and the patch's sources, uncut
-  (:func:`psng.integrity.save_npz`); its ``meta`` entry, a JSON object, says whose patches these
-  are (set, channel, zone, chunk, seed, patches, rows, border, precision, moments kernel, counts
-  model, the job's configuration slice and its SHA-256) and holds the SHA-256 of each of its
-  arrays and of each patch's spectrum in the ``.npy`` file.
-
-A reader (:class:`BackgroundFiles`) refuses files that are not its job's
-(:meth:`BackgroundFiles.check`), and checks every array and every spectrum it reads against its
-digest: a truncated, unreadable or damaged file, or another job's copied over it, stops the job
-with a :class:`psng.integrity.IntermediateFileError` naming the file and the ``rm`` of the two
-files that makes Snakemake write them again.  The digests cost 0.2 ms of CPU per patch at each
-end (SHA-256 of 264 kB): 0.3-0.4 ms per patch more in a flux limit's job, whose loop takes 6-7 ms
-per patch (``docs/architecture.md``, "Checked files").
-
-The choice of ``.npy`` (against the hand-written layout before, ``numpy.save`` of the stacked
-chunk and Arrow IPC) is measured by ``benchmarks/bench_background.py``.
+Written once for the jobs of every flux limit of the set: ``chunkNNN.spectra.npy``, the patches'
+observed spectra of CMB + noise + foregrounds (written and read a patch at a time, memory-mapped),
+and ``chunkNNN.rows.npz``, per patch the background's rows, the foreground map and the uncut
+sources, with the file's identity and the digests of its arrays and of each spectrum
+(:mod:`psng.integrity`).  What a reader checks: ``docs/architecture.md``, "Checked files"; the
+choice of format: ``benchmarks/bench_background.py``.
 """
 
 from __future__ import annotations

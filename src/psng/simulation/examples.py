@@ -1,7 +1,7 @@
 """The figure of example patches (rule example_patches): one patch per channel, as simulated.
 
-One patch per channel as the workflow simulates it, each component as observed, the total, and
-the total after MHW2 at its optimal scale (:func:`psng.simulation.simulate.example_maps`).
+Each component as observed, the total, and the total after MHW2 at its optimal scale
+(:func:`psng.simulation.simulate.example_maps`).
 """
 
 from __future__ import annotations
