@@ -12,7 +12,13 @@ _WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight"
 
 
 def fmt(value, digits: int = 3) -> str:
-    """A cell: '' for missing values, ints as ints, floats to ``digits`` significant figures."""
+    """A cell: '' for missing values, ints as ints, floats to ``digits`` significant figures.
+
+    Examples
+    --------
+    >>> [fmt(0.123456), fmt(3), fmt(float("nan")), fmt(True)]
+    ['0.123', '3', '', 'yes']
+    """
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
     if isinstance(value, bool):
@@ -25,7 +31,13 @@ def fmt(value, digits: int = 3) -> str:
 
 
 def plus_minus(mean, rms) -> str:
-    """ "mean +- rms" to 3 and 2 significant figures; '' for a missing mean."""
+    """ "mean +- rms" to 3 and 2 significant figures; '' for a missing mean.
+
+    Examples
+    --------
+    >>> plus_minus(1.2345, 0.0567)
+    '1.23 +- 0.057'
+    """
     if mean is None or (isinstance(mean, float) and math.isnan(mean)):
         return ""
     return f"{mean:.3g} +- {rms:.2g}"
@@ -59,13 +71,27 @@ def number_words(n: int) -> str:
     -------
     str
         ``"ten"`` for 10, ``"126"`` for 126.
+
+    Examples
+    --------
+    >>> number_words(10), number_words(126)
+    ('ten', '126')
     """
     n = int(n)
     return _WORDS[n] if 0 <= n < len(_WORDS) else str(n)
 
 
 def markdown_table(frame: pd.DataFrame, digits: int = 3) -> str:
-    """``frame`` as a GitHub-flavoured Markdown table."""
+    """``frame`` as a GitHub-flavoured Markdown table, each cell by :func:`fmt`.
+
+    Examples
+    --------
+    >>> print(markdown_table(pd.DataFrame({"channel": ["70GHz"], "power": [0.1234]})))
+    | channel | power |
+    |---|---|
+    | 70GHz | 0.123 |
+    <BLANKLINE>
+    """
     head = "| " + " | ".join(str(c) for c in frame.columns) + " |"
     rule = "|" + "|".join("---" for _ in frame.columns) + "|"
     body = [

@@ -1,9 +1,7 @@
-"""The report's inline pages (rule report_pages): the paper-layout Markdown tables, the CSV checks
-and the optimal scales as small self-contained HTML files, which ``snakemake --report`` shows
-inline (it shows Markdown and CSV only as downloads).
+"""The report's inline pages (rule report_pages): Markdown tables, CSV checks and optimal scales as HTML.
 
-Markdown is rendered by markdown-it-py (CommonMark with GFM tables, raw HTML escaped); CSV
-files by pandas, each cell as written.
+``snakemake --report`` shows HTML inline (Markdown and CSV only as downloads).  Markdown is
+rendered by markdown-it-py (CommonMark with GFM tables, raw HTML escaped), CSV by pandas.
 """
 
 from __future__ import annotations
@@ -58,7 +56,13 @@ def _parser():
 
 def markdown_page(text: str, default_title: str = "") -> tuple[str, str]:
     """(title, HTML body) of a Markdown text: the title is the text of its first level-1
-    heading (``default_title`` without one)."""
+    heading (``default_title`` without one).
+
+    Examples
+    --------
+    >>> markdown_page("# Table 1\\n\\nThe powers.\\n")
+    ('Table 1', '<h1>Table 1</h1>\\n<p>The powers.</p>')
+    """
     parser = _parser()
     tokens = parser.parse(_escape_cell_pipes(text))
     title = default_title
@@ -70,7 +74,15 @@ def markdown_page(text: str, default_title: str = "") -> tuple[str, str]:
 
 
 def markdown_to_html(text: str) -> str:
-    """A Markdown text (headings, paragraphs, lists, pipe tables, code, emphasis, links) as HTML."""
+    """A Markdown text (headings, paragraphs, lists, pipe tables, code, emphasis, links) as HTML.
+
+    Examples
+    --------
+    Raw HTML in a cell is escaped:
+
+    >>> print(markdown_to_html("| a | b |\\n|---|---|\\n| 1 | <x> |\\n").replace("\\n", ""))
+    <table><thead><tr><th>a</th><th>b</th></tr></thead><tbody><tr><td>1</td><td>&lt;x&gt;</td></tr></tbody></table>
+    """
     return markdown_page(text)[1]
 
 

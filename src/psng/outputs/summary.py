@@ -1,11 +1,8 @@
 """``results/summary.md``: every comparison with the paper, generated from ``results/``.
 
-Each function takes the workflow's own outputs (tables, checks, scales, benchmark records)
-and returns a Markdown section; :func:`summary_page` puts them together.  Nothing here is
-typed by hand but the classification of the paper's numbers into *calibrated inputs* and
-*predictions* (:data:`PUBLISHED_NUMBERS`), which ``docs/models.md`` repeats for the paper's
-configuration (a test keeps the two identical); the numbers of the run in it (half skies,
-pixel size) come from the caller.
+Each function turns the workflow's own outputs (tables, checks, scales, benchmark records) into a
+Markdown section, :func:`summary_page` puts them together.  Typed here: only
+:data:`PUBLISHED_NUMBERS`, which ``docs/models.md`` repeats (a test keeps the two identical).
 """
 
 from __future__ import annotations
