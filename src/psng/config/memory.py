@@ -1,7 +1,6 @@
 """The memory of the jobs that grow with the configuration, estimated from the plan before any job.
 
-:func:`job_memory` is arithmetic on the shapes the jobs allocate (the patch pools, hit maps,
-foreground fields and rows of :mod:`psng.config.plan`'s jobs); :func:`psng.config.schema.check`
+:func:`job_memory` is arithmetic on the shapes the jobs allocate; :func:`psng.config.schema.check`
 refuses a configuration whose largest job would not fit the machine.
 """
 
@@ -18,8 +17,7 @@ __all__ = ["SIMULATE_BYTES_PER_PIXEL", "ROW_BYTES_PER_PATCH", "job_memory"]
 
 #: Peak bytes per patch pixel of a simulate_chunk (or simulate_background) job, besides the pools it
 #: reads: the scratch spectra and maps of :mod:`psng.simulation.simulate`, the filters' transfer
-#: functions and the DWT (the tracemalloc peak of simulate_chunk: 90 B at npix 256 and 512;
-#: tests/test_config.py holds the estimate to the measured peak).
+#: functions and the DWT (tests/test_config.py holds the estimate to tracemalloc's peak of the job).
 SIMULATE_BYTES_PER_PIXEL = 90
 #: Bytes of the rows of one patch in a job's table (up to 57 rows, one per product, of about 180 B
 #: in pandas; :data:`psng.io.PATCH_SCHEMA`).
@@ -98,7 +96,7 @@ def job_memory(config: dict, floors: dict | None = None) -> dict[str, dict]:
     An estimate from the shapes the jobs allocate (the terms' coefficients are those of the code
     in :mod:`psng.simulation.simulate`, :mod:`psng.sky.scanning` and :mod:`psng.sky.foregrounds`;
     tests/test_config.py holds them to tracemalloc's peak), without the interpreter and its
-    libraries (about 100 MB per job). Jobs whose memory does not grow with the configuration
+    libraries (a constant per job). Jobs whose memory does not grow with the configuration
     (tables, figures) are left out, as is the sphere (``sphere.nside`` is 1024 or 2048).
 
     Parameters

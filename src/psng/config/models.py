@@ -1,9 +1,8 @@
 """From the configuration to model objects: what each channel's sky is drawn from.
 
-The builders of the counts models, the optimal scales, the foreground components and the sky
-inputs of a channel, and the policy that picks a channel's models with their fallbacks where the
-paper has no row at its frequency (:func:`counts_model_for`, :func:`foreground_model_for`,
-:func:`channel_models`).
+The builders of a channel's counts model, optimal scales, foregrounds and sky inputs, and the
+fallbacks where the paper has no row at its frequency (:func:`channel_models`;
+``docs/models.md``, "Models the paper did not calibrate").
 """
 
 from __future__ import annotations
@@ -460,6 +459,18 @@ def channel_models(config: dict, channel: str, root: str | Path = ".") -> dict:
         ``noise_model`` (:func:`noise_model_for`), each fallback with its reason
         (``counts_model_reason``, ``foreground_model_reason``: '' where the configured model is
         used).
+
+    Examples
+    --------
+    From the repository root: the paper calibrated its models at 70 and 100 GHz only.
+
+    >>> from psng.config.schema import DEFAULT_CONFIG, load, merge, validate
+    >>> config = validate(merge(load(DEFAULT_CONFIG), load("config/planck_all.yaml")))
+    >>> for channel in ("30GHz", "70GHz"):
+    ...     models = channel_models(config, channel)
+    ...     print(channel, models["counts_model"], models["foreground_model"], models["noise_model"])
+    30GHz dezotti2005 literature uniform
+    70GHz paper_fit paper_table2 scanning
     """
     counts = counts_model_for(config, channel, root=root)
     if config["foregrounds"]["enabled"]:

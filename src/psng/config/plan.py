@@ -1,9 +1,7 @@
-"""The plan of the Monte Carlo: the jobs, their patches, their files and their largest arrays.
+"""The plan of the Monte Carlo: the jobs, their patches and their files.
 
 The workflow's file lists (``workflow/rules/common.smk``) and the readers' check of the patch
-files (:func:`psng.io.verify_patches`) both come from here; so does the estimate of the memory
-of the largest jobs (:func:`job_memory`) that :func:`psng.config.schema.check` holds against the
-machine's.
+files (:func:`psng.io.verify_patches`) both come from here.
 """
 
 from __future__ import annotations
@@ -67,6 +65,13 @@ def cases_of(config: dict, sim_set: str) -> list[str]:
     -------
     list of str
         The case labels (:func:`psng.labels.case_label`), flux limits in increasing order.
+
+    Examples
+    --------
+    >>> cases_of({"flux_limits_jy": [1.0, 0.4]}, "power")
+    ['nosources', '400mJy', '1000mJy']
+    >>> cases_of({"flux_limits_jy": [1.0, 0.4]}, "gaussian")
+    ['gaussian']
     """
     if sim_set == SET_GAUSSIAN:
         return [CASE_GAUSSIAN]
@@ -188,6 +193,13 @@ def chunks(n_patches: int, chunk_size: int) -> list[range]:
     -------
     list of range
         The ranges, in order, covering ``range(n_patches)``; the last may be shorter.
+
+    Examples
+    --------
+    >>> chunks(10, 4)
+    [range(0, 4), range(4, 8), range(8, 10)]
+    >>> chunk_label(2)
+    '002'
     """
     return [range(start, min(start + chunk_size, n_patches)) for start in range(0, n_patches, chunk_size)]
 

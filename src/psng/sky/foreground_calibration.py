@@ -203,7 +203,7 @@ def calibrate(
 ) -> ForegroundCalibration:
     """Contrast and amplitude factor with which the pool of ``fields`` has the target K4 and |K3| after the beam.
 
-    The method is the module docstring's.  Where no contrast within the bounds gives the target
+    The method: ``docs/models.md``, "Galactic foregrounds".  Where no contrast within the bounds gives the target
     ratio |K3| / K4^(3/4), the closest one is taken (K4 still on target) if it puts |K3| within
     a factor ``k3_tolerance`` of its target.
 

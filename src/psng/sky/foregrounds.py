@@ -58,8 +58,8 @@ def rj_to_thermodynamic(frequency_ghz, t_cmb_k=T_CMB_K):
 class ForegroundComponent:
     """One emission mechanism of the Galactic foregrounds: its spectrum, amplitude, SED and contrast.
 
-    See the module docstring for the model and ``config/config.yaml`` / ``docs/models.md`` for
-    the numbers and their sources.
+    The model, the numbers and their sources: ``docs/models.md``, "Galactic foregrounds"
+    (the numbers are in ``config/config.yaml``).
 
     ``amplitude``: ``{"d_ell_uk2": D, "ell_pivot": l_*}`` or ``{"rms_uk": s, "fwhm_deg": f,
     "ell_min": l_0}`` (rms over l >= l_0 after a Gaussian beam of FWHM f), with ``"units":

@@ -35,7 +35,7 @@ def camb_lensed_tt(cosmology: dict, lmax: int) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        C_l for l = 0 ... lmax ((Delta T / T)^2 sr, see the module docstring), 0 at l = 0, 1.
+        C_l for l = 0 ... lmax ((Delta T / T)^2 sr), 0 at l = 0, 1.
 
     Raises
     ------

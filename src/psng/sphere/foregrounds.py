@@ -1,53 +1,10 @@
 """Galactic foregrounds on the whole sphere: the flat model's synchrotron, free-free and dust as HEALPix maps.
 
-The model of :mod:`psng.sky.foregrounds` (section 3's stand-in for the Planck Reference Sky),
-built on the full sky in Galactic coordinates (RING, pixel centres) for a full-sky Monte Carlo
-at nside 1024 or 2048.  Per component c (every number from the ``foregrounds`` block):
-
-1. **Field.**  A unit-variance isotropic Gaussian field G_c with the shape of the component's
-   C_l (:meth:`~psng.sky.foregrounds.ForegroundComponent.cl_uk2`) on ``ell_min`` <= l <= lmax,
-   drawn as a_lm (:func:`psng.sphere.healpix.gaussian_alm`) and synthesised at the pixel
-   centres (:func:`psng.sphere.filters.synthesis`): :func:`foreground_fields`.  The fields
-   depend on the sky's seed only, so every channel sees the same foreground sky.  The field's
-   rms at the reference frequency is the C_l's, sigma_c^2 = sum_l (2l + 1) / (4 pi) C_l over
-   the same multipoles (:func:`field_rms_uk`, the sphere's
-   :meth:`psng.flatsky.FlatPatch.variance_of`).
-2. **Latitude.**  The power of pixel p scales as P(b_p) = csc^(2p)|b| over its mean on the
-   sky fraction the amplitude was measured on (:func:`psng.sky.foregrounds.latitude_power`),
-   the law whose mean over a region's band is the flat
-   :func:`~psng.sky.foregrounds.latitude_power_factor`: the flat region's rms, pixel by pixel.
-3. **Log-normal, SED, calibration.**  The map is
-   sum_c (dT_CMB / dT_c) a sigma_c sqrt(P(b)) (I - <I>) / sigma_I of G_c
-   (:func:`~psng.sky.foregrounds.lognormal_fluctuation` with the contrast c_c), in Delta T / T,
-   before the beam, as :meth:`psng.sky.foregrounds.RegionFields.maps`; with model
-   ``paper_table2`` the contrast (every component's) and the amplitude factor a are the
-   channel's calibration on Table 2, read from the files rule ``foreground_calibration`` writes
-   (``results/foregrounds/{channel}_calibration.json``) by
-   :func:`psng.sky.foreground_calibration.model_calibration`, as the flat pool reads them.
-   :func:`foreground_map`.
-4. **Harmonics.**  :func:`foreground_alm`: the map's a_lm (:func:`psng.sphere.filters.analysis`)
-   for the caller's beam and pixel window.
-
-**The lowest multipole.**  A flat box of side L has no mode below 2 pi / L (28 for the paper's
-12.8 deg patch), and its pixel variance (1/L^2) sum_k C(k), a lattice sum dominated by its
-lowest modes for C_l ∝ l^-3, equals the sphere's sum from l ~ 0.71 x 2 pi / L (20 for the
-paper's patch) for 2.5 <= alpha <= 3.5.  From l = 2 the same C_l has 11 times the paper
-patch's variance (l < 20 holds 90 % of it): a log-normal of that G would not be the calibrated
-model (its contrast and amplitude were fitted to patches without those modes).  So ``ell_min``
-is the caller's, and :func:`flat_matched_ell_min` gives the one whose field rms is the flat
-box's (20 for the paper's patch at nside 1024: the variances agree to 0.9-1.5 %).
-
-**Inside the Galactic mask** |b| < b_min the same fields are simulated with the latitude law
-frozen at its |b| = b_min value.  No statistic reads those pixels
-(:func:`psng.sphere.healpix.keep_mask`), but every harmonic operation does: the analysis for the
-beam and pixel window, the filters.  The frozen law is continuous at the mask edge (its slope
-alone jumps), so a band-limited transform of the map does not ring there, and the pixels just
-inside, which the beam and the filters mix into the kept pixels near the edge, are what the
-continued law would nearly give (csc^2 29 deg / csc^2 30 deg = 1.06).  The alternatives are
-worse: zero inside is a step of the foreground's rms at the edge (Gibbs ringing of a band-limited
-transform, decaying slowly into the kept sky); the csc law continued diverges at b = 0 (csc^2 b
-is 3300 at b = 1 deg: a Galactic plane whose transform with a finite lmax leaks into the
-whole sky) and the flat model, which has no plane, says nothing about it.
+The model of :mod:`psng.sky.foregrounds` on the full sky in Galactic coordinates (RING, pixel
+centres): per component a Gaussian field of its C_l from ``ell_min`` (:func:`foreground_fields`),
+its power scaled per pixel by the latitude law, log-normal, scaled by its SED and the channel's
+calibration (:func:`foreground_map`), and its a_lm (:func:`foreground_alm`).  The lowest multipole
+and the Galactic mask: ``docs/models.md``, "Foregrounds on the sphere".
 """
 
 from __future__ import annotations
@@ -147,7 +104,8 @@ def flat_matched_ell_min(components: list[ForegroundComponent], patch: FlatPatch
     components, sigma_c the sphere's (:func:`field_rms_uk` to ``lmax``) and sigma_flat,c^2 the
     variance of the C_l on the periodic box of :meth:`psng.sky.foregrounds.RegionFields.draw`
     (``box_factor`` patch sides, :meth:`psng.flatsky.FlatPatch.variance_of`): the region maps'
-    rms.  About 0.71 x 2 pi / (box side) for 2.5 <= alpha <= 3.5 (module docstring).
+    rms.  About 0.71 x 2 pi / (box side) for 2.5 <= alpha <= 3.5 (``docs/models.md``, "Foregrounds on
+    the sphere").
 
     Parameters
     ----------
@@ -327,7 +285,7 @@ def foreground_map(fields: FullSkyFields, frequency_ghz: float, b_min_deg: float
     """The foreground map of a channel on the full sky (Delta T / T, pixel centres, before the beam).
 
     sum_c (dT_CMB / dT_c) a sigma_c sqrt(P_c(b)) (I - <I>) / sigma_I of G_c: the per-pixel form
-    of :meth:`psng.sky.foregrounds.RegionFields.maps` (module docstring), with
+    of :meth:`psng.sky.foregrounds.RegionFields.maps` (``docs/models.md``), with
     ``thermodynamic_ratio`` for the SED, :func:`pixel_latitude_power` for P (frozen inside the
     mask |b| < b_min) and :func:`~psng.sky.foregrounds.lognormal_fluctuation` with contrast
     c_c.  With a calibration (model ``paper_table2``), its ``contrast`` for every component and
@@ -436,7 +394,7 @@ def sky_foregrounds(
 
     The components of the ``foregrounds`` block (:meth:`ForegroundComponent.from_config`), their
     fields from l = :func:`flat_matched_ell_min` (the flat box of ``regions.box_factor`` patch
-    sides: the model as it was calibrated, module docstring) drawn from ``seed`` and the sky
+    sides: the model as it was calibrated) drawn from ``seed`` and the sky
     (:func:`foreground_fields`: the same fields for every channel), made into the channel's map
     by :func:`foreground_map` with ``calibration``.
 

@@ -1,65 +1,10 @@
 """Anisotropic instrumental noise per HEALPix pixel of a full-sky Galactic map, from the scan.
 
-The full-sky form of the flat patches' noise (:mod:`psng.sky.scanning`, section 3 and Figure 1
-of the paper): the same scan, binned in HEALPix pixels instead of 3' patch pixels.
-
-- **Hits** (:func:`scan_hits`, :func:`ring_hits`): the channel's own samples, from the same
-  objects as :func:`psng.sky.scanning.patch_hits` (:class:`~psng.sky.scanning.ScanStrategy`,
-  :class:`~psng.sky.scanning.FocalPlane`, :class:`~psng.sky.scanning.ScanRings`, the
-  sub-sample phases of :func:`psng.sky.scanning.channel_rings`).  Every pointing period,
-  every horn: the samples at spin phases psi_k = 2 pi (k + delta) / samples_per_spin + phi_horn
-  (delta the period's sub-sample phase, phi the horn's phase along the circle, psi measured
-  from the ring's u towards v), one spin's worth of them, i.e. the integers k with
-  -pi <= psi_k < pi, each with weight spins_per_pointing x detectors of the horn, direction
-  cos(rho) s + sin(rho) (cos(psi) u + sin(psi) v) with the same floating-point operations as
-  the patches' samples.  These are the patches' samples wherever a patch's arc does not cross
-  psi = +-pi; for a whole number of samples per spin (70 GHz: 78.8 Hz x 60 s = 4728) the grid
-  is 2 pi periodic and they are the patches' samples everywhere, bit for bit.  For a fractional
-  number (100 GHz: 10822.42) a ring has floor or ceil of it (mean: the rate), and across the
-  seam psi = +-pi the grid restarts (a sub-sample shift of 0.42 on one sample per ring).  The
-  rotation to Galactic coordinates (healpy ``Rotator(coord=["E", "G"])``) is applied to each
-  ring's axis and basis, so the samples are made in Galactic coordinates; nothing is resampled.
-  The paper config (config/config.yaml, seed 20060913) bins 10224 pointing periods x 6 horns x
-  4728 = 290 034 432 samples at 70 GHz and 442 593 523 at 100 GHz (10224 x 4 horns x 10822 or
-  10823), each of weight 60 spins x 2 detectors.
-- **Zones** (:func:`psng.sphere.healpix.low_zone_map`): those of the coarse single-boresight
-  hit map of Figure 1, as for the patches.
-- **rms** (:func:`rms_map`): proportional to 1 / sqrt(hits), each zone normalised so that its
-  mean rms per HEALPix pixel is the paper's zone rms per 3' pixel scaled to the HEALPix pixel
-  (white noise: rms x pixel side constant), as :func:`psng.sky.scanning.rms_from_hits` and
-  :func:`psng.sphere.healpix.zone_rms_map` do.
-
-**Unobserved pixels** (:func:`observed_hits`).  A pixel without a sample has no measurement
-and no noise rms; it is never filled from its neighbours.  The rule: the hits are taken at the
-largest nside' <= nside at which every pixel is observed (each nside' pixel's hits the sum of
-its 4^L children's, exactly what binning the samples at nside' gives), and each pixel of the
-map gets its parent's hits / 4^L.  The whole map then carries the hit pattern of nside' (one
-resolution everywhere, no patchwork of resolutions), its white-noise level per unit area is
-unchanged (rms x side constant), ``summary["hits_nside"]`` records nside' and
-``summary["unobserved_fraction"]`` the holes at the map's nside.  Why: the holes are gaps
-between neighbouring scan circles (2.46' apart at the ecliptic, 1.72' pixels at nside 2048;
-70 GHz: 88 % of the holes have no unobserved neighbour, 63 % lie within 20 deg of the
-ecliptic), a limit of the sampling, not unobserved sky; a local fill would invent a hit count
-from neighbours, an error would forbid the nside-2048 maps of Planck's 100 GHz; the rule keeps
-only what the scan determines.  Measured with the paper config (hits per pixel at the map's
-nside, before the rule, in units of one binned sample, 120; K4 / sigma^4 of unit-variance
-white noise with the rms map, :func:`noise_k4`, over the sky and per zone; channel_noise's
-seconds and peak memory on one core):
-
-=======  =====  ===========  ========  ==============  ===========================  ==========
-channel  nside  unobserved   nside'    hits 5/50/95 %  K4 / sigma^4 all, high, low  s, GB
-=======  =====  ===========  ========  ==============  ===========================  ==========
-70GHz    512    0            512       41, 67, 185     0.578, 0.162, 0.307
-70GHz    1024   0            1024      10, 17, 47      0.654, 0.231, 0.340          31, 0.62
-70GHz    2048   0.92 %       1024      1, 4, 12        0.654, 0.231, 0.340          50, 1.53
-100GHz   512    0            512       63, 102, 280    0.534, 0.158, 0.278
-100GHz   1024   0            1024      15, 26, 70      0.603, 0.222, 0.304          45, 0.81
-100GHz   2048   1.18 %       1024      2, 7, 18        0.603, 0.222, 0.304          75, 1.54
-=======  =====  ===========  ========  ==============  ===========================  ==========
-
-The fewest hits: 2 binned samples per pixel at 70 GHz, 4 at 100 GHz (nside 1024).  K4 / sigma^4
-depends on the scale of the hit pattern (0.654 at nside 1024, 0.578 at 512 for 70 GHz): the
-noise of a map with nside' < nside has the K4 of nside', recorded with it.
+The flat patches' scan (:mod:`psng.sky.scanning`) binned in HEALPix pixels: the channel's own
+samples in Galactic coordinates (:func:`scan_hits`), the zones of Figure 1, an rms proportional to
+1 / sqrt(hits) with each zone's mean the paper's (:func:`rms_map`), and a rule for pixels without
+a sample (:func:`observed_hits`).  The samples, the rule and why: ``docs/models.md``, "The whole
+sphere", noise on the sphere.
 """
 
 from __future__ import annotations
@@ -260,8 +205,8 @@ def scan_hits(scan: dict, scanning: dict, nside: int, coord: str = "G", batch: i
     The channel's rings (:func:`psng.sky.scanning.channel_rings`: the flat pools' strategy,
     focal plane and sub-sample phases) binned by :func:`ring_hits`.  With the paper config
     (``noise.scanning``, ``instrument.<channel>.scan``, ``seed``) that is 290 034 432 samples at
-    70 GHz and 442 593 523 at 100 GHz (module docstring), each of weight 120; 40 s and 55 s at
-    nside 2048 on one core, with the memory of :func:`ring_hits`.
+    70 GHz and 442 593 523 at 100 GHz (``docs/models.md``, "Noise on the sphere"), each of weight
+    120, with the memory of :func:`ring_hits`.
 
     Parameters
     ----------
@@ -325,7 +270,7 @@ def degrade_hits(hits: np.ndarray, nside_out: int) -> np.ndarray:
 
 
 def observed_hits(hits: np.ndarray, label: str = "") -> tuple[np.ndarray, int]:
-    """The module's rule for unobserved pixels: hits at the largest nside' at which all are observed.
+    """The rule for unobserved pixels: hits at the largest nside' at which all are observed.
 
     Where every pixel has a hit, the hits themselves.  Otherwise nside' is the largest power
     of 2 below the map's nside at which every pixel of :func:`degrade_hits` has a hit, and each

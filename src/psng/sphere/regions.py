@@ -1,23 +1,10 @@
 """The regions of a full-sky map where the statistics are taken: the kept sky and its superpixels.
 
-The paper's statistics are taken on 12.8 x 12.8 deg patches (163.8 deg^2).  On the sphere the
-kept sky is the part of the map outside the Galactic mask |b| < ``b_min_deg`` (30 deg, the
-paper's "b > 30 deg"): with b_min = 30 deg exactly half the sky, the paper's "half sky" of
-section 4.  It is cut into regions of about the paper's area: the HEALPix pixels of
-``region_nside`` (4: 192 superpixels of 214.9 deg^2, 14.7 deg on a side) that lie wholly in
-the kept sky (80 of them at b_min = 30 deg, 40 per hemisphere; the 32 that straddle |b| = 30
-deg are left out of the regions but kept in the whole-sky statistics).  A HEALPix superpixel
-is exactly the union of its 4^k NESTED children, so every region holds the same number of
-pixels, (nside / region_nside)^2 (65536 at nside 1024), and the regions do not overlap.
-
-The pixels of the kept sky are held in one order (:attr:`Regions.order`, RING indices):
-region by region (regions in increasing superpixel number, each region's pixels in NESTED
-order), then the kept pixels outside any region.  A map's kept values in that order,
-reshaped (n_regions, side, side), are the regions as a stack for
-:func:`psng.filters.statistics.moments`, the moments kernel of the flat patches.
-
-Each region belongs to the noise zone that holds most of its pixels (the zones of
-:func:`psng.sky.scanning.zone_masks`).
+The kept sky is the map outside the Galactic mask |b| < ``b_min_deg``; its regions are the
+HEALPix pixels of ``region_nside`` wholly inside it, each of (nside / region_nside)^2 pixels, in
+one order (:attr:`Regions.order`) whose reshape is the stack of regions for
+:func:`psng.filters.statistics.moments`.  Their sizes against the paper's patches:
+``docs/models.md``, "The whole sphere".
 """
 
 from __future__ import annotations
@@ -54,13 +41,27 @@ class Regions:
     b_min_deg : float
         The Galactic mask (deg): pixels with |b| < b_min_deg are not kept.
     order : numpy.ndarray
-        Shape (n_kept,), int64: RING indices of the kept pixels, region by region then the
-        rest (module docstring).
+        Shape (n_kept,), int64: RING indices of the kept pixels, region by region (regions
+        in increasing superpixel number, each region's pixels in NESTED order, so every region
+        holds the same number of pixels and none overlap), then the kept pixels outside any
+        region.
     superpixels : numpy.ndarray
         Shape (n_regions,), int64: the NESTED superpixel number (of ``region_nside``) of each
         region, increasing.
     zones : tuple of str
         The noise zone of each region (``low`` or ``high``: the zone of most of its pixels).
+
+    Examples
+    --------
+    At b_min = 30 deg, half the sky, with 80 superpixels of nside 4 wholly inside it:
+
+    >>> import numpy as np
+    >>> regions = Regions.build(16, 30.0)
+    >>> regions.n_regions, regions.region_pixels, round(regions.region_area_deg2, 1)
+    (80, 16, 214.9)
+    >>> sky = np.random.default_rng(0).standard_normal(12 * 16**2)
+    >>> region_statistics(regions.kept(sky), regions).shape  # each region, then the whole kept sky
+    (81, 5)
     """
 
     nside: int

@@ -1,23 +1,9 @@
-"""Point sources on the sphere: Poisson sources at uniform random directions, made into
-HEALPix maps the ways a map can have seen them.
+"""Point sources on the sphere: Poisson sources at uniform random directions, as HEALPix maps.
 
-A source of flux S (Jy) at direction n_0 is g S delta(n, n_0) on the sky (Delta T / T; g of
-eq. 28, sr / Jy), of harmonic coefficients g S Y*_lm(n_0) (:func:`point_source_alm`, exact
-positions: ducc0's adjoint non-uniform transform).  After the beam b_l, the map is
-
-- ``pixel_averaged`` (:func:`pixel_average`): each pixel the mean of the beam-convolved sky
-  over its area, as a Planck map (time samples spread over the pixel, binned).  The mean over a
-  pixel is taken from the band-limited sky at the centres of the pixel's 4^k nested sub-pixels
-  (nside 2^k nside), Richardson-extrapolated from levels k - 1 and k (the sub-pixel mean
-  converges like 4^-k).  Its harmonic content is a_lm b_l w_l (w_l the pixel window,
-  :func:`psng.sphere.healpix.pixel_window`), on average over pixels;
-- ``pixel_centres``: the beam-convolved sky sampled at the pixel centres (synthesis at the
-  map's nside): harmonic content a_lm b_l, no pixel window;
-- ``binned``: each source's flux put in the pixel that contains it (g S / A_p), then the beam
-  applied in harmonic space (analysis, b_l, synthesis: :func:`psng.sphere.healpix.synthetic_sky`
-  does this).  The analysis of a binned map sees only its values at pixel centres, so the
-  sources are moved to their pixels' centres and no pixel window appears (the quadrature
-  (4 pi / N_pix) sum_p x_p Y*_lm(p) of a binned source is g S Y*_lm(centre)).
+A source of flux S at n_0 is g S delta(n, n_0) (eq. 28), of harmonic coefficients
+g S Y*_lm(n_0) (:func:`point_source_alm`, exact positions); after the beam, the map is
+``pixel_averaged``, ``pixel_centres`` or ``binned``: ``docs/models.md``, "Point sources on the
+sphere".
 """
 
 from __future__ import annotations
@@ -37,7 +23,7 @@ __all__ = [
     "source_map",
 ]
 
-#: How a map saw its sources (module docstring).
+#: How a map saw its sources (``docs/models.md``, "Point sources on the sphere").
 MAP_KINDS = ("pixel_averaged", "pixel_centres", "binned")
 
 #: Fine pixels per chunk of :func:`pixel_average` (2^23 float64 values: 64 MiB a chunk).
@@ -150,7 +136,7 @@ def source_map(
     alm: np.ndarray | None = None,
 ) -> np.ndarray:
     """A RING map of point sources seen through a Gaussian beam, made as ``kind`` says
-    (:data:`MAP_KINDS`; module docstring).
+    (:data:`MAP_KINDS`; ``docs/models.md``, "Point sources on the sphere").
 
     Parameters
     ----------
