@@ -6,8 +6,8 @@ sets:
   power: {high: 6670, low: 3330}             # 10,000 per flux limit, and for nosources
   fit: {half_skies: 100, high: 84, low: 42}  # 100 half skies of the paper's 84 + 42 patches (it: 10)
 
-# One job per set, channel, case and zone: 3330 to 8400 patches at 13-29 ms each (measured,
-# paper-scale run), 1 to 4 minutes; 2 x (1 + 11 + 10) x 2 = 88 simulate_chunk jobs.
+# One job per set, channel, case and zone: 3330 to 8400 patches, 2 x (1 + 11 + 10) x 2 = 88 simulate_chunk
+# jobs (a run's cost per patch and case: results/summary.md, "Run cost").
 chunk_size: 10000
 
 # The full-sky Monte Carlo at the paper's 1000 realisations per case (each sky holds every case):

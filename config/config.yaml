@@ -49,9 +49,9 @@ instrument:         # section 3 and its footnote: Planck LFI 70 GHz and HFI 100 
     frequency_ghz: 30.0
     fwhm_arcmin: 33.0
     noise_rms: {high: 3.52e-5, low: 2.20e-5}   # 70 GHz x (2.0 x 33) / (4.7 x 14)
-    noise_model: uniform   # the scan leaves 13-34 % of its 3' pixels unobserved (32.5 Hz, 2 horns): docs/models.md
+    noise_model: uniform   # the scan leaves some of its 3' pixels unobserved (32.5 Hz, 2 horns): docs/models.md
     scan:
-      sample_rate_hz: 32.5   # LFI 30 GHz (not re-read in this session)
+      sample_rate_hz: 32.5   # LFI 30 GHz
       horns:        # Leahy et al. 2010 Table 1: matched pair LFI-28 (leading) / LFI-27; M + S radiometers
         - {name: LFI-28, ring_radius_deg: 88.90, phase_deg: 1.93, detectors: 2}
         - {name: LFI-27, ring_radius_deg: 88.90, phase_deg: -1.93, detectors: 2}
@@ -59,9 +59,9 @@ instrument:         # section 3 and its footnote: Planck LFI 70 GHz and HFI 100 
     frequency_ghz: 44.0
     fwhm_arcmin: 24.0
     noise_rms: {high: 3.46e-5, low: 2.16e-5}   # 70 GHz x (2.7 x 24) / (4.7 x 14)
-    noise_model: uniform   # the scan leaves 0.06-1.6 % of its 3' pixels unobserved (46.5 Hz, 3 horns): docs/models.md
+    noise_model: uniform   # the scan leaves some of its 3' pixels unobserved (46.5 Hz, 3 horns): docs/models.md
     scan:
-      sample_rate_hz: 46.5   # LFI 44 GHz (not re-read in this session)
+      sample_rate_hz: 46.5   # LFI 44 GHz
       horns:        # Leahy et al. 2010 Table 1: LFI-24 alone; matched pair LFI-26 (leading) / LFI-25
         - {name: LFI-24, ring_radius_deg: 89.05, phase_deg: 0.00, detectors: 2}
         - {name: LFI-26, ring_radius_deg: 82.59, phase_deg: 4.43, detectors: 2}
@@ -191,7 +191,7 @@ verify:             # `snakemake verify --cores 2` fails where a check does (psn
 
 sphere:             # beyond the paper: the Monte Carlo on the whole sphere, `snakemake sphere --cores 2` (not in `all`)
   nside: 1024       # 3.4' pixels (the paper's scale); 2048 supported
-  skies: 2          # full skies per channel, each with every case (2: the target in <= 15 min on 2 cores from a fresh clone); config/cluster.yaml: the paper's 1000
+  skies: 2          # full skies per channel, each with every case (2: a run for a laptop); config/cluster.yaml: the paper's 1000
   b_min_deg: 30.0   # the kept sky |b| >= 30 deg: half the sphere (the paper's half sky)
   region_nside: 4   # regions: the 80 nside-4 superpixels wholly in the kept sky, 214.9 deg^2 each
   fit_offsets_arcmin: [-1.0, 0.0, 1.0]   # cumulant fit on the sphere: R_opt + these, as scales.fit_offsets_arcmin

@@ -39,7 +39,7 @@ rule table1:
         "../scripts/table1.py"
 
 
-# Table 1 explained (issue #26): each MHW cell's power predicted from the filtered source
+# Table 1 explained: each MHW cell's power predicted from the filtered source
 # cumulants (eqs 12-14, 18-23) on the nosources backgrounds, with our K_ps and with the paper's.
 
 
