@@ -118,4 +118,5 @@ def test_examples_are_found_and_a_wrong_output_fails():
     for test in doctest.DocTestFinder().find(wrong, "wrong", globs={}):
         runner.run(test, out=lambda text: None)
     assert runner.summarize(verbose=False) == (1, 1)
-    assert sum(t.examples != [] for name in ("psng.units", "psng.sky.counts") for t in doctest.DocTestFinder().find(importlib.import_module(name))) >= 2
+    found = [t for name in ("psng.units", "psng.sky.counts") for t in doctest.DocTestFinder().find(importlib.import_module(name))]
+    assert sum(t.examples != [] for t in found) >= 2

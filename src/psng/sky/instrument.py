@@ -34,7 +34,7 @@ class Channel:
         Zone -> mean noise rms per 3' pixel (Delta T / T); None where the channel's noise
         comes from a scan (not compared: two channels equal in name, frequency and beam are
         equal).
-    
+
     Examples
     --------
     >>> from psng.paper import paper_table_path, read_paper_table

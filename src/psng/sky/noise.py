@@ -63,7 +63,7 @@ class UniformNoise:
         The patch the rms maps cover.
     rms_by_zone : dict
         Zone -> noise rms per pixel (Delta T / T).
-    
+
     Examples
     --------
     >>> from psng.flatsky import FlatPatch
