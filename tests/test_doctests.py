@@ -66,6 +66,20 @@ WITH_EXAMPLES = (
     "psng.sky.sources.draw_point_sources",
     "psng.sky.instrument.Channel",
     "psng.sky.noise.UniformNoise",
+    "psng.sky.counts.to_json_dict",
+    "psng.sky.spectra.read_cl",
+    "psng.analysis.validation.filter_factor",
+    "psng.analysis.power_prediction.predicted_statistic",
+    "psng.sphere.regions.Regions",
+    "psng.config.models.channel_models",
+    "psng.config.plan.cases_of",
+    "psng.config.plan.chunks",
+    "psng.outputs.markdown.fmt",
+    "psng.outputs.markdown.plus_minus",
+    "psng.outputs.markdown.number_words",
+    "psng.outputs.markdown.markdown_table",
+    "psng.outputs.report.markdown_page",
+    "psng.outputs.report.markdown_to_html",
 )
 
 

@@ -341,6 +341,14 @@ def to_json_dict(counts: SourceCounts) -> dict:
     -------
     dict
         ``name``, ``s_nodes_jy`` (list, Jy) and ``dnds_nodes`` (list, Jy^-1 sr^-1).
+
+    Examples
+    --------
+    >>> import json
+    >>> counts = power_law(30.0, 2.2, 1e-3, 10.0, name="example")
+    >>> again = from_json_dict(json.loads(json.dumps(to_json_dict(counts))))
+    >>> again.name, again.moment(3.0, 0.5) == counts.moment(3.0, 0.5)
+    ('example', True)
     """
     return {"name": counts.name, "s_nodes_jy": counts.s_nodes_jy.tolist(), "dnds_nodes": counts.dnds_nodes.tolist()}
 

@@ -131,6 +131,17 @@ def read_cl(path: str | Path) -> np.ndarray:
     ------
     ValueError
         If the l column is not 0, 1, 2, ...
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import numpy as np
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = pathlib.Path(tmp.name, "cl.txt")
+    >>> write_cl(path, np.array([0.0, 0.0, 1.234567890123e-10]), header="an example")
+    >>> read_cl(path).tolist()  # to 11 significant figures
+    [0.0, 0.0, 1.2345678901e-10]
+    >>> tmp.cleanup()
     """
     data = np.loadtxt(path)
     ell = data[:, 0].astype(int)
