@@ -3,8 +3,8 @@
 The flat patches' scan (:mod:`psng.sky.scanning`) binned in HEALPix pixels: the channel's own
 samples in Galactic coordinates (:func:`scan_hits`), the zones of Figure 1, an rms proportional to
 1 / sqrt(hits) with each zone's mean the paper's (:func:`rms_map`), and a rule for pixels without
-a sample (:func:`observed_hits`).  The samples, the rule and why: ``docs/models.md``, "The whole
-sphere", noise on the sphere.
+a sample (:func:`observed_hits`).  The samples, the rule and why: ``docs/models.md``, "Noise on
+the sphere".
 """
 
 from __future__ import annotations
