@@ -29,7 +29,19 @@ from psng.analysis.power_table import (
     power_table,
 )
 from psng.config.schema import load as load_config
+from psng.labels import COMBINED, MHW_FILTERS
 from psng.sky.instrument import Channel
+
+#: power_table's keyword arguments: the paper's choices (config/config.yaml's ``tests`` block, 126 patches per half sky)
+TESTS = dict(
+    significance=0.05,
+    per_zone=False,
+    confidence=0.68,
+    interval="wilson",
+    half_sky_patches=126,
+    half_sky_rule="nearest",
+    detection_probability=0.945,
+)
 
 
 def test_threshold_and_power_of_a_known_shift():
@@ -39,7 +51,7 @@ def test_threshold_and_power_of_a_known_shift():
     at 4 sigma."""
     rng = np.random.default_rng(1)
     null, alt = rng.standard_normal(200_000), 1.0 + rng.standard_normal(200_000)
-    t = threshold(null, 0.05)
+    t = threshold(null, significance=0.05)
     assert t == pytest.approx(sps.norm.isf(0.05), abs=4 * 0.0048)
     zones = np.array(["high"] * alt.size)
     power = exceeds(alt, zones, {"high": t}).mean()
@@ -54,12 +66,12 @@ def test_per_zone_thresholds():
     n = 150_000
     values = np.concatenate([rng.standard_normal(2 * n), 2 * rng.standard_normal(n)])
     zones = np.array(["high"] * (2 * n) + ["low"] * n)
-    per = thresholds(values, zones, per_zone=True)
+    per = thresholds(values, zones, significance=0.05, per_zone=True)
     assert per["high"] == pytest.approx(1.645, abs=0.03) and per["low"] == pytest.approx(3.29, abs=0.06)
     from scipy.optimize import brentq
 
     mixture = brentq(lambda x: (2 * sps.norm.sf(x) + sps.norm.sf(x / 2)) / 3 - 0.05, 0, 10)
-    pooled = thresholds(values, zones)
+    pooled = thresholds(values, zones, significance=0.05, per_zone=False)
     assert pooled["high"] == pooled["low"] == pytest.approx(mixture, abs=0.03)
     with pytest.raises(ValueError, match="low"):
         exceeds([1.0], ["low"], {"high": 0.0})
@@ -69,7 +81,7 @@ def test_per_zone_thresholds():
 @pytest.mark.parametrize("method, scipy_name", [("wilson", "wilson"), ("clopper-pearson", "exact")])
 def test_binomial_intervals_match_scipy(k, n, method, scipy_name):
     """Our closed forms against scipy.stats.binomtest(...).proportion_ci (to rounding)."""
-    lo, hi = binomial_interval(k, n, 0.68, method)
+    lo, hi = binomial_interval(k, n, confidence=0.68, method=method)
     ref = sps.binomtest(k, n).proportion_ci(0.68, scipy_name)
     assert float(lo) == pytest.approx(ref.low, abs=1e-12)
     assert float(hi) == pytest.approx(ref.high, abs=1e-12)
@@ -79,17 +91,19 @@ def test_half_sky_matches_the_papers_example():
     """Section 3: with 126 patches a Gaussian sky has more than 10 exceedances with probability
     0.05, and a case of power 0.13 (70 GHz, 0.4 Jy, MHW2 kurtosis) with probability 0.95.
     Exact binomial tails: 0.0516 and 0.947, which the paper rounds to two figures."""
-    assert half_sky_critical_count(126, 0.05, 0.05) == 10
+    assert half_sky_critical_count(126, p_null=0.05, alpha=0.05, rule="nearest") == 10
     assert sps.binom.sf(10, 126, 0.05) == pytest.approx(0.05, abs=0.005)
-    assert float(half_sky_detection(0.13, 126)) == pytest.approx(0.95, abs=0.005)
-    # the pipeline's default (config and power_table) calls the paper's example a detection, as
+    assert float(half_sky_detection(0.13, 126, p_null=0.05, alpha=0.05, rule="nearest")) == pytest.approx(0.95, abs=0.005)
+    # the pipeline's config calls the paper's example a detection, as
     # the paper does; a literal 0.95 would not (0.947 < 0.95)
     cfg = load_config(Path(__file__).parents[1] / "config/config.yaml")["tests"]
-    p = float(half_sky_detection(PAPER_EXAMPLE_POWER, 126, cfg["significance"], cfg["significance"], cfg["half_sky_rule"]))
+    p = float(
+        half_sky_detection(PAPER_EXAMPLE_POWER, 126, p_null=cfg["significance"], alpha=cfg["significance"], rule=cfg["half_sky_rule"])
+    )
     assert p >= cfg["half_sky_detection_probability"] and p < 0.95
     assert paper_example_detection(126, cfg["significance"], cfg["half_sky_rule"]) == pytest.approx(p, rel=1e-15)
     # the strict rule keeps the false alarm at or below alpha
-    c = half_sky_critical_count(126, 0.05, 0.05, rule="strict")
+    c = half_sky_critical_count(126, p_null=0.05, alpha=0.05, rule="strict")
     assert c == 11 and sps.binom.sf(c, 126, 0.05) <= 0.05 < sps.binom.sf(c - 1, 126, 0.05)
 
 
@@ -109,7 +123,7 @@ def test_fisher_discriminant_recovers_the_optimal_direction():
     assert cosine == pytest.approx(1.0, abs=1e-3)
     calib = rng.standard_normal((100_000, 2)) @ chol.T
     test = d + rng.standard_normal((100_000, 2)) @ chol.T
-    t = threshold(fisher(calib), 0.05)
+    t = threshold(fisher(calib), significance=0.05)
     power = np.mean(fisher(test) > t)
     delta = np.sqrt(d @ np.linalg.solve(cov, d))
     assert power == pytest.approx(sps.norm.sf(sps.norm.isf(0.05) - delta), abs=0.01)
@@ -141,17 +155,17 @@ def test_power_table_on_synthetic_sets():
     null = _synthetic_rows(rng, "gaussian", ["gaussian"], 2000, 1000, shift.get)
     power = _synthetic_rows(rng, "power", ["nosources", "1000mJy"], 2000, 1000, shift.get)
     fit = _synthetic_rows(rng, "fit", ["1000mJy"], 2000, 1000, shift.get)
-    table = power_table(null, power, fit)
+    table = power_table(null, power, fit, **TESTS)
     row = table[(table.case == "1000mJy") & (table["filter"] == "mhw1") & (table.statistic == "skewness")].iloc[0]
     assert row.power == pytest.approx(0.2595, abs=0.035)
     assert row.power_lo < row.power < row.power_hi
-    fa = table[(table.case == "nosources") & table["filter"].isin(["mhw1", "mhw2", "mhw3"])].power
+    fa = table[(table.case == "nosources") & table["filter"].isin(MHW_FILTERS)].power
     assert np.all(np.abs(fa - 0.05) < 0.02)
-    comb = table[(table["filter"] == "combined") & (table.case == "1000mJy")].iloc[0]
+    comb = table[(table["filter"] == COMBINED) & (table.case == "1000mJy")].iloc[0]
     assert comb.power == pytest.approx(sps.norm.sf(sps.norm.isf(0.05) - np.sqrt(15)), abs=0.02)
-    assert comb.power > table[table.case == "1000mJy"].query("filter != 'combined'").power.max()
+    assert comb.power > table[table.case == "1000mJy"].query(f"filter != '{COMBINED}'").power.max()
     head = headline(table)
-    assert set(head["filter"]) == {"mhw1", "mhw2", "mhw3", "db2", "combined"}
+    assert set(head["filter"]) == {*MHW_FILTERS, "db2", COMBINED}
     limits = detection_limits(head)
     assert limits.set_index("family").loc["MHW", "lowest_flux_jy"] == 1.0
 

@@ -25,6 +25,10 @@ __all__ = [
     "NOISE_ZONES",
     "MHW_ORDERS",
     "MHW_FILTERS",
+    "mhw_label",
+    "TEST_STATISTICS",
+    "COMBINED",
+    "COMBINED_STATISTIC",
     "CASE_GAUSSIAN",
     "CASE_NOSOURCES",
     "case_label",
@@ -59,7 +63,31 @@ CHANNEL_PATTERN = "[0-9]+GHz"
 NOISE_ZONES = ("high", "low")
 #: The Mexican Hat Wavelet Family members used (eqs 3, 5), and their filter names.
 MHW_ORDERS = (1, 2, 3)
-MHW_FILTERS = tuple(f"mhw{n}" for n in MHW_ORDERS)
+
+
+def mhw_label(n: int) -> str:
+    """The filter name of the MHW of order n: 2 -> "mhw2" (the inverse of :func:`mhw_order`).
+
+    Parameters
+    ----------
+    n : int
+        The order of the Mexican Hat wavelet (eqs 3, 5).
+
+    Returns
+    -------
+    str
+        ``"mhw<n>"``.
+    """
+    return f"mhw{n}"
+
+
+MHW_FILTERS = tuple(mhw_label(n) for n in MHW_ORDERS)
+#: The statistics of the Gaussianity tests (section 3, Table 1): skewness (eq. 8), kurtosis (eq. 9).
+TEST_STATISTICS = ("skewness", "kurtosis")
+#: The ``filter`` of the combined test (Table 1 beyond the paper: a linear discriminant over the
+#: MHW statistics), and its ``statistic``.
+COMBINED = "combined"
+COMBINED_STATISTIC = "linear_discriminant"
 
 #: The gaussian set's one case (CMB + noise).
 CASE_GAUSSIAN = "gaussian"

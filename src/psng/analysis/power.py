@@ -1,20 +1,15 @@
-"""The Gaussianity tests of section 3: thresholds, power, and what a half sky can detect.
+"""The Gaussianity tests of section 3 and the one engine of Table 1 (docs/models.md).
 
-- **Thresholds** s_5, k_5: the 95th percentile of the statistic over the Gaussian
-  (CMB + noise) simulations, zones mixed as the set holds them (2:1, as in the paper), or
-  per zone (:func:`thresholds`).  The tests are one-sided to the right: sources make the
-  skewness positive and the kurtosis larger than 3.
-- **Power** 1 - delta: the fraction of a case's simulations above the threshold, with a 68%
-  binomial interval (Wilson score or Clopper-Pearson, :func:`binomial_interval`).
-- **Half sky** (section 3, the paper's example): with n = 126 patches, a Gaussian sky
-  exceeds the threshold in more than c of them with probability about alpha (c = 10 for
-  n = 126, p0 = alpha = 0.05: 0.052); a case whose per-patch power is p exceeds c with
-  probability P(X > c | n, p), 0.947 for p = 0.13 (:func:`half_sky_critical_count`,
-  :func:`half_sky_detection`), which the paper quotes as 0.95 and calls a detection: its
-  probabilities are given to two figures, so the default detection probability is 0.945.
-- **Combined statistic** (beyond the paper): a linear discriminant over several statistics,
-  w = S^-1 (mu_1 - mu_0) with S the null covariance, its direction learnt from
-  simulations independent of both the threshold and the power sets (:class:`FisherDiscriminant`).
+A *sample* is a wide table of test statistics, one row per test unit (a flat patch or a sphere
+region), one column per test (a filter and a statistic); its index names the units' zone (the
+threshold's grouping) and group (a half sky or a sky).  :func:`run_tests` takes each test's
+threshold from a null sample (:func:`thresholds`), counts a sample's exceedances (:func:`exceeds`),
+and :class:`Exceedances` gives the power, its binomial interval (:func:`binomial_interval`), the
+half-sky verdict (:func:`half_sky_verdict`) and the count per group.  :class:`CombinedTest` is the
+combined statistic: a linear discriminant (:class:`FisherDiscriminant`) trained on half the null
+against an alternative, its threshold from the other half.  The flat Table 1
+(:mod:`psng.analysis.power_table`), the sphere's (:mod:`psng.sphere.tables`) and a map's tests
+(:func:`psng.sphere.maps.gaussianity`) are this engine on their samples.
 """
 
 from __future__ import annotations
@@ -22,7 +17,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy import stats as sps
+
+from psng.io import pivot_unique
+from psng.labels import COMBINED, COMBINED_STATISTIC, MHW_FILTERS, TEST_STATISTICS
 
 __all__ = [
     "threshold",
@@ -34,6 +33,15 @@ __all__ = [
     "PAPER_EXAMPLE_POWER",
     "PAPER_EXAMPLE_CELL",
     "FisherDiscriminant",
+    "optimal_mhw",
+    "wide_statistics",
+    "combined_columns",
+    "calibration_half",
+    "CombinedTest",
+    "Exceedances",
+    "run_tests",
+    "half_sky_verdict",
+    "exceedance_p_value",
 ]
 
 #: the paper's half-sky example (section 3): MHW2 kurtosis at 70 GHz and 0.4 Jy has power 0.13
@@ -42,7 +50,7 @@ PAPER_EXAMPLE_POWER = 0.13
 PAPER_EXAMPLE_CELL = (70.0, 0.4, "mhw2", "kurtosis")
 
 
-def threshold(null_values, significance: float = 0.05) -> float:
+def threshold(null_values, *, significance: float) -> float:
     """The threshold of a one-sided test: the (1 - significance) quantile of the null distribution.
 
     Linear interpolation between order statistics (numpy's default).
@@ -52,8 +60,8 @@ def threshold(null_values, significance: float = 0.05) -> float:
     null_values : array_like
         The statistic over the Gaussian (null) simulations, finite (e.g. skewness or kurtosis:
         dimensionless).
-    significance : float, optional
-        The test's size alpha, in (0, 1) (default 0.05: s_5, k_5).
+    significance : float
+        The test's size alpha, in (0, 1) (config ``tests.significance``).
 
     Returns
     -------
@@ -73,7 +81,7 @@ def threshold(null_values, significance: float = 0.05) -> float:
     return float(np.quantile(x, 1.0 - significance))
 
 
-def thresholds(null_values, zones, significance: float = 0.05, per_zone: bool = False) -> dict:
+def thresholds(null_values, zones, *, significance: float, per_zone: bool) -> dict:
     """The threshold of each noise zone: one pooled value for all, or each zone's own quantile.
 
     Without ``per_zone``, the same pooled value for every zone (the zones mixed as in the null
@@ -85,10 +93,11 @@ def thresholds(null_values, zones, significance: float = 0.05, per_zone: bool = 
         The statistic over the null simulations (its units, e.g. dimensionless).
     zones : array_like
         The noise zone of each value (same length).
-    significance : float, optional
-        The test's size alpha, in (0, 1) (default 0.05).
-    per_zone : bool, optional
-        Whether each zone gets its own threshold (default False: pooled).
+    significance : float
+        The test's size alpha, in (0, 1).
+    per_zone : bool
+        Whether each zone gets its own threshold (config ``tests.per_zone_thresholds``) or one
+        pooled value holds for all.
 
     Returns
     -------
@@ -102,9 +111,9 @@ def thresholds(null_values, zones, significance: float = 0.05, per_zone: bool = 
     """
     null_values, zones = np.asarray(null_values, dtype=float), np.asarray(zones)
     if not per_zone:
-        t = threshold(null_values, significance)
+        t = threshold(null_values, significance=significance)
         return {z: t for z in np.unique(zones)}
-    return {z: threshold(null_values[zones == z], significance) for z in np.unique(zones)}
+    return {z: threshold(null_values[zones == z], significance=significance) for z in np.unique(zones)}
 
 
 def exceeds(values, zones, by_zone: dict) -> np.ndarray:
@@ -137,7 +146,7 @@ def exceeds(values, zones, by_zone: dict) -> np.ndarray:
     return values > limit
 
 
-def binomial_interval(k, n, confidence: float = 0.68, method: str = "wilson") -> tuple[np.ndarray, np.ndarray]:
+def binomial_interval(k, n, *, confidence: float, method: str) -> tuple[np.ndarray, np.ndarray]:
     """A two-sided confidence interval for a binomial proportion k / n.
 
     ``wilson``: the score interval (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n);
@@ -150,10 +159,10 @@ def binomial_interval(k, n, confidence: float = 0.68, method: str = "wilson") ->
         Successes (e.g. patches above the threshold), 0 <= k <= n.
     n : int or array_like
         Trials (patches), > 0.
-    confidence : float, optional
-        The interval's coverage 1 - a (default 0.68).
-    method : {"wilson", "clopper-pearson"}, optional
-        The interval (default ``"wilson"``).
+    confidence : float
+        The interval's coverage 1 - a (config ``tests.confidence``).
+    method : {"wilson", "clopper-pearson"}
+        The interval (config ``tests.interval``).
 
     Returns
     -------
@@ -183,7 +192,7 @@ def binomial_interval(k, n, confidence: float = 0.68, method: str = "wilson") ->
     raise ValueError(f"unknown interval method {method!r} (wilson or clopper-pearson)")
 
 
-def half_sky_critical_count(n_patches: int = 126, p_null: float = 0.05, alpha: float = 0.05, rule: str = "nearest") -> int:
+def half_sky_critical_count(n_patches: int, *, p_null: float, alpha: float, rule: str) -> int:
     """The critical number of exceedances c for X ~ Binomial(n_patches, p_null) (section 3).
 
     ``nearest`` (the paper's): the c whose tail P(X > c) is closest to alpha (126 patches:
@@ -192,14 +201,14 @@ def half_sky_critical_count(n_patches: int = 126, p_null: float = 0.05, alpha: f
 
     Parameters
     ----------
-    n_patches : int, optional
-        Patches of a half sky, >= 1 (default 126, the paper's).
-    p_null : float, optional
-        Probability that a Gaussian patch exceeds the threshold (default 0.05, the test's size).
-    alpha : float, optional
-        The half-sky test's false-alarm probability aimed at (default 0.05).
-    rule : {"nearest", "strict"}, optional
-        How c is chosen (default ``"nearest"``).
+    n_patches : int
+        Patches of a half sky, >= 1 (the paper's: 126).
+    p_null : float
+        Probability that a Gaussian patch exceeds the threshold (the test's size).
+    alpha : float
+        The half-sky test's false-alarm probability aimed at.
+    rule : {"nearest", "strict"}
+        How c is chosen (config ``tests.half_sky_rule``).
 
     Returns
     -------
@@ -221,7 +230,7 @@ def half_sky_critical_count(n_patches: int = 126, p_null: float = 0.05, alpha: f
     raise ValueError(f"unknown half-sky rule {rule!r} (nearest or strict)")
 
 
-def half_sky_detection(power, n_patches: int = 126, p_null: float = 0.05, alpha: float = 0.05, rule: str = "nearest"):
+def half_sky_detection(power, n_patches: int, *, p_null: float, alpha: float, rule: str):
     """The probability P(X > c) that a half sky of a case is declared non-Gaussian (section 3).
 
     X ~ Binomial(n_patches, power), c the critical count (:func:`half_sky_critical_count`).
@@ -230,14 +239,14 @@ def half_sky_detection(power, n_patches: int = 126, p_null: float = 0.05, alpha:
     ----------
     power : float or array_like
         The per-patch power 1 - delta of the case (a probability).
-    n_patches : int, optional
-        Patches of a half sky (default 126).
-    p_null : float, optional
-        Per-patch false-alarm probability of the null (default 0.05).
-    alpha : float, optional
-        The half-sky test's false-alarm probability aimed at (default 0.05).
-    rule : {"nearest", "strict"}, optional
-        How c is chosen (default ``"nearest"``).
+    n_patches : int
+        Patches of a half sky.
+    p_null : float
+        Per-patch false-alarm probability of the null.
+    alpha : float
+        The half-sky test's false-alarm probability aimed at.
+    rule : {"nearest", "strict"}
+        How c is chosen.
 
     Returns
     -------
@@ -249,7 +258,7 @@ def half_sky_detection(power, n_patches: int = 126, p_null: float = 0.05, alpha:
     ValueError
         As :func:`half_sky_critical_count`.
     """
-    c = half_sky_critical_count(n_patches, p_null, alpha, rule)
+    c = half_sky_critical_count(n_patches, p_null=p_null, alpha=alpha, rule=rule)
     return sps.binom.sf(c, n_patches, np.asarray(power, dtype=float))
 
 
@@ -331,3 +340,340 @@ class FisherDiscriminant:
             t, shape (...) (dimensionless: unit variance under the null).
         """
         return (np.asarray(x, dtype=float) - self.null_mean) @ self.weights
+
+
+# --- the engine: a sample of test units (patches or regions) against its null ---------------
+
+
+def optimal_mhw(rows: pd.DataFrame) -> pd.Series:
+    """The rows of the MHW tests: the total map's MHW1-3 at the optimal scale (a boolean mask of ``rows``).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows with ``component``, ``filter`` and ``scale_offset_arcmin`` (the patch or region rows).
+
+    Returns
+    -------
+    pandas.Series
+        True for the rows the MHW tests read.
+    """
+    return (rows["component"] == "total") & rows["filter"].isin(MHW_FILTERS) & (rows["scale_offset_arcmin"] == 0.0)
+
+
+def wide_statistics(rows: pd.DataFrame, keys: list, labels: list) -> pd.DataFrame:
+    """A sample: one row per test unit (``keys``), one column per test (``labels`` + ``statistic``).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The tested rows (e.g. :func:`optimal_mhw`'s), with ``keys``, ``labels`` and the
+        :data:`psng.labels.TEST_STATISTICS`.
+    keys : list of str
+        The columns naming a unit (e.g. ``channel, case, zone, patch`` or ``sky, region``).
+    labels : list of str
+        The columns naming a test besides its statistic (e.g. ``filter``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``keys``, columns ``labels + ["statistic"]`` (sorted).
+
+    Raises
+    ------
+    ValueError
+        If two rows hold the same cell (:func:`psng.io.pivot_unique`) or a unit lacks a test.
+    """
+    parts = rows[keys + labels + list(TEST_STATISTICS)]
+    long = parts.melt(id_vars=keys + labels, value_vars=list(TEST_STATISTICS), var_name="statistic")
+    del parts  # (the inputs are large: one copy of them at a time)
+    wide = pivot_unique(long, keys, labels + ["statistic"], "value")
+    del long
+    if wide.isna().any().any():
+        bad = wide.columns[wide.isna().any()].tolist()[:3]
+        raise ValueError(f"test statistics missing for some units (first columns: {bad})")
+    return wide.sort_index(axis=1)
+
+
+def combined_columns(sample: pd.DataFrame) -> list:
+    """The columns of a sample that the combined statistic takes: each MHW filter's statistics.
+
+    In the order of :data:`psng.labels.MHW_FILTERS`, then :data:`psng.labels.TEST_STATISTICS`.
+
+    Parameters
+    ----------
+    sample : pandas.DataFrame
+        A sample (:func:`wide_statistics`): column levels ``filter`` and ``statistic``, and for a
+        Daubechies column ``dwt_level`` (>= 0; -1 for MHW).
+
+    Returns
+    -------
+    list
+        The column keys.
+    """
+    names = list(sample.columns.names)
+
+    def part(col, name, missing=None):
+        return col[names.index(name)] if name in names else missing
+
+    mhw = [c for c in sample.columns if part(c, "filter") in MHW_FILTERS and part(c, "dwt_level", -1) == -1]
+    return sorted(mhw, key=lambda c: (MHW_FILTERS.index(part(c, "filter")), TEST_STATISTICS.index(part(c, "statistic"))))
+
+
+def calibration_half(index: pd.Index, group: str) -> np.ndarray:
+    """The half of a sample that trains the combined statistic: the units of even position in their group.
+
+    Parameters
+    ----------
+    index : pandas.MultiIndex
+        The sample's index (sorted), with a level ``group``.
+    group : str
+        The level the units alternate within (``zone`` on the flat sky, ``sky`` on the sphere).
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean: True for the direction's half, False for the threshold's.
+    """
+    return pd.Series(0, index=index).groupby(level=group, sort=False).cumcount().to_numpy() % 2 == 0
+
+
+@dataclass(frozen=True)
+class CombinedTest:
+    """The combined statistic: a :class:`FisherDiscriminant` of the MHW statistics (:func:`combined_columns`).
+
+    Trained on the null's units of even position in their group (:func:`calibration_half`)
+    against an alternative; the null of its threshold is the other half, so that the direction
+    and the threshold come from independent units.
+
+    Parameters
+    ----------
+    fisher : FisherDiscriminant
+        The direction.
+    columns : list
+        The sample's columns it takes.
+    null : pandas.Series
+        Its statistic on the null's other half (index: those units).
+    trained_at_jy : float
+        The alternative's flux limit (Jy).
+    """
+
+    fisher: FisherDiscriminant
+    columns: list
+    null: pd.Series
+    trained_at_jy: float
+
+    @classmethod
+    def train(cls, null: pd.DataFrame, alternative: pd.DataFrame, *, group: str, trained_at_jy: float) -> CombinedTest:
+        """Train the direction on half of ``null`` against ``alternative`` (samples, :func:`wide_statistics`).
+
+        Parameters
+        ----------
+        null, alternative : pandas.DataFrame
+            The null and the alternative samples (the same MHW columns).
+        group : str
+            The level of the null's index the halves alternate within.
+        trained_at_jy : float
+            The alternative's flux limit (Jy).
+
+        Returns
+        -------
+        CombinedTest
+        """
+        columns = combined_columns(null)
+        half = calibration_half(null.index, group)
+        x = null[columns].to_numpy()
+        fisher = FisherDiscriminant.fit(x[half], alternative[columns].to_numpy())
+        return cls(fisher, columns, pd.Series(fisher(x[~half]), index=null.index[~half]), trained_at_jy)
+
+    def __call__(self, sample: pd.DataFrame) -> np.ndarray:
+        """The statistic t of each unit of ``sample``.
+
+        Parameters
+        ----------
+        sample : pandas.DataFrame
+            A sample with the MHW columns (:func:`wide_statistics`).
+
+        Returns
+        -------
+        numpy.ndarray
+            t per unit (dimensionless: unit variance under the null).
+        """
+        return self.fisher(sample[self.columns].to_numpy())
+
+
+def _zones(index: pd.Index, zone: str | None) -> np.ndarray:
+    return index.get_level_values(zone).to_numpy() if zone is not None else np.full(len(index), "all")
+
+
+@dataclass(frozen=True)
+class Exceedances:
+    """One test of a sample against its null (:func:`run_tests`).
+
+    Parameters
+    ----------
+    test : tuple
+        The test's column key: its first entry the filter, its last the statistic.
+    thresholds : dict
+        Zone -> threshold (``"all"`` where the threshold has no zones).
+    above : pandas.Series
+        Boolean per unit of the sample: above its zone's threshold.
+    null_above : pandas.Series
+        The same for the units of the null the threshold came from.
+    trained_at_jy : float or None
+        The combined statistic's training flux limit (Jy); None for a single statistic.
+    """
+
+    test: tuple
+    thresholds: dict
+    above: pd.Series
+    null_above: pd.Series
+    trained_at_jy: float | None = None
+
+    @property
+    def n_null(self) -> int:
+        """Units of the null the threshold came from."""
+        return int(self.null_above.size)
+
+    @property
+    def n(self) -> int:
+        """Units of the sample."""
+        return int(self.above.size)
+
+    @property
+    def n_exceed(self) -> int:
+        """Units of the sample above the threshold."""
+        return int(self.above.sum())
+
+    @property
+    def power(self) -> float:
+        """The share of the sample's units above the threshold (1 - delta)."""
+        return self.n_exceed / self.n
+
+    def interval(self, *, confidence: float, method: str) -> tuple[float, float]:
+        """The power's binomial interval (:func:`binomial_interval`).
+
+        Parameters
+        ----------
+        confidence : float
+            The interval's coverage (config ``tests.confidence``).
+        method : {"wilson", "clopper-pearson"}
+            The interval (config ``tests.interval``).
+
+        Returns
+        -------
+        low, high : float
+            The bounds on the power.
+        """
+        lo, hi = binomial_interval(self.n_exceed, self.n, confidence=confidence, method=method)
+        return float(lo), float(hi)
+
+    def counts(self, group: str, *, null: bool = False) -> np.ndarray:
+        """The units above the threshold per group of the sample, or of the null.
+
+        Parameters
+        ----------
+        group : str
+            The index level of the groups (e.g. ``sky``).
+        null : bool, optional
+            Count the null's units (those the threshold came from) instead of the sample's.
+
+        Returns
+        -------
+        numpy.ndarray
+            The count of each group, in the groups' sorted order.
+        """
+        above = self.null_above if null else self.above
+        return above.groupby(level=group).sum().to_numpy()
+
+
+def run_tests(
+    null: pd.DataFrame, sample: pd.DataFrame, *, significance: float, per_zone: bool, zone: str | None, combined: CombinedTest | None = None
+) -> list[Exceedances]:
+    """Every test of ``sample`` against ``null``: the threshold from the null, the exceedances of the sample.
+
+    Parameters
+    ----------
+    null, sample : pandas.DataFrame
+        Samples (:func:`wide_statistics`); the null holds every column of the sample.
+    significance : float
+        The tests' size (the threshold is the null's 1 - significance quantile).
+    per_zone : bool
+        Each zone its own threshold, or one pooled over the zones.
+    zone : str or None
+        The index level holding a unit's zone; None: no zones (one threshold).
+    combined : CombinedTest, optional
+        The combined statistic, tested after the columns.
+
+    Returns
+    -------
+    list of Exceedances
+        One per column of ``sample``, then the combined test's (test
+        ``(COMBINED, COMBINED_STATISTIC)``, :mod:`psng.labels`).
+
+    Raises
+    ------
+    ValueError
+        If a statistic of the sample is not finite, or a zone of the sample has no threshold.
+    """
+    zones, zones_null = _zones(sample.index, zone), _zones(null.index, zone)
+    tests = [(col, sample[col].to_numpy(), null[col].to_numpy(), null.index, None) for col in sample.columns]
+    if combined is not None:
+        tests.append(
+            ((COMBINED, COMBINED_STATISTIC), combined(sample), combined.null.to_numpy(), combined.null.index, combined.trained_at_jy)
+        )
+    out = []
+    for col, values, null_values, null_index, trained_at in tests:
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"test {col}: {int(np.sum(~np.isfinite(values)))} units not finite")
+        z_null = zones_null if null_index is null.index else _zones(null_index, zone)
+        by_zone = thresholds(null_values, z_null, significance=significance, per_zone=per_zone)
+        above = pd.Series(exceeds(values, zones, by_zone), index=sample.index)
+        null_above = pd.Series(exceeds(null_values, z_null, by_zone), index=null_index)
+        out.append(Exceedances(col, by_zone, above, null_above, trained_at))
+    return out
+
+
+def half_sky_verdict(power, n_patches: int, *, significance: float, rule: str, detection_probability: float) -> dict:
+    """The half-sky argument of section 3 for a per-patch power: c, P(X > c) and the verdict.
+
+    Parameters
+    ----------
+    power : float or array_like
+        The per-unit power 1 - delta.
+    n_patches : int
+        Units of a half sky (flat: patches; sphere: regions of a sky).
+    significance : float
+        The per-unit false-alarm probability and the half sky's (``tests.significance``).
+    rule : {"nearest", "strict"}
+        The critical count's rule (``tests.half_sky_rule``).
+    detection_probability : float
+        P(X > c) from which a case counts as detected (``tests.half_sky_detection_probability``).
+
+    Returns
+    -------
+    dict
+        ``half_sky_critical_count`` (c), ``half_sky_detection_prob`` (P(X > c), the shape of
+        ``power``), ``half_sky_detects`` (bool, the same shape).
+    """
+    critical = half_sky_critical_count(n_patches, p_null=significance, alpha=significance, rule=rule)
+    prob = half_sky_detection(power, n_patches, p_null=significance, alpha=significance, rule=rule)
+    return {"half_sky_critical_count": critical, "half_sky_detection_prob": prob, "half_sky_detects": prob >= detection_probability}
+
+
+def exceedance_p_value(n_exceed: int, n: int, p_null: float) -> float:
+    """P(X >= n_exceed), X ~ Binomial(n, p_null): the chance of as many exceedances or more from the null.
+
+    Parameters
+    ----------
+    n_exceed, n : int
+        Units above the threshold, and units.
+    p_null : float
+        A null unit's chance to exceed (the significance).
+
+    Returns
+    -------
+    float
+        The p-value (independent units).
+    """
+    return float(sps.binom.sf(n_exceed - 1, n, p_null))

@@ -20,22 +20,19 @@ import pandas as pd
 
 from psng.analysis.power import (
     PAPER_EXAMPLE_POWER,
-    FisherDiscriminant,
-    binomial_interval,
-    exceeds,
-    half_sky_critical_count,
+    CombinedTest,
     half_sky_detection,
-    thresholds,
+    half_sky_verdict,
+    optimal_mhw,
+    run_tests,
+    wide_statistics,
 )
-from psng.io import pivot_unique
-from psng.labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, case_label
+from psng.labels import CASE_NOSOURCES, COMBINED, MHW_FILTERS, NOISE_ZONES, TEST_STATISTICS, case_flux_limit, case_label
 
 __all__ = [
-    "TEST_STATISTICS",
     "TEST_COLUMNS",
     "TEST_ROWS",
     "test_statistics",
-    "combined_columns",
     "power_table",
     "headline",
     "paper_comparison",
@@ -45,7 +42,6 @@ __all__ = [
     "detection_limits",
 ]
 
-TEST_STATISTICS = ("skewness", "kurtosis")
 #: The patch columns that :func:`test_statistics` reads (with ``component``, ``filter`` and the
 #: DWT level and band of each statistic).
 TEST_COLUMNS = (
@@ -65,136 +61,91 @@ TEST_COLUMNS = (
 #: disjunctive form): the total's MHW rows at the optimal scale (the only rows with a scale
 #: offset of 0) and its Daubechies rows, so that a reader never holds the others.
 TEST_ROWS = [[("component", "==", "total"), ("scale_offset_arcmin", "==", 0.0)], [("component", "==", "total"), ("dwt_level", ">", 0)]]
-COMBINED = "combined"
-#: the statistic name of the combined rows: a linear discriminant over the six MHW statistics
-COMBINED_STATISTIC = "linear_discriminant"
 _KEYS = ["channel", "case", "zone", "patch"]
 
 
 def test_statistics(rows: pd.DataFrame) -> pd.DataFrame:
-    """Wide table of the test statistics of the total maps: one row per (channel, case, zone,
-    patch), one column per (filter, dwt_level, dwt_band, statistic); MHW at the optimal
-    scale only (level and band -1 / "" for MHW)."""
-    tested = (rows["component"] == "total") & (
-        (rows["filter"].isin(MHW_FILTERS) & (rows["scale_offset_arcmin"] == 0)) | rows["dwt_level"].notna()
-    )
+    """The flat sample of the tests: one row per (channel, case, zone, patch), one column per
+    (filter, dwt_level, dwt_band, statistic) of the total maps (:func:`psng.analysis.power.wide_statistics`);
+    MHW at the optimal scale only (:func:`psng.analysis.power.optimal_mhw`; level and band -1 / "" for MHW)."""
+    tested = optimal_mhw(rows) | ((rows["component"] == "total") & rows["dwt_level"].notna())
     labels = ["filter", "dwt_level", "dwt_band"]
     parts = rows.loc[tested, _KEYS + labels + list(TEST_STATISTICS)]
     parts = parts.assign(dwt_level=parts["dwt_level"].fillna(-1).astype(int), dwt_band=parts["dwt_band"].fillna(""))
-    long = parts.melt(id_vars=_KEYS + labels, value_vars=list(TEST_STATISTICS), var_name="statistic")
-    del parts  # (the inputs are large: one copy of them at a time)
-    wide = pivot_unique(long, _KEYS, labels + ["statistic"], "value")
-    del long
-    if wide.isna().any().any():
-        bad = wide.columns[wide.isna().any()].tolist()[:3]
-        raise ValueError(f"test statistics missing for some patches (first columns: {bad})")
-    return wide.sort_index(axis=1)
-
-
-def combined_columns(wide: pd.DataFrame) -> list:
-    """The columns of the wide statistics (:func:`test_statistics`) that the combined statistic
-    takes: each MHW filter's skewness and kurtosis at its optimal scale, where present."""
-    return [(f, -1, "", s) for f in MHW_FILTERS for s in TEST_STATISTICS if (f, -1, "", s) in wide.columns]
+    return wide_statistics(parts, _KEYS, labels)
 
 
 def power_table(
     null_rows: pd.DataFrame,
     case_rows: pd.DataFrame,
-    train_rows: pd.DataFrame | None = None,
+    train_rows: pd.DataFrame | None,
     *,
-    significance: float = 0.05,
-    per_zone: bool = False,
-    confidence: float = 0.68,
-    interval: str = "wilson",
-    half_sky_patches: int = 126,
-    half_sky_rule: str = "nearest",
-    detection_probability: float = 0.945,
+    significance: float,
+    per_zone: bool,
+    confidence: float,
+    interval: str,
+    half_sky_patches: int,
+    half_sky_rule: str,
+    detection_probability: float,
 ) -> pd.DataFrame:
-    """Tidy power table: one row per channel, case and test.
+    """Tidy power table: one row per channel, case and test (:func:`psng.analysis.power.run_tests`).
 
     ``null_rows``: the gaussian set; ``case_rows``: the power set; ``train_rows``: the fit set
-    (for the combined statistic; none: no combined rows).  The combined statistic's
+    (for the combined statistic; None: no combined rows).  The combined statistic's
     direction at flux limit S is learnt from the fit set's patches at S against the even
-    patches of the gaussian set; its threshold comes from the odd patches only, so direction,
-    threshold and power use three independent samples.  The ``nosources`` case is tested with
-    the direction of the lowest flux limit.
+    patches of each zone of the gaussian set; its threshold comes from the odd patches only, so
+    direction, threshold and power use three independent samples.  The ``nosources`` case is
+    tested with the direction of the lowest flux limit.  The keyword arguments are the config's
+    ``tests`` block (``per_zone``: ``per_zone_thresholds``, ``detection_probability``:
+    ``half_sky_detection_probability``) and the patches of a half sky.
     """
     null = test_statistics(null_rows)
     cases = test_statistics(case_rows)
     train = test_statistics(train_rows) if train_rows is not None else None
-    c_crit = half_sky_critical_count(half_sky_patches, significance, significance, half_sky_rule)
     out = []
     for channel in sorted(cases.index.get_level_values("channel").unique()):
         null_ch = null.xs(channel, level="channel").droplevel("case")
-        zones_null = null_ch.index.get_level_values("zone").to_numpy()
-        # the threshold of each test, once per channel: (zone -> threshold, number of null patches)
-        limits = {col: (thresholds(null_ch[col].to_numpy(), zones_null, significance, per_zone), len(null_ch)) for col in cases.columns}
-        combined = _fisher_tests(null_ch, train.xs(channel, level="channel") if train is not None else None)
+        combined = _combined_tests(null_ch, train.xs(channel, level="channel") if train is not None else None)
         cases_ch = cases.xs(channel, level="channel")
         for case in _case_order(cases_ch.index.get_level_values("case").unique()):
             block = cases_ch.xs(case, level="case")
-            zones = block.index.get_level_values("zone").to_numpy()
-            for col in cases.columns:
-                by_zone, n_null = limits[col]
-                out.append(_row(channel, case, col, block[col].to_numpy(), zones, by_zone, n_null, confidence, interval))
-            if combined:
-                flux = case_flux_limit(case)
-                key = min(combined) if flux is None else flux
-                if key in combined:
-                    fisher, calib, z_calib = combined[key]
-                    cols = combined_columns(block)
-                    by_zone = thresholds(fisher(calib), z_calib, significance, per_zone)
-                    stat = fisher(block[cols].to_numpy())
-                    out.append(
-                        _row(
-                            channel,
-                            case,
-                            (COMBINED, -1, "", COMBINED_STATISTIC),
-                            stat,
-                            zones,
-                            by_zone,
-                            len(calib),
-                            confidence,
-                            interval,
-                            trained_at=key,
-                        )
-                    )
+            flux = case_flux_limit(case)
+            key = (min(combined) if flux is None else flux) if combined else None
+            results = run_tests(
+                null_ch, block, significance=significance, per_zone=per_zone, zone="zone", combined=combined.get(key) if combined else None
+            )
+            out += [_row(channel, case, r, confidence, interval) for r in results]
     table = pd.DataFrame(out)
-    table["half_sky_critical_count"] = c_crit
-    table["half_sky_detection_prob"] = half_sky_detection(
-        table["power"].to_numpy(), half_sky_patches, significance, significance, half_sky_rule
+    verdict = half_sky_verdict(
+        table["power"].to_numpy(),
+        half_sky_patches,
+        significance=significance,
+        rule=half_sky_rule,
+        detection_probability=detection_probability,
     )
-    table["half_sky_detects"] = table["half_sky_detection_prob"] >= detection_probability
+    for name, value in verdict.items():
+        table[name] = value
     table["threshold_mode"] = "per_zone" if per_zone else "pooled"
     return table
 
 
-def _fisher_tests(null_ch: pd.DataFrame, train_ch: pd.DataFrame | None) -> dict:
-    """flux limit -> (discriminant, calibration statistics for the threshold, their zones)."""
+def _combined_tests(null_ch: pd.DataFrame, train_ch: pd.DataFrame | None) -> dict:
+    """flux limit -> the combined test trained at it (:class:`psng.analysis.power.CombinedTest`)."""
     if train_ch is None:
         return {}
-    cols = combined_columns(null_ch)
-    patches = null_ch.index.get_level_values("patch").to_numpy()
-    fit_half, calib_half = patches % 2 == 0, patches % 2 == 1
-    null_fit = null_ch[cols].to_numpy()[fit_half]
-    calib = null_ch[cols].to_numpy()[calib_half]
-    z_calib = null_ch.index.get_level_values("zone").to_numpy()[calib_half]
     out = {}
     for case in train_ch.index.get_level_values("case").unique():
         flux = case_flux_limit(case)
         if flux is None:
             continue
-        alt = train_ch.xs(case, level="case")[cols].to_numpy()
-        fisher = FisherDiscriminant.fit(null_fit, alt)
-        out[flux] = (fisher, calib, z_calib)
+        out[flux] = CombinedTest.train(null_ch, train_ch.xs(case, level="case"), group="zone", trained_at_jy=flux)
     return out
 
 
-def _row(channel, case, col, values, zones, by_zone, n_null, confidence, interval, trained_at=None) -> dict:
-    filt, level, band, statistic = col
-    hit = exceeds(values, zones, by_zone)
-    k, n = int(hit.sum()), int(hit.size)
-    lo, hi = binomial_interval(k, n, confidence, interval)
+def _row(channel, case, result, confidence, interval) -> dict:
+    filt, statistic = result.test[0], result.test[-1]
+    level, band = (result.test[1], result.test[2]) if len(result.test) == 4 else (-1, "")
+    lo, hi = result.interval(confidence=confidence, method=interval)
     return dict(
         channel=channel,
         case=case,
@@ -203,14 +154,14 @@ def _row(channel, case, col, values, zones, by_zone, n_null, confidence, interva
         statistic=statistic,
         dwt_level=None if level < 0 else int(level),
         dwt_band=band or None,
-        **{f"threshold_{zone}": float(by_zone.get(zone, np.nan)) for zone in NOISE_ZONES},
-        n_null=int(n_null),
-        n_sims=n,
-        n_exceed=k,
-        power=k / n,
-        power_lo=float(lo),
-        power_hi=float(hi),
-        trained_at_jy=trained_at,
+        **{f"threshold_{zone}": float(result.thresholds.get(zone, np.nan)) for zone in NOISE_ZONES},
+        n_null=result.n_null,
+        n_sims=result.n,
+        n_exceed=result.n_exceed,
+        power=result.power,
+        power_lo=lo,
+        power_hi=hi,
+        trained_at_jy=result.trained_at_jy,
     )
 
 
@@ -249,7 +200,8 @@ def paper_comparison(table: pd.DataFrame, paper: pd.DataFrame, channels) -> pd.D
             cases = [(CASE_NOSOURCES if pd.isna(p.flux_limit_jy) else case_label(p.flux_limit_jy), p) for _, p in refs.iterrows()]
         for case, p in cases:
             for f in MHW_FILTERS:
-                for s, prefix in (("skewness", "s"), ("kurtosis", "k")):
+                for s in TEST_STATISTICS:
+                    prefix = s[0]  # the paper's columns: s_mhwN, k_mhwN
                     ours = ours_ch[(ours_ch.case == case) & (ours_ch["filter"] == f) & (ours_ch.statistic == s)]
                     if ours.empty:
                         continue
@@ -320,7 +272,7 @@ def paper_example_detection(half_sky_patches: int, significance: float, rule: st
     float
         P(X > c), X ~ Binomial(half_sky_patches, 0.13) (:func:`~psng.analysis.power.half_sky_detection`).
     """
-    return float(half_sky_detection(PAPER_EXAMPLE_POWER, half_sky_patches, significance, significance, rule))
+    return float(half_sky_detection(PAPER_EXAMPLE_POWER, half_sky_patches, p_null=significance, alpha=significance, rule=rule))
 
 
 def detection_limits(table: pd.DataFrame) -> pd.DataFrame:
@@ -330,7 +282,7 @@ def detection_limits(table: pd.DataFrame) -> pd.DataFrame:
     for channel, block in table.groupby("channel"):
         for family, sel in (
             ("MHW", block["filter"].isin(MHW_FILTERS)),
-            ("combined", block["filter"] == COMBINED),
+            (COMBINED, block["filter"] == COMBINED),
             ("Daubechies", block["dwt_level"].notna()),
         ):
             hits = block[sel & block["half_sky_detects"] & block["flux_limit_jy"].notna()]

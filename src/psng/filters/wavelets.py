@@ -20,7 +20,7 @@ from math import factorial
 
 import numpy as np
 
-from psng.labels import MHW_ORDERS  # the members of the family used by the paper: MHW1, MHW2, MHW3
+from psng.labels import MHW_ORDERS, mhw_label  # the members of the family used by the paper: MHW1, MHW2, MHW3
 from psng.units import arcmin_to_rad, rad_to_arcmin
 
 __all__ = [
@@ -295,7 +295,7 @@ def channel_optimal_scales(patch, cl, gamma_arcmin: float, noise_variance: float
         fit = [round(r_opt + off, decimals) for off in fit_offsets_arcmin]
         if min(fit) <= 0:
             raise ValueError(f"MHW{n}: fit scales {fit} arcmin must be > 0 (R_opt = {r_opt})")
-        out[f"mhw{n}"] = {
+        out[mhw_label(n)] = {
             "scale_arcmin": r_opt,
             "r_over_gamma": r_opt / gamma_arcmin,
             "amplification": float(amplification(n, float(arcmin_to_rad(r_opt)), gamma_rad, patch.ell, background, patch.hermitian_weight)),

@@ -26,7 +26,7 @@ from psng.analysis.power_table import (
 )
 from psng.analysis.validation import model_separation, source_only_half_skies, table4_counts_models
 from psng.io import pivot_unique, read_checked
-from psng.labels import MHW_FILTERS, case_flux_limit
+from psng.labels import COMBINED, COMBINED_STATISTIC, MHW_FILTERS, case_flux_limit
 from psng.outputs.markdown import fmt, markdown_table, number_words, plus_minus, plus_minus_e
 from psng.sky.instrument import Channel
 
@@ -356,7 +356,7 @@ def table1_markdown(
         lines += [markdown_table(wide), ""]
 
     lines += ["## Combined statistic (linear discriminant over the six MHW statistics, null covariance)", ""]
-    comb = head[head["filter"] == "combined"]
+    comb = head[head["filter"] == COMBINED]
     if len(comb):
         mhw_best = head[head["filter"].isin(MHW_FILTERS)].groupby(["channel", "case"]).power.max().rename("best_single")
         comb = comb.join(mhw_best, on=["channel", "case"])
@@ -842,7 +842,7 @@ FIGURE2_STYLES = {
     "mhw3": ("C2", "-"),
     "db2": ("C3", "--"),
     "db4": ("C4", ":"),
-    "combined": ("k", "-."),
+    COMBINED: ("k", "-."),
 }
 
 
@@ -880,8 +880,8 @@ def figure2(table: pd.DataFrame, paper: pd.DataFrame, instrument: dict, channels
         for col, (statistic, prefix) in enumerate((("skewness", "s"), ("kurtosis", "k"))):
             ax = axes[row, col]
             for filt, (colour, ls) in FIGURE2_STYLES.items():
-                stat = "linear_discriminant" if filt == "combined" else statistic
-                if filt == "combined" and col == 0:
+                stat = COMBINED_STATISTIC if filt == COMBINED else statistic
+                if filt == COMBINED and col == 0:
                     continue  # one combined statistic: drawn in the kurtosis panels
                 sel = table[
                     (table.channel == channel) & (table["filter"] == filt) & (table.statistic == stat) & table.flux_limit_jy.notna()

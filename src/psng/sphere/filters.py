@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from psng.filters.wavelets import mhw_transfer
-from psng.labels import MHW_ORDERS
+from psng.labels import MHW_ORDERS, mhw_label
 from psng.units import arcmin_to_rad
 
 __all__ = [
@@ -470,4 +470,4 @@ def channel_optimal_scales(
     window = map_window(fwhm_arcmin, lmax, pixel_window)
     background = cl[: lmax + 1] * window**2 + noise_power_sr
     gamma = beam_sigma_arcmin(fwhm_arcmin)
-    return {f"mhw{n}": optimal_scale(n, window, background, gamma) for n in MHW_ORDERS}
+    return {mhw_label(n): optimal_scale(n, window, background, gamma) for n in MHW_ORDERS}

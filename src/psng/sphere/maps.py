@@ -54,10 +54,10 @@ import pandas as pd
 import pyarrow as pa
 
 from psng.analysis.cumulant_fit import gls_estimate
-from psng.analysis.power import FisherDiscriminant, threshold
+from psng.analysis.power import CombinedTest, exceedance_p_value, optimal_mhw, run_tests, wide_statistics
 from psng.config.plan import chunks
 from psng.filters.statistics import STATISTICS
-from psng.labels import CASE_GAUSSIAN, MHW_FILTERS, ConfigError, case_label
+from psng.labels import CASE_GAUSSIAN, MHW_FILTERS, TEST_STATISTICS, ConfigError, case_label
 from psng.sphere.filters import analysis, healpix_geometry, map_window, synthesis
 from psng.sphere.montecarlo import SPHERE_SCHEMA, filter_columns
 from psng.sphere.regions import WHOLE_SKY, WHOLE_SKY_ZONE, Regions, region_statistics
@@ -71,7 +71,6 @@ __all__ = [
     "CASE_MAP",
     "SAMPLINGS",
     "MAP_SCHEMA",
-    "TEST_STATISTICS",
     "MapEntry",
     "map_regions",
     "MapAnalysis",
@@ -104,8 +103,6 @@ CASE_MAP = "map"
 #: How a map's pixels saw the sky: the mean over the pixel (a Planck map: window b_l w_l) or
 #: the beam-convolved sky at the pixel centre (window b_l), as :data:`psng.sphere.sources.MAP_KINDS`.
 SAMPLINGS = ("pixel_averaged", "pixel_centres")
-#: The statistics of the tests (Table 1's).
-TEST_STATISTICS = ("skewness", "kurtosis")
 #: The rows of a map and of its null: those of the full-sky Monte Carlo
 #: (:data:`psng.sphere.montecarlo.SPHERE_SCHEMA`: per filter column, region and the whole kept
 #: sky, ``region`` -1; ``sky`` the null's realisation, -1 for the map) plus the map's name.
@@ -763,25 +760,25 @@ def read_null(files, entry: MapEntry, columns=None) -> pd.DataFrame:
 
 
 def _test_table(rows: pd.DataFrame) -> pd.DataFrame:
-    """The regions' skewness and kurtosis of MHW1-3 at R_opt, wide: index (sky, region), columns (filter, statistic)."""
-    tested = rows[(rows["region"] != WHOLE_SKY) & (rows["scale_offset_arcmin"] == 0.0) & rows["filter"].isin(MHW_FILTERS)]
-    wide = tested.pivot_table(index=["sky", "region"], columns="filter", values=list(TEST_STATISTICS))
-    wide = wide.swaplevel(axis=1)
+    """The regions' sample of MHW1-3 at R_opt: index (sky, region), columns (filter, statistic)."""
+    tested = rows[(rows["region"] != WHOLE_SKY) & optimal_mhw(rows)]
+    wide = wide_statistics(tested, ["sky", "region"], ["filter"])
     return wide[[(f, s) for f in MHW_FILTERS for s in TEST_STATISTICS]]
 
 
 def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: float, flux_limit_jy: float | None = None) -> pd.DataFrame:
     """The tests on a map's regions: per test, the regions above the null's threshold and their p-value.
 
-    Per filter (MHW1-3 at R_opt) and statistic (skewness, kurtosis): the map's regions, those
-    above the null's 1 - significance quantile over all its regions (the threshold,
-    :func:`psng.analysis.power.threshold`), the binomial probability of at least that many
-    (``p_value``, the regions taken as independent) and ``detected`` (p_value < significance).
+    Table 1's engine (:func:`psng.analysis.power.run_tests`) with the map as the sample: per
+    filter (MHW1-3 at R_opt) and statistic (skewness, kurtosis), the map's regions above the
+    null's 1 - significance quantile over all its regions, the binomial probability of at least
+    that many (``p_value``, the regions taken as independent,
+    :func:`psng.analysis.power.exceedance_p_value`) and ``detected`` (p_value < significance).
     ``null_count_sd``: the spread over the null's skies of their count above the threshold,
     beside the binomial one (``binomial_sd``).  The combined row (filter ``combined``) is Table
-    1's linear discriminant of the six statistics: trained (as Table 1, half the null against
-    the alternative) on the null's regions of even position against the regions of the
-    training skies at ``flux_limit_jy``, its threshold from the null's regions of odd position.
+    1's (:class:`psng.analysis.power.CombinedTest`): trained on the null's regions of even
+    position in their sky against the regions of the training skies at ``flux_limit_jy``, its
+    threshold from the null's regions of odd position.
 
     Parameters
     ----------
@@ -807,42 +804,32 @@ def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: f
     ValueError
         If the training skies are asked for but the null has none.
     """
-    from scipy.stats import binom
-
     on_map = _test_table(map_rows)
     null = _test_table(null_rows[null_rows["case"] == CASE_GAUSSIAN])
-    sky_of = null.index.get_level_values("sky").to_numpy()
-    tests = [(f, s, on_map[(f, s)].to_numpy(), null[(f, s)].to_numpy(), sky_of, np.nan) for f, s in on_map.columns]
+    combined = None
     if flux_limit_jy is not None:
         train = null_rows[null_rows["case"] == case_label(flux_limit_jy)]
         if train.empty:
             raise ValueError(f"no training skies at {flux_limit_jy} Jy in the null rows (case {case_label(flux_limit_jy)})")
-        x_null = null.to_numpy()
-        fit_half = np.arange(x_null.shape[0]) % 2 == 0
-        fisher = FisherDiscriminant.fit(x_null[fit_half], _test_table(train).to_numpy())
-        tests.append(
-            ("combined", "linear_discriminant", fisher(on_map.to_numpy()), fisher(x_null[~fit_half]), sky_of[~fit_half], flux_limit_jy)
-        )
+        combined = CombinedTest.train(null, _test_table(train), group="sky", trained_at_jy=flux_limit_jy)
     out = []
-    for filt, statistic, values, null_values, skies, trained_at in tests:
-        cut = threshold(null_values, significance)
-        n, above = values.size, int(np.sum(values > cut))
-        counts = pd.Series(null_values > cut).groupby(skies).sum().to_numpy()
-        p = float(binom.sf(above - 1, n, significance))
+    for result in run_tests(null, on_map, significance=significance, per_zone=False, zone=None, combined=combined):
+        n, above = result.n, result.n_exceed
+        counts = result.counts("sky", null=True)
         out.append(
             dict(
-                filter=filt,
-                statistic=statistic,
+                filter=result.test[0],
+                statistic=result.test[-1],
                 n_regions=n,
                 n_above=above,
                 expected_above=significance * n,
-                threshold=cut,
-                n_null=null_values.size,
+                threshold=result.thresholds["all"],
+                n_null=result.n_null,
                 null_count_sd=float(counts.std(ddof=1)) if counts.size > 1 else np.nan,
                 binomial_sd=float(np.sqrt(n * significance * (1 - significance))),
-                p_value=p,
-                detected=p < significance,
-                trained_at_jy=trained_at,
+                p_value=exceedance_p_value(above, n, significance),
+                detected=exceedance_p_value(above, n, significance) < significance,
+                trained_at_jy=np.nan if result.trained_at_jy is None else result.trained_at_jy,
             )
         )
     return pd.DataFrame(out)
@@ -1579,7 +1566,7 @@ def gaussianity_job(entry: MapEntry, map_file, null_files, significance: float, 
     pandas.DataFrame
         The table, the map's name first.
     """
-    columns = ["case", "sky", "region", "filter", "scale_offset_arcmin", *TEST_STATISTICS]
+    columns = ["case", "sky", "region", "component", "filter", "scale_offset_arcmin", *TEST_STATISTICS]
     table = gaussianity(
         pd.read_parquet(map_file, columns=columns), read_null(null_files, entry, columns), significance, entry.flux_limit_jy
     )

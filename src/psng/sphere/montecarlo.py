@@ -51,7 +51,7 @@ import pyarrow as pa
 
 from psng.filters.statistics import STATISTICS
 from psng.io import PATCH_SCHEMA
-from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_ORDERS, case_label
+from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_ORDERS, case_label, mhw_label
 from psng.seeds import stream
 from psng.sphere.filters import SphereKernel, analysis, map_window, synthesis
 from psng.sphere.healpix import gaussian_alm
@@ -142,7 +142,7 @@ def filter_columns(scales: dict, offsets, window_l: np.ndarray) -> list[FilterCo
         raise ValueError(f"the offsets {offsets} must include 0 (the optimal scale of the tests)")
     out = []
     for n in MHW_ORDERS:
-        name = f"mhw{n}"
+        name = mhw_label(n)
         for off in offsets:
             r = float(scales[name]) + off
             if not r > 0:

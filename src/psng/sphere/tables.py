@@ -29,25 +29,19 @@ import numpy as np
 import pandas as pd
 
 from psng.analysis.cumulant_fit import ESTIMATORS, gls_estimate
-from psng.analysis.power import binomial_interval, half_sky_critical_count, half_sky_detection, threshold
-from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS
+from psng.analysis.power import half_sky_verdict, optimal_mhw, run_tests, wide_statistics
+from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS, case_flux_limit
 from psng.sphere.regions import WHOLE_SKY
 from psng.theory import powerlaw_from_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 __all__ = ["power_table", "design_matrix", "cumulant_table", "powerlaw_table"]
 
-STATISTICS = ("skewness", "kurtosis")
-
-
-def _optimal(rows: pd.DataFrame) -> pd.DataFrame:
-    return rows[(rows["scale_offset_arcmin"] == 0.0) & rows["filter"].isin(MHW_FILTERS) & (rows["component"] == "total")]
-
 
 def power_table(
     rows: pd.DataFrame, significance: float, confidence: float, interval: str, rule: str, detection_probability: float
 ) -> pd.DataFrame:
-    """Table 1 on the sphere (module docstring).
+    """Table 1 on the sphere (module docstring): :func:`psng.analysis.power.run_tests` on the regions.
 
     Parameters
     ----------
@@ -57,14 +51,14 @@ def power_table(
         The tests' size (the threshold's quantile is 1 - significance; the half-sky test's
         false-alarm probability aimed at).
     confidence : float
-        The confidence level of the binomial interval of each power (e.g. 0.95).
+        The confidence level of the binomial interval of each power (config ``tests.confidence``).
     interval : str
         ``wilson`` or ``clopper-pearson``.
     rule : str
         The half-sky critical count's rule (``nearest``, the paper's, or ``strict``).
     detection_probability : float
         A case is detected (``half_sky_detects``) when its half-sky detection probability
-        reaches this (the paper's 0.95, config ``tests.half_sky_detection_probability``).
+        reaches this (config ``tests.half_sky_detection_probability``).
 
     Returns
     -------
@@ -72,55 +66,51 @@ def power_table(
         One row per channel, case (``nosources`` and each flux limit), filter and statistic:
         ``threshold``, ``n_null``, ``n_regions``, ``n_exceed``, ``power`` (+ interval),
         ``skies``, ``regions_per_sky``, ``half_sky_critical_count``,
-        ``half_sky_detection_prob`` and ``skies_detected`` (the share of skies whose count
-        exceeded the critical count).
+        ``half_sky_detection_prob``, ``skies_detected`` (the share of skies whose count
+        exceeded the critical count) and ``half_sky_detects``.
 
     Raises
     ------
     ValueError
         If a channel has no ``gaussian`` regions, or a statistic is not finite.
     """
-    regions = _optimal(rows[rows["region"] != WHOLE_SKY])
+    tested = rows[(rows["region"] != WHOLE_SKY) & optimal_mhw(rows)]
+    wide = wide_statistics(tested, ["channel", "case", "sky", "region"], ["filter"])
     out = []
-    for (channel, filt), cell in regions.groupby(["channel", "filter"], sort=True):
-        null = cell[cell["case"] == CASE_GAUSSIAN]
-        if null.empty:
-            raise ValueError(f"{channel} {filt}: no gaussian regions to take the threshold from")
-        per_sky = int(null.groupby("sky").size().iloc[0])
-        critical = half_sky_critical_count(per_sky, significance, significance, rule)
-        for stat in STATISTICS:
-            t = threshold(null[stat].to_numpy(), significance)
-            for case, alt in cell[cell["case"] != CASE_GAUSSIAN].groupby("case", sort=False):
-                values = alt[stat].to_numpy()
-                if not np.all(np.isfinite(values)):
-                    raise ValueError(f"{channel} {case} {filt} {stat}: {int(np.sum(~np.isfinite(values)))} regions not finite")
-                above = values > t
-                n, k = values.size, int(above.sum())
-                lo, hi = binomial_interval(k, n, confidence, interval)
-                counts = alt.assign(above=above).groupby("sky")["above"].sum()
-                power = k / n
+    for channel in sorted(wide.index.get_level_values("channel").unique()):
+        block = wide.xs(channel, level="channel")
+        cases = block.index.get_level_values("case").unique()
+        if CASE_GAUSSIAN not in cases:
+            raise ValueError(f"{channel}: no gaussian regions to take the threshold from")
+        null = block.xs(CASE_GAUSSIAN, level="case")
+        per_sky = int(null.groupby(level="sky").size().iloc[0])
+        for case in (c for c in cases if c != CASE_GAUSSIAN):
+            for result in run_tests(null, block.xs(case, level="case"), significance=significance, per_zone=False, zone=None):
+                lo, hi = result.interval(confidence=confidence, method=interval)
+                verdict = half_sky_verdict(
+                    result.power, per_sky, significance=significance, rule=rule, detection_probability=detection_probability
+                )
+                counts = result.counts("sky")
                 out.append(
                     {
                         "channel": channel,
                         "case": case,
-                        "flux_limit_jy": alt["flux_limit_jy"].iloc[0],
-                        "filter": filt,
-                        "statistic": stat,
-                        "threshold": t,
-                        "n_null": int(null.shape[0]),
-                        "n_regions": n,
-                        "n_exceed": k,
-                        "power": power,
-                        "power_lo": float(lo),
-                        "power_hi": float(hi),
+                        "flux_limit_jy": case_flux_limit(case),
+                        "filter": result.test[0],
+                        "statistic": result.test[-1],
+                        "threshold": result.thresholds["all"],
+                        "n_null": result.n_null,
+                        "n_regions": result.n,
+                        "n_exceed": result.n_exceed,
+                        "power": result.power,
+                        "power_lo": lo,
+                        "power_hi": hi,
                         "skies": int(counts.size),
                         "regions_per_sky": per_sky,
-                        "half_sky_critical_count": critical,
-                        "half_sky_detection_prob": float(half_sky_detection(power, per_sky, significance, significance, rule)),
-                        "skies_detected": float(np.mean(counts.to_numpy() > critical)),
-                        "half_sky_detects": bool(
-                            half_sky_detection(power, per_sky, significance, significance, rule) >= detection_probability
-                        ),
+                        "half_sky_critical_count": verdict["half_sky_critical_count"],
+                        "half_sky_detection_prob": float(verdict["half_sky_detection_prob"]),
+                        "skies_detected": float(np.mean(counts > verdict["half_sky_critical_count"])),
+                        "half_sky_detects": bool(verdict["half_sky_detects"]),
                     }
                 )
     table = pd.DataFrame(out)
