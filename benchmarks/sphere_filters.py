@@ -187,7 +187,7 @@ def main():
 
     from psng.config.schema import load, validate
     from psng.filters.statistics import cumulants
-    from psng.labels import MHW_ORDERS
+    from psng.labels import MHW_ORDERS, mhw_label
     from psng.sphere.filters import SphereKernel, channel_optimal_scales, filter_map, map_window, resize_alm, synthesis
     from psng.sphere.healpix import beam_window, pixel_side_arcmin, pixel_window
     from psng.sphere.sources import beam_lmax, point_source_alm, richardson, source_map, subpixel_means, uniform_directions
@@ -224,14 +224,14 @@ def main():
             print(f"\n### {channel}: FWHM {fwhm}', optimal scales R (arcmin), R / gamma and lambda (eq. 6)")
             print("# filter  sphere: R  R/gamma  lambda   | flat 3' patch: R  R/gamma  lambda  | R sphere / flat")
             for n in MHW_ORDERS:
-                s, f = sphere[f"mhw{n}"], flat[f"mhw{n}"]
+                s, f = sphere[mhw_label(n)], flat[mhw_label(n)]
                 print(
                     f"  MHW{n}   {s['scale_arcmin']:7.3f} {s['r_over_gamma']:7.4f} {s['amplification']:7.4f}   |   "
                     f"{f['scale_arcmin']:7.3f} {f['r_over_gamma']:7.4f} {f['amplification']:7.4f}     | "
                     f"{s['scale_arcmin'] / f['scale_arcmin']:.4f}"
                 )
             windows = {"with w_l": map_window(fwhm, lmax, pw), "no w_l": map_window(fwhm, lmax)}
-            kernels = {(n, w): SphereKernel.mhw(n, sphere[f"mhw{n}"]["scale_arcmin"], windows[w]) for n in MHW_ORDERS for w in windows}
+            kernels = {(n, w): SphereKernel.mhw(n, sphere[mhw_label(n)]["scale_arcmin"], windows[w]) for n in MHW_ORDERS for w in windows}
             convergence(kernels[(2, "with w_l")])
             if args.scales_only or args.timing_only:
                 continue

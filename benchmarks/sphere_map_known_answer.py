@@ -124,7 +124,7 @@ def run(
         ``scales`` (R_opt), ``fit`` (a CumulantFit of sky 0's null, for its GLS errors).
     """
     from psng.config.schema import DEFAULT_CONFIG, load, validate
-    from psng.labels import CASE_GAUSSIAN, case_label
+    from psng.labels import CASE_GAUSSIAN, COMBINED, case_label
     from psng.seeds import stream
     from psng.sky.counts import power_law
     from psng.sky.spectra import camb_lensed_tt
@@ -250,7 +250,7 @@ def run(
         detected = {}
         for what, on_map in (("gaussian", gauss[gauss["sky"] == k]), (first, maps[first][maps[first]["sky"] == k])):
             table = gaussianity(on_map, null_and_training, 0.05, S_LIM_JY)
-            detected[what] = bool(table.loc[table["filter"] == "combined", "detected"].iloc[0])
+            detected[what] = bool(table.loc[table["filter"] == COMBINED, "detected"].iloc[0])
         combined.append({"sky": k, "gaussian_detected": detected["gaussian"], f"{first}_detected": detected[first]})
     return {"per_sky": pd.DataFrame(rows), "truth": truth, "combined": pd.DataFrame(combined), "seconds": clock, "scales": r_opt}
 

@@ -44,7 +44,7 @@ def _read(results: str, pattern: str, filters) -> pd.DataFrame:
 def candidates(results: str, channels) -> pd.DataFrame:
     """One row per channel, candidate, flux limit, filter and statistic: ``power`` and ``n``."""
     from psng.analysis.power_prediction import PREDICTION_ROWS, predicted_statistic, source_designs
-    from psng.labels import CASE_NOSOURCES, MHW_FILTERS, case_flux_limit
+    from psng.labels import CASE_NOSOURCES, MHW_FILTERS, TEST_STATISTICS, case_flux_limit
 
     table1 = pd.read_parquet(os.path.join(results, "tables", "table1_power.parquet"))
     explained = pd.read_parquet(os.path.join(results, "tables", "table1_explained.parquet"))
@@ -62,7 +62,7 @@ def candidates(results: str, channels) -> pd.DataFrame:
             scaled = {f"k{m}": v for m, v in scaled.items()}
             tot = power[(power["component"] == "total") & (power["filter"] == f)]
             nos = tot[tot["case"] == CASE_NOSOURCES]
-            for s in ("skewness", "kurtosis"):
+            for s in TEST_STATISTICS:
                 pooled = np.quantile(g[s], 0.95)
                 per_zone = {z: np.quantile(g[s][zg == z], 0.95) for z in np.unique(zg)}
                 from_nos = np.quantile(nos[s], 0.95)

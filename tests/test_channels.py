@@ -20,6 +20,7 @@ from psng.config.plan import half_sky_patches
 from psng.config.schema import ConfigError, load, merge, validate
 from psng.filters.wavelets import beam_sigma_arcmin, mixed_noise_variance
 from psng.flatsky import FlatPatch
+from psng.labels import MHW_FILTERS, TEST_STATISTICS
 from psng.sky.instrument import Channel
 
 from .conftest import REPO
@@ -165,10 +166,10 @@ def test_optimal_scales_of_every_channel_from_the_config_alone(planck_all, cl):
         variance = mixed_noise_variance(inst["noise_rms"], planck_all["scales"]["noise_zone_weights"])
         s = optimal_scales_of(patch, cl, name, inst["fwhm_arcmin"], variance, planck_all["scales"]["fit_offsets_arcmin"])
         gamma = beam_sigma_arcmin(inst["fwhm_arcmin"])
-        r = [s[f"mhw{n}"]["scale_arcmin"] for n in (1, 2, 3)]
+        r = [s[f]["scale_arcmin"] for f in MHW_FILTERS]
         assert 0 < r[0] < r[1] < r[2], (name, r)
         assert r[0] / gamma < math.sqrt(3)  # below the white-noise limit of MHW1
-        assert all(s[f"mhw{n}"]["amplification"] > 1 for n in (1, 2, 3))
+        assert all(s[f]["amplification"] > 1 for f in MHW_FILTERS)
         assert min(s["mhw1"]["fit_scales_arcmin"]) > 0
         scales[name] = r
     # the 33' beam of 30 GHz has the largest scales, the 5' beam of 217 GHz the smallest
@@ -183,8 +184,8 @@ def test_paper_comparison_gives_no_paper_value_for_a_new_channel():
     rows = []
     for name in ("70GHz", "30GHz"):
         for case, flux in (("nosources", np.nan), ("400mJy", 0.4)):
-            for f in ("mhw1", "mhw2", "mhw3"):
-                for s in ("skewness", "kurtosis"):
+            for f in MHW_FILTERS:
+                for s in TEST_STATISTICS:
                     rows.append(
                         dict(
                             channel=name,

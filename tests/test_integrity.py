@@ -15,6 +15,7 @@ import pytest
 from psng.config.plan import patch_plan
 from psng.config.schema import load, validate
 from psng.io import PATCH_SCHEMA, PatchFileError, read_patches, verify_patches, write_table
+from psng.labels import MHW_FILTERS
 
 from .conftest import REPO
 
@@ -289,7 +290,7 @@ def _background_sky(patch):
 
     ell = np.arange(int(patch.ell_max) + 10)
     cl = 1e-10 / (ell + 20.0) ** 2
-    scales = {f"mhw{n}": {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for n in (1, 2, 3)}
+    scales = {f: {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for f in MHW_FILTERS}
     noise = UniformNoise(patch, {"high": 2e-5, "low": 1e-5})
     return SkyInputs(cl=cl, scales=scales, noise=noise, counts=power_law(20.0, 2.3, 1e-3, 10.0, name="test_counts"))
 
@@ -698,7 +699,7 @@ def test_the_simulation_jobs_json_inputs_must_be_their_channels(tmp_path):
     channel = Channel("70GHz", 70.0, 14.0, {"high": 2e-5, "low": 1e-5})
     patch = FlatPatch(64, 3.0)
     (tmp_path / "cl.txt").write_text("".join(f"{ell} {1e-10 / (ell + 20.0) ** 2}\n" for ell in range(400)))
-    scales = {"channel": "70GHz", **{f"mhw{n}": {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for n in (1, 2, 3)}}
+    scales = {"channel": "70GHz", **{f: {"scale_arcmin": 6.0, "fit_scales_arcmin": [5.0, 6.0, 7.0]} for f in MHW_FILTERS}}
     (tmp_path / "scales.json").write_text(json.dumps(scales))
     counts = to_json_dict(power_law(20.0, 2.3, 1e-3, 10.0, name="m"))
     for ghz in (70.0, 100.0):

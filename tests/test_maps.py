@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 
 from psng.config.schema import ConfigError, check
+from psng.labels import COMBINED, MHW_FILTERS, TEST_STATISTICS
 from psng.sky.counts import power_law, to_json_dict
 from psng.sphere.filters import analysis, map_window, synthesis
 from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin, pixel_window, read_map, write_map
@@ -374,12 +375,12 @@ def test_the_maps_jobs_write_what_their_rules_say(jobs_run):
         rows = pd.read_parquet(d / "regions.parquet")
         assert set(rows["sim_set"]) == {MAP_SET} and set(rows["case"]) == {CASE_MAP} and len(rows) == 3 * 81
         tests = pd.read_csv(d / "gaussianity.csv")
-        assert list(tests["filter"]) == ["mhw1", "mhw1", "mhw2", "mhw2", "mhw3", "mhw3", "combined"]
+        assert list(tests["filter"]) == [f for f in MHW_FILTERS for _ in TEST_STATISTICS] + [COMBINED]
         assert (tests["n_regions"] == 80).all() and (tests["n_null"].iloc[:6] == 320).all() and tests["n_null"].iloc[6] == 160
         fit = pd.read_csv(d / "cumulants.csv").set_index("quantity")
         assert list(fit.index) == ["k3", "k4", "alpha", "a"] and (fit["null_skies"] == 4).all() and (fit["model_skies"].iloc[:2] == 4).all()
         assert (d / "regions.png").stat().st_size > 10_000
-        detected = bool(tests.set_index("filter").loc["combined", "detected"])
+        detected = bool(tests.set_index("filter").loc[COMBINED, "detected"])
         if name == "gauss":
             assert not detected, tests
         else:

@@ -7,6 +7,7 @@ import pytest
 
 from psng.analysis.power_prediction import explain_power, predicted_statistic, source_design
 from psng.filters.statistics import cumulants
+from psng.labels import TEST_STATISTICS
 from psng.sky.instrument import Channel
 from psng.theory import mhw_cumulant_factor
 from psng.units import arcmin_to_rad
@@ -27,7 +28,7 @@ def test_without_sources_the_statistic_is_the_backgrounds():
     rng = np.random.default_rng(3)
     bg = _k(1e-5 * rng.standard_normal((20, 64, 64)))
     none = {m: np.zeros(20) for m in ("k2", "k3", "k4")}
-    for statistic in ("skewness", "kurtosis"):
+    for statistic in TEST_STATISTICS:
         np.testing.assert_allclose(predicted_statistic(statistic, bg, none, UNIT), bg[statistic], rtol=1e-12)
 
 
@@ -48,7 +49,7 @@ def test_cumulants_of_background_plus_sources_add():
         s = 1e-5 * 0.3 * (1.0 - rng.random(k)) ** (-1.0 / 1.5)
         np.add.at(src[i], (rng.integers(0, npix, k), rng.integers(0, npix, k)), np.minimum(s, 4e-5))
     total, kb, ks = _k(bg + src), _k(bg), _k(src)
-    for statistic in ("skewness", "kurtosis"):
+    for statistic in TEST_STATISTICS:
         for scale, must_pass in ((None, True), ({3: 1.2, 4: 1.2}, False)):
             d = predicted_statistic(statistic, kb, ks, UNIT, scale) - total[statistic]
             err = d.std(ddof=1) / np.sqrt(n)

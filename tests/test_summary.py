@@ -7,6 +7,7 @@ import os
 import pandas as pd
 
 from psng.config.plan import half_sky_patches
+from psng.labels import MHW_FILTERS, TEST_STATISTICS
 from psng.outputs.summary import PUBLISHED_NUMBERS, published_numbers_table, read_benchmarks, run_cost, table1_section
 from psng.sky.instrument import Channel
 
@@ -36,8 +37,8 @@ def test_the_summary_names_the_runs_numbers():
         [
             dict(channel="70GHz", case="1000mJy", flux_limit_jy=1.0, filter=f, statistic=s, dwt_level=float("nan"))
             | dict(power=0.5, power_lo=0.45, power_hi=0.55, half_sky_detects=True, half_sky_detection_prob=0.99)
-            for f in ("mhw1", "mhw2", "mhw3")
-            for s in ("skewness", "kurtosis")
+            for f in MHW_FILTERS
+            for s in TEST_STATISTICS
         ]
     )
     text = table1_section(power, paper, [Channel("70GHz", 70.0, 14.0)], half_sky_patches=6, confidence=0.9)

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from psng.flatsky import FlatPatch
+from psng.labels import MHW_FILTERS, TEST_STATISTICS
 from psng.outputs.markdown import number_words
 from psng.outputs.tables import (
     FIGURE3_FLUX_RANGE_JY,
@@ -91,8 +92,8 @@ def test_table2_beside_the_paper_matched_by_frequency():
 def _table1_head(n_sims):
     rows = []
     for case, flux in (("nosources", np.nan), ("1000mJy", 1.0)):
-        for f in ("mhw1", "mhw2", "mhw3"):
-            for s in ("skewness", "kurtosis"):
+        for f in MHW_FILTERS:
+            for s in TEST_STATISTICS:
                 rows.append(dict(channel="70GHz", case=case, flux_limit_jy=flux, filter=f, statistic=s, dwt_level=np.nan, dwt_band=None,
                                  power=0.5, power_lo=0.45, power_hi=0.55, n_sims=n_sims, half_sky_critical_count=1,
                                  half_sky_detects=flux == 1.0, half_sky_detection_prob=0.99 if flux == 1.0 else 0.0))  # fmt: skip

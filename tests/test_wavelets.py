@@ -5,7 +5,7 @@ import pytest
 
 from psng.filters.wavelets import beam_sigma_arcmin, beam_transfer, mhw_transfer, peak_ratio
 from psng.flatsky import forward, inverse
-from psng.labels import MHW_ORDERS
+from psng.labels import MHW_ORDERS, mhw_label
 from psng.units import arcmin_to_rad
 
 
@@ -22,7 +22,7 @@ def test_optimal_scales_maximise_the_amplification(setup_name, request):
     # the result of Gonzalez-Nuevo et al. (2006) that the paper builds on.
     scales = request.getfixturevalue(setup_name)[1].scales
     for n in MHW_ORDERS:
-        entry = scales[f"mhw{n}"]
+        entry = scales[mhw_label(n)]
         lo, mid, hi = entry["fit_amplification"]
         assert mid > lo and mid > hi
         assert entry["amplification"] > 1.0

@@ -13,6 +13,7 @@ import pytest
 
 import psng.filters.statistics
 from psng.io import PATCH_SCHEMA, read_metadata
+from psng.labels import COMBINED
 
 from .conftest import copy_workflow
 
@@ -213,7 +214,7 @@ def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_run, tmp_path):
     assert set(MAP_SCHEMA.names) <= set(rows.columns) and rows.region.nunique() == 81  # 80 regions and the kept sky
     tests = pd.read_csv(out / "gaussianity.csv")
     assert {"filter", "statistic", "n_regions", "n_above", "p_value", "detected"} <= set(tests.columns)
-    assert "combined" in set(tests["filter"]) and (tests.n_regions == 80).all() and (tests.n_null.iloc[:6] == 4 * 80).all()
+    assert COMBINED in set(tests["filter"]) and (tests.n_regions == 80).all() and (tests.n_null.iloc[:6] == 4 * 80).all()
     fit = pd.read_csv(out / "cumulants.csv")
     assert list(fit.quantity) == ["k3", "k4", "alpha", "a"] and {"estimate", "gls_error", "null_scatter"} <= set(fit.columns)
     assert (out / "regions.png").stat().st_size > 10_000

@@ -38,7 +38,7 @@ import pandas as pd
 
 from psng.analysis.power import PAPER_EXAMPLE_CELL
 from psng.analysis.power_table import paper_comparison, paper_differences
-from psng.labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, case_flux_limit, mhw_order
+from psng.labels import CASE_NOSOURCES, MHW_FILTERS, NOISE_ZONES, TEST_STATISTICS, case_flux_limit, mhw_order
 from psng.theory import mhw_cumulant_factor
 from psng.units import arcmin_to_rad
 
@@ -214,7 +214,7 @@ def explain_power(
                 except KeyError as err:
                     raise ValueError(f"{channel.name} {case}: patches without a {CASE_NOSOURCES!r} background ({err})") from err
                 sim = total[(total["case"] == case) & (total["filter"] == f)].set_index(["zone", "patch"]).loc[src.index]
-                for statistic in ("skewness", "kurtosis"):
+                for statistic in TEST_STATISTICS:
                     cell = tab[(tab["case"] == case) & (tab["filter"] == f) & (tab["statistic"] == statistic)]
                     if cell.empty:
                         continue
