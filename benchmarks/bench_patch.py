@@ -9,7 +9,7 @@ statistics, for a job that draws its whole sky and, in the sets whose flux limit
 CMB, noise and foregrounds (config share_background), for a flux limit's job that reads them
 from the set's background job plus its share of that job, the number of maps filtered per patch (Fourier filters, and Daubechies DWTs of
 the total map), and the FFT floor of that work: the real 2-D transforms the job does per
-patch (psng.simulation.simulate.fft_count), each timed here with ducc0 on the patch's size and in the
+patch (psng.simulation.products.fft_count), each timed here with ducc0 on the patch's size and in the
 simulation's precision, and the ratio of the job's cost to it; that floor plus the Daubechies
 DWTs of the case (PyWavelets' wavedec2 alone, timed likewise), and the ratio to it; then the projected core time
 of the paper-scale grid, and the fixed cost of a simulation job (a fresh interpreter's start, the job's imports and
@@ -63,12 +63,12 @@ def transform_ms(npix: int, dtype, repeat: int = 7, number: int = 50) -> dict:
 
 def dwt_ms(npix: int, dtype, wavelets, repeat: int = 7, number: int = 50) -> dict:
     """Milliseconds per periodic 2-D DWT of an npix x npix map with PyWavelets (``wavedec2`` to
-    the levels psng.simulation.simulate.dwt_levels takes, one thread, the best of ``repeat`` loops of
+    the levels psng.simulation.products.dwt_levels takes, one thread, the best of ``repeat`` loops of
     ``number``), per wavelet: the Daubechies rows' transforms, as the FFT floor is the Fourier rows'."""
     import numpy as np
     import pywt
 
-    from psng.simulation.simulate import dwt_levels
+    from psng.simulation.products import dwt_levels
 
     x = np.random.default_rng(0).standard_normal((npix, npix)).astype(dtype)
     best = {}
@@ -104,7 +104,9 @@ def per_patch_costs(n_patches: int, dtype: str | None = None, kernel: str | None
     from psng.flatsky import FlatPatch
     from psng.labels import CASE_GAUSSIAN, SIM_SETS, case_label
     from psng.simulation.background import BackgroundFiles
-    from psng.simulation.simulate import SimJob, fft_count, products_for, simulate_background, simulate_chunk
+    from psng.simulation.inputs import SimJob
+    from psng.simulation.products import fft_count, products_for
+    from psng.simulation.simulate import simulate_background, simulate_chunk
     from psng.sky.foregrounds import ForegroundPool, region_maps
     from psng.sky.spectra import camb_lensed_tt
 

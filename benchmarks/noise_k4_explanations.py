@@ -15,12 +15,12 @@ For every centre the channel's scan samples (the config's scan, the run's stream
   projected as healpy's gnomview does).  Unobserved HEALPix pixels (no sample) are left out
   and counted.
 
-Per variant, zone and channel, from each map's hit histogram (psng.sky.scanning.histogram_k4:
+Per variant, zone and channel, from each map's hit histogram (psng.sky.rms_pool.histogram_k4:
 K4 = 3 Var(v), v = c^2 / N; K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2; the sampling variance of a
 256^2 patch's k4) with the zone's mean rms of ``instrument.<channel>.noise_rms``:
 
 - ``pool``: a pool of the maps, each patch drawing one (the workflow's model): the half sky's
-  mean K4 over the paper's, and its rms over half skies in % (psng.sky.scanning.half_sky_k4,
+  mean K4 over the paper's, and its rms over half skies in % (psng.sky.rms_pool.half_sky_k4,
   84 high and 42 low patches: ``sets.fit``);
 - ``pooled``: 3 Var(v) / E(v)^2 over all the pool's pixels at once (what a half sky's K4 would
   be if it were measured on its pixels together instead of patch by patch);
@@ -47,7 +47,7 @@ from psng.flatsky import FlatPatch
 from psng.integrity import load_npz
 from psng.labels import NOISE_ZONES, table2_noise_row
 from psng.paper import read_paper_table
-from psng.sky import scanning
+from psng.sky import rms_pool, scanning
 from psng.sky.instrument import Channel
 
 PAPER_TABLE2 = Path(__file__).resolve().parents[1] / "data" / "paper" / "table2_component_cumulants.csv"
@@ -77,17 +77,17 @@ def observed(histogram: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 def summarise(hits: np.ndarray, mean_rms: float, n_half: int, paper_k4: float, paper_rms: float) -> dict:
-    histogram, unobserved = observed(scanning.hit_histogram(hits))
-    pool = scanning.histogram_k4(histogram, mean_rms)
-    k4, rms = scanning.half_sky_k4(pool["k4"], pool["k4_variance"], n_half)
+    histogram, unobserved = observed(rms_pool.hit_histogram(hits))
+    pool = rms_pool.histogram_k4(histogram, mean_rms)
+    k4, rms = rms_pool.half_sky_k4(pool["k4"], pool["k4_variance"], n_half)
     merged = histogram.copy()
     merged[0] = 0
-    pooled = scanning.histogram_k4(merged, mean_rms)["k4_over_sigma4"][0]
+    pooled = rms_pool.histogram_k4(merged, mean_rms)["k4_over_sigma4"][0]
     single = []
     for j in range(hits.shape[0]):
         one = histogram[:, histogram[0] == j].copy()
         one[0] = 0
-        s = scanning.histogram_k4(one, mean_rms)
+        s = rms_pool.histogram_k4(one, mean_rms)
         single.append((s["k4"][0], np.sqrt(s["k4_variance"][0] / n_half)))
     single = np.asarray(single)
     ratio = single[:, 0] / paper_k4

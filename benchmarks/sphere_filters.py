@@ -34,8 +34,8 @@ For each nside and channel of config/config.yaml:
    sources (their a_lm x k_l, synthesised at pixel centres; its K_m is (N / 4 pi) int K^m dOmega
    in expectation), and each map's K_m / the exact field's (paired on the same sources, so
    nearly free of the sampling noise of the sky: it isolates the map making and filtering).
-   (c) "binned" (each flux in the pixel that holds it, then the beam in harmonic space,
-   psng.sphere.healpix.synthetic_sky's way) is printed beside;
+   (c) "binned" (each flux in the pixel that holds it, then the beam in harmonic space) is
+   printed beside;
 4. the seconds of one filtering (one kernel: analysis, f_l, synthesis) with ducc0 (this module)
    and with healpy (map2alm iter=3, almxfl, alm2map), one thread.
 """
@@ -189,18 +189,19 @@ def main():
     from psng.filters.statistics import cumulants
     from psng.labels import MHW_ORDERS
     from psng.sphere.filters import SphereKernel, channel_optimal_scales, filter_map, map_window, resize_alm, synthesis
-    from psng.sphere.healpix import beam_window, pixel_side_arcmin, pixel_window
+    from psng.sphere.healpix import lmax_of, pixel_side_arcmin
     from psng.sphere.sources import beam_lmax, point_source_alm, richardson, source_map, subpixel_means, uniform_directions
+    from psng.sphere.windows import beam_window, pixel_window
     from psng.units import flux_to_temperature_factor
 
     def per_nside(values, i):
         return values[i] if len(values) > 1 else values[0]
 
     config = validate(load(REPO / "config" / "config.yaml"))
-    cl = spectrum(config, max(3 * max(args.nside) - 1, 5200), args.cl)
+    cl = spectrum(config, max(lmax_of(max(args.nside)), 5200), args.cl)
     print(f"# load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; ducc0 threads {args.threads}")
     for i, nside in enumerate(args.nside):
-        lmax = 3 * nside - 1
+        lmax = lmax_of(nside)
         n_sky, sub_level = per_nside(args.realisations, i), per_nside(args.sub_level, i)
         t0 = time.perf_counter()
         pw = pixel_window(nside)

@@ -129,7 +129,7 @@ def run(
     from psng.sky.counts import power_law
     from psng.sky.spectra import camb_lensed_tt
     from psng.sphere.filters import channel_optimal_scales, map_window, white_noise_power
-    from psng.sphere.healpix import null_sky, pixel_side_arcmin, pixel_window
+    from psng.sphere.healpix import null_sky, pixel_side_arcmin
     from psng.sphere.maps import (
         MAP_SET,
         NULL_SET,
@@ -142,6 +142,7 @@ def run(
         statistics_rows,
     )
     from psng.sphere.montecarlo import filter_columns
+    from psng.sphere.windows import pixel_window
     from psng.theory import source_pixel_cumulant
     from psng.units import arcmin_to_rad, flux_to_temperature_factor
 

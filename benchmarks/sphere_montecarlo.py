@@ -62,9 +62,10 @@ def inputs(config: dict, channel: str, nside: int):
     """C_l, pixel window, rms map, low zone and counts for the job (module docstring)."""
     from psng.sky.counts import from_json_dict, from_table
     from psng.sky.spectra import camb_lensed_tt, read_cl
-    from psng.sphere.healpix import pixel_side_arcmin, pixel_window, zone_rms_map
+    from psng.sphere.healpix import lmax_of, pixel_side_arcmin, zone_rms_map
+    from psng.sphere.windows import pixel_window
 
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     spectrum = REPO / f"results/sphere/spectra/cmb_lensed_tt_nside{nside}.txt"
     cl = read_cl(spectrum) if spectrum.exists() else camb_lensed_tt(config["cosmology"], lmax)
     window_file = REPO / f"results/maps/pixel_window/nside{nside}.txt"
@@ -98,12 +99,13 @@ def run(config: dict, channel: str, nside: int, threads: int, foregrounds: bool,
 
     from psng.sky.instrument import Channel
     from psng.sphere.filters import analysis, map_window, synthesis
+    from psng.sphere.healpix import lmax_of
     from psng.sphere.jobs import noise_power_of
     from psng.sphere.montecarlo import SphereSky, filter_columns, simulate_sky
     from psng.sphere.regions import Regions
     from psng.sphere.sources import point_source_alm, uniform_directions
 
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     inst = config["instrument"][channel]
     sph = config["sphere"]
     t0 = time.perf_counter()

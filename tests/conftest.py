@@ -13,7 +13,8 @@ import pytest
 from psng.config.models import sky_inputs_of
 from psng.config.schema import load, validate
 from psng.flatsky import FlatPatch
-from psng.simulation.simulate import SimJob, simulate_chunk
+from psng.simulation.inputs import SimJob
+from psng.simulation.simulate import simulate_chunk
 from psng.sky.spectra import camb_lensed_tt
 
 REPO = Path(__file__).resolve().parents[1]

@@ -450,7 +450,8 @@ def test_the_memory_estimate_holds_to_the_measured_peak(good, setup100, patch):
     import tracemalloc
 
     from psng.config.memory import SIMULATE_BYTES_PER_PIXEL, job_memory
-    from psng.simulation.simulate import SimJob, simulate_chunk
+    from psng.simulation.inputs import SimJob
+    from psng.simulation.simulate import simulate_chunk
     from psng.sky.scanning import HIT_MAP_KEYS, ScanStrategy, coarse_hit_map, hit_map
 
     channel, sky = setup100

@@ -235,7 +235,8 @@ def test_a_simulation_job_never_imports_pandas(tmp_path):
     code = f"""
 import sys
 from psng.io import write_table
-from psng.simulation.simulate import _rows_table, products_for
+from psng.simulation.products import products_for
+from psng.simulation.simulate import _rows_table
 import numpy as np
 scales = {{f"mhw{{n}}": {{"scale_arcmin": 5.0, "fit_scales_arcmin": [4.0, 5.0, 6.0]}} for n in (1, 2, 3)}}
 products = products_for("fit", True, scales)
@@ -283,7 +284,7 @@ def _background_sky(patch):
     """Cheap inputs of a background job: a power-law C_l, uniform noise, power-law counts, no foregrounds."""
     import numpy as np
 
-    from psng.simulation.simulate import SkyInputs
+    from psng.simulation.inputs import SkyInputs
     from psng.sky.counts import power_law
     from psng.sky.noise import UniformNoise
 
@@ -302,7 +303,8 @@ def backgrounds(tmp_path, monkeypatch):
     patches reading them (simulate_chunk with the files)."""
     from psng.flatsky import FlatPatch
     from psng.simulation.background import BackgroundFiles
-    from psng.simulation.simulate import SimJob, simulate_background, simulate_chunk
+    from psng.simulation.inputs import SimJob
+    from psng.simulation.simulate import simulate_background, simulate_chunk
     from psng.sky.instrument import Channel
 
     monkeypatch.chdir(tmp_path)
@@ -420,7 +422,9 @@ def test_background_files_record_their_chunk_and_configuration(backgrounds, tmp_
     the rest of the identity does not hold) naming the key that differs."""
     from psng.flatsky import FlatPatch
     from psng.simulation.background import BackgroundFiles
-    from psng.simulation.simulate import SimJob, background_config, simulate_background, simulate_chunk
+    from psng.simulation.inputs import SimJob
+    from psng.simulation.jobs import background_config
+    from psng.simulation.simulate import simulate_background, simulate_chunk
     from psng.sky.instrument import Channel
 
     patch = FlatPatch(128, 3.0)
@@ -454,9 +458,9 @@ def test_background_files_record_their_chunk_and_configuration(backgrounds, tmp_
 
 
 def test_the_background_rules_pass_the_configuration_slice_the_files_record():
-    """psng.simulation.simulate.BACKGROUND_PARAMS is the params of rule simulate_background, and
+    """psng.simulation.jobs.BACKGROUND_PARAMS is the params of rule simulate_background, and
     rule simulate_chunk has each of them (it rebuilds the slice to compare it with the files')."""
-    from psng.simulation.simulate import BACKGROUND_PARAMS
+    from psng.simulation.jobs import BACKGROUND_PARAMS
 
     text = (REPO / "workflow" / "rules" / "simulation.smk").read_text()
 
@@ -491,7 +495,7 @@ def _open_pool(kind, path):
     import numpy as np
 
     from psng.sky.foregrounds import ForegroundPool
-    from psng.sky.scanning import RmsMapPool
+    from psng.sky.rms_pool import RmsMapPool
 
     if kind == "rms":
         pool = RmsMapPool.load(path, ("high", "low"), channel="70GHz")
@@ -691,7 +695,7 @@ def test_the_simulation_jobs_json_inputs_must_be_their_channels(tmp_path):
 
     from psng.flatsky import FlatPatch
     from psng.integrity import IntermediateFileError
-    from psng.simulation.simulate import SkyInputs
+    from psng.simulation.inputs import SkyInputs
     from psng.sky.counts import power_law, to_json_dict
     from psng.sky.instrument import Channel
 

@@ -1,4 +1,4 @@
-"""The physical plausibility of a user's HEALPix map, checked with the configuration (psng.sphere.healpix.map_values).
+"""The physical plausibility of a user's HEALPix map, checked with the configuration (psng.sphere.checks.map_values).
 
 Every bad map here is refused by ``psng.config.schema.check``, before any job, with one line
 naming ``maps.<name>.<key>``; the good ones pass.  The maps are nside 512 (the smallest the
@@ -18,8 +18,10 @@ import pytest
 
 from psng.config.schema import ConfigError, check
 from psng.sphere.filters import map_window
-from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin, pixel_window, write_map
+from psng.sphere.fitsio import write_map
+from psng.sphere.healpix import gaussian_alm, lmax_of, pixel_side_arcmin
 from psng.sphere.maps import observed_cl
+from psng.sphere.windows import pixel_window
 from psng.units import T_CMB_K
 
 NSIDE, FWHM = 512, 14.0
@@ -30,7 +32,7 @@ NOISE = 3.51e-5 * 3.0 / pixel_side_arcmin(NSIDE)
 @pytest.fixture(scope="module")
 def sky(cl):
     """The CMB (C_l b_l^2 w_l^2 at the pixel centres) and white noise, Delta T / T, RING; the noise rms; |b| per pixel."""
-    lmax = 3 * NSIDE - 1
+    lmax = lmax_of(NSIDE)
     window = map_window(FWHM, lmax, pixel_window(NSIDE, n_sample=1024))
     rng = np.random.default_rng(27)
     cmb = hp.alm2map(gaussian_alm(rng, observed_cl(cl[: lmax + 1], window), lmax), NSIDE, lmax=lmax)
@@ -43,7 +45,7 @@ def sky(cl):
 def files(tmp_path_factory, sky):
     """Writes a map file once per name: ``files(name, values, units="K_CMB", nest=False, raw=False)``.
 
-    ``values`` in Delta T / T, written in ``units`` (psng.sphere.healpix.write_map), or as they
+    ``values`` in Delta T / T, written in ``units`` (psng.sphere.fitsio.write_map), or as they
     are with ``raw`` (numbers of another unit, or RING values under a NESTED header)."""
     where = tmp_path_factory.mktemp("map_checks")
     written = {}
@@ -83,7 +85,7 @@ def refused(paper_config, path, key, says, **keys):
 
 def measured(paper_config, path, **keys):
     """What map_values measures of an entry that passes (check() passes too)."""
-    from psng.sphere.healpix import map_values  # not on main: there the good maps' tests fail here
+    from psng.sphere.checks import map_values  # not on main: there the good maps' tests fail here
 
     config = config_with(paper_config, path, **keys)
     check(config)

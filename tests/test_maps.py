@@ -21,7 +21,8 @@ import pytest
 from psng.config.schema import ConfigError, check
 from psng.sky.counts import power_law, to_json_dict
 from psng.sphere.filters import analysis, map_window, synthesis
-from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin, pixel_window, read_map, write_map
+from psng.sphere.fitsio import read_map, write_map
+from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin
 from psng.sphere.maps import (
     CASE_MAP,
     MAP_SCHEMA,
@@ -38,6 +39,7 @@ from psng.sphere.maps import (
 )
 from psng.sphere.montecarlo import filter_columns
 from psng.sphere.regions import region_statistics
+from psng.sphere.windows import pixel_window
 
 from .conftest import REPO
 

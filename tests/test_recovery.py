@@ -8,7 +8,7 @@ import pytest
 from psng.analysis.cumulant_fit import fit_inputs
 from psng.analysis.recovery import judge_powerlaw, powerlaw_counts, powerlaw_job, powerlaw_recovery, simulate_powerlaw
 from psng.io import read_metadata, read_patches, write_table
-from psng.simulation.simulate import SimJob
+from psng.simulation.inputs import SimJob
 from psng.theory import source_pixel_cumulant
 from psng.units import flux_to_temperature_factor
 

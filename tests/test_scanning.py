@@ -10,24 +10,18 @@ from psng.filters.statistics import cumulants
 from psng.flatsky import FlatPatch
 from psng.seeds import stream
 from psng.sky.noise import noise_map
+from psng.sky.rms_pool import RmsMapPool, half_sky_k4, histogram_k4, hit_histogram, hit_pool, pool_k4, rms_from_hits
 from psng.sky.scanning import (
     FocalPlane,
     Horn,
-    RmsMapPool,
     ScanRings,
     ScanStrategy,
     grid_directions,
-    half_sky_k4,
-    histogram_k4,
-    hit_histogram,
     hit_map,
-    hit_pool,
     patch_hits,
     patch_hits_healpix,
     patch_projection,
     pixel_index,
-    pool_k4,
-    rms_from_hits,
     zone_masks,
 )
 
@@ -173,7 +167,7 @@ def test_pointing_period_is_whole_spins():
 def test_rms_pool_mean_and_noise_kurtosis(hits):
     # Each zone's pool has the paper's mean rms (exact by construction), and the unfiltered
     # noise K4 of maps drawn with a pool map equals 3 Var(sigma^2) over its pixels (a
-    # Gaussian field of varying rms; psng.sky.scanning.pool_k4, the noise rows of Table 2) to the
+    # Gaussian field of varying rms; psng.sky.rms_pool.pool_k4, the noise rows of Table 2) to the
     # Monte Carlo error (4 sigma, 60 maps).
     patch = FlatPatch(128, 3.0)
     zones = zone_masks(hits, 1 / 3)
@@ -216,7 +210,7 @@ def test_an_rms_pool_file_is_read_zone_by_zone(tmp_path):
 
 
 def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
-    """K4 of white noise sigma(x) g over a map is 3 Var(sigma^2) (psng.sky.scanning.pool_k4): zero
+    """K4 of white noise sigma(x) g over a map is 3 Var(sigma^2) (psng.sky.rms_pool.pool_k4): zero
     for a uniform rms; for a map half at sigma_1 = 1, half at sigma_2 = 2 (sigma^2 = 1 and 4,
     mean 5/2, variance 9/4) K4 = 27/4 and K4 / sigma^4 = (27/4) / (25/4) = 27/25.  Exact
     values, so to rounding (1e-12); float32 pools (as saved) are computed in float64."""
@@ -231,7 +225,7 @@ def test_pool_k4_is_three_times_the_variance_of_sigma_squared():
 
 
 def test_histogram_k4_is_exact_for_the_hits_not_a_large_n_approximation():
-    """psng.sky.scanning.histogram_k4: K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2 over the pixels.
+    """psng.sky.rms_pool.histogram_k4: K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2 over the pixels.
     (1) Half the pixels with N = 1, half with N = 4: 1/N = 1, 1/4, mean 5/8, variance 9/64,
     K4 / sigma^4 = 27/25 (pool_k4's two-rms map); mean rms 0.75 makes c = 1, v = 1, 1/4 and
     K4 = 27/64.  Exact, so to rounding (1e-12).  (2) Issue #26's numbers: Poisson hits given
@@ -278,7 +272,7 @@ def test_histogram_k4_gives_the_mean_and_scatter_of_a_patch_sample_k4():
 
 
 def test_half_sky_k4_adds_the_pool_spread_to_the_sampling_noise():
-    """psng.sky.scanning.half_sky_k4: a patch's k4 varies by Var_j(k4_j) + E_j(Var(k4 | j)), the
+    """psng.sky.rms_pool.half_sky_k4: a patch's k4 varies by Var_j(k4_j) + E_j(Var(k4 | j)), the
     mean of n patches by that over n.  Two maps, k4 = 1 and 3, sampling variances 0.5 and 1.5, n = 4:
     mean 2, rms sqrt((1 + 1) / 4), exact (1e-12); a one-map pool keeps only sqrt(0.5 / 4).  A
     Monte Carlo of 40000 such half skies (Gaussian k4 about each map's mean) agrees to 3 % (its
@@ -336,12 +330,13 @@ def test_the_strategy_comes_from_its_slice_of_the_config():
 
 
 def test_rms_pools_of_a_channel_hold_its_zones_from_named_streams(hits):
-    """psng.sky.scanning.rms_pools (rule rms_pool) on small 16 x 3' patches: per zone, the pool's
+    """psng.sky.rms_pool.rms_pools (rule rms_pool) on small 16 x 3' patches: per zone, the pool's
     rms maps (float32, the zone's mean rms to float32 rounding, 1e-6), centres drawn from the
     zone's pixels by the zone's own stream (purpose noise_pool; the choice redone here), the hit
     quantiles at HIT_QUANTILES and no pixel without a hit; the same arrays from a second call;
     a channel without its scan block is refused, naming the key."""
-    from psng.sky.scanning import HIT_QUANTILES, STRATEGY_KEYS, rms_pools
+    from psng.sky.rms_pool import HIT_QUANTILES, rms_pools
+    from psng.sky.scanning import STRATEGY_KEYS
 
     patch, rms = FlatPatch(16, 3.0), {"high": 3.51e-5, "low": 2.19e-5}
     scanning = {k: v for k, v in dict(FAST, ring_phase="random").items() if k in STRATEGY_KEYS}

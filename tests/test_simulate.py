@@ -10,7 +10,8 @@ import pytest
 
 from psng.io import PATCH_SCHEMA
 from psng.labels import case_label, mhw_order
-from psng.simulation.simulate import SimJob, example_maps, simulate_chunk
+from psng.simulation.inputs import SimJob
+from psng.simulation.simulate import example_maps, simulate_chunk
 from psng.theory import mhw_cumulant_factor, source_pixel_cumulant
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
@@ -332,7 +333,7 @@ def test_a_simulation_job_as_the_workflow_runs_it(setup100, patch, tmp_path, cap
     """chunk_job and background_job, the two jobs' calls (rules simulate_chunk, simulate_background):
     the rows of simulate_chunk, with the background read from the job's list of files or, where
     it is empty, drawn; a line of wall time per patch each; job_record, the file's provenance."""
-    from psng.simulation.simulate import background_job, chunk_job, job_record
+    from psng.simulation.jobs import background_job, chunk_job, job_record
 
     channel, sky = setup100
     files = [tmp_path / "bg.spectra.npy", tmp_path / "bg.rows.npz"]

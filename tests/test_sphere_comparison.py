@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from psng.outputs.sphere import source_response
-from psng.sphere.healpix import pixel_side_arcmin, pixel_window
+from psng.sphere.healpix import pixel_side_arcmin
+from psng.sphere.windows import pixel_window
 from psng.theory import mhw_cumulant_factor
 from psng.units import arcmin_to_rad
 

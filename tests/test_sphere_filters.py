@@ -24,8 +24,9 @@ from psng.sphere.filters import (
     resize_alm,
     synthesis,
 )
-from psng.sphere.healpix import beam_window, pixel_side_arcmin, pixel_window
+from psng.sphere.healpix import lmax_of, pixel_side_arcmin
 from psng.sphere.sources import beam_lmax, point_source_alm, richardson, source_map, subpixel_means, uniform_directions
+from psng.sphere.windows import beam_window, pixel_window
 from psng.theory import mhw_cumulant_factor
 from psng.units import arcmin_to_rad
 
@@ -180,7 +181,7 @@ def source_skies(window256):
     pixel centres: the beam-convolved sky sampled there.  Each map filtered by MHW1-3 (analysis
     with 3 Jacobi iterations, f_l, synthesis).  About 25 s of one core.
     """
-    lmax = 3 * NSIDE - 1
+    lmax = lmax_of(NSIDE)
     gamma = beam_sigma_arcmin(FWHM)
     windows = {"pixel_averaged": map_window(FWHM, lmax, window256), "pixel_centres": map_window(FWHM, lmax)}
     kernels = {kind: [SphereKernel.mhw(n, BETA[n] * gamma, w) for n in MHW_ORDERS] for kind, w in windows.items()}
@@ -277,7 +278,7 @@ def test_the_check_fails_on_wrong_inputs(source_skies):
     # The same check, given wrong inputs, must fail: pixel-averaged maps against the kernel
     # without the pixel window (20-30 % low), maps at pixel centres against the kernel with it,
     # a prediction 20 % off, and NaN.
-    lmax, gamma = 3 * NSIDE - 1, beam_sigma_arcmin(FWHM)
+    lmax, gamma = lmax_of(NSIDE), beam_sigma_arcmin(FWHM)
     no_window = [SphereKernel.mhw(n, BETA[n] * gamma, map_window(FWHM, lmax)) for n in MHW_ORDERS]
     density = SOURCES / (4 * np.pi)
     wrong = density * np.array([[k.cumulant_factor(m) for m in (3, 4)] for k in no_window])
@@ -295,12 +296,12 @@ def test_the_check_fails_on_wrong_inputs(source_skies):
 
 
 def test_binned_sources_see_no_pixel_window(window256):
-    # A binned map (each flux in the pixel that holds it, then the beam in harmonic space, as
-    # psng.sphere.healpix.synthetic_sky makes its sources) is, to the analysis, sources at the
+    # A binned map (each flux in the pixel that holds it, then the beam in harmonic space) is,
+    # to the analysis, sources at the
     # pixel centres: its filtered variance (K2, eq. 12 with m = 2) follows f_l b_l, not
     # f_l b_l w_l (which is ~10 % lower here).  2 %: the sky's sampling noise of K2 (~0.3 %)
     # and the lattice of source positions.
-    lmax, gamma = 3 * NSIDE - 1, beam_sigma_arcmin(FWHM)
+    lmax, gamma = lmax_of(NSIDE), beam_sigma_arcmin(FWHM)
     rng = np.random.default_rng([25, 2])
     theta, phi = uniform_directions(rng, SOURCES)
     sky = source_map(theta, phi, np.ones(SOURCES), NSIDE, FWHM, "binned")

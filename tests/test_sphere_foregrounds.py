@@ -36,7 +36,8 @@ from psng.sphere.foregrounds import (
     foreground_map,
     pixel_latitude_power,
 )
-from psng.sphere.healpix import beam_window, gaussian_alm
+from psng.sphere.healpix import gaussian_alm
+from psng.sphere.windows import beam_window
 from psng.units import T_CMB_K
 
 from .test_foregrounds import DUST

@@ -14,7 +14,7 @@ from psng.filters.statistics import from_moments
 from psng.sky.counts import power_law
 from psng.sky.instrument import Channel
 from psng.sphere.filters import SphereKernel, map_window, synthesis
-from psng.sphere.healpix import gaussian_alm
+from psng.sphere.healpix import gaussian_alm, lmax_of
 from psng.sphere.montecarlo import SPHERE_SCHEMA, SourceProfiles, SphereSky, filter_columns, profile_radius, simulate_sky
 from psng.sphere.regions import Regions, region_statistics
 from psng.sphere.sources import point_source_alm, uniform_directions
@@ -58,7 +58,7 @@ def test_the_kept_rings_synthesis_is_the_full_synthesis_at_the_kept_pixels(b_min
 
     regions = Regions.build(NSIDE, b_min, 4)
     rings, position = regions.kept_rings
-    lmax = 3 * NSIDE - 1
+    lmax = lmax_of(NSIDE)
     alm = gaussian_alm(np.random.default_rng(3), 1.0 / np.arange(1, lmax + 2) ** 2, lmax)
     full = regions.kept(synthesis(alm, NSIDE, lmax))
     part = synthesis(alm, NSIDE, lmax, rings=rings)
@@ -101,8 +101,8 @@ def test_bright_sources_profiles_equal_the_harmonic_synthesis():
     import healpy as hp
 
     regions = Regions.build(NSIDE, 30.0, 4)
-    lmax = 3 * NSIDE - 1
-    from psng.sphere.healpix import pixel_window
+    lmax = lmax_of(NSIDE)
+    from psng.sphere.windows import pixel_window
 
     window = map_window(FWHM, lmax, pixel_window(NSIDE, n_sample=512))
     kernel = SphereKernel.mhw(1, 27.0, window)  # R / gamma 0.83, as the 100 GHz MHW1
@@ -132,7 +132,7 @@ def test_bright_sources_profiles_equal_the_harmonic_synthesis():
 
 
 def _job(counts, foregrounds=None, name="ch", noise_rms=2e-5, nside=NSIDE, fwhm=FWHM, offsets=(0.0,), cmb=1e-9):
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     cl = np.zeros(lmax + 1)
     ell = np.arange(2, lmax + 1)
     cl[2:] = cmb / (ell * (ell + 1.0))  # a flat-ish D_l: the CMB's role, not its shape, matters here

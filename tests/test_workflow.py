@@ -192,8 +192,10 @@ def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_run, tmp_path):
     import yaml
 
     from psng.sky.spectra import camb_lensed_tt
-    from psng.sphere.healpix import pixel_side_arcmin, pixel_window, write_map
+    from psng.sphere.fitsio import write_map
+    from psng.sphere.healpix import pixel_side_arcmin
     from psng.sphere.maps import MAP_SCHEMA, synthetic_map
+    from psng.sphere.windows import pixel_window
 
     work = test_run
     (work / "data" / "maps").mkdir(exist_ok=True)

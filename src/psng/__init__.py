@@ -36,7 +36,8 @@ The analytic relations
 
 - :mod:`psng.sky.spectra`     the CMB angular power spectrum from CAMB
 - :mod:`psng.sky.instrument`  a channel (beam, eq. 4; noise rms) and its noise model
-- :mod:`psng.sky.scanning`    anisotropic noise from a simulated scan (Figure 1)
+- :mod:`psng.sky.scanning`    the simulated scan: its hit maps and noise zones (Figure 1)
+- :mod:`psng.sky.rms_pool`    the rms-map pools of the noise zones, from the scan's hits
 - :mod:`psng.sky.noise`       white noise from a per-pixel rms map
 - :mod:`psng.sky.sources`     Poisson point sources in a patch (eq. 28)
 - :mod:`psng.sky.counts`      extragalactic source-count models dn/dS
@@ -46,7 +47,10 @@ The analytic relations
 
 :mod:`psng.simulation`: one job of the flat Monte Carlo
 
+- :mod:`psng.simulation.inputs`      what a job simulates: its sky inputs and its patches
+- :mod:`psng.simulation.products`    the rows a patch records (filters, scales, Daubechies bands)
 - :mod:`psng.simulation.simulate`    patches -> filtered maps -> statistics, one Parquet file
+- :mod:`psng.simulation.jobs`        a simulation job as a rule runs it
 - :mod:`psng.simulation.background`  the files of a background job (the sky the flux limits share)
 - :mod:`psng.simulation.examples`    the example patches of the figure
 
@@ -61,8 +65,11 @@ The analytic relations
 
 :mod:`psng.sphere`: beyond the paper, HEALPix maps
 
-- :mod:`psng.sphere.healpix`  a user's HEALPix map, its header, pixel window, tiling and
-                              Gaussian full-sky null (``python -m psng.sphere`` writes a synthetic map)
+- :mod:`psng.sphere.healpix`  HEALPix pixels (nside, pixel size, lmax), the noise zones per pixel
+                              and the Gaussian full-sky null (``python -m psng.sphere`` writes a synthetic map)
+- :mod:`psng.sphere.fitsio`   HEALPix FITS files: headers, maps, pixels read in place, writing
+- :mod:`psng.sphere.windows`  the pixel window w_l and the Gaussian beam b_l
+- :mod:`psng.sphere.checks`   whether a ``maps.<name>`` entry is an analysable CMB map
 - :mod:`psng.sphere.maps`     the tests and the fit on a user's map
 - :mod:`psng.sphere.filters`  the MHW family on the sphere: one l-space kernel (filter x beam x
                               pixel window), harmonic filtering, optimal scales (eqs 6-7) and

@@ -297,7 +297,7 @@ def foreground_outputs():
 
 
 # Users' HEALPix maps (config maps; workflow/rules/maps.smk).
-from psng.sphere.healpix import map_header
+from psng.sphere.checks import map_header
 from psng.sphere.maps import MapEntry
 
 MAPS = config["maps"]

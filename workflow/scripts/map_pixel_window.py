@@ -1,10 +1,10 @@
 """The HEALPix pixel window of one nside, from the pixelisation (rule pixel_window;
-psng.sphere.healpix.pixel_window_record)."""
+psng.sphere.windows.pixel_window_record)."""
 
 import numpy as np
 
 from psng.io import log_to
-from psng.sphere.healpix import pixel_window_record
+from psng.sphere.windows import pixel_window_record
 
 
 def main(snakemake):

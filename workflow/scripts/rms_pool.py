@@ -1,11 +1,11 @@
 """Pools of per-pixel noise rms maps of one channel, per noise zone, from the channel's own
-scan samples binned in the 3' pixels of each patch (no interpolation; psng.sky.scanning.rms_pools),
+scan samples binned in the 3' pixels of each patch (no interpolation; psng.sky.rms_pool.rms_pools),
 with the channel, the job's configuration and every array's SHA-256 (psng.integrity)."""
 
 from psng.flatsky import FlatPatch
 from psng.integrity import job_identity, load_npy, save_npz
 from psng.io import log_to
-from psng.sky.scanning import rms_pools
+from psng.sky.rms_pool import rms_pools
 
 
 def main(snakemake):

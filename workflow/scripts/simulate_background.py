@@ -4,7 +4,8 @@ the files, with their identity and digests: psng.simulation.background)."""
 
 from psng.flatsky import FlatPatch
 from psng.io import log_to
-from psng.simulation.simulate import SimJob, SkyInputs, background_config, background_job
+from psng.simulation.inputs import SimJob, SkyInputs
+from psng.simulation.jobs import background_config, background_job
 from psng.sky.instrument import Channel
 
 

@@ -1,9 +1,10 @@
 """One Monte Carlo job: a chunk of patches of one set, channel, case and noise zone
-(psng.simulation.simulate.chunk_job)."""
+(psng.simulation.jobs.chunk_job)."""
 
 from psng.flatsky import FlatPatch
 from psng.io import log_to, write_table
-from psng.simulation.simulate import SimJob, SkyInputs, background_config, chunk_job, job_record
+from psng.simulation.inputs import SimJob, SkyInputs
+from psng.simulation.jobs import background_config, chunk_job, job_record
 from psng.sky.instrument import Channel
 
 

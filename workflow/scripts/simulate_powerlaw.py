@@ -5,7 +5,8 @@ from psng.analysis.recovery import powerlaw_counts, powerlaw_job, simulate_power
 from psng.flatsky import FlatPatch
 from psng.io import log_to, write_table
 from psng.labels import case_flux_limit
-from psng.simulation.simulate import SkyInputs, job_record
+from psng.simulation.inputs import SkyInputs
+from psng.simulation.jobs import job_record
 from psng.sky.instrument import Channel
 
 

@@ -8,7 +8,7 @@ import pyarrow as pa
 from psng.analysis.validation import simulate_source_counts
 from psng.flatsky import FlatPatch
 from psng.io import log_to, write_table
-from psng.simulation.simulate import job_record
+from psng.simulation.jobs import job_record
 from psng.sky.counts import from_json_dict
 from psng.sky.instrument import Channel
 

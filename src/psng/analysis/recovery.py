@@ -30,7 +30,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from psng.labels import NOISE_ZONES, case_label
-from psng.simulation.simulate import SimJob, SkyInputs, simulate_chunk
+from psng.simulation.inputs import SimJob, SkyInputs
+from psng.simulation.simulate import simulate_chunk
 from psng.sky.counts import SourceCounts, power_law
 from psng.theory import powerlaw_k3, powerlaw_k4
 from psng.units import flux_to_temperature_factor

@@ -572,7 +572,7 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
     from psng.integrity import load_npz
     from psng.labels import NOISE_ZONES, table2_noise_row
     from psng.sky.instrument import Channel
-    from psng.sky.scanning import half_sky_k4, histogram_k4, pool_k4
+    from psng.sky.rms_pool import half_sky_k4, histogram_k4, pool_k4
 
     out = []
     for name, pool_file in zip(channels, pool_files, strict=True):

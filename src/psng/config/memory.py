@@ -71,7 +71,7 @@ def _memory_terms(sizes: dict) -> dict:
             (64 * 64, [("noise.scanning.samples_per_ring", 1)], "64 rings x samples_per_ring x 64 B"),
             (72, [("noise.scanning.step_hours", 1)], "72 B x spin-axis positions (duration_days x 24 / step_hours)"),
         ]
-        # psng.sky.scanning.rms_pools: the hits (int64, stacked from a list), the rms (float64 and
+        # psng.sky.rms_pool.rms_pools: the hits (int64, stacked from a list), the rms (float64 and
         # its float32 copy) of every map of a zone; the pointing periods' axes, bases and phases
         jobs["rms_pool"] = [
             (10 * 12, [sky], "10 B x 12 nside^2 of the coarse hit map and its zone masks"),

@@ -499,7 +499,7 @@ def sky_inputs_of(config: dict, channel: str, cl, root: str | Path = ".", foregr
     -------
     channel : psng.sky.instrument.Channel
         The channel.
-    inputs : psng.simulation.simulate.SkyInputs
+    inputs : psng.simulation.inputs.SkyInputs
         What its patches are drawn from.
 
     Raises
@@ -508,7 +508,7 @@ def sky_inputs_of(config: dict, channel: str, cl, root: str | Path = ".", foregr
         If the optimal-scale search fails (:func:`optimal_scales_of`).
     """
     from psng.filters.wavelets import mixed_noise_variance
-    from psng.simulation.simulate import SkyInputs
+    from psng.simulation.inputs import SkyInputs
     from psng.sky.instrument import Channel, noise_model
 
     patch = FlatPatch.from_config(config["patch"])

@@ -23,7 +23,7 @@ import yaml
 from psng.config import memory, plan
 from psng.config.models import MHW1_MAX_R_OVER_GAMMA, MIN_BEAM_PIXELS, MIN_PATCH_FWHM, SAFE_PATCH_FWHM, even_ceil, noise_model_for
 from psng.labels import NOISE_ZONES, SET_FIT, SIM_SETS, ConfigError, case_label
-from psng.sphere.healpix import map_values
+from psng.sphere.checks import map_values
 
 __all__ = ["ConfigError", "REPO_ROOT", "SCHEMA_PATH", "DEFAULT_CONFIG", "load", "merge", "validate", "check", "machine_memory"]
 
@@ -301,7 +301,7 @@ def check(config: dict) -> None:
     at least :data:`psng.config.models.MIN_BEAM_PIXELS` pixels, positive MHW1 fit scales (flat and
     on the sphere, whose offsets include 0), noise-zone weights not all zero, known Daubechies
     wavelets with at least one DWT level on the patch, at most :data:`psng.config.plan.MAX_CHUNKS`
-    jobs per set and zone, each map entry's header and a sample of its pixels (:func:`psng.sphere.healpix.map_values`), and
+    jobs per set and zone, each map entry's header and a sample of its pixels (:func:`psng.sphere.checks.map_values`), and
     the largest arrays of every kind of job (:func:`psng.config.memory.job_memory`) within the
     machine's memory (:func:`machine_memory`).
 

@@ -10,7 +10,8 @@ import numpy as np
 
 from psng.flatsky import FlatPatch
 from psng.labels import SET_FIT, case_label
-from psng.simulation.simulate import SimJob, SkyInputs, example_maps
+from psng.simulation.inputs import SimJob, SkyInputs
+from psng.simulation.simulate import example_maps
 from psng.sky.instrument import Channel
 
 __all__ = ["EXAMPLE_PANELS", "example_job", "example_skies", "example_patches_figure"]
@@ -37,7 +38,7 @@ def example_job(flux_limit_jy: float) -> SimJob:
 
     Returns
     -------
-    psng.simulation.simulate.SimJob
+    psng.simulation.inputs.SimJob
         The job of patch 0 of the fit set's ``high`` zone, in the case of that flux limit.
     """
     return SimJob(SET_FIT, case_label(flux_limit_jy), "high", range(1))
@@ -64,7 +65,7 @@ def example_skies(files, channels, instrument: dict, noise_models: dict, patch: 
 
     Returns
     -------
-    list of tuple of (psng.sky.instrument.Channel, psng.simulation.simulate.SkyInputs)
+    list of tuple of (psng.sky.instrument.Channel, psng.simulation.inputs.SkyInputs)
         Each channel and what its patches are drawn from, in channel order.
     """
     pools = iter(files.noise)
@@ -94,7 +95,7 @@ def example_patches_figure(skies: list[tuple[Channel, SkyInputs]], patch: FlatPa
 
     Parameters
     ----------
-    skies : list of tuple of (psng.sky.instrument.Channel, psng.simulation.simulate.SkyInputs)
+    skies : list of tuple of (psng.sky.instrument.Channel, psng.simulation.inputs.SkyInputs)
         The channels and their skies, :func:`example_skies`.
     patch : psng.flatsky.FlatPatch
         The patch geometry (the axes in deg).

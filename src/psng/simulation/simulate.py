@@ -18,35 +18,28 @@ output describes one component under one filter, as the component enters the tot
 With these definitions the cumulants of the ``total`` rows are, up to sampling
 correlations, the sums of the component rows with the same filter.
 
-What each set records (:data:`OUTPUTS`): the total map always gets every filter; the
-wavelet scales are the optimal scale R_n (``optimal``) or R_n - 1', R_n, R_n + 1' (``fit``,
-for the cumulant fit of section 4.1).  In the sets of the Gaussianity tests
-(:data:`DWT_SETS`) the observed total map also goes through a periodic 2-D discrete wavelet
-transform for each Daubechies wavelet asked for (PyWavelets names: ``db2`` has 4 taps,
-``db4`` 8), with one row per level and detail band (``h``, ``v``, ``d``): filter ``db2``,
-``dwt_level`` 1 (finest) ... L, ``dwt_band``; the statistics are those of the band's
-coefficients (section 3, last paragraphs).
+What each set records is :mod:`psng.simulation.products`; a job's inputs
+:mod:`psng.simulation.inputs`; the job as a rule runs it :mod:`psng.simulation.jobs`.
 """
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 
-from psng.filters.statistics import KERNEL, STATISTICS, crop_border, from_moments, moments, moments_of_each
+from psng.filters.statistics import KERNEL, STATISTICS, crop_border, from_moments, moments
 from psng.filters.wavelets import mhw_transfer
 from psng.flatsky import FlatPatch, cl_on_grid, forward, inverse
 from psng.integrity import job_identity
 from psng.io import PATCH_SCHEMA, column, string_column
-from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, case_flux_limit, mhw_order
 from psng.seeds import stream
 from psng.simulation.background import Background, BackgroundFiles, counts_identity, write_background
+from psng.simulation.inputs import SimJob, SkyInputs
+from psng.simulation.products import Product, dwt_moments, products_for
 from psng.sky.counts import SourceCounts
 from psng.sky.foregrounds import ForegroundPool
 from psng.sky.instrument import Channel
@@ -55,39 +48,14 @@ from psng.sky.sources import PointSources, draw_point_sources
 from psng.units import arcmin_to_rad
 
 __all__ = [
-    "OUTPUTS",
-    "DWT_BANDS",
     "MAP_DTYPE",
-    "SkyInputs",
-    "SimJob",
-    "Product",
-    "products_for",
-    "fft_count",
-    "dwt_levels",
-    "dwt_moments",
     "BACKGROUND_COMPONENTS",
     "simulate_chunk",
     "simulate_background",
-    "BACKGROUND_PARAMS",
-    "background_config",
     "background_identity",
-    "chunk_job",
-    "background_job",
-    "job_record",
     "total_pixel_moments",
     "example_maps",
 ]
-
-#: component -> wavelet scales recorded (None: only ``pixel`` and ``beam``), per set.
-OUTPUTS = {
-    # null distribution (thresholds), covariance C and D, mean noise contribution
-    "gaussian": {"total": "fit", "cmb": None, "noise": "fit"},
-    # power of the tests at the optimal scales (Table 1)
-    "power": {"total": "optimal", "cmb": None, "noise": None, "foregrounds": None, "sources": None},
-    # the cumulant fit and the source-only cumulants (Tables 2-5)
-    "fit": {"total": "fit", "cmb": None, "noise": None, "foregrounds": None, "sources": "fit"},
-}
-
 
 #: The precision of the simulated maps and their transforms; the random draws, the pixel-level
 #: sums and the moments are float64 in either.  float32 changes every statistic by under 1e-3
@@ -95,349 +63,6 @@ OUTPUTS = {
 #: cheap enough for the transforms to matter (bench_patch.py --dtype, interleaved in one
 #: sitting: the closing note of #12); float64 stays an option for comparison.
 MAP_DTYPE = np.float32
-
-#: Detail bands of a 2-D DWT level, in PyWavelets' order (cH, cV, cD).
-DWT_BANDS = ("h", "v", "d")
-
-
-def dwt_levels(npix: int, wavelet: str) -> int:
-    """Levels of a periodic DWT of an ``npix``-wide map: as many as PyWavelets allows.
-
-    Parameters
-    ----------
-    npix : int
-        The side of the map (pixels).
-    wavelet : str
-        A PyWavelets Daubechies wavelet (``"db2"``: 4 taps, ``"db4"``: 8).
-
-    Returns
-    -------
-    int
-        ``pywt.dwt_max_level`` of the side for the wavelet's filter length (0: none).
-
-    Raises
-    ------
-    ValueError
-        If PyWavelets knows no such wavelet.
-    """
-    import pywt
-
-    try:
-        w = pywt.Wavelet(wavelet)
-    except ValueError as err:
-        raise ValueError(f"unknown Daubechies wavelet {wavelet!r} (PyWavelets names such as 'db2', 'db4')") from err
-    return pywt.dwt_max_level(npix, w.dec_len)
-
-
-@dataclass(frozen=True)
-class SkyInputs:
-    """What a channel's patches are drawn from, loaded once per job.
-
-    Parameters
-    ----------
-    cl : numpy.ndarray
-        The lensed CMB C_l for l = 0, 1, ... ((Delta T / T)^2 sr,
-        :func:`psng.sky.spectra.read_cl`).
-    scales : dict
-        The optimal and fit scales of MHW1-3 as rule optimal_scales writes them: ``"mhwN"`` ->
-        ``scale_arcmin`` (R_opt, arcmin) and ``fit_scales_arcmin`` (arcmin), among others.
-    noise : psng.sky.noise.NoiseModel
-        The noise model (per-pixel rms maps, Delta T / T).
-    counts : psng.sky.counts.SourceCounts, optional
-        The counts model (dn/dS in Jy^-1 sr^-1), for jobs with sources (default None).
-    foregrounds : psng.sky.foregrounds.ForegroundPool, optional
-        The channel's Galactic-foreground region pool (Delta T / T), for jobs with foregrounds
-        (default None).
-    """
-
-    cl: np.ndarray
-    scales: dict
-    noise: NoiseModel
-    counts: SourceCounts | None = None
-    foregrounds: ForegroundPool | None = None
-
-    @classmethod
-    def from_files(
-        cls, *, cl, scales, channel: Channel, noise_model: str, patch: FlatPatch, counts=None, noise_pool=None, foregrounds=None
-    ) -> SkyInputs:
-        """A channel's sky inputs read from the workflow's files.
-
-        Parameters
-        ----------
-        cl : str or pathlib.Path
-            The C_l file (rule cmb_spectrum, :func:`psng.sky.spectra.read_cl`).
-        scales : str or pathlib.Path
-            The JSON file of the optimal scales (rule optimal_scales).
-        channel : psng.sky.instrument.Channel
-            The channel (its zone rms for uniform noise).
-        noise_model : str
-            ``"uniform"`` or ``"scanning"``.
-        patch : psng.flatsky.FlatPatch
-            The patch geometry.
-        counts : str or pathlib.Path, optional
-            The JSON file of the counts model (rule counts_model; default None: no sources).
-        noise_pool : str or pathlib.Path, optional
-            The rms-map pool (rule rms_pool), for ``noise_model`` scanning (default None).
-        foregrounds : str or pathlib.Path, optional
-            The foreground pool (rule foreground_pool; default None: no foregrounds).
-
-        Returns
-        -------
-        SkyInputs
-            The inputs, loaded.
-
-        Raises
-        ------
-        psng.integrity.IntermediateFileError
-            If a file is unreadable or another channel's (the scales' ``channel``, the counts
-            model's ``channel_ghz``, the pools' channel), or a pool's array differs from its digest.
-        """
-        from psng.integrity import IntermediateFileError, load_json, rm_fix
-        from psng.sky.counts import from_json_dict
-        from psng.sky.instrument import noise_model as make_noise
-        from psng.sky.spectra import read_cl
-
-        scales = load_json(scales, {"channel": channel.name})
-        if counts is not None:
-            path, counts = counts, load_json(counts)
-            made_for = counts["model"]["channel_ghz"]
-            if not np.isclose(made_for, channel.frequency_ghz):
-                raise IntermediateFileError(
-                    f"{path}: a counts model of {made_for} GHz, this job's channel is {channel.frequency_ghz} GHz "
-                    f"(another channel's file copied over it?): {rm_fix(path)}"
-                )
-            counts = from_json_dict(counts)
-        return cls(
-            cl=read_cl(cl),
-            scales=scales,
-            noise=make_noise(noise_model, channel, patch, noise_pool),
-            counts=counts,
-            foregrounds=None if foregrounds is None else ForegroundPool.load(foregrounds, channel=channel.name),
-        )
-
-    @classmethod
-    def load(cls, files, channel: Channel, noise_model: str, patch: FlatPatch) -> SkyInputs:
-        """A channel's sky inputs from a rule's input files (:meth:`from_files`).
-
-        Parameters
-        ----------
-        files : snakemake.io.InputFiles or object
-            ``snakemake.input``: ``cl``, ``scales`` and, each a file or a list of zero or one
-            file (or absent), ``counts``, ``noise`` (the rms-map pool), ``foregrounds``.
-        channel : psng.sky.instrument.Channel
-            The channel.
-        noise_model : str
-            ``"uniform"`` or ``"scanning"``.
-        patch : psng.flatsky.FlatPatch
-            The patch geometry.
-
-        Returns
-        -------
-        SkyInputs
-            The inputs, loaded.
-
-        Raises
-        ------
-        ValueError
-            If ``counts``, ``noise`` or ``foregrounds`` lists more than one file.
-        """
-
-        def one(name):
-            found = getattr(files, name, None) or []
-            found = [found] if isinstance(found, (str, Path)) else list(found)
-            if len(found) > 1:
-                raise ValueError(f"input {name!r}: one file expected, got {len(found)}: {found}")
-            return found[0] if found else None
-
-        return cls.from_files(
-            cl=files.cl,
-            scales=files.scales,
-            channel=channel,
-            noise_model=noise_model,
-            patch=patch,
-            counts=one("counts"),
-            noise_pool=one("noise"),
-            foregrounds=one("foregrounds"),
-        )
-
-
-@dataclass(frozen=True)
-class SimJob:
-    """One simulation job's share of the Monte Carlo: set, case, noise zone and patch indices.
-
-    Parameters
-    ----------
-    sim_set : str
-        The simulation set (:data:`psng.labels.SIM_SETS`).
-    case : str or None
-        The case (``gaussian``, ``nosources`` or a flux limit such as ``400mJy``); None: the
-        set's background, shared by its cases (:func:`simulate_background`).
-    zone : str
-        The noise zone.
-    patches : range
-        The patch indices, within the (set, zone).
-    half_sky_size : int, optional
-        Patches per half sky of the zone (fit set): the patches of half sky h are
-        ``h * half_sky_size ...`` (default None: no half skies).
-    stream_purpose : str, optional
-        Replaces the set in the stream key, for checks that need a sky of their own (default
-        None: the set itself).
-    """
-
-    sim_set: str
-    case: str | None
-    zone: str
-    patches: range
-    half_sky_size: int | None = None
-    stream_purpose: str | None = None
-
-    @property
-    def flux_limit_jy(self) -> float | None:
-        """The case's flux limit (Jy); None for a case without sources or the background."""
-        return None if self.case is None else case_flux_limit(self.case)
-
-
-@dataclass(frozen=True)
-class Product:
-    """One statistic row per patch: a component under a filter at a scale.
-
-    Parameters
-    ----------
-    component : str
-        ``total``, ``cmb``, ``noise``, ``foregrounds`` or ``sources``.
-    filter : str
-        ``pixel``, ``beam``, ``mhw1`` ... ``mhw3`` or a Daubechies wavelet (``db2`` ...).
-    scale_arcmin : float, optional
-        The wavelet scale R (arcmin); None for ``pixel``, ``beam`` and DWT rows.
-    scale_offset_arcmin : float, optional
-        R - R_opt (arcmin), 0 at the optimal scale; None where there is no scale.
-    dwt_level : int, optional
-        The DWT level, 1 the finest; None but for DWT rows.
-    dwt_band : str, optional
-        The DWT detail band, ``h``, ``v`` or ``d``; None but for DWT rows.
-    """
-
-    component: str
-    filter: str
-    scale_arcmin: float | None = None
-    scale_offset_arcmin: float | None = None
-    dwt_level: int | None = None
-    dwt_band: str | None = None
-
-    @property
-    def is_dwt(self) -> bool:
-        """Whether the row is a DWT level and band of the observed total map."""
-        return self.dwt_level is not None
-
-    @property
-    def in_fourier(self) -> bool:
-        """Whether the row is computed by a Fourier transfer and an inverse FFT.
-
-        The rest are real-space maps (every "pixel" row, the noise "beam" row, which is the
-        noise as drawn, and the DWT rows, computed from the observed total map).
-        """
-        return self.filter != "pixel" and not self.is_dwt and not (self.component == "noise" and self.filter == "beam")
-
-    @property
-    def mhw_order(self) -> int | None:
-        """The order n of an MHWn row (1, 2 or 3); None for the other filters."""
-        return mhw_order(self.filter) if self.filter.startswith("mhw") else None
-
-
-def products_for(
-    sim_set: str,
-    has_sources: bool,
-    scales: dict,
-    has_foregrounds: bool = False,
-    daubechies=(),
-    npix: int | None = None,
-    outputs: dict | None = None,
-) -> list[Product]:
-    """The rows recorded per patch in ``sim_set``.
-
-    Per component (sources and foregrounds only where the job has them), its ``pixel`` and
-    ``beam`` rows and the MHW1-3 rows at the scales :data:`OUTPUTS` names; in the
-    :data:`DWT_SETS`, the total's DWT rows of each wavelet, level and band.
-
-    Parameters
-    ----------
-    sim_set : str
-        The simulation set, a key of :data:`OUTPUTS`.
-    has_sources : bool
-        Whether the job has sources (a flux limit).
-    scales : dict
-        ``"mhw1"`` .. ``"mhw3"`` -> ``{"scale_arcmin": R_opt, "fit_scales_arcmin": [...]}``
-        (arcmin), as written by the optimal-scale rule.
-    has_foregrounds : bool, optional
-        Whether the job has Galactic foregrounds (default False).
-    daubechies : sequence of str, optional
-        The DWT wavelets of the :data:`DWT_SETS` (PyWavelets names; default none).
-    npix : int, optional
-        The patch side (pixels), which sets the DWTs' number of levels; needed with
-        ``daubechies`` in a DWT set.
-    outputs : dict, optional
-        Component -> scales (``None``, ``"optimal"`` or ``"fit"``), as in :data:`OUTPUTS`:
-        replaces the set's own, for a job that needs fewer rows (default the set's).
-
-    Returns
-    -------
-    list of Product
-        The rows, in the order of the job's table.
-
-    Raises
-    ------
-    ValueError
-        If ``sim_set`` is unknown, or a wavelet is unknown (:func:`dwt_levels`).
-    """
-    if sim_set not in OUTPUTS:
-        raise ValueError(f"unknown sim_set {sim_set!r} (known: {SIM_SETS})")
-    out = []
-    for component, which in (OUTPUTS[sim_set] if outputs is None else outputs).items():
-        if (component == "sources" and not has_sources) or (component == "foregrounds" and not has_foregrounds):
-            continue
-        out += [Product(component, "pixel"), Product(component, "beam")]
-        if which is None:
-            continue
-        for n in MHW_ORDERS:
-            entry = scales[f"mhw{n}"]
-            r_opt = float(entry["scale_arcmin"])
-            chosen = [r_opt] if which == "optimal" else [float(r) for r in entry["fit_scales_arcmin"]]
-            out += [Product(component, f"mhw{n}", r, round(r - r_opt, 9)) for r in chosen]
-    if sim_set in DWT_SETS:
-        for wavelet in daubechies:
-            for level in range(1, dwt_levels(npix, wavelet) + 1):
-                out += [Product("total", wavelet, dwt_level=level, dwt_band=band) for band in DWT_BANDS]
-    return out
-
-
-def fft_count(products: list[Product]) -> dict:
-    """The real 2-D FFTs that one patch of a job with these rows costs (:func:`simulate_chunk`).
-
-    ``forward``: the CMB's white noise, the noise map and the sources' map; ``inverse``: the
-    CMB pixel map and one per Fourier row, less the foreground rows (the maps of the pool are
-    transformed once per job, not per patch).
-
-    Parameters
-    ----------
-    products : list of Product
-        The job's rows (:func:`products_for`).
-
-    Returns
-    -------
-    dict
-        ``forward`` and ``inverse`` (FFTs per patch), and ``forward_per_case`` and
-        ``inverse_per_case``: those that depend on the case (the sources and the total), the
-        rest being the same in every case of a set.
-    """
-    components = {p.component for p in products}
-    has_sources = "sources" in components
-    inverse_case = sum(p.in_fourier for p in products if p.component in ("total", "sources"))
-    return {
-        "forward": 2 + has_sources,
-        "inverse": 1 + sum(p.in_fourier for p in products if p.component != "foregrounds"),
-        "forward_per_case": int(has_sources),
-        "inverse_per_case": inverse_case,
-    }
 
 
 #: The components that do not depend on the case (the flux limit): in a set of several cases,
@@ -486,13 +111,13 @@ def simulate_chunk(
     timings : dict, optional
         If given, accumulates the seconds spent in "generation", "filtering" and "statistics".
     outputs : dict, optional
-        Component -> scales; replaces the set's :data:`OUTPUTS` (default the set's).
+        Component -> scales; replaces the set's :data:`psng.simulation.products.OUTPUTS` (default the set's).
     background : psng.simulation.background.BackgroundFiles, optional
         The case-independent part of the same patches (set, channel, zone), as
         :func:`simulate_background` wrote it; default None: each patch's is drawn here.
     background_config : dict, optional
         The configuration slice that the background job of these patches was given
-        (:func:`background_config`), which its files must record (default None: not checked).
+        (:func:`psng.simulation.jobs.background_config`), which its files must record (default None: not checked).
 
     Returns
     -------
@@ -583,7 +208,7 @@ def simulate_background(
     timings : dict, optional
         If given, accumulates the seconds spent per stage.
     config : dict, optional
-        The job's configuration slice (:func:`background_config`), recorded with its SHA-256 in
+        The job's configuration slice (:func:`psng.simulation.jobs.background_config`), recorded with its SHA-256 in
         the files' identity (default None: not recorded).
 
     Raises
@@ -604,34 +229,6 @@ def simulate_background(
     identity = background_identity(job, channel, seed, sim.background_labels, border, sky.counts, config)
     work = sim.work.total_obs
     write_background(spectra_path, rows_path, identity, backgrounds(), len(job.patches), work.shape, work.dtype, len(sim.background_labels))
-
-
-#: The params of rule simulate_background, which the jobs that read its files (rule
-#: simulate_chunk) have too: the configuration slice whose SHA-256 the files record
-#: (:func:`background_config`; tests/test_integrity.py keeps it the rule's).
-BACKGROUND_PARAMS = ("seed", "patch", "instrument", "noise", "patches")
-
-
-def background_config(params, *, sim_set: str, channel: str, zone: str, chunk: str) -> dict:
-    """The configuration slice of a background job: :data:`BACKGROUND_PARAMS` of a rule's params and the job's cell.
-
-    What the background job records in its files (:func:`simulate_background`) and what a flux
-    limit's job of the same patches expects there (:func:`simulate_chunk`).
-
-    Parameters
-    ----------
-    params : mapping
-        The params of the rule (simulate_background or simulate_chunk; Snakemake's params or a dict).
-    sim_set, channel, zone, chunk : str
-        The job's set, channel, noise zone and chunk (``"000"``: its wildcards).
-
-    Returns
-    -------
-    dict
-        The params of :data:`BACKGROUND_PARAMS`, then ``sim_set``, ``channel``, ``zone``, ``chunk``.
-    """
-    values = dict(params.items())
-    return {**{key: values[key] for key in BACKGROUND_PARAMS}, "sim_set": sim_set, "channel": channel, "zone": zone, "chunk": chunk}
 
 
 def background_identity(
@@ -657,7 +254,7 @@ def background_identity(
     counts : psng.sky.counts.SourceCounts or None
         The counts model of the sources (None: no sources).
     config : dict, optional
-        The background job's configuration slice (:func:`background_config`; default None: the
+        The background job's configuration slice (:func:`psng.simulation.jobs.background_config`; default None: the
         identity has no ``chunk``, ``config`` and ``config_hash``).
 
     Returns
@@ -685,127 +282,6 @@ def background_identity(
     if config is not None:
         identity.update(job_identity(config))  # config and config_hash, as the files hold them
     return identity
-
-
-def chunk_job(
-    job: SimJob,
-    channel: Channel,
-    patch: FlatPatch,
-    sky: SkyInputs,
-    seed: int,
-    *,
-    daubechies=(),
-    border: int = 0,
-    background_files=(),
-    background_config: dict | None = None,
-) -> pa.Table:
-    """:func:`simulate_chunk` as a workflow job runs it (rule simulate_chunk).
-
-    The patches' case-independent part is read from ``background_files`` where given, and a
-    line on stdout says the job's wall time per patch.
-
-    Parameters
-    ----------
-    job : SimJob
-        The set, case, zone and patches.
-    channel : psng.sky.instrument.Channel
-        The channel.
-    patch : psng.flatsky.FlatPatch
-        The patch geometry.
-    sky : SkyInputs
-        What the patches are drawn from.
-    seed : int
-        The workflow's seed.
-    daubechies : sequence of str, optional
-        The DWT wavelets of the :data:`DWT_SETS` (default none).
-    border : int, optional
-        Pixels left out at each edge of the statistics (default 0).
-    background_files : sequence of str or pathlib.Path, optional
-        The set's background job's files, ``[spectra, rows]`` as
-        :data:`psng.config.plan.BACKGROUND_FILES` names them (default empty: drawn here).
-    background_config : dict, optional
-        The configuration slice of that background job (:func:`background_config`), which its
-        files must record (default None: not checked).
-
-    Returns
-    -------
-    pyarrow.Table
-        The rows of :func:`simulate_chunk`.
-    """
-    t0 = time.perf_counter()
-    background = BackgroundFiles.of(background_files)
-    try:
-        table = simulate_chunk(
-            job, channel, patch, sky, seed, daubechies=daubechies, border=border, background=background, background_config=background_config
-        )
-    finally:
-        if background is not None:
-            background.close()
-    seconds, n = time.perf_counter() - t0, len(job.patches)
-    how = "background read" if background else "background drawn"
-    threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
-    per_patch = f"{1e3 * seconds / n:.2f} ms per patch"
-    print(f"{n} patches, {table.num_rows} rows in {seconds:.2f} s ({per_patch}, {how}; OPENBLAS_NUM_THREADS={threads})")
-    return table
-
-
-def background_job(
-    job: SimJob, channel: Channel, patch: FlatPatch, sky: SkyInputs, seed: int, spectra_path, rows_path, *, border: int = 0, config=None
-) -> None:
-    """:func:`simulate_background` as a workflow job runs it (rule simulate_background).
-
-    A line on stdout says its wall time per patch.
-
-    Parameters
-    ----------
-    job : SimJob
-        The set, zone and patches.
-    channel : psng.sky.instrument.Channel
-        The channel.
-    patch : psng.flatsky.FlatPatch
-        The patch geometry.
-    sky : SkyInputs
-        What the patches are drawn from.
-    seed : int
-        The workflow's seed.
-    spectra_path, rows_path : str or pathlib.Path
-        The two files written.
-    border : int, optional
-        Pixels left out at each edge of the statistics (default 0).
-    config : dict, optional
-        The job's configuration slice (:func:`background_config`), recorded in the files
-        (default None).
-    """
-    t0 = time.perf_counter()
-    simulate_background(job, channel, patch, sky, seed, spectra_path, rows_path, border=border, config=config)
-    seconds, n = time.perf_counter() - t0, len(job.patches)
-    print(f"{n} patches in {seconds:.2f} s ({1e3 * seconds / n:.2f} ms per patch)")
-
-
-def job_record(params, sky: SkyInputs | None = None, **cell) -> dict:
-    """The provenance a simulation job writes into its Parquet file's metadata.
-
-    For :func:`psng.io.write_table`.
-
-    Parameters
-    ----------
-    params : mapping
-        The rule's params (a mapping, or Snakemake's params with ``items()``).
-    sky : SkyInputs, optional
-        The job's sky: its scales of MHW1-3 are recorded under ``scales`` (default None: not).
-    **cell
-        The job's cell (set, channel, case, zone, ...).
-
-    Returns
-    -------
-    dict
-        The params, then the cell, then ``scales`` (``"mhwN"`` -> its entry, arcmin).
-    """
-    record = dict(params.items())
-    record.update(cell)
-    if sky is not None:
-        record["scales"] = {k: v for k, v in sky.scales.items() if k.startswith("mhw")}
-    return record
 
 
 def _stream_key(job: SimJob, seed: int, channel: Channel, index) -> dict:
@@ -999,34 +475,6 @@ def _label(p: Product) -> str:
     """A background row's name in the files of :func:`simulate_background`."""
     scale = "" if p.scale_arcmin is None else f"@{p.scale_arcmin:g}"
     return f"{p.component}/{p.filter}{scale}"
-
-
-def dwt_moments(sky_map: np.ndarray, wavelet: str) -> dict:
-    """Central moments mu2, mu3, mu4 of the detail coefficients of a periodic 2-D DWT of ``sky_map``.
-
-    PyWavelets' ``wavedec2`` in ``periodization`` mode, as many levels as :func:`dwt_levels`.
-
-    Parameters
-    ----------
-    sky_map : numpy.ndarray
-        A square map (Delta T / T), shape (npix, npix).
-    wavelet : str
-        A PyWavelets Daubechies wavelet (``"db2"`` ...).
-
-    Returns
-    -------
-    dict
-        (level, band) -> mu2, mu3, mu4 of the band's coefficients (the transform is orthonormal:
-        (Delta T / T)^2, ^3, ^4), shape (3,); level 1 is the finest, bands :data:`DWT_BANDS`
-        (cH, cV, cD).
-    """
-    import pywt
-
-    coeffs = pywt.wavedec2(sky_map, wavelet, mode="periodization", level=dwt_levels(sky_map.shape[0], wavelet))
-    n = len(coeffs) - 1  # coeffs[1] is the coarsest level's (cH, cV, cD)
-    bands = [(n - k, band, c) for k in range(n) for band, c in zip(DWT_BANDS, coeffs[1 + k], strict=True)]
-    central = moments_of_each([c for _, _, c in bands])
-    return {(level, band): central[j] for j, (level, band, _) in enumerate(bands)}
 
 
 @dataclass(frozen=True)

@@ -129,11 +129,11 @@ def noise_model(model: str, channel: Channel, patch, pool_file: str | Path | Non
         The patch the rms maps cover.
     pool_file : str or pathlib.Path, optional
         The channel's rms-map pool (rule rms_pool), needed by ``scanning``: it must be the
-        channel's (:meth:`psng.sky.scanning.RmsMapPool.load`).
+        channel's (:meth:`psng.sky.rms_pool.RmsMapPool.load`).
 
     Returns
     -------
-    psng.sky.noise.UniformNoise or psng.sky.scanning.RmsMapPool
+    psng.sky.noise.UniformNoise or psng.sky.rms_pool.RmsMapPool
         A :class:`psng.sky.noise.NoiseModel`: per-pixel rms maps in Delta T / T.
 
     Raises
@@ -148,7 +148,7 @@ def noise_model(model: str, channel: Channel, patch, pool_file: str | Path | Non
             raise ConfigError(f"config key 'instrument.{channel.name}.noise_rms': missing: the uniform noise model needs it")
         return UniformNoise(patch, dict(channel.noise_rms))
     if model == "scanning":
-        from psng.sky.scanning import RmsMapPool
+        from psng.sky.rms_pool import RmsMapPool
 
         if pool_file is None:
             raise ConfigError("config key 'noise.model': 'scanning' needs the channel's rms-map pool (rule rms_pool)")

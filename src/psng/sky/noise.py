@@ -5,7 +5,7 @@ channel's zone (``high`` or ``low`` noise).
 
 Noise models share one interface, :class:`NoiseModel`: ``rms_map(zone, rng)`` returns the
 per-pixel rms of one patch.  :class:`UniformNoise` is a constant rms per zone; maps from a
-scanning strategy (:class:`psng.sky.scanning.RmsMapPool`) plug in through the same method.
+scanning strategy (:class:`psng.sky.rms_pool.RmsMapPool`) plug in through the same method.
 """
 
 from __future__ import annotations

@@ -3,8 +3,10 @@
 from psng.config.schema import DEFAULT_CONFIG, load, merge, validate
 from psng.sky.counts import power_law
 from psng.sky.spectra import camb_lensed_tt
-from psng.sphere.healpix import pixel_side_arcmin, pixel_window, write_map
+from psng.sphere.fitsio import write_map
+from psng.sphere.healpix import lmax_of, pixel_side_arcmin
 from psng.sphere.maps import synthetic_map
+from psng.sphere.windows import pixel_window
 
 #: The faintest source of ``--powerlaw`` (Jy): those below add under 1e-5 of K3 for alpha = 2.3.
 S_MIN_JY = 1e-3
@@ -36,7 +38,7 @@ def main(argv=None) -> int:
         config = merge(config, load(args.configfile))
     config = validate(config)
     block = config["instrument"][args.channel]
-    lmax = 3 * args.nside - 1
+    lmax = lmax_of(args.nside)
     cl = camb_lensed_tt(config["cosmology"], max(lmax, 2))
     counts, s_lim = None, None
     if args.powerlaw:

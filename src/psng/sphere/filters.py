@@ -63,7 +63,6 @@ __all__ = [
     "synthesis",
     "analysis",
     "filter_map",
-    "filtered_source_cumulant",
     "optimal_scale",
     "channel_optimal_scales",
 ]
@@ -100,7 +99,7 @@ def mhw_window(n: int, scale_rad: float, lmax: int) -> np.ndarray:
 def map_window(fwhm_arcmin: float, lmax: int, pixel_window: np.ndarray | None = None) -> np.ndarray:
     """W_l, what a map saw of a multipole l of the sky: the Gaussian beam b_l = exp(-l (l + 1) gamma^2 / 2)
     (gamma = FWHM / sqrt(8 ln 2), eq. 4), times the HEALPix pixel window w_l where given
-    (:func:`psng.sphere.healpix.pixel_window`: a map whose pixels average the sky; None for a map
+    (:func:`psng.sphere.windows.pixel_window`: a map whose pixels average the sky; None for a map
     that samples the beam-convolved sky at pixel centres).
 
     Parameters
@@ -117,7 +116,7 @@ def map_window(fwhm_arcmin: float, lmax: int, pixel_window: np.ndarray | None = 
     numpy.ndarray
         W_l, l = 0 ... lmax, dimensionless.
     """
-    from psng.sphere.healpix import beam_window
+    from psng.sphere.windows import beam_window
 
     window = beam_window(fwhm_arcmin, int(lmax))
     if pixel_window is not None:
@@ -270,29 +269,6 @@ class SphereKernel:
         Parseval sum sum_l (2l + 1) / (4 pi) k_l^2."""
         theta, w = self.quadrature(m, n_nodes)
         return float(w @ self.profile(theta) ** m)
-
-
-def filtered_source_cumulant(m: int, kernel: SphereKernel, flux_moment: float, g_sr_per_jy: float) -> float:
-    """K_m of the filtered map (Delta T / T)^m of Poisson sources: (int S^m dn/dS dS) g^m int K^m dOmega.
-
-    Parameters
-    ----------
-    m : int
-        Order of the cumulant (2, 3, 4).
-    kernel : SphereKernel
-        The filter and the map's window.
-    flux_moment : float
-        int S^m dn/dS dS, Jy^m sr^-1 (for N sources of fluxes S_i on the whole sky:
-        sum S_i^m / (4 pi)).
-    g_sr_per_jy : float
-        g(x) of eq. 28 (:func:`psng.units.flux_to_temperature_factor`), sr / Jy.
-
-    Returns
-    -------
-    float
-        K_m, (Delta T / T)^m.
-    """
-    return float(flux_moment) * float(g_sr_per_jy) ** m * kernel.cumulant_factor(m)
 
 
 # --- harmonic transforms of HEALPix maps (ducc0.sht) ---------------------------------

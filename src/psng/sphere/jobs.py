@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from psng.sphere.filters import channel_optimal_scales, map_window, white_noise_power
+from psng.sphere.healpix import lmax_of
 
 __all__ = [
     "named_files",
@@ -75,7 +76,7 @@ def sphere_spectrum(cosmology: dict, nside: int) -> tuple[np.ndarray, str]:
     """
     from psng.sky.spectra import camb_lensed_tt
 
-    lmax = 3 * int(nside) - 1
+    lmax = lmax_of(nside)
     t0 = time.perf_counter()
     cl = camb_lensed_tt(cosmology, lmax)
     print(f"CAMB lensed TT to l = {lmax} in {time.perf_counter() - t0:.1f} s")
@@ -223,7 +224,7 @@ def sphere_scales(cl: np.ndarray, window: np.ndarray, rms: np.ndarray, channel: 
         (Delta T / T)^2 sr) and per ``mhwN`` the scale (arcmin), R / gamma and the
         amplification lambda (dimensionless).
     """
-    lmax = 3 * int(nside) - 1
+    lmax = lmax_of(nside)
     n_l = noise_power_of(rms)
     t0 = time.perf_counter()
     scales = channel_optimal_scales(cl, beam["fwhm_arcmin"], n_l, lmax, window)
@@ -260,7 +261,7 @@ def scales_job(files: dict, beam: dict, channel: str, nside: int, noise_params: 
     from psng.sky.spectra import read_cl
     from psng.sphere.noise import load_noise
 
-    lmax = 3 * int(nside) - 1
+    lmax = lmax_of(nside)
     noise = load_noise(files["noise"], noise_identity(channel, nside, noise_params))
     record = sphere_scales(read_cl(files["cl"]), read_window(files["window"], lmax), noise["rms"], channel, beam, nside)
     Path(output).write_text(json.dumps(record, indent=2))

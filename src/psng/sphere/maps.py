@@ -1295,7 +1295,8 @@ def null_rms(
     numpy.ndarray
         rms per pixel (Delta T / T, RING).
     """
-    from psng.sphere.healpix import read_map, zone_rms_map
+    from psng.sphere.fitsio import read_map
+    from psng.sphere.healpix import zone_rms_map
 
     if entry.rms:
         rms = np.nan_to_num(read_map(rms_file, entry.units), nan=0.0)
@@ -1355,7 +1356,8 @@ def mask_job(entry: MapEntry, map_file, mask_file, output) -> Regions:
     ConfigError
         If fewer than two regions are wholly kept (naming ``maps.<name>.mask`` / ``b_min_deg``).
     """
-    from psng.sphere.healpix import nside_of, read_map
+    from psng.sphere.fitsio import read_map
+    from psng.sphere.healpix import nside_of
 
     sky = read_map(map_file)
     keep = np.isfinite(sky)
@@ -1439,7 +1441,7 @@ def scales_job(entry: MapEntry, files: dict, beam: dict, noise: dict, output) ->
     from pathlib import Path
 
     from psng.sky.spectra import read_cl
-    from psng.sphere.healpix import read_header
+    from psng.sphere.fitsio import read_header
     from psng.sphere.jobs import read_window, sphere_scales
 
     nside = read_header(files["map"])["nside"]
@@ -1495,7 +1497,7 @@ def map_job(entry: MapEntry, files: dict, beam: dict, params: dict, output, nthr
         The rows written.
     """
     from psng.io import write_table
-    from psng.sphere.healpix import read_map
+    from psng.sphere.fitsio import read_map
 
     setup = analysis_of(entry, files["keep"], files["scales"], beam["fwhm_arcmin"], files.get("window"), nthreads)
     t0 = time.perf_counter()

@@ -54,7 +54,7 @@ from psng.io import PATCH_SCHEMA
 from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_ORDERS, case_label
 from psng.seeds import stream
 from psng.sphere.filters import SphereKernel, analysis, map_window, synthesis
-from psng.sphere.healpix import gaussian_alm
+from psng.sphere.healpix import gaussian_alm, lmax_of
 from psng.sphere.regions import WHOLE_SKY, WHOLE_SKY_ZONE, Regions, region_statistics
 from psng.sphere.sources import point_source_alm, uniform_directions
 from psng.units import flux_to_temperature_factor
@@ -352,7 +352,7 @@ class SphereSky:
     @property
     def lmax(self) -> int:
         """The band limit of the map and its a_lm, lmax = 3 nside - 1."""
-        return 3 * self.nside - 1
+        return lmax_of(self.nside)
 
     @property
     def window_l(self) -> np.ndarray:

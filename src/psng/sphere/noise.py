@@ -26,7 +26,7 @@ of the paper): the same scan, binned in HEALPix pixels instead of 3' patch pixel
   hit map of Figure 1, as for the patches.
 - **rms** (:func:`rms_map`): proportional to 1 / sqrt(hits), each zone normalised so that its
   mean rms per HEALPix pixel is the paper's zone rms per 3' pixel scaled to the HEALPix pixel
-  (white noise: rms x pixel side constant), as :func:`psng.sky.scanning.rms_from_hits` and
+  (white noise: rms x pixel side constant), as :func:`psng.sky.rms_pool.rms_from_hits` and
   :func:`psng.sphere.healpix.zone_rms_map` do.
 
 **Unobserved pixels** (:func:`observed_hits`).  A pixel without a sample has no measurement
@@ -72,7 +72,8 @@ from pathlib import Path
 
 import numpy as np
 
-from psng.sky.scanning import HIT_QUANTILES, ScanRings, channel_rings, pool_k4
+from psng.sky.rms_pool import HIT_QUANTILES, pool_k4
+from psng.sky.scanning import ScanRings, channel_rings
 from psng.sphere.healpix import low_zone_map, nside_of, pixel_side_arcmin
 
 __all__ = [
@@ -374,7 +375,7 @@ def rms_map(hits: np.ndarray, low_zone: np.ndarray, noise_rms: dict, nside: int,
     Within a zone rms = c_zone / sqrt(hits); c_zone makes the zone's mean rms per HEALPix pixel
     noise_rms[zone] x pixel_arcmin / side(nside) (white noise: rms x pixel side constant, as
     :func:`psng.sphere.healpix.zone_rms_map`), the full-sky form of
-    :func:`psng.sky.scanning.rms_from_hits`.  A zone without pixels is skipped.
+    :func:`psng.sky.rms_pool.rms_from_hits`.  A zone without pixels is skipped.
 
     Parameters
     ----------
@@ -424,7 +425,7 @@ def rms_map(hits: np.ndarray, low_zone: np.ndarray, noise_rms: dict, nside: int,
 
 
 def noise_k4(rms: np.ndarray) -> tuple[float, float]:
-    """K4 of white noise with this rms per pixel, over the pixels (:func:`psng.sky.scanning.pool_k4`).
+    """K4 of white noise with this rms per pixel, over the pixels (:func:`psng.sky.rms_pool.pool_k4`).
 
     K4 = 3 Var(sigma^2) and K4 / sigma^4 = 3 Var(sigma^2) / <sigma^2>^2 over the pixels
     (equal-area HEALPix pixels: over the sky).
@@ -495,7 +496,7 @@ def channel_noise(
         ``low_zone``: the same shape, bool; ``summary``: a JSON-able dict of ``channel``,
         ``nside``, ``hits_nside`` (the hit pattern's resolution, :func:`observed_hits`),
         ``unobserved_pixels`` and ``unobserved_fraction`` at ``nside``, ``binned_samples``,
-        ``total_hits``, ``hit_quantiles`` (:data:`psng.sky.scanning.HIT_QUANTILES` -> hits per
+        ``total_hits``, ``hit_quantiles`` (:data:`psng.sky.rms_pool.HIT_QUANTILES` -> hits per
         pixel at ``nside``, zeros included), ``low_zone_fraction`` (of the map's pixels),
         ``mean_rms`` (zone -> mean rms per HEALPix pixel, Delta T / T), ``k4_over_sigma4``
         (``all``, ``high``, ``low``: :func:`noise_k4`) and ``seconds``.

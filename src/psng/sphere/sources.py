@@ -10,13 +10,13 @@ positions: ducc0's adjoint non-uniform transform).  After the beam b_l, the map 
   pixel is taken from the band-limited sky at the centres of the pixel's 4^k nested sub-pixels
   (nside 2^k nside), Richardson-extrapolated from levels k - 1 and k (the sub-pixel mean
   converges like 4^-k).  Its harmonic content is a_lm b_l w_l (w_l the pixel window,
-  :func:`psng.sphere.healpix.pixel_window`), on average over pixels;
+  :func:`psng.sphere.windows.pixel_window`), on average over pixels;
 - ``pixel_centres``: the beam-convolved sky sampled at the pixel centres (synthesis at the
   map's nside): harmonic content a_lm b_l, no pixel window;
 - ``binned``: each source's flux put in the pixel that contains it (g S / A_p), then the beam
-  applied in harmonic space (analysis, b_l, synthesis: :func:`psng.sphere.healpix.synthetic_sky`
-  does this).  The analysis of a binned map sees only its values at pixel centres, so the
-  sources are moved to their pixels' centres and no pixel window appears (the quadrature
+  applied in harmonic space (analysis, b_l, synthesis).  The analysis of a binned map sees
+  only its values at pixel centres, so the sources are moved to their pixels' centres and no
+  pixel window appears (the quadrature
   (4 pi / N_pix) sum_p x_p Y*_lm(p) of a binned source is g S Y*_lm(centre)).
 """
 
@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from psng.sphere.filters import analysis, healpix_geometry, synthesis
+from psng.sphere.healpix import lmax_of
 
 __all__ = [
     "MAP_KINDS",
@@ -112,7 +113,7 @@ def subpixel_means(alm: np.ndarray, nside: int, lmax: int, levels=(0, 1, 2), nth
 def richardson(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     """The area mean from the sub-pixel means of levels k (``fine``) and k - 1 (``coarse``):
     fine + (fine - coarse) / 3, the error of a mean over 4^k sub-pixels falling as 4^-k (as in
-    :func:`psng.sphere.healpix.pixel_window`)."""
+    :func:`psng.sphere.windows.pixel_window`)."""
     return fine + (fine - coarse) / 3.0
 
 
@@ -180,7 +181,7 @@ def source_map(
     numpy.ndarray
         The map, (12 nside^2,), in the units of ``amplitude`` per sr.
     """
-    from psng.sphere.healpix import beam_window
+    from psng.sphere.windows import beam_window
 
     if kind not in MAP_KINDS:
         raise ValueError(f"kind {kind!r} not known (known: {', '.join(MAP_KINDS)})")
@@ -190,7 +191,7 @@ def source_map(
 
         pix = hp.ang2pix(nside, theta, phi)
         binned = np.bincount(pix, weights=amplitude, minlength=npix) / (4.0 * np.pi / npix)
-        lmax = 3 * nside - 1
+        lmax = lmax_of(nside)
         return synthesis(hp.almxfl(analysis(binned, lmax, iterations, nthreads), beam_window(fwhm_arcmin, lmax)), nside, lmax, nthreads)
     import healpy as hp
 
