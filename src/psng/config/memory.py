@@ -96,9 +96,9 @@ def job_memory(config: dict, floors: dict | None = None) -> dict[str, dict]:
     """The memory of the largest arrays of each kind of job that grows with the configuration.
 
     An estimate from the shapes the jobs allocate (the terms' coefficients are those of the code
-    in :mod:`psng.simulation.simulate`, :mod:`psng.sky.scanning` and :mod:`psng.sky.foregrounds`;
-    tests/test_config.py holds them to tracemalloc's peak), without the interpreter and its
-    libraries (about 100 MB per job). Jobs whose memory does not grow with the configuration
+    in :mod:`psng.simulation.simulate`, :mod:`psng.sky.scanning`, :mod:`psng.sky.rms_pool` and
+    :mod:`psng.sky.foregrounds`; tests/test_config.py holds them to tracemalloc's peak), without
+    the interpreter and its libraries (about 100 MB per job). Jobs whose memory does not grow with the configuration
     (tables, figures) are left out, as is the sphere (``sphere.nside`` is 1024 or 2048).
 
     Parameters

@@ -36,7 +36,6 @@ from psng.flatsky import FlatPatch
 __all__ = [
     "ScanStrategy",
     "STRATEGY_KEYS",
-    "POOL_FORMAT",
     "HIT_MAP_KEYS",
     "Horn",
     "FocalPlane",

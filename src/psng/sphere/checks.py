@@ -14,24 +14,7 @@ from psng.labels import ConfigError
 from psng.sphere.fitsio import MapFileError, PixelFile, read_header
 from psng.units import T_CMB_K
 
-__all__ = [
-    "MIN_NSIDE",
-    "map_header",
-    "map_values",
-    "SAMPLE_BLOCKS",
-    "SAMPLE_LEVEL",
-    "MIN_KEPT_SAMPLE",
-    "CMB_RMS_K",
-    "LEVEL_B_MIN_DEG",
-    "MAP_RMS_RANGE_K",
-    "SIGNAL_RANGE_K",
-    "MIN_SIGNAL_CORRELATION",
-    "FAR_DEG",
-    "ORDERING_MARGIN",
-    "RMS_MAP_CORRELATION",
-    "RMS_LEVEL_FACTOR",
-    "MIN_CMB_NEIGHBOUR_CORRELATION",
-]
+__all__ = ["MIN_NSIDE", "map_header", "map_values"]
 
 #: The coarsest map the analysis takes: HEALPix pixels of <= 6.9', near the paper's 3' scale (the MHW optimum needs the beam resolved).
 MIN_NSIDE = 512
