@@ -22,7 +22,8 @@ from psng.config.schema import ConfigError, check
 from psng.labels import COMBINED, MHW_FILTERS, TEST_STATISTICS
 from psng.sky.counts import power_law, to_json_dict
 from psng.sphere.filters import analysis, map_window, synthesis
-from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin, pixel_window, read_map, write_map
+from psng.sphere.fitsio import read_map, write_map
+from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin
 from psng.sphere.maps import (
     CASE_MAP,
     MAP_SCHEMA,
@@ -39,6 +40,7 @@ from psng.sphere.maps import (
 )
 from psng.sphere.montecarlo import filter_columns
 from psng.sphere.regions import region_statistics
+from psng.sphere.windows import pixel_window
 
 from .conftest import REPO
 
@@ -505,7 +507,7 @@ def bad_files(tmp_path_factory):
     (where / "text.fits").write_text("not a FITS file\n")
     fits.PrimaryHDU(np.zeros((4, 4))).writeto(where / "image.fits")
     write_map(where / "coarse.fits", np.zeros(hp.nside2npix(256)))
-    # a plausible map (checked with the configuration, psng.sphere.healpix.map_values): CMB-like
+    # a plausible map (checked with the configuration, psng.sphere.checks.map_values): CMB-like
     # power through the 70 GHz beam (rms ~90 uK_CMB) and white noise
     lmax, rng = 3 * 512 - 1, np.random.default_rng(8)
     cmb = hp.alm2map(hp.almxfl(gaussian_alm(rng, _cl(lmax), lmax), map_window(14.0, lmax)), 512, lmax=lmax)

@@ -535,10 +535,10 @@ def counts_check(
 def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
     """The unfiltered noise K4 of each channel and zone (rule noise_check): pool, simulations, paper.
 
-    From its rms-map pool (:func:`psng.sky.scanning.pool_k4`; the pool's hits per 3' pixel
-    beside it), from the pool's hit histograms (:func:`psng.sky.scanning.histogram_k4`: exact,
+    From its rms-map pool (:func:`psng.sky.rms_pool.pool_k4`; the pool's hits per 3' pixel
+    beside it), from the pool's hit histograms (:func:`psng.sky.rms_pool.histogram_k4`: exact,
     K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2 per map, and the rms of one patch's k4 that the pool
-    predicts, :func:`psng.sky.scanning.half_sky_k4` with one patch), from the gaussian set's
+    predicts, :func:`psng.sky.rms_pool.half_sky_k4` with one patch), from the gaussian set's
     noise maps, and from the paper's Table 2 noise rows.
 
     Parameters
@@ -548,7 +548,7 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
     instrument : dict
         Channel -> its ``instrument`` slice (:meth:`psng.sky.instrument.Channel.from_config`).
     pool_files : list of str or pathlib.Path
-        Each channel's rms-map pool (:func:`psng.sky.scanning.rms_pools`).
+        Each channel's rms-map pool (:func:`psng.sky.rms_pool.rms_pools`).
     rows : pandas.DataFrame
         The gaussian set's :data:`NOISE_ROWS` of every channel.
     paper : pandas.DataFrame
@@ -576,7 +576,7 @@ def noise_check(channels, instrument: dict, pool_files, rows: pd.DataFrame, pape
     from psng.integrity import load_npz
     from psng.labels import NOISE_ZONES, table2_noise_row
     from psng.sky.instrument import Channel
-    from psng.sky.scanning import half_sky_k4, histogram_k4, pool_k4
+    from psng.sky.rms_pool import half_sky_k4, histogram_k4, pool_k4
 
     out = []
     for name, pool_file in zip(channels, pool_files, strict=True):

@@ -69,7 +69,7 @@ def _memory_terms(sizes: dict) -> dict:
             (64 * 64, [("noise.scanning.samples_per_ring", 1)], "64 rings x samples_per_ring x 64 B"),
             (72, [("noise.scanning.step_hours", 1)], "72 B x spin-axis positions (duration_days x 24 / step_hours)"),
         ]
-        # psng.sky.scanning.rms_pools: the hits (int64, stacked from a list), the rms (float64 and
+        # psng.sky.rms_pool.rms_pools: the hits (int64, stacked from a list), the rms (float64 and
         # its float32 copy) of every map of a zone; the pointing periods' axes, bases and phases
         jobs["rms_pool"] = [
             (10 * 12, [sky], "10 B x 12 nside^2 of the coarse hit map and its zone masks"),
@@ -94,9 +94,9 @@ def job_memory(config: dict, floors: dict | None = None) -> dict[str, dict]:
     """The memory of the largest arrays of each kind of job that grows with the configuration.
 
     An estimate from the shapes the jobs allocate (the terms' coefficients are those of the code
-    in :mod:`psng.simulation.simulate`, :mod:`psng.sky.scanning` and :mod:`psng.sky.foregrounds`;
-    tests/test_config.py holds them to tracemalloc's peak), without the interpreter and its
-    libraries (a constant per job). Jobs whose memory does not grow with the configuration
+    in :mod:`psng.simulation.simulate`, :mod:`psng.sky.scanning`, :mod:`psng.sky.rms_pool` and
+    :mod:`psng.sky.foregrounds`; tests/test_config.py holds them to tracemalloc's peak), without
+    the interpreter and its libraries (a constant per job). Jobs whose memory does not grow with the configuration
     (tables, figures) are left out, as is the sphere (``sphere.nside`` is 1024 or 2048).
 
     Parameters

@@ -1,7 +1,7 @@
 """Instrumental noise of a simulated patch: white Gaussian noise of a per-pixel rms map.
 
 Every noise model is a :class:`NoiseModel` (``rms_map(zone, rng)``: one patch's rms map):
-:class:`UniformNoise` (one rms per zone) or the scan's :class:`psng.sky.scanning.RmsMapPool`.
+:class:`UniformNoise` (one rms per zone) or the scan's :class:`psng.sky.rms_pool.RmsMapPool`.
 """
 
 from __future__ import annotations

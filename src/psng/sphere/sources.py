@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from psng.sphere.filters import analysis, healpix_geometry, synthesis
+from psng.sphere.healpix import lmax_of
 
 __all__ = [
     "MAP_KINDS",
@@ -98,7 +99,7 @@ def subpixel_means(alm: np.ndarray, nside: int, lmax: int, levels=(0, 1, 2), nth
 def richardson(fine: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     """The area mean from the sub-pixel means of levels k (``fine``) and k - 1 (``coarse``):
     fine + (fine - coarse) / 3, the error of a mean over 4^k sub-pixels falling as 4^-k (as in
-    :func:`psng.sphere.healpix.pixel_window`)."""
+    :func:`psng.sphere.windows.pixel_window`)."""
     return fine + (fine - coarse) / 3.0
 
 
@@ -166,7 +167,7 @@ def source_map(
     numpy.ndarray
         The map, (12 nside^2,), in the units of ``amplitude`` per sr.
     """
-    from psng.sphere.healpix import beam_window
+    from psng.sphere.windows import beam_window
 
     if kind not in MAP_KINDS:
         raise ValueError(f"kind {kind!r} not known (known: {', '.join(MAP_KINDS)})")
@@ -176,7 +177,7 @@ def source_map(
 
         pix = hp.ang2pix(nside, theta, phi)
         binned = np.bincount(pix, weights=amplitude, minlength=npix) / (4.0 * np.pi / npix)
-        lmax = 3 * nside - 1
+        lmax = lmax_of(nside)
         return synthesis(hp.almxfl(analysis(binned, lmax, iterations, nthreads), beam_window(fwhm_arcmin, lmax)), nside, lmax, nthreads)
     import healpy as hp
 
