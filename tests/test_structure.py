@@ -1,10 +1,11 @@
-"""The package's structure: every module imports on its own in a fresh interpreter, the import
+"""The package's structure: every module imports on its own (no other module of the package loaded), the import
 graph between the package's modules (module-level and deferred imports alike) has no cycle, each
 module imports only from its own layer or lower ones (LAYERS), and no module imports another
 module's private name.  Each checker is also run on a made-up graph
 that breaks its rule, so that a checker that finds nothing is seen to be able to find something."""
 
 import ast
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -153,7 +154,52 @@ def test_no_module_imports_a_private_name_of_another():
     assert private_imports(imports) == []
 
 
-@pytest.mark.parametrize("module", [m for m in MODULES if not m.endswith("__main__")])
-def test_every_module_imports_alone_in_a_fresh_interpreter(module):
-    proc = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True, text=True)
+#: Run in one fresh interpreter with arguments PACKAGE MODULE...: each module in turn imported with
+#: no module of the package loaded (the package and its submodules are taken out of sys.modules
+#: before each), so that a module that imports only after another was imported first fails as it
+#: would alone; third-party packages stay loaded (they are the cost of a fresh interpreter per
+#: module). Prints {module: its traceback, or ""} as JSON.
+IMPORT_EACH_ALONE = """
+import importlib, json, sys, traceback
+package, result = sys.argv[1], {}
+for module in sys.argv[2:]:
+    for name in [n for n in sys.modules if n == package or n.startswith(package + ".")]:
+        del sys.modules[name]
+    try:
+        importlib.import_module(module)
+        result[module] = ""
+    except BaseException:
+        result[module] = traceback.format_exc()
+print(json.dumps(result))
+"""
+
+IMPORTABLE = [m for m in MODULES if not m.endswith("__main__")]
+
+
+@pytest.fixture(scope="module")
+def imported_alone():
+    """{module: "" or its traceback} of IMPORT_EACH_ALONE over every module but the entry points."""
+    proc = subprocess.run([sys.executable, "-c", IMPORT_EACH_ALONE, "psng", *IMPORTABLE], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+def test_importing_each_module_alone_finds_an_import_that_needs_another_first(tmp_path):
+    """IMPORT_EACH_ALONE on a made-up package whose ``a`` uses a name that only an earlier import
+    of ``b`` (by someone else) puts there: ``b`` then ``a`` passes in one interpreter that keeps its
+    modules, and fails for ``a`` here, as ``python -c "import madeup.a"`` would."""
+    pkg = tmp_path / "madeup"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "b.py").write_text("import madeup\nmadeup.shared = 1\n")
+    (pkg / "a.py").write_text("import madeup\nx = madeup.shared\n")
+    run = [sys.executable, "-c", IMPORT_EACH_ALONE, "madeup", "madeup.b", "madeup.a"]
+    result = json.loads(subprocess.run(run, capture_output=True, text=True, cwd=tmp_path, check=True).stdout)
+    assert result["madeup.b"] == "" and "AttributeError" in result["madeup.a"], result
+    kept = subprocess.run([sys.executable, "-c", "import madeup.b, madeup.a"], capture_output=True, text=True, cwd=tmp_path)
+    assert kept.returncode == 0, kept.stderr
+
+
+@pytest.mark.parametrize("module", IMPORTABLE)
+def test_every_module_imports_alone_in_a_fresh_interpreter(module, imported_alone):
+    assert imported_alone[module] == "", imported_alone[module]
