@@ -1,9 +1,12 @@
-"""Shared fixtures: the paper's patch, its CAMB spectrum, optimal scales and counts."""
+"""Shared fixtures: the paper's patch, its CAMB spectrum, optimal scales and counts; the workflow's run on
+config/test.yaml (test_config_run)."""
 
 from __future__ import annotations
 
 import math
 import shutil
+import subprocess
+import sys
 from decimal import Decimal
 from pathlib import Path
 
@@ -38,6 +41,25 @@ def copy_workflow(dest: Path) -> Path:
         src = REPO / name
         (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
     return dest
+
+
+def snakemake_test_config(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+    """``snakemake --configfile config/test.yaml ARGS`` in ``workdir``; fails the test, with the end of its
+    output, where it fails."""
+    cmd = [sys.executable, "-m", "snakemake", "--configfile", "config/test.yaml", *args]
+    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return proc
+
+
+@pytest.fixture(scope="session")
+def test_config_run(tmp_path_factory):
+    """A copy of the workflow after ``snakemake --cores 2 --configfile config/test.yaml`` (every output of
+    ``all``), made once for the session: every test that reads that run's outputs reads this one. A test
+    that changes files works on a copy (``shutil.copytree(test_config_run, dest, symlinks=True)``)."""
+    work = copy_workflow(tmp_path_factory.mktemp("test_config_run"))
+    snakemake_test_config(work, "--cores", "2")
+    return work
 
 
 @pytest.fixture(scope="session")

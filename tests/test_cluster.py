@@ -73,6 +73,7 @@ def test_dry_run_plans_the_chunks(cluster_config, workdir):
     assert int(counts["total"]) > n
 
 
+@pytest.mark.slow
 def test_dry_run_plans_the_full_sky_monte_carlo(cluster_config, workdir):
     """The sphere target at the cluster size: one sphere_sky job per channel and sky (2 x 1000)."""
     out = snakemake(workdir, "sphere", "-n", "--quiet", "rules", "--configfile", "config/cluster.yaml")

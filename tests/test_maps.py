@@ -77,6 +77,7 @@ def within(mean, truth, error, n_errors):
 # -- the pixel window -------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_pixel_window_is_that_of_pixel_averaged_skies():
     # healpy.pixwin needs the network.  Known answer: a white sky (C_l = 1) drawn at 8 nside and
     # averaged into the pixels of nside (ud_grade) has, against the same sky sampled at the pixel
@@ -359,6 +360,7 @@ def jobs_run(tmp_path_factory, cl, setup70):
     return out
 
 
+@pytest.mark.slow
 def test_the_maps_jobs_write_what_their_rules_say(jobs_run):
     """mask_job, scales_job, map_job, null_job, gaussianity_job, cumulants_job and map_figure (the
     rules' work) write: the kept pixels (half the sky at b_min = 30 deg), the scales (R / gamma
@@ -448,6 +450,7 @@ def known_answers(cl):
     return bench, result, bench.summary(result, KNOWN_ANSWER_ERRORS)
 
 
+@pytest.mark.slow
 def test_a_power_law_map_gives_its_k3_k4_alpha_and_a(known_answers):
     """eqs 30-31 (K3, K4 of dn/dS = A S^-alpha below S_lim, per (3')^2 pixel) and eqs 32-34
     (alpha, A from them), through the map chain: for both power laws the mean over the maps of
@@ -467,6 +470,7 @@ def test_a_power_law_map_gives_its_k3_k4_alpha_and_a(known_answers):
     assert not within(float("nan"), 1.0, 0.1, 3.0) and not within(1.0, 1.0, float("nan"), 3.0)
 
 
+@pytest.mark.slow
 def test_the_same_checks_fail_on_a_wrong_design_or_flux_limit(known_answers):
     """The checks of the test above, given deliberately wrong inputs, fail: the eq. 14 design
     20 % high fails the design check of K3 and K4 of both laws (1/1.2 - 1 = -17 % against errors
@@ -480,6 +484,7 @@ def test_the_same_checks_fail_on_a_wrong_design_or_flux_limit(known_answers):
     assert len(flux) == 4 and not flux["within"].any(), flux.to_string()
 
 
+@pytest.mark.slow
 def test_the_combined_statistic_does_not_detect_gaussian_skies_and_detects_the_power_law(known_answers):
     """Table 1's combined statistic on the sphere (trained on half the null's regions against
     the first law's other maps, threshold from the other half): a Gaussian sky, against the

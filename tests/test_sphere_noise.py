@@ -103,6 +103,7 @@ def brute_force_hits(channel, nside, coord="G", phase_shift=0.0, window_start=-n
     return hits, np.array(counts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("channel", ["70GHz", "100GHz"])
 def test_spherical_hits_equal_a_brute_force_count_of_every_sample(channel):
     """The full-sky hits (scan_hits, Galactic, nside 128) of two days of the channel's scan
