@@ -120,7 +120,7 @@ def scores(table: pd.DataFrame, paper: pd.DataFrame, channels) -> pd.DataFrame:
 
 def main(argv=None) -> int:
     from psng.config.schema import DEFAULT_CONFIG, load, validate
-    from psng.outputs.tables import channels_of
+    from psng.outputs.common import channels_of
     from psng.paper import read_paper_table
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -1,6 +1,6 @@
-"""Tables 1-5 as written (psng.outputs.tables): the paper's values beside ours, the page text
-that depends on the configuration taken from the caller, the files' number format, and a
-table script run as a function of a stand-in snakemake object."""
+"""Tables 1-5 as written (psng.outputs.common, psng.outputs.table1 ... table5, figure3): the paper's
+values beside ours, the page text that depends on the configuration taken from the caller, the
+files' number format, and a table script run as a function of a stand-in snakemake object."""
 
 import json
 from types import SimpleNamespace
@@ -11,22 +11,12 @@ import pytest
 
 from psng.flatsky import FlatPatch
 from psng.labels import MHW_FILTERS, TEST_STATISTICS
+from psng.outputs.common import fallback_reasons, paper_values, read_all, read_by_channel, save_table, zone_mix
+from psng.outputs.figure3 import FIGURE3_FLUX_RANGE_JY, counts_model_label, figure3, figure3_ratios
 from psng.outputs.markdown import number_words
-from psng.outputs.tables import (
-    FIGURE3_FLUX_RANGE_JY,
-    counts_model_label,
-    fallback_reasons,
-    figure3,
-    figure3_ratios,
-    paper_values,
-    read_all,
-    read_by_channel,
-    save_table,
-    table1_markdown,
-    table2_frame,
-    table3_markdown,
-    zone_mix,
-)
+from psng.outputs.table1 import table1_markdown
+from psng.outputs.table2 import table2_frame
+from psng.outputs.table3 import table3_markdown
 from psng.sky.counts import power_law, to_json_dict
 from psng.theory import powerlaw_k3, powerlaw_k4
 from psng.units import flux_to_temperature_factor

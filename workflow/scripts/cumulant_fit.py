@@ -11,7 +11,7 @@ from psng.analysis.cumulant_fit import (
 )
 from psng.flatsky import FlatPatch
 from psng.io import log_to, read_patches
-from psng.outputs.tables import save_table
+from psng.outputs.common import save_table
 from psng.sky.instrument import Channel
 
 

@@ -1,10 +1,10 @@
 """Figure 2: power against flux limit, skewness and kurtosis, 70 and 100 GHz, for MHW1-3 and
-the Daubechies wavelets (best band), with the paper's Table 1 as markers (psng.outputs.tables.figure2)."""
+the Daubechies wavelets (best band), with the paper's Table 1 as markers (psng.outputs.figure2)."""
 
 import pandas as pd
 
 from psng.io import log_to, save_figure
-from psng.outputs.tables import figure2
+from psng.outputs.figure2 import figure2
 from psng.paper import read_paper_table
 
 

@@ -1,12 +1,12 @@
 """Figure 3: the power laws fitted at one flux limit (reporting.fit_flux_limit_jy; the paper's:
 1 Jy), from the MHWF estimates and from the source-only cumulants, 0.1-1 Jy, against the
 paper's counts (reporting.fig3_counts_model: De Zotti) and against the counts the run simulated
-(psng.outputs.tables.figure3)."""
+(psng.outputs.figure3)."""
 
 import pandas as pd
 
 from psng.io import log_to, save_figure
-from psng.outputs.tables import figure3
+from psng.outputs.figure3 import figure3
 
 
 def main(snakemake):

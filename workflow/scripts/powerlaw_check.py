@@ -5,7 +5,7 @@ from psng.analysis.cumulant_fit import fit_inputs
 from psng.analysis.recovery import judge_powerlaw, recovery_report
 from psng.flatsky import FlatPatch
 from psng.io import log_to, read_patches
-from psng.outputs.tables import save_table
+from psng.outputs.common import save_table
 from psng.sky.instrument import Channel
 
 

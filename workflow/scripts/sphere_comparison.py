@@ -1,8 +1,8 @@
 """The flat-vs-sphere section of results/summary.md (rule sphere_comparison; psng.outputs.sphere.comparison_job)."""
 
 from psng.io import log_to
+from psng.outputs.common import write_page
 from psng.outputs.sphere import comparison_job
-from psng.outputs.tables import write_page
 
 
 def main(snakemake):

@@ -1,7 +1,7 @@
 """Tables 1, 3 and 5 on the sphere from the full-sky Monte Carlo (rule sphere_tables)."""
 
 from psng.io import log_to
-from psng.outputs.tables import save_table
+from psng.outputs.common import save_table
 from psng.sphere.jobs import tables_job
 
 

@@ -1,8 +1,8 @@
 """results/summary.md: every comparison with the paper, generated from results/ (psng.outputs.summary)."""
 
 from psng.io import log_to
+from psng.outputs.common import write_page
 from psng.outputs.summary import read_benchmarks, summary_page
-from psng.outputs.tables import write_page
 
 
 def main(snakemake):

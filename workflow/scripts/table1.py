@@ -1,9 +1,10 @@
 """Table 1: the power of the skewness and kurtosis tests (tidy CSV and Parquet, and a
-paper-layout Markdown with the paper's values beside ours; psng.outputs.tables)."""
+paper-layout Markdown with the paper's values beside ours; psng.outputs.table1)."""
 
 from psng.analysis.power_table import TEST_COLUMNS, TEST_ROWS, headline, power_table
 from psng.io import log_to, read_patches
-from psng.outputs.tables import daubechies_bands, print_fallbacks, save_table, table1_frame, table1_markdown, write_page
+from psng.outputs.common import print_fallbacks, save_table, write_page
+from psng.outputs.table1 import daubechies_bands, table1_frame, table1_markdown
 from psng.paper import read_paper_table
 
 

@@ -5,7 +5,7 @@ import pandas as pd
 
 from psng.analysis.power_prediction import PREDICTION_COLUMNS, PREDICTION_ROWS, explain_power, source_designs
 from psng.io import log_to, read_patches
-from psng.outputs.tables import channels_of, save_table
+from psng.outputs.common import channels_of, save_table
 from psng.paper import read_paper_table
 
 

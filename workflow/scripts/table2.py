@@ -1,9 +1,10 @@
 """Table 2: K3 and K4 of each simulated component, mean and rms over the half skies, beside the
-paper's (psng.analysis.cumulant_fit.component_cumulants, psng.outputs.tables)."""
+paper's (psng.analysis.cumulant_fit.component_cumulants, psng.outputs.table2)."""
 
 from psng.analysis.cumulant_fit import COMPONENT_COLUMNS, COMPONENT_ROWS
 from psng.io import log_to, read_patches
-from psng.outputs.tables import save_table, table2_frame, table2_markdown, write_page
+from psng.outputs.common import save_table, write_page
+from psng.outputs.table2 import table2_frame, table2_markdown
 from psng.paper import read_paper_table
 
 

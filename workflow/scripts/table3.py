@@ -4,7 +4,8 @@
 import pandas as pd
 
 from psng.io import log_to
-from psng.outputs.tables import print_fallbacks, read_all, read_by_channel, save_table, table3_frame, table3_markdown, write_page
+from psng.outputs.common import print_fallbacks, read_all, read_by_channel, save_table, write_page
+from psng.outputs.table3 import table3_frame, table3_markdown
 from psng.paper import read_paper_table
 
 

@@ -1,9 +1,10 @@
 """Table 4: K3_ps, K4_ps of every counts model (source-only pixel maps of rule
 simulate_source_counts, mean +- rms over half skies), and how well one half sky's MHWF
-estimates tell each pair of models apart (psng.analysis.validation, psng.outputs.tables)."""
+estimates tell each pair of models apart (psng.analysis.validation, psng.outputs.table4)."""
 
 from psng.io import log_to
-from psng.outputs.tables import SEPARATION_FLOAT_FORMAT, read_by_channel, save_table, table4_frames, table4_markdown, write_page
+from psng.outputs.common import read_by_channel, save_table, write_page
+from psng.outputs.table4 import SEPARATION_FLOAT_FORMAT, table4_frames, table4_markdown
 from psng.paper import read_paper_table
 
 

@@ -4,7 +4,8 @@ psng.outputs.tables)."""
 
 from psng.flatsky import FlatPatch
 from psng.io import log_to
-from psng.outputs.tables import read_by_channel, save_table, table5_frames, table5_markdown, write_page
+from psng.outputs.common import read_by_channel, save_table, write_page
+from psng.outputs.table5 import table5_frames, table5_markdown
 from psng.paper import read_paper_table
 
 

@@ -4,7 +4,7 @@ import pandas as pd
 
 from psng.analysis.verify import verify_table
 from psng.io import log_to
-from psng.outputs.tables import read_all, save_table
+from psng.outputs.common import read_all, save_table
 
 
 def main(snakemake):

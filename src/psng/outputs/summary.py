@@ -16,8 +16,8 @@ import pandas as pd
 
 from psng.analysis.power_table import detection_limits, paper_comparison, paper_differences
 from psng.labels import CASE_NOSOURCES, MHW_FILTERS
+from psng.outputs.common import channels_of, fallback_reasons, read_all
 from psng.outputs.markdown import markdown_table, number_words
-from psng.outputs.tables import channels_of, fallback_reasons, read_all
 from psng.paper import read_paper_table
 
 __all__ = [
