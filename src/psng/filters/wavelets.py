@@ -21,6 +21,7 @@ __all__ = [
     "mhw_real",
     "peak_ratio",
     "amplification",
+    "maximise_amplification",
     "optimal_scale",
     "mixed_noise_variance",
     "channel_optimal_scales",
@@ -178,6 +179,52 @@ def amplification(n: int, scale_rad: float, gamma_rad: float, ell: np.ndarray, b
     return peak_ratio(n, scale_rad / gamma_rad) * np.sqrt(sigma_g2 / sigma_w2)
 
 
+def maximise_amplification(lam, n: int, beta_range, *, samples: int, tol: float) -> float:
+    """The beta = R / gamma that maximises ``lam(beta)``, the amplification of MHWn (eq. 6).
+
+    The maximum is bracketed on a log grid of ``samples`` values of beta in ``beta_range`` and
+    refined by Brent's method to ``tol``; the flat (:func:`optimal_scale`) and the sphere's
+    (:func:`psng.sphere.filters.optimal_scale`) searches are this one.
+
+    Parameters
+    ----------
+    lam : callable
+        beta -> the amplification lambda at R = beta gamma (dimensionless).
+    n : int
+        Order of the wavelet (for the message).
+    beta_range : tuple of float
+        The range (lowest, highest) of beta searched (dimensionless).
+    samples : int
+        Points of the log grid that brackets the maximum.
+    tol : float
+        Brent's relative tolerance on beta.
+
+    Returns
+    -------
+    float
+        The beta of the maximum (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If the amplification peaks at an edge of ``beta_range``.
+
+    Examples
+    --------
+    >>> round(maximise_amplification(lambda b: -(b - 1.5) ** 2, 2, (0.05, 5.0), samples=60, tol=1e-8), 6)
+    1.5
+    """
+    from scipy import optimize
+
+    betas = np.geomspace(*beta_range, samples)
+    values = np.array([lam(b) for b in betas])
+    i = int(np.argmax(values))
+    if i in (0, betas.size - 1):
+        raise ValueError(f"MHW{n}: amplification peaks at the edge of beta range {beta_range}")
+    res = optimize.minimize_scalar(lambda b: -lam(b), bracket=(betas[i - 1], betas[i], betas[i + 1]), tol=tol)
+    return float(res.x)
+
+
 def optimal_scale(
     n: int, gamma_arcmin: float, ell: np.ndarray, background_power: np.ndarray, weight: np.ndarray, beta_range=(0.05, 5.0)
 ) -> dict:
@@ -228,20 +275,12 @@ def optimal_scale(
     >>> {key: round(value, 3) for key, value in best.items()}
     {'scale_arcmin': 6.146, 'r_over_gamma': 1.034, 'amplification': 1.23}
     """
-    from scipy import optimize
-
     gamma_rad = float(arcmin_to_rad(gamma_arcmin))
 
     def lam(beta):
         return amplification(n, beta * gamma_rad, gamma_rad, ell, background_power, weight)
 
-    betas = np.geomspace(*beta_range, 200)
-    values = np.array([lam(b) for b in betas])
-    i = int(np.argmax(values))
-    if i in (0, betas.size - 1):
-        raise ValueError(f"MHW{n}: amplification peaks at the edge of beta range {beta_range}")
-    res = optimize.minimize_scalar(lambda b: -lam(b), bracket=(betas[i - 1], betas[i], betas[i + 1]), tol=1e-10)
-    beta = float(res.x)
+    beta = maximise_amplification(lam, n, beta_range, samples=200, tol=1e-10)
     return {
         "scale_arcmin": float(rad_to_arcmin(beta * gamma_rad)),
         "r_over_gamma": beta,

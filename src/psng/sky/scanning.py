@@ -48,6 +48,7 @@ __all__ = [
     "patch_projection",
     "pixel_index",
     "patch_hits",
+    "sample_directions",
     "grid_directions",
     "patch_hits_healpix",
 ]
@@ -575,6 +576,41 @@ def _pixel_index_xyz(proj, vx: np.ndarray, vy: np.ndarray, vz: np.ndarray, patch
 _SAMPLE_BLOCK = 65536
 
 
+def sample_directions(psi: np.ndarray, ring: np.ndarray, axis_part: np.ndarray, u: np.ndarray, v: np.ndarray, sin_rho: float) -> np.ndarray:
+    """The unit vectors cos(rho) s + sin(rho) (cos(psi) u + sin(psi) v) of a horn's samples.
+
+    The patches' (:func:`patch_hits`) and the sphere's (:func:`psng.sphere.noise.ring_samples`)
+    samples are made by this one function, so they are the same bits.
+
+    Parameters
+    ----------
+    psi : numpy.ndarray
+        Each sample's spin phase (rad).
+    ring : numpy.ndarray
+        Each sample's ring, an index into the per-ring tables.
+    axis_part : numpy.ndarray
+        cos(rho) s of each ring, shape (3, rings) (dimensionless).
+    u, v : numpy.ndarray
+        Each ring's basis, shape (3, rings) (dimensionless).
+    sin_rho : float
+        The sine of the horn's ring radius rho.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3, samples): the unit vectors (dimensionless).
+    """
+    cos_psi, sin_psi = np.cos(psi), np.sin(psi)
+    vec = np.empty((3, psi.size))
+    scratch = np.empty(psi.size)
+    for c in range(3):
+        np.multiply(cos_psi, u[c].take(ring), out=vec[c])
+        vec[c] += np.multiply(sin_psi, v[c].take(ring), out=scratch)
+        vec[c] *= sin_rho
+        vec[c] += axis_part[c].take(ring)
+    return vec
+
+
 def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float):
     """Unit vectors of the horn's samples within angle ``radius`` of ``centre``, over all
     pointing periods (each sample stands for the spins of its period): an iterator over
@@ -609,15 +645,7 @@ def _arc_samples(rings: ScanRings, horn: Horn, centre: np.ndarray, radius: float
         at = ring[start : start + _SAMPLE_BLOCK]
         k = np.arange(start, start + at.size) + k_shift.take(at)
         part = (k + delta.take(at)) * step + offset  # psi
-        cos_psi, sin_psi = np.cos(part), np.sin(part)
-        vec = np.empty((3, part.size))
-        scratch = np.empty(part.size)
-        for c in range(3):
-            np.multiply(cos_psi, u[c].take(at), out=vec[c])
-            vec[c] += np.multiply(sin_psi, v[c].take(at), out=scratch)
-            vec[c] *= sin_rho
-            vec[c] += axis_part[c].take(at)
-        yield vec
+        yield sample_directions(part, at, axis_part, u, v, sin_rho)
 
 
 def patch_hits(rings: ScanRings, lon_deg: float, lat_deg: float, patch: FlatPatch) -> np.ndarray:

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from psng.filters.wavelets import mhw_transfer
+from psng.filters.wavelets import maximise_amplification, mhw_transfer
 from psng.labels import MHW_ORDERS, mhw_label
 from psng.units import arcmin_to_rad
 
@@ -395,22 +395,15 @@ def optimal_scale(n: int, window_l: np.ndarray, background_power: np.ndarray, ga
     """The scale R_n (arcmin) that maximises lambda of eq. 6 on the sphere for MHWn on a map of
     window ``window_l`` and background ``background_power`` (P_l, sr, l = 0 ... lmax at least).
 
-    Returns ``scale_arcmin``, ``r_over_gamma`` and ``amplification``; the maximum is bracketed
-    on a log grid of beta = R / gamma in ``beta_range`` and refined by Brent's method (as the
-    flat :func:`psng.filters.wavelets.optimal_scale`); a maximum on the edge of the range is an error.
+    Returns ``scale_arcmin``, ``r_over_gamma`` and ``amplification``; the search is the flat
+    one's (:func:`psng.filters.wavelets.maximise_amplification`), on a coarser grid (each
+    evaluation is a sum over l): a maximum on the edge of the range is an error.
     """
-    from scipy import optimize
 
     def lam(beta):
         return SphereKernel.mhw(n, beta * gamma_arcmin, window_l).amplification(background_power)
 
-    betas = np.geomspace(*beta_range, 60)
-    values = np.array([lam(b) for b in betas])
-    i = int(np.argmax(values))
-    if i in (0, betas.size - 1):
-        raise ValueError(f"MHW{n}: amplification peaks at the edge of beta range {beta_range}")
-    res = optimize.minimize_scalar(lambda b: -lam(b), bracket=(betas[i - 1], betas[i], betas[i + 1]), tol=1e-8)
-    beta = float(res.x)
+    beta = maximise_amplification(lam, n, beta_range, samples=60, tol=1e-8)
     return {"scale_arcmin": beta * gamma_arcmin, "r_over_gamma": beta, "amplification": float(lam(beta))}
 
 

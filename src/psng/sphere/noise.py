@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from psng.sky.rms_pool import HIT_QUANTILES, pool_k4
-from psng.sky.scanning import ScanRings, channel_rings
+from psng.sky.scanning import ScanRings, channel_rings, sample_directions
 from psng.sphere.healpix import low_zone_map, nside_of, pixel_side_arcmin
 
 __all__ = [
@@ -140,16 +140,9 @@ def ring_samples(rings: ScanRings, batch: int = 128, rotation: np.ndarray | None
             k_lo, count = _spin_window(rings, horn, delta)
             ring = np.repeat(np.arange(delta.size), count)
             k = np.arange(ring.size) + np.repeat(k_lo - (np.cumsum(count) - count), count)
-            part = (k + delta.take(ring)) * step + offset  # psi, as psng.sky.scanning._arc_samples
-            cos_psi, sin_psi, sin_rho = np.cos(part), np.sin(part), np.sin(rho)
+            part = (k + delta.take(ring)) * step + offset  # psi, as the patches' samples
             axis_part = (np.cos(rho) * axes[sl]).T.copy()
-            vec = np.empty((3, part.size))
-            scratch = np.empty(part.size)
-            for c in range(3):
-                np.multiply(cos_psi, uu[c].take(ring), out=vec[c])
-                vec[c] += np.multiply(sin_psi, vv[c].take(ring), out=scratch)
-                vec[c] *= sin_rho
-                vec[c] += axis_part[c].take(ring)
+            vec = sample_directions(part, ring, axis_part, uu, vv, np.sin(rho))
             yield vec, rings.strategy.spins_per_pointing * horn.detectors
 
 
