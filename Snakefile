@@ -62,14 +62,14 @@ rule checks:
 
 
 # `snakemake --cores 2 sphere`: the Monte Carlo on the whole sphere (workflow/rules/sphere.smk;
-# not part of `all`), its tables and the flat-vs-sphere section of results/summary.md.
+# not part of `all`), its tables and results/sphere/summary.md (the summary with the sphere's section).
 
 
 rule sphere:
     input:
         rules.sphere_tables.output,
         rules.sphere_comparison.output,
-        rules.summary.output,
+        rules.sphere_summary.output,
 
 
 # `snakemake --cores 2 maps`: every entry of `maps` (users' HEALPix maps; not part of `all`).

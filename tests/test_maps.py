@@ -351,7 +351,7 @@ def jobs_run(tmp_path_factory, cl, setup70):
         map_job(entry, files, beam, {"seed": 5}, d / "regions.parquet")
         nulls = [d / f"null{c}.parquet" for c in range(2)]
         for c, path in enumerate(nulls):
-            null_job(entry, files, beam, noise, {"seed": 5}, c, path)
+            null_job(entry, files, beam, noise, {"seed": 5}, entry.null_chunks[c], path)
         gaussianity_job(entry, d / "regions.parquet", nulls, 0.05, d / "gaussianity.csv")
         cumulants_job(entry, files | {"rows": d / "regions.parquet"}, nulls, beam, 3.0, d / "cumulants.csv")
         map_figure(name, d / "regions.parquet", d / "gaussianity.csv", d / "regions.png")
@@ -384,6 +384,20 @@ def test_the_maps_jobs_write_what_their_rules_say(jobs_run):
             assert not detected, tests
         else:
             assert detected and fit.loc["k3", "estimate"] > 5 * fit.loc["k3", "gls_error"], fit
+
+
+def test_an_entry_of_the_keys_a_job_reads_holds_those_alone():
+    """MapEntry.from_config of the slice of ``maps.<name>`` that a map rule passes (its params,
+    workflow/rules/maps.smk): the slice's values, and reading another key, or a property that
+    needs one, raises AttributeError naming the map and the key; a job cannot use a key whose
+    change would not rerun it."""
+    block = block_for("x.fits")
+    entry = MapEntry.from_config("test", {k: block[k] for k in ("b_min_deg", "region_nside")})
+    assert (entry.name, entry.b_min_deg, entry.region_nside) == ("test", 30.0, 4)
+    for key in ("sampling", "pixel_averaged", "null_chunks"):
+        with pytest.raises(AttributeError, match=f"map 'test': no '{key}'"):
+            getattr(entry, key)
+    assert entry_for("x.fits").pixel_averaged and len(entry_for("x.fits").null_chunks) == 2
 
 
 def test_a_maps_jobs_refuse_a_mask_without_regions_and_read_the_noise_as_their_rules_say(tmp_path, patch):

@@ -4,17 +4,23 @@ configuration key reruns only the jobs that depend on it.
 A scratch copy of the workflow on config/test.yaml is made "complete" without computing anything:
 every output is created empty and `snakemake --touch --forceall` records each job's parameters as a
 run would. `snakemake --summary` with a second configuration file of overrides then gives, per output
-file, whether its job would rerun (the "plan"), by the same rules as a real run (default --rerun-triggers)."""
+file, whether its job would rerun (the "plan"), by the same rules as a real run (default --rerun-triggers).
+The targets sphere and maps have their own copy, with two map entries."""
 
 import csv
 import io
 import subprocess
 import sys
 
+import healpy as hp
+import numpy as np
 import pytest
 import yaml
 
-from .conftest import copy_workflow
+from psng.sphere.healpix import MIN_NSIDE, write_map
+from psng.units import T_CMB_K
+
+from .conftest import REPO, copy_workflow
 
 pytestmark = pytest.mark.workflow
 
@@ -31,26 +37,31 @@ def snakemake(workdir, *args, overrides=None):
     return proc.stdout
 
 
-def plan(workdir, overrides=None):
-    """{output file: (rule, True if it would be rebuilt)} with the configuration ``overrides``."""
-    rows = csv.DictReader(io.StringIO(snakemake(workdir, "--summary", overrides=overrides)), delimiter="\t")
+def plan(workdir, overrides=None, targets=()):
+    """{output file: (rule, True if it would be rebuilt)} of ``targets`` (default all) with the configuration ``overrides``."""
+    rows = csv.DictReader(io.StringIO(snakemake(workdir, "--summary", *targets, overrides=overrides)), delimiter="\t")
     return {r["output_file"]: (r["rule"], r["plan"] != "no update") for r in rows}
 
 
-def rerun(workdir, overrides=None):
-    return {f: rule for f, (rule, update) in plan(workdir, overrides).items() if update}
+def rerun(workdir, overrides=None, targets=()):
+    return {f: rule for f, (rule, update) in plan(workdir, overrides, targets).items() if update}
+
+
+def touch_all(work, targets=()):
+    """Every output of ``targets`` created empty, and each job's parameters recorded as a run would."""
+    for path in plan(work, targets=targets):
+        (work / path).parent.mkdir(parents=True, exist_ok=True)
+        (work / path).touch()
+    snakemake(work, "--touch", "--forceall", "--cores", "1", *targets)
+    assert not rerun(work, targets=targets), "the touched copy should be up to date"
+    return work
 
 
 @pytest.fixture(scope="module")
 def touched(tmp_path_factory):
     work = tmp_path_factory.mktemp("params")
     copy_workflow(work)
-    for path in plan(work):
-        (work / path).parent.mkdir(parents=True, exist_ok=True)
-        (work / path).touch()
-    snakemake(work, "--touch", "--forceall", "--cores", "1")
-    assert not rerun(work), "the touched copy should be up to date"
-    return work
+    return touch_all(work)
 
 
 def rules(files):
@@ -181,3 +192,69 @@ def test_patch_border_reruns_the_simulations_not_the_patch_grid_products(touched
     assert {"simulate_chunk", "simulate_background"} <= rules(files)
     grid_only = {"cmb_spectrum", "optimal_scales", "counts_model", "hit_map", "rms_pool", "foreground_calibration", "foreground_pool"}
     assert not grid_only & rules(files)
+
+
+# -- the targets beyond `all`: sphere and maps -------------------------------------------------
+
+#: Two map entries (config maps) on the same file: the smallest nside the configuration takes,
+#: a null of 4 skies in 2 jobs.
+ENTRY = {"path": "data/maps/noise.fits", "units": "K_CMB", "channel": "70GHz", "flux_limit_jy": 1.0}
+MAPS = {name: {**ENTRY, "null_realisations": 4, "realisations_per_job": 2} for name in ("a", "b")}
+BEYOND = ("sphere", "maps")
+#: The rules of the sphere's Monte Carlo before its tables (each sky, its noise, scales, C_l, window).
+SPHERE_JOBS = {"pixel_window", "sphere_spectrum", "sphere_noise", "sphere_scales", "sphere_sky"}
+MAP_RULES = {"map_mask", "map_scales", "map_statistics", "map_null", "map_gaussianity", "map_cumulants", "map_figure"}
+
+
+@pytest.fixture(scope="module")
+def touched_beyond(tmp_path_factory):
+    """The touched copy (as ``touched``) of the targets sphere and maps, config/test.yaml with :data:`MAPS`
+    (a white-noise map: what the configuration's checks of a map take; the jobs never run)."""
+    work = tmp_path_factory.mktemp("params_beyond")
+    copy_workflow(work)
+    noise = np.random.default_rng(1).normal(0.0, 100e-6 / T_CMB_K, hp.nside2npix(MIN_NSIDE))  # white, 100 uK_CMB
+    write_map(work / "data" / "maps" / "noise.fits", noise)
+    with open(work / "config" / "test.yaml", "a") as f:
+        f.write(yaml.safe_dump({"maps": MAPS}))
+    return touch_all(work, BEYOND)
+
+
+def test_one_more_sphere_sky_runs_only_its_jobs_and_the_aggregates(touched_beyond):
+    # each sky is one job per channel; the skies there are stay (the sky jobs read no `skies`)
+    files = rerun(touched_beyond, {"sphere": {"skies": 3}}, BEYOND)
+    skies = {f for f, rule in files.items() if rule == "sphere_sky"}
+    assert skies == {f"results/sphere/patches/{ch}/nside1024/sky0002.parquet" for ch in ("70GHz", "100GHz")}
+    assert rules(files) == {"sphere_sky", "sphere_tables", "sphere_comparison", "sphere_summary"}
+
+
+def test_a_flat_only_key_reruns_no_sphere_or_map_job(touched_beyond):
+    # patch.border_pixels reruns the flat simulations and tables: the sphere's comparison with
+    # them and its summary follow, nothing that the sphere or a map simulates or filters
+    files = rerun(touched_beyond, {"patch": {"border_pixels": 4}}, BEYOND)
+    assert not (SPHERE_JOBS | {"sphere_tables"} | MAP_RULES) & rules(files)
+    assert {"simulate_chunk", "table1", "sphere_comparison", "sphere_summary"} <= rules(files)
+
+
+def test_one_map_entrys_key_reruns_only_that_map_and_what_reads_the_key(touched_beyond):
+    # b_min_deg: the kept sky and what is filtered on it; not the scales (from the whole sky's noise)
+    files = rerun(touched_beyond, {"maps": {"a": {"b_min_deg": 25.0}}}, BEYOND)
+    assert files and all(f.startswith("results/maps/a/") for f in files)
+    assert rules(files) == MAP_RULES - {"map_scales"}
+
+
+def test_a_key_of_the_null_only_reruns_no_mask_or_map_statistics(touched_beyond):
+    # two more null skies: one more null job (realisations 4, 5); the two there are stay
+    null = {"map_null", "map_gaussianity", "map_cumulants", "map_figure"}
+    files = rerun(touched_beyond, {"maps": {"a": {"null_realisations": 6}}}, BEYOND)
+    assert rules(files) == null
+    assert {f for f, rule in files.items() if rule == "map_null"} == {"results/maps/a/null/chunk002.parquet"}
+    # the null cut into other jobs: every null job, not the map's own
+    files = rerun(touched_beyond, {"maps": {"a": {"realisations_per_job": 1}}}, BEYOND)
+    assert rules(files) == null
+    assert {f for f, rule in files.items() if rule == "map_null"} == {f"results/maps/a/null/chunk{c:03d}.parquet" for c in range(4)}
+
+
+def test_no_rule_reads_the_command_line():
+    # what a rule's inputs are is declared (the sphere's summary is its own file), never read from sys.argv
+    texts = [p.read_text() for p in [REPO / "Snakefile", *(REPO / "workflow" / "rules").glob("*.smk")]]
+    assert not [t for t in texts if "sys.argv" in t]

@@ -1,6 +1,6 @@
 """The target sphere in the workflow (workflow/rules/sphere.smk), by Snakemake's dry run: its
-jobs fan out over channel x sky, it is not part of `all`, and it puts the flat-vs-sphere section
-into results/summary.md only when it is asked for."""
+jobs fan out over channel x sky, it is not part of `all`, and its summary (results/sphere/summary.md)
+is results/summary.md's with the flat-vs-sphere section, which results/summary.md never has."""
 
 import re
 import subprocess
@@ -38,8 +38,8 @@ def job_counts(out):
 
 def test_the_sphere_target_fans_out_over_channels_and_skies(workdir):
     """One sphere_sky job per channel and sky of config/test.yaml, one noise map and one set of
-    scales per channel, one spectrum and one pixel window for the nside; the summary is
-    rewritten with the sphere section as an input."""
+    scales per channel, one spectrum and one pixel window for the nside; the sphere's summary
+    has the sphere section as an input, and results/summary.md is not its target."""
     config = validate(load(REPO / "config" / "test.yaml"))
     out = dry_run(workdir, "sphere")
     counts = job_counts(out)
@@ -47,8 +47,9 @@ def test_the_sphere_target_fans_out_over_channels_and_skies(workdir):
     assert counts["sphere_sky"] == channels * config["sphere"]["skies"]
     assert counts["sphere_noise"] == counts["sphere_scales"] == channels
     assert counts["sphere_spectrum"] == counts["pixel_window"] == 1
-    assert counts["sphere_tables"] == counts["sphere_comparison"] == counts["summary"] == 1
-    summary_job = re.search(r"rule summary:\n(?:    .*\n)*?    input: (.*)\n", out)
+    assert counts["sphere_tables"] == counts["sphere_comparison"] == counts["sphere_summary"] == 1
+    assert "summary" not in counts
+    summary_job = re.search(r"rule sphere_summary:\n(?:    .*\n)*?    input: (.*)\n", out)
     assert summary_job and "results/sphere/comparison.md" in summary_job.group(1)
     sky_files = re.findall(r"output: (results/sphere/patches/\S+\.parquet)", out)
     assert sorted(sky_files) == sorted(
@@ -59,7 +60,11 @@ def test_the_sphere_target_fans_out_over_channels_and_skies(workdir):
 
 
 def test_the_default_target_has_no_sphere_job(workdir):
-    """`snakemake` (all) plans no job of the sphere and a summary without its section."""
+    """`snakemake` (all) plans no job of the sphere and a summary without its section; with the
+    target sphere beside it, results/summary.md's inputs are the same (the section is the sphere's summary's)."""
     out = dry_run(workdir)
     assert not any(rule.startswith("sphere") for rule in job_counts(out))
     assert "results/sphere/comparison.md" not in out
+    summary_inputs = re.compile(r"rule summary:\n(?:    .*\n)*?    input: (.*)\n")
+    both = dry_run(workdir, "all", "sphere")
+    assert summary_inputs.search(both).group(1) == summary_inputs.search(out).group(1)

@@ -1,6 +1,4 @@
 # Configuration checks, wildcard constraints and the plan of the Monte Carlo.
-import os
-import sys
 
 from snakemake.logging import logger
 
@@ -48,6 +46,7 @@ localrules:
     table3,
     table5,
     summary,
+    sphere_summary,
     report_pages,
     verify_report,
     verify,
@@ -214,6 +213,32 @@ onstart:
     move_stale_chunks()
 
 
+def summary_inputs():
+    """The inputs of results/summary.md (rule summary; rule sphere_summary adds the sphere's section)."""
+    return dict(
+        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
+        table1=rules.table1.output.csv,
+        table1_explained=rules.table1_explained.output.csv,
+        paper_table1=paper_table("table1"),
+        table2=rules.table2.output.csv,
+        table3=rules.table3.output.csv,
+        table5=rules.table5.output.csv,
+        recovery=expand(rules.powerlaw_check.output[0], channel=config["channels"]),
+        checks=noise_check_file()
+        + foreground_outputs()
+        + [rules.counts_check.output[0]],
+        eq14=rules.eq14_check.output[0],
+        verify=rules.verify_report.output[0],
+        design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
+        products=[
+            rules.table4.output.csv,
+            rules.fig2.output[0],
+            rules.fig3.output[0],
+            rules.example_patches.output[0],
+        ],
+    )
+
+
 def counts_file(channel, model=None):
     """The built counts model a channel's simulations draw from."""
     model = model or models.counts_model_for(config, channel)["model"]
@@ -308,6 +333,13 @@ def map_entry(name):
     return MapEntry.from_config(name, MAPS[name])
 
 
+def map_keys(*keys):
+    """The params function of the slice ``keys`` of a map rule's ``maps.<map_name>`` entry: the
+    keys its job reads (psng.sphere.maps.MapEntry.from_config), so that a change of another key,
+    or of another map's entry, reruns nothing of it."""
+    return lambda w: {k: MAPS[w.map_name][k] for k in keys}
+
+
 def map_channel(name):
     """The channel of the map ``name``."""
     return MAPS[name]["channel"]
@@ -362,6 +394,12 @@ def map_null_files(name):
     return expand(rules.map_null.output[0], map_name=name, chunk=chunks)
 
 
+def map_null_realisations(wildcards):
+    """The realisations of a map_null job (psng.sphere.maps.MapEntry.null_chunks): with more
+    ``null_realisations`` only the new chunks' jobs run."""
+    return list(map_entry(wildcards.map_name).null_chunks[int(wildcards.chunk)])
+
+
 # The full-sky Monte Carlo (config sphere; workflow/rules/sphere.smk, target sphere).
 SPHERE = config["sphere"]
 
@@ -391,15 +429,22 @@ def sphere_files(pattern, **wildcards):
     )
 
 
-def sphere_section():
-    """The flat-vs-sphere section of results/summary.md, when this run builds the sphere.
+def sphere_keys(*keys):
+    """The slice ``keys`` of the ``sphere`` block (a sphere rule's params hold only what its job reads)."""
+    return {k: SPHERE[k] for k in keys}
 
-    Snakemake does not tell a Snakefile its targets while it is parsed, so the command line is
-    read: the section is an input of the summary when ``sphere`` is one of its words (the target;
-    options and their values are never that word).  In a job that a cluster executor started
-    (``--target-jobs``) the main run has already made the section, so it is used where it exists.
-    """
-    path = rules.sphere_comparison.output[0]
-    if "--target-jobs" in sys.argv:
-        return [path] if os.path.exists(path) else []
-    return [path] if "sphere" in sys.argv[1:] else []
+
+def sphere_foregrounds(channel):
+    """What a sphere_sky job's foregrounds are made from (psng.sphere.jobs.sky_job), or None
+    without them (``sphere.foregrounds`` or ``foregrounds.enabled`` false): the channel's model,
+    the components, the flat box they are matched to (``regions.box_factor`` and the patch's
+    geometry)."""
+    if not (SPHERE["foregrounds"] and config["foregrounds"]["enabled"]):
+        return None
+    fg = config["foregrounds"]
+    return {
+        "model": foreground_model(channel),
+        "components": fg["components"],
+        "regions": {"box_factor": fg["regions"]["box_factor"]},
+        "patch": patch_geometry(),
+    }

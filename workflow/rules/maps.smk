@@ -5,6 +5,18 @@ wildcard_constraints:
     map_name="|".join(MAPS) if MAPS else "^$",
 
 
+# The entry's keys that psng.sphere.maps.analysis_of reads (the kept sky, its regions, the
+# filters) and read_null (the null's chunks; the flux limit of its training skies).
+MAP_ANALYSIS = (
+    "b_min_deg",
+    "region_nside",
+    "sampling",
+    "iterations",
+    "fit_offsets_arcmin",
+)
+MAP_NULL = ("flux_limit_jy", "null_realisations", "realisations_per_job")
+
+
 rule map_mask:
     input:
         unpack(lambda w: map_inputs(w.map_name)),
@@ -17,7 +29,7 @@ rule map_mask:
     conda:
         "../../envs/psng.yaml"
     params:
-        entry=lambda w: MAPS[w.map_name],
+        entry=map_keys("b_min_deg", "region_nside"),
     script:
         "../scripts/map_mask.py"
 
@@ -37,7 +49,7 @@ rule map_scales:
     conda:
         "../../envs/psng.yaml"
     params:
-        entry=lambda w: MAPS[w.map_name],
+        entry=map_keys("channel", "units", "rms", "sampling"),
         beam=lambda w: instrument(map_channel(w.map_name), BEAM),
         noise=lambda w: map_noise_params(w.map_name),
     script:
@@ -59,7 +71,7 @@ rule map_statistics:
     conda:
         "../../envs/psng.yaml"
     params:
-        entry=lambda w: MAPS[w.map_name],
+        entry=map_keys("channel", "units", *MAP_ANALYSIS),
         beam=lambda w: instrument(map_channel(w.map_name), BEAM),
     script:
         "../scripts/map_statistics.py"
@@ -85,7 +97,8 @@ rule map_null:
         mem_mb=lambda w: 2500 if map_nside(w.map_name) <= 1024 else 8000,
     params:
         seed=config["seed"],
-        entry=lambda w: MAPS[w.map_name],
+        entry=map_keys("channel", "units", "rms", "flux_limit_jy", *MAP_ANALYSIS),
+        realisations=map_null_realisations,
         beam=lambda w: instrument(map_channel(w.map_name), BEAM),
         noise=lambda w: map_noise_params(w.map_name),
     script:
@@ -105,7 +118,7 @@ rule map_gaussianity:
     conda:
         "../../envs/psng.yaml"
     params:
-        entry=lambda w: MAPS[w.map_name],
+        entry=map_keys(*MAP_NULL),
         significance=config["tests"]["significance"],
     script:
         "../scripts/map_gaussianity.py"
@@ -128,7 +141,7 @@ rule map_cumulants:
     conda:
         "../../envs/psng.yaml"
     params:
-        entry=lambda w: MAPS[w.map_name],
+        entry=map_keys("sampling", "fit_offsets_arcmin", *MAP_NULL),
         beam=lambda w: instrument(map_channel(w.map_name), BEAM),
         pixel_arcmin=config["patch"]["pixel_arcmin"],
     script:

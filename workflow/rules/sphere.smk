@@ -4,6 +4,14 @@
 # sky jobs start early and the short flat jobs fill the cores at the end (order only: the results
 # are the same bits).
 SPHERE_PRIORITY = 10
+#: The keys of ``tests`` that the sphere's Table 1 reads (psng.sphere.jobs.tables_job).
+SPHERE_TESTS = (
+    "significance",
+    "confidence",
+    "interval",
+    "half_sky_rule",
+    "half_sky_detection_probability",
+)
 
 
 wildcard_constraints:
@@ -87,9 +95,7 @@ rule sphere_sky:
         scales=rules.sphere_scales.output[0],
         counts=lambda w: counts_file(w.channel),
         foregrounds=lambda w: (
-            foreground_calibration_file(w)
-            if SPHERE["foregrounds"] and config["foregrounds"]["enabled"]
-            else []
+            foreground_calibration_file(w) if sphere_foregrounds(w.channel) else []
         ),
     output:
         "results/sphere/patches/{channel}/nside{nside}/sky{sky}.parquet",
@@ -103,16 +109,12 @@ rule sphere_sky:
     params:
         seed=config["seed"],
         beam=lambda w: instrument(w.channel, BEAM),
-        sphere=SPHERE,
+        sphere=sphere_keys(
+            "b_min_deg", "region_nside", "fit_offsets_arcmin", "iterations"
+        ),
         noise=lambda w: sphere_noise_params(w.channel),
         flux_limits_jy=config["flux_limits_jy"],
-        patch=config["patch"],
-        foreground_model=lambda w: foreground_model(w.channel),
-        foregrounds=lambda w: (
-            foreground_sky()
-            if SPHERE["foregrounds"] and config["foregrounds"]["enabled"]
-            else None
-        ),
+        foregrounds=lambda w: sphere_foregrounds(w.channel),
     script:
         "../scripts/sphere_sky.py"
 
@@ -139,9 +141,9 @@ rule sphere_tables:
     params:
         channels=config["channels"],
         instrument=instruments(BEAM),
-        sphere=SPHERE,
+        sphere=sphere_keys("nside", "fit_offsets_arcmin"),
         pixel_arcmin=config["patch"]["pixel_arcmin"],
-        tests=config["tests"],
+        tests={k: config["tests"][k] for k in SPHERE_TESTS},
     script:
         "../scripts/sphere_tables.py"
 
@@ -165,7 +167,7 @@ rule sphere_comparison:
     conda:
         "../../envs/psng.yaml"
     params:
-        sphere=SPHERE,
+        sphere=sphere_keys("nside", "b_min_deg", "region_nside"),
         estimator=config["cumulant_fit"]["estimator"],
         instrument=instruments(BEAM),
         pixel_arcmin=config["patch"]["pixel_arcmin"],

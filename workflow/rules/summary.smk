@@ -3,27 +3,8 @@
 
 rule summary:
     input:
-        scales=expand(rules.optimal_scales.output[0], channel=config["channels"]),
-        table1=rules.table1.output.csv,
-        table1_explained=rules.table1_explained.output.csv,
-        paper_table1=paper_table("table1"),
-        table2=rules.table2.output.csv,
-        table3=rules.table3.output.csv,
-        table5=rules.table5.output.csv,
-        recovery=expand(rules.powerlaw_check.output[0], channel=config["channels"]),
-        checks=noise_check_file()
-        + foreground_outputs()
-        + [rules.counts_check.output[0]],
-        eq14=rules.eq14_check.output[0],
-        verify=rules.verify_report.output[0],
-        design=expand(rules.cumulant_fit.output.design, channel=config["channels"]),
-        sphere=sphere_section(),
-        products=[
-            rules.table4.output.csv,
-            rules.fig2.output[0],
-            rules.fig3.output[0],
-            rules.example_patches.output[0],
-        ],
+        **summary_inputs(),
+        sphere=[],
     output:
         report(
             "results/summary.md", caption="../report/summary.rst", category="Summary"
@@ -55,3 +36,17 @@ rule summary:
         confidence=config["tests"]["confidence"],
     script:
         "../scripts/summary.py"
+
+
+# `snakemake sphere`: results/sphere/summary.md, the same page with the flat-vs-sphere section
+# (rule sphere_comparison) at its end; results/summary.md never has it.
+use rule summary as sphere_summary with:
+    input:
+        **summary_inputs(),
+        sphere=[rules.sphere_comparison.output[0]],
+    output:
+        "results/sphere/summary.md",
+    log:
+        "results/logs/sphere/summary.log",
+    benchmark:
+        "results/benchmarks/sphere/summary.tsv"

@@ -10,7 +10,7 @@ def main(snakemake):
     log_to(snakemake.log[0])
     sm, p = snakemake, snakemake.params
     entry = MapEntry.from_config(sm.wildcards.map_name, p.entry)
-    null_job(entry, named_files(sm.input), p.beam, p.noise, dict(p.items()), int(sm.wildcards.chunk), sm.output[0])
+    null_job(entry, named_files(sm.input), p.beam, p.noise, dict(p.items()), p.realisations, sm.output[0])
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""The flat-vs-sphere section of results/summary.md (rule sphere_comparison; psng.outputs.sphere.comparison_job)."""
+"""The flat-vs-sphere section of results/sphere/summary.md (rule sphere_comparison; psng.outputs.sphere.comparison_job)."""
 
 from psng.io import log_to
 from psng.outputs.sphere import comparison_job

@@ -1,5 +1,5 @@
-"""The flat and the spherical Monte Carlo side by side: the section of ``results/summary.md``
-that ``snakemake sphere`` adds (rule sphere_comparison), generated from both runs' tables."""
+"""The flat and the spherical Monte Carlo side by side: the section that ``snakemake sphere`` adds to
+the summary in ``results/sphere/summary.md`` (rule sphere_comparison), generated from both runs' tables."""
 
 from __future__ import annotations
 
@@ -127,7 +127,7 @@ def comparison_section(
     table1, table3, table5 : pandas.DataFrame
         The flat Tables 1, 3 and 5.
     sphere : dict
-        The ``sphere`` config block (nside, skies, b_min_deg, region_nside).
+        ``nside``, ``b_min_deg``, ``region_nside`` of the ``sphere`` config block.
     estimator : str
         The cumulant fit's estimator shown (the flat default).
     response : pandas.DataFrame
@@ -186,7 +186,7 @@ def comparison_section(
 
 
 def comparison_job(files: dict, params: dict) -> str:
-    """Rule sphere_comparison: the flat-vs-sphere section of ``results/summary.md`` (this module).
+    """Rule sphere_comparison: the flat-vs-sphere section of ``results/sphere/summary.md`` (this module).
 
     Parameters
     ----------
@@ -195,7 +195,7 @@ def comparison_job(files: dict, params: dict) -> str:
         ``table5`` (the flat tables), ``scales`` (the flat optimal-scale files),
         ``sphere_scales`` (rule sphere_scales' files) and ``window`` (the pixel window).
     params : dict
-        ``sphere`` (the config block), ``estimator``, ``instrument`` (beam per channel) and
+        ``sphere`` (nside, b_min_deg, region_nside), ``estimator``, ``instrument`` (beam per channel) and
         ``pixel_arcmin``.
 
     Returns

@@ -571,8 +571,8 @@ def summary_page(
     background_files : iterable of str
         The background jobs' files, measured where they exist (:func:`monte_carlo_section`).
     sphere : iterable of str
-        The flat-vs-sphere section (rule sphere_comparison), appended as it is; empty when
-        the run did not build the sphere.
+        The flat-vs-sphere section (rule sphere_comparison), appended as it is: rule
+        sphere_summary's; empty for ``results/summary.md``.
 
     Returns
     -------

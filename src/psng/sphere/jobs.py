@@ -296,10 +296,11 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
         foreground model is literature) paths.
     params : dict
         ``seed``, ``channel``, ``beam`` (frequency_ghz, fwhm_arcmin), ``nside``, ``sphere``
-        (the config block: b_min_deg, region_nside, fit_offsets_arcmin, iterations),
-        ``flux_limits_jy``, ``patch``, ``foreground_model`` (paper_table2 or literature),
-        ``foregrounds`` (the foreground block, or None), ``noise`` (the
-        params of rule sphere_noise: the noise file's identity).
+        (b_min_deg, region_nside, fit_offsets_arcmin, iterations of the config block),
+        ``flux_limits_jy``, ``foregrounds`` (None, or ``model``: paper_table2 or literature,
+        ``components`` and ``regions`` of the foreground block, ``patch``: the flat geometry
+        the fields are matched to, :func:`psng.sphere.foregrounds.sky_foregrounds`) and
+        ``noise`` (the params of rule sphere_noise: the noise file's identity).
     sky : int
         The sky's index (>= 0, its random streams: :func:`psng.sphere.montecarlo.simulate_sky`).
     output : path
@@ -334,16 +335,17 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
     )
     counts = from_json_dict(json.loads(Path(files["counts"]).read_text())) if files.get("counts") else None
     foregrounds = None
-    if params.get("foregrounds") is not None:
+    fg = params["foregrounds"]
+    if fg is not None:
         from psng.sky.foreground_calibration import model_calibration
         from psng.sphere.foregrounds import sky_foregrounds
 
-        calibration = model_calibration(params["foreground_model"], [files["foregrounds"]] if files.get("foregrounds") else [])
+        calibration = model_calibration(fg["model"], [files["foregrounds"]] if files.get("foregrounds") else [])
         foregrounds = sky_foregrounds(
-            params["foregrounds"],
+            fg,
             beam["frequency_ghz"],
             calibration,
-            params["patch"],
+            fg["patch"],
             nside,
             lmax,
             sphere["b_min_deg"],
@@ -419,8 +421,9 @@ def tables_job(files: dict, params: dict) -> dict:
         ``skies`` (every sky file), ``scales`` (per channel, in ``params["channels"]``'
         order), ``window`` (the pixel window) and ``counts`` (per channel).
     params : dict
-        ``channels``, ``instrument`` (beam per channel), ``sphere``, ``pixel_arcmin`` and
-        ``tests`` (significance, confidence, interval, half_sky_rule).
+        ``channels``, ``instrument`` (beam per channel), ``sphere`` (nside, fit_offsets_arcmin),
+        ``pixel_arcmin`` and ``tests`` (significance, confidence, interval, half_sky_rule,
+        half_sky_detection_probability).
 
     Returns
     -------

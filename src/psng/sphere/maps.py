@@ -112,9 +112,12 @@ TEST_STATISTICS = ("skewness", "kurtosis")
 MAP_SCHEMA = pa.schema(list(SPHERE_SCHEMA) + [pa.field("map", pa.string(), nullable=False)])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class MapEntry:
-    """One ``maps.<name>`` entry (keys as in config/README.md).
+    """One ``maps.<name>`` entry, or the keys of it that one job reads (keys as in config/README.md).
+
+    A job's entry holds only the keys its rule passes (:meth:`from_config` of a slice; a rule
+    reruns when one of them changes): reading another raises AttributeError naming it.
 
     Parameters
     ----------
@@ -165,21 +168,37 @@ class MapEntry:
 
     @classmethod
     def from_config(cls, name: str, block: dict) -> MapEntry:
-        """The entry of a ``maps.<name>`` block.
+        """The entry of a ``maps.<name>`` block, or of the slice of it that a job reads.
 
         Parameters
         ----------
         name : str
             The entry's name.
         block : dict
-            ``maps.<name>``, validated (every field but ``name``; other keys ignored).
+            ``maps.<name>`` as validated (the schema's defaults filled in), or a slice of it
+            (other keys ignored).
 
         Returns
         -------
         MapEntry
-            The entry.
+            The entry, with the fields that ``block`` holds.
         """
-        return cls(name, **{k: block[k] for k in cls.__dataclass_fields__ if k != "name"})
+        entry = object.__new__(cls)
+        object.__setattr__(entry, "name", name)
+        for key in cls.__dataclass_fields__:
+            if key in block:
+                object.__setattr__(entry, key, block[key])
+        return entry
+
+    def __getattr__(self, key: str):
+        # called only where the entry lacks a field that ``key`` is or a property reads (or a
+        # protocol's dunder name: copy and pickle ask for those on an empty instance)
+        if key.startswith("__"):
+            raise AttributeError(key)
+        raise AttributeError(f"map {vars(self)['name']!r}: no {key!r} from this job's keys of the entry ({', '.join(vars(self))})")
+
+    def __repr__(self) -> str:
+        return f"MapEntry({', '.join(f'{k}={v!r}' for k, v in vars(self).items())})"
 
     @property
     def null_chunks(self) -> list[range]:
@@ -1509,7 +1528,7 @@ def map_job(entry: MapEntry, files: dict, beam: dict, params: dict, output, nthr
     return table
 
 
-def null_job(entry: MapEntry, files: dict, beam: dict, noise: dict, params: dict, chunk: int, output, nthreads: int = 1) -> pa.Table:
+def null_job(entry: MapEntry, files: dict, beam: dict, noise: dict, params: dict, realisations, output, nthreads: int = 1) -> pa.Table:
     """Rule map_null: the null skies of one chunk and their training skies (:func:`simulate_null`), written.
 
     Parameters
@@ -1525,8 +1544,8 @@ def null_job(entry: MapEntry, files: dict, beam: dict, noise: dict, params: dict
         ``noise_rms``, ``pixel_arcmin``, ``low_zone_fraction``.
     params : dict
         The job's params (``seed``; recorded).
-    chunk : int
-        The chunk (:attr:`MapEntry.null_chunks`).
+    realisations : iterable of int
+        The chunk's realisations (one of :attr:`MapEntry.null_chunks`).
     output : str or pathlib.Path
         The Parquet file (:data:`MAP_SCHEMA`).
     nthreads : int, optional
@@ -1550,7 +1569,7 @@ def null_job(entry: MapEntry, files: dict, beam: dict, noise: dict, params: dict
     )
     cl_observed = observed_cl(read_cl(files["cl"]), setup.columns[0].kernel.window_l)
     counts = from_json_dict(json.loads(Path(files["counts"]).read_text()))
-    realisations = entry.null_chunks[int(chunk)]
+    realisations = [int(r) for r in realisations]
     table = simulate_null(
         entry, setup, cl_observed, rms, int(params["seed"]), realisations, counts=counts, frequency_ghz=beam["frequency_ghz"], log=print
     )
