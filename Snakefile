@@ -69,6 +69,7 @@ rule sphere:
     input:
         rules.sphere_tables.output,
         rules.sphere_comparison.output,
+        rules.verify_sphere.output,
         rules.summary.output,
 
 
@@ -86,6 +87,7 @@ rule maps:
             ],
             map_name=list(MAPS),
         ),
+        rules.verify_maps.output if MAPS else [],
 
 
 rule all:

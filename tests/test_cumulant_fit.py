@@ -13,7 +13,7 @@ from psng.analysis.cumulant_fit import (
     fit_inputs,
     fit_inputs_report,
     gls_error,
-    gls_estimate,
+    gls_fit,
     half_sky_summary,
     powerlaw_half_skies,
 )
@@ -35,19 +35,23 @@ def test_gls_matches_the_closed_form():
     cov = a @ a.T + p * np.eye(p)
     g = rng.uniform(0.5, 2.0, p)
     c = 3.0 * g + rng.multivariate_normal(np.zeros(p), cov)
-    k, sigma = gls_estimate(c, g, cov)
+    fit = gls_fit(c, g, cov)
+    k, sigma = fit.estimate, fit.error
     inv = np.linalg.inv(cov)
     assert k[0] == pytest.approx((g @ inv @ c) / (g @ inv @ g), rel=1e-12)
     assert sigma == pytest.approx((g @ inv @ g) ** -0.5, rel=1e-12)
     grid = np.linspace(k[0] - 1, k[0] + 1, 20001)
     chi2 = [(c - t * g) @ inv @ (c - t * g) for t in grid]
     assert grid[int(np.argmin(chi2))] == pytest.approx(k[0], abs=1e-4)
+    # the residual chi^2 at the estimate (eq. 24's minimum) and K = w . c
+    assert fit.chi2[0] == pytest.approx(min(chi2), rel=1e-6)
+    assert fit.weights @ c == pytest.approx(k[0], rel=1e-12) and fit.weights @ g == pytest.approx(1.0, rel=1e-12)
     draws = 3.0 * g + rng.multivariate_normal(np.zeros(p), cov, size=20000)
-    ks, _ = gls_estimate(draws, g, cov)
+    ks = gls_fit(draws, g, cov).estimate
     assert abs(ks.mean() - 3.0) < 4 * sigma / np.sqrt(ks.size)
     assert ks.std() == pytest.approx(sigma, rel=0.03)
     with pytest.raises(ValueError, match="shapes"):
-        gls_estimate(c[:3], g, cov)
+        gls_fit(c[:3], g, cov)
     assert gls_error(g, cov) == sigma
 
 
@@ -69,7 +73,8 @@ def test_eqs_32_to_34_round_trip():
     for amplitude, alpha, s in ((22.1, 2.32, 1.0), (20.0, 2.35, 0.7), (30.0, 1.8, 0.3), (5.0, 3.1, 0.1)):
         k3 = powerlaw_k3(amplitude, alpha, s, g, ap)
         k4 = powerlaw_k4(amplitude, alpha, s, g, ap)
-        a2, amp2 = powerlaw_from_cumulants(k3, k4, s, g, ap)
+        a2, amp2, reason = powerlaw_from_cumulants(k3, k4, s, g, ap)
+        assert reason == ""
         assert a2 == pytest.approx(alpha, rel=1e-12)
         assert amp2 == pytest.approx(amplitude, rel=1e-10)
 

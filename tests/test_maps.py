@@ -3,14 +3,13 @@
 The known answers go through the whole chain at nside 1024 (the resolution of the Planck
 70 GHz maps): maps made with the project (CMB, pixel-averaged point sources of an exact power
 law, noise), analysed by the functions the rules call (psng.sphere.maps), their K3, K4, alpha
-and A against the power law's.  That run is the benchmark's (benchmarks/sphere_map_known_answer.py,
-run small here: the closing numbers come from its full run).  The other tests use nside 64-512.
+and A against the power law's.  That run is psng.sphere.known_answer's (benchmarks/sphere_map_known_answer.py
+runs it at full size; here it runs small).  The other tests use nside 64-512.
 """
 
 from __future__ import annotations
 
 import copy
-import importlib.util
 import json
 
 import healpy as hp
@@ -18,7 +17,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.config.schema import ConfigError, check
+from psng.analysis.verify import within
+from psng.config.schema import DEFAULT_CONFIG, ConfigError, check, load, validate
 from psng.sky.counts import power_law, to_json_dict
 from psng.sphere.filters import analysis, map_window, synthesis
 from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin, pixel_window, read_map, write_map
@@ -38,8 +38,6 @@ from psng.sphere.maps import (
 )
 from psng.sphere.montecarlo import filter_columns
 from psng.sphere.regions import region_statistics
-
-from .conftest import REPO
 
 RMS_3ARCMIN = 3.51e-5  # the 70 GHz high-zone rms per 3' pixel (Delta T / T)
 
@@ -67,11 +65,6 @@ def block_for(path, rms=None, **kw):
 
 def entry_for(path, rms=None, **kw):
     return MapEntry.from_config("test", block_for(path, rms, **kw))
-
-
-def within(mean, truth, error, n_errors):
-    """|mean - truth| <= n_errors x error, False where any is NaN (the known-answer checks' rule)."""
-    return bool(np.isfinite(mean) and np.isfinite(truth) and np.isfinite(error) and abs(mean - truth) <= n_errors * error)
 
 
 # -- the pixel window -------------------------------------------------------------------------
@@ -434,18 +427,20 @@ KNOWN_ANSWER_ERRORS = 3.0
 
 @pytest.fixture(scope="module")
 def known_answers(cl):
-    """benchmarks/sphere_map_known_answer.py's run at nside 1024, small: 4 Gaussian skies and 4
+    """psng.sphere.known_answer's run (benchmarks/sphere_map_known_answer.py's) at nside 1024, small: 4 Gaussian skies and 4
     maps per power law (A = 20, alpha = 2.3 from 1 mJy and A = 30, alpha = 2.5 from 10 mJy, to
     1 Jy; sources pixel-averaged by psng.sphere.sources), each map's null the other Gaussian
     skies; the optimal scales only and no Jacobi iteration (the pixel-averaged source maps'
     filtered K3, K4 with 0 and 3 iterations agree to 1e-5 at nside 1024, and the null is
     processed the same way); sub-pixel level 1 (0.1 % from level 2).  About 4-5 minutes of one
     core."""
-    spec = importlib.util.spec_from_file_location("sphere_map_known_answer", REPO / "benchmarks" / "sphere_map_known_answer.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    result = bench.run(1024, KNOWN_ANSWER_SKIES, cl=cl, sub_level=1, iterations=0, offsets=(0.0,), seed=25, log=lambda line: None)
-    return bench, result, bench.summary(result, KNOWN_ANSWER_ERRORS)
+    from psng.sphere import known_answer
+
+    config = validate(load(DEFAULT_CONFIG))
+    result = known_answer.run(
+        config, 1024, KNOWN_ANSWER_SKIES, cl=cl, sub_level=1, iterations=0, offsets=(0.0,), seed=25, log=lambda line: None
+    )
+    return known_answer, result, known_answer.summary(result, KNOWN_ANSWER_ERRORS)
 
 
 def test_a_power_law_map_gives_its_k3_k4_alpha_and_a(known_answers):

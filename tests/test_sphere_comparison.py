@@ -1,12 +1,12 @@
-"""The flat-vs-sphere source response (psng.outputs.sphere.source_response): eq. 14 on the flat
+"""The flat-vs-sphere source response (psng.sphere.tables.source_response): eq. 14 on the flat
 patches against the sphere's l-space kernel, the part of results/sphere/comparison.md that says
 how much of the same sources each filtered map sees."""
 
 import numpy as np
 import pytest
 
-from psng.outputs.sphere import source_response
 from psng.sphere.healpix import pixel_side_arcmin, pixel_window
+from psng.sphere.tables import source_response
 from psng.theory import mhw_cumulant_factor
 from psng.units import arcmin_to_rad
 

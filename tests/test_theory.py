@@ -85,9 +85,28 @@ def test_powerlaw_cumulants_round_trip():
         for s_lim in (0.1, 0.5, 1.0):
             k3 = theory.powerlaw_k3(amplitude, alpha, s_lim, g, ap)
             k4 = theory.powerlaw_k4(amplitude, alpha, s_lim, g, ap)
-            a_back, amp_back = theory.powerlaw_from_cumulants(k3, k4, s_lim, g, ap)
+            a_back, amp_back, reason = theory.powerlaw_from_cumulants(k3, k4, s_lim, g, ap)
+            assert reason == ""
             assert a_back == pytest.approx(alpha, rel=1e-10)
             assert amp_back == pytest.approx(amplitude, rel=1e-10)
+
+
+def test_eqs_32_to_34_outside_their_domain_give_nan_with_the_reason():
+    # Eqs 30-31 hold for alpha < 4, i.e. K3 > 0, K4 > 0 and c = A_p K4 / (g K3 S_lim) < 1
+    # (eq. 34; alpha = 4 - c / (1 - c)).  Outside, eqs 32-34 still evaluate to numbers (K3 =
+    # -1e-20 gives alpha = 4.0000002, a plausible slope): they must give NaN and say why.  The
+    # boundary c = 1 is built exactly (A_p = g = S_lim = 1, K4 = K3), and c just below it is
+    # still solved (alpha large and negative), so the cut is at c = 1 and not elsewhere.
+    g, ap, s_lim = 2.756e-9, 7.6e-7, 1.0
+    k3, k4 = theory.powerlaw_k3(20.0, 2.3, s_lim, g, ap), theory.powerlaw_k4(20.0, 2.3, s_lim, g, ap)
+    law = theory.powerlaw_from_cumulants(np.array([k3, -1e-20, 0.0, k3, k3, np.nan]), np.array([k4, k4, k4, -k4, 0.0, k4]), s_lim, g, ap)
+    assert list(law.reason) == ["", "k3<=0", "k3<=0", "k4<=0", "k4<=0", "not_finite"]
+    assert law.alpha[0] == pytest.approx(2.3, rel=1e-12) and np.isnan(law.alpha[1:]).all() and np.isnan(law.amplitude[1:]).all()
+    edge = theory.powerlaw_from_cumulants(np.array([1.0, 1.0, 1.0]), np.array([1.0, 1.0 - 1e-9, 2.0]), 1.0, 1.0, 1.0)
+    assert list(edge.reason) == ["c>=1", "", "c>=1"]
+    assert np.isnan(edge.alpha[[0, 2]]).all() and edge.alpha[1] < -1e8
+    one = theory.powerlaw_from_cumulants(-1e-20, k4, s_lim, g, ap)  # scalars in, scalars out
+    assert np.isnan(one.alpha) and np.isnan(one.amplitude) and one.reason == "k3<=0"
 
 
 def test_powerlaw_cumulants_are_the_count_integrals():

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from psng.analysis.verify import cell_false_failure, check_rates, failures, verify_table
+from psng.analysis.verify import cell_false_failure, check_rates, failures, verify_maps, verify_sphere, verify_table, within
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -104,3 +104,97 @@ def test_the_verify_script_fails_on_a_biased_input_and_passes_otherwise(tmp_path
         else:
             namespace["main"](fake)
             assert "every check passes" in log.read_text()
+
+
+def test_the_judge_passes_at_exactly_k_errors_and_fails_beyond_or_on_nan():
+    """psng.analysis.verify.within, the one known-answer judge: |mean - truth| <= k errors of the
+    mean.  Built on exactly representable numbers (truth 0, error 0.5, k 2: the boundary is 1.0),
+    a mean at the boundary passes and the next float above it fails, on both sides; a NaN in the
+    mean, the truth or the error fails (a judge written as ``not |x| > k e`` would pass it), and
+    so does an infinite error.  Vectorised: one verdict per element."""
+    assert within(1.0, 0.0, 0.5, 2.0) and within(-1.0, 0.0, 0.5, 2.0)
+    assert not within(np.nextafter(1.0, 2.0), 0.0, 0.5, 2.0) and not within(np.nextafter(-1.0, -2.0), 0.0, 0.5, 2.0)
+    for args in ((np.nan, 0.0, 0.5), (0.0, np.nan, 0.5), (0.0, 0.0, np.nan), (0.0, 0.0, np.inf)):
+        assert within(*args, 2.0) is False, args
+    assert within(np.array([1.0, 1.5, np.nan]), 0.0, 0.5, 2.0).tolist() == [True, False, False]
+
+
+def _sphere_table3(bias=0.0):
+    """Two rows of the sphere's Tables 3/5 (psng.sphere.tables.powerlaw_table's columns): K3 on
+    its truth plus ``bias`` errors of the mean, K4 on its truth; 10 skies."""
+    rows = []
+    for estimator in ("gaussian_total", "noise_only"):
+        row = dict(channel="70GHz", estimator=estimator, flux_limit_jy=1.0, skies=10)
+        row |= dict(
+            k3_true=7e-14, k3_error_of_mean=1e-15, k3_mean=7e-14 + bias * 1e-15, k4_true=9e-17, k4_error_of_mean=4e-18, k4_mean=9e-17
+        )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _map_cumulants(model_mean_k3=7e-14):
+    """A map's cumulants.csv (CumulantFit.table's columns): K3, K4, alpha, A of 9 training skies
+    with the counts' truth; alpha and A 30 % off (not cells: eqs 32-34 bias the mean of alphas)."""
+    rows = []
+    for q, truth, scatter in (("k3", 7e-14, 3e-15), ("k4", 9e-17, 9e-18), ("alpha", 2.3, 0.1), ("a", 20.0, 1.0)):
+        mean = model_mean_k3 if q == "k3" else 1.3 * truth if q in ("alpha", "a") else truth
+        rows.append(
+            dict(map="small70", quantity=q, model_mean=mean, model_scatter=scatter, model_truth=truth, model_skies=9, flux_limit_jy=1.0)
+        )
+    return pd.DataFrame(rows)
+
+
+def test_the_spheres_and_the_maps_known_answers_are_cells_of_the_same_judge():
+    """verify_sphere: per channel, estimator, flux limit, K3 and K4 (the mean over skies against the
+    counts model's, in errors of the mean; n = skies); verify_maps: a map's training skies' K3, K4
+    against the counts (errors of the mean: scatter / sqrt(skies)); alpha and A are no cells.  A
+    sphere K3 4.5 errors off fails at k = 4, a map's K3 5 errors off (5 x 3e-15 / 3) fails, NaN fails."""
+    sphere = verify_sphere(_sphere_table3(), 4.0)
+    assert len(sphere) == 4 and sphere["passed"].all() and set(sphere["n"]) == {10}
+    bad = verify_sphere(_sphere_table3(bias=4.5), 4.0)
+    assert sorted(bad.loc[~bad["passed"], "cell"]) == ["70GHz gaussian_total 1 Jy k3", "70GHz noise_only 1 Jy k3"]
+    nan = _sphere_table3()
+    nan.loc[0, "k4_error_of_mean"] = np.nan
+    assert (~verify_sphere(nan, 4.0)["passed"]).sum() == 1
+    maps = verify_maps(_map_cumulants(), 4.0)
+    assert maps["cell"].tolist() == ["small70 k3 (training skies, 1 Jy)", "small70 k4 (training skies, 1 Jy)"] and maps["passed"].all()
+    off = verify_maps(_map_cumulants(7e-14 + 5 * 1e-15), 4.0)
+    assert off["pull"].iloc[0] == pytest.approx(5.0) and not off["passed"].iloc[0]
+    assert verify_maps(_map_cumulants().assign(model_truth=np.nan), 4.0).empty  # no truth declared: no cell
+
+
+def test_the_verify_script_judges_every_report_it_is_given(tmp_path):
+    """workflow/scripts/verify.py with the flat report and the sphere's: a failed sphere cell fails the run."""
+    flat, sphere = tmp_path / "verify.csv", tmp_path / "verify_sphere.csv"
+    _table(_recovery()).to_csv(flat, index=False)
+    verify_sphere(_sphere_table3(bias=4.5), 4.0).to_csv(sphere, index=False)
+    namespace = runpy.run_path(str(REPO / "workflow" / "scripts" / "verify.py"), run_name="verify_script")
+    with pytest.raises(SystemExit, match="outside their tolerance"):
+        namespace["main"](SimpleNamespace(input=[str(flat), str(sphere)], log=[str(tmp_path / "log")]))
+    assert "FAILED sphere_known_answer: 70GHz gaussian_total 1 Jy k3" in (tmp_path / "log").read_text()
+    namespace["main"](SimpleNamespace(input=[str(flat)], log=[str(tmp_path / "log")]))
+
+
+def test_verify_judges_the_spheres_and_maps_reports_only_where_their_outputs_are(tmp_path):
+    """`snakemake verify` (a dry run on config/test.yaml and the test's sphere): on a flat results/
+    it plans no sphere or map job; once results/sphere/tables/table3_cumulant_fit.csv is there
+    (a `snakemake sphere` ran), it plans verify_sphere as well."""
+    import subprocess
+    import sys
+
+    from .conftest import copy_workflow
+
+    copy_workflow(tmp_path)
+
+    def planned():
+        cmd = [sys.executable, "-m", "snakemake", "verify", "-n", "--quiet", "rules", "--configfile", "config/test.yaml"]
+        proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+        return proc.stdout
+
+    flat = planned()
+    assert "verify_report" in flat and "verify_sphere" not in flat and "sphere_sky" not in flat and "verify_maps" not in flat
+    table3 = tmp_path / "results" / "sphere" / "tables" / "table3_cumulant_fit.csv"
+    table3.parent.mkdir(parents=True)
+    table3.write_text("")
+    assert "verify_sphere" in planned()

@@ -20,6 +20,8 @@ from dn/dS, eqs 30-31 for a power law (eq. 26), eqs 32-34 invert them.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from psng.filters.wavelets import mhw_real, peak_ratio
@@ -34,6 +36,8 @@ __all__ = [
     "source_pixel_cumulant",
     "powerlaw_k3",
     "powerlaw_k4",
+    "PowerLaw",
+    "POWERLAW_UNSOLVABLE",
     "powerlaw_from_cumulants",
 ]
 
@@ -249,11 +253,26 @@ def powerlaw_k4(amplitude, alpha, s_lim_jy, g_sr_per_jy, pixel_area_sr):
     return amplitude * g_sr_per_jy**4 * s_lim_jy ** (5 - alpha) / ((5 - alpha) * pixel_area_sr**3)
 
 
-def powerlaw_from_cumulants(k3, k4, s_lim_jy, g_sr_per_jy, pixel_area_sr):
+class PowerLaw(NamedTuple):
+    """alpha and A of eqs 32-34 with, per sample, why they have no solution ('' where they have one)."""
+
+    alpha: np.ndarray
+    amplitude: np.ndarray
+    reason: np.ndarray
+
+
+#: Why eqs 32-34 have no power law with finite K3 (:func:`powerlaw_from_cumulants`): a K or S_lim
+#: not finite, K3 <= 0, K4 <= 0, or c >= 1 (eq. 34; alpha < 4 needs 0 < c < 1).
+POWERLAW_UNSOLVABLE = ("not_finite", "k3<=0", "k4<=0", "c>=1")
+
+
+def powerlaw_from_cumulants(k3, k4, s_lim_jy, g_sr_per_jy, pixel_area_sr) -> PowerLaw:
     """The power law (alpha, A) of dn/dS = A S^-alpha from the pixel K3 and K4 below S_lim (eqs 32-34).
 
     c = A_p K4 / (g K3 S_lim) (eq. 34), alpha = (4 - 5c) / (1 - c) (eq. 32) and
-    A = (4 - alpha) K3 A_p^2 / (g^3 S_lim^(4-alpha)) (eq. 33): the inverse of eqs 30-31.
+    A = (4 - alpha) K3 A_p^2 / (g^3 S_lim^(4-alpha)) (eq. 33): the inverse of eqs 30-31, which
+    hold for alpha < 4, that is K3 > 0, K4 > 0 and c < 1.  Outside that domain alpha and A are
+    NaN and ``reason`` says why (:data:`POWERLAW_UNSOLVABLE`).
 
     Parameters
     ----------
@@ -270,12 +289,28 @@ def powerlaw_from_cumulants(k3, k4, s_lim_jy, g_sr_per_jy, pixel_area_sr):
 
     Returns
     -------
-    alpha : float or numpy.ndarray
-        Slope of the counts (dimensionless).
-    amplitude : float or numpy.ndarray
-        A (Jy^(alpha-1) sr^-1).
+    PowerLaw
+        ``alpha`` (dimensionless), ``amplitude`` (A, Jy^(alpha-1) sr^-1), NaN outside the
+        domain; ``reason`` ('' inside it, else one of :data:`POWERLAW_UNSOLVABLE`).  Scalars
+        for scalar inputs.
+
+    Examples
+    --------
+    >>> from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
+    >>> k3, k4 = powerlaw_k3(20.0, 2.3, 1.0, 1.0, 1.0), powerlaw_k4(20.0, 2.3, 1.0, 1.0, 1.0)
+    >>> law = powerlaw_from_cumulants(k3, k4, 1.0, 1.0, 1.0)
+    >>> round(float(law.alpha), 6), round(float(law.amplitude), 6), str(law.reason)
+    (2.3, 20.0, '')
+    >>> law = powerlaw_from_cumulants(-1e-20, k4, 1.0, 1.0, 1.0)
+    >>> float(law.alpha), str(law.reason)
+    (nan, 'k3<=0')
     """
-    c = pixel_area_sr * np.asarray(k4) / (g_sr_per_jy * np.asarray(k3) * s_lim_jy)  # eq. 34
-    alpha = (4.0 - 5.0 * c) / (1.0 - c)  # eq. 32
-    amplitude = (4.0 - alpha) * np.asarray(k3) * pixel_area_sr**2 / (g_sr_per_jy**3 * s_lim_jy ** (4.0 - alpha))  # eq. 33
-    return alpha, amplitude
+    k3, k4, s_lim = np.asarray(k3, dtype=float), np.asarray(k4, dtype=float), np.asarray(s_lim_jy, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        c = pixel_area_sr * k4 / (g_sr_per_jy * k3 * s_lim)  # eq. 34
+        alpha = (4.0 - 5.0 * c) / (1.0 - c)  # eq. 32
+        amplitude = (4.0 - alpha) * k3 * pixel_area_sr**2 / (g_sr_per_jy**3 * s_lim ** (4.0 - alpha))  # eq. 33
+    finite = np.isfinite(k3) & np.isfinite(k4) & np.isfinite(s_lim)
+    reason = np.select([~finite, k3 <= 0, k4 <= 0, ~(c < 1)], list(POWERLAW_UNSOLVABLE), default="")
+    ok = reason == ""
+    return PowerLaw(np.where(ok, alpha, np.nan)[()], np.where(ok, amplitude, np.nan)[()], reason[()])

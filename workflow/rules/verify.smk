@@ -1,6 +1,8 @@
-# Checks that can fail the run (issue #26): `snakemake verify --cores 2` exits non-zero, one line per
-# failed cell, when a check falls outside its tolerance (psng.analysis.verify).  `all` builds only
-# the report (results/checks/verify.csv, and its section of results/summary.md).
+# Checks that can fail the run: `snakemake verify --cores 2` exits non-zero, one line per failed
+# cell, when a check falls outside its tolerance (psng.analysis.verify).  `all` builds only the
+# report (results/checks/verify.csv, and its section of results/summary.md); the targets `sphere`
+# and `maps` build their own (results/checks/verify_sphere.csv, verify_maps.csv), which `verify`
+# judges too where they are in results/.
 
 
 rule verify_report:
@@ -25,12 +27,64 @@ rule verify_report:
         "../scripts/verify_report.py"
 
 
+rule verify_sphere:
+    input:
+        rules.sphere_tables.output.table3,
+    output:
+        "results/checks/verify_sphere.csv",
+    log:
+        "results/logs/verify_sphere.log",
+    benchmark:
+        "results/benchmarks/verify_sphere.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        tolerance=config["verify"]["tolerance_errors"],
+    script:
+        "../scripts/verify_sphere.py"
+
+
+rule verify_maps:
+    input:
+        lambda w: map_cumulant_files(),
+    output:
+        "results/checks/verify_maps.csv",
+    log:
+        "results/logs/verify_maps.log",
+    benchmark:
+        "results/benchmarks/verify_maps.tsv"
+    conda:
+        "../../envs/psng.yaml"
+    params:
+        tolerance=config["verify"]["tolerance_errors"],
+    script:
+        "../scripts/verify_maps.py"
+
+
+def map_cumulant_files():
+    """Every map entry's cumulants.csv (rule map_cumulants of maps.smk, included after this file)."""
+    return expand(rules.map_cumulants.output[0], map_name=list(MAPS))
+
+
+def verify_reports():
+    """What `verify` judges: the flat run's report, and the sphere's and the maps' where their
+    outputs are in results/ (a run of `snakemake sphere`, `snakemake maps`); a flat results/
+    never makes `verify` run the sphere or the maps."""
+    reports = [rules.verify_report.output[0]]
+    if os.path.exists(rules.sphere_tables.output.table3):
+        reports.append(rules.verify_sphere.output[0])
+    maps = map_cumulant_files()
+    if maps and all(os.path.exists(f) for f in maps):
+        reports.append(rules.verify_maps.output[0])
+    return reports
+
+
 # No output: it runs whenever it is asked for, and fails the run where a cell failed.
 
 
 rule verify:
     input:
-        rules.verify_report.output[0],
+        lambda w: verify_reports(),
     log:
         "results/logs/verify.log",
     conda:

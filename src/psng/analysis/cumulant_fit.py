@@ -37,7 +37,8 @@ from psng.units import arcmin_to_rad, flux_to_temperature_factor
 __all__ = [
     "mean_rms",
     "ESTIMATORS",
-    "gls_estimate",
+    "GLSFit",
+    "gls_fit",
     "gls_error",
     "fit_design",
     "fit_columns",
@@ -55,6 +56,7 @@ __all__ = [
     "COMPONENT_ROWS",
     "component_cumulants",
     "powerlaw_half_skies",
+    "unsolvable_counts",
 ]
 
 _ORDER = {3: "k3", 4: "k4"}
@@ -66,9 +68,54 @@ ESTIMATORS = {
 }
 
 
-def gls_estimate(values: np.ndarray, design: np.ndarray, covariance: np.ndarray) -> tuple[np.ndarray, float]:
-    """Generalised least squares for one amplitude: values (n, p) = design (p) x K + noise of
-    covariance (p, p).  Returns K per row and its standard error 1 / sqrt(g^T C^-1 g)."""
+@dataclass(frozen=True)
+class GLSFit:
+    """The GLS fit of one amplitude to each row of values (eqs 24-25): :func:`gls_fit`.
+
+    ``estimate`` (n,): K per row; ``error``: its standard error 1 / sqrt(g^T C^-1 g);
+    ``weights`` (p,): w = C^-1 g / g^T C^-1 g, so that K = w . values; ``chi2`` (n,): each
+    row's residual chi^2 (eq. 24 at K, p - 1 degrees of freedom).
+    """
+
+    estimate: np.ndarray
+    error: float
+    weights: np.ndarray
+    chi2: np.ndarray
+
+
+def gls_fit(values: np.ndarray, design: np.ndarray, covariance: np.ndarray) -> GLSFit:
+    """Generalised least squares for one amplitude (eqs 24-25): values (n, p) = design (p) x K + noise of covariance (p, p).
+
+    The one fit of Tables 3 and 5 on every geometry: the flat patches (design :func:`fit_design`),
+    the sphere's kept skies and a user's map (:func:`psng.sphere.tables.design_matrix`).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        c (or d), shape (n, p) or (p,): the filtered K3 (K4) of each fit column, the Gaussian
+        part subtracted.
+    design : numpy.ndarray
+        g (or h), shape (p,): the eq. 14 factors of the columns.
+    covariance : numpy.ndarray
+        C (or D), shape (p, p): of the values over Gaussian skies.
+
+    Returns
+    -------
+    GLSFit
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not match or g^T C^-1 g is not positive.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from psng.analysis.cumulant_fit import gls_fit
+    >>> fit = gls_fit(np.array([[2.0, 4.0]]), np.array([1.0, 2.0]), np.eye(2))
+    >>> float(fit.estimate[0]), float(fit.chi2[0]), round(float(fit.error) ** 2, 12)
+    (2.0, 0.0, 0.2)
+    """
     values, design = np.atleast_2d(np.asarray(values, dtype=float)), np.asarray(design, dtype=float)
     cov = np.asarray(covariance, dtype=float)
     if cov.shape != (design.size, design.size) or values.shape[1] != design.size:
@@ -77,7 +124,11 @@ def gls_estimate(values: np.ndarray, design: np.ndarray, covariance: np.ndarray)
     info = float(design @ w)  # g^T C^-1 g
     if not info > 0:
         raise ValueError(f"GLS information g^T C^-1 g = {info} is not positive: covariance not positive definite?")
-    return values @ w / info, 1.0 / np.sqrt(info)
+    error = 1.0 / np.sqrt(info)
+    estimate = values @ w / info
+    resid = values - np.outer(estimate, design)
+    chi2 = np.einsum("ij,ji->i", resid, np.linalg.solve(cov, resid.T))
+    return GLSFit(estimate, error, w * error**2, chi2)
 
 
 def gls_error(design: np.ndarray, covariance: np.ndarray) -> float:
@@ -96,7 +147,7 @@ def gls_error(design: np.ndarray, covariance: np.ndarray) -> float:
     float
         The error of one patch's K3 (K4) estimate, in the units of K3 (K4) of the pixel map.
     """
-    return gls_estimate(np.zeros((1, np.size(design))), design, covariance)[1]
+    return gls_fit(np.zeros((1, np.size(design))), design, covariance).error
 
 
 def fit_columns(rows: pd.DataFrame) -> list[tuple[str, float]]:
@@ -269,12 +320,13 @@ def estimate_patches(fit_rows: pd.DataFrame, inputs: FitInputs) -> pd.DataFrame:
                 block = wide.xs(zone, level="zone", drop_level=False)
                 values = block.to_numpy() - inputs.offset[(estimator, zone, m)]
                 cov = inputs.covariance[(zone, m)]
-                k, se = gls_estimate(values, inputs.design[m], cov)
+                fit = gls_fit(values, inputs.design[m], cov)
                 # the error of the subtracted mean, common to every patch of the zone: the GLS
-                # weights w = C^-1 g / g^T C^-1 g applied to the covariance of that mean
-                w = np.linalg.solve(cov, inputs.design[m]) * se**2
+                # weights applied to the covariance of that mean
+                w = fit.weights
                 offset_se = float(np.sqrt(w @ inputs.offset_covariance[(estimator, zone, m)] @ w))
-                parts.append(pd.DataFrame({stat: k, f"{stat}_se": se, f"{stat}_offset_se": offset_se}, index=block.index))
+                frame = {stat: fit.estimate, f"{stat}_se": fit.error, f"{stat}_offset_se": offset_se}
+                parts.append(pd.DataFrame(frame, index=block.index))
             part = pd.concat(parts)
             est = part if est is None else est.join(part)
         ps = src.set_index(list(est.index.names))[["k3", "k4"]].rename(columns={"k3": "k3_ps", "k4": "k4_ps"})
@@ -387,28 +439,49 @@ def powerlaw_half_skies(per_half: pd.DataFrame, channel: Channel, pixel_area_sr:
     source-only cumulants, with relative errors (percent); then mean and rms over half skies,
     per estimator and flux limit.
 
-    Eqs 32-34 give a power law with finite K3 only where K3, K4 > 0 and c < 1 (eq. 34; then
-    alpha < 4).  Any other half sky gives NaN and is counted, never dropped silently: per half
-    sky ``excluded`` names why (``k3<=0``, ``k4<=0``, ``c>=1``; '' if kept), and per group
-    ``n_excluded`` and ``excluded_half_skies`` list them."""
+    A half sky outside the domain of eqs 32-34 (:func:`psng.theory.powerlaw_from_cumulants`:
+    K3 <= 0, K4 <= 0 or c >= 1) gives NaN and is counted, never dropped silently: per half sky
+    ``excluded`` names why ('' if kept), and per group :func:`unsolvable_counts`."""
     g = flux_to_temperature_factor(channel.frequency_ghz)
     rows = per_half.copy()
     for suffix, k3, k4 in (("", "k3", "k4"), ("_ps", "k3_ps", "k4_ps")):
-        alpha, amp = powerlaw_from_cumulants(rows[k3].to_numpy(), rows[k4].to_numpy(), rows.flux_limit_jy.to_numpy(), g, pixel_area_sr)
-        reason = np.where(rows[k3] <= 0, "k3<=0", np.where(rows[k4] <= 0, "k4<=0", np.where(alpha < 4, "", "c>=1")))
-        ok = reason == ""
-        rows[f"alpha{suffix}"] = np.where(ok, alpha, np.nan)
-        rows[f"a{suffix}"] = np.where(ok, amp, np.nan)
-        rows[f"excluded{suffix}"] = reason
+        law = powerlaw_from_cumulants(rows[k3].to_numpy(), rows[k4].to_numpy(), rows.flux_limit_jy.to_numpy(), g, pixel_area_sr)
+        rows[f"alpha{suffix}"] = law.alpha
+        rows[f"a{suffix}"] = law.amplitude
+        rows[f"excluded{suffix}"] = law.reason
     rows["dalpha"] = 100 * (rows.alpha - rows.alpha_ps).abs() / rows.alpha_ps
     rows["da"] = 100 * (rows.a - rows.a_ps).abs() / rows.a_ps
     cols = ["alpha", "alpha_ps", "dalpha", "a", "a_ps", "da"]
     by = ["estimator", "flux_limit_jy"]
-    agg = mean_rms(rows, by, cols)
-    groups = rows.groupby(by)
-    agg["n_defined"] = groups.alpha.count()
-    agg["n_excluded"] = groups.excluded.apply(lambda e: int((e != "").sum()))
-    agg["excluded_half_skies"] = groups.apply(
-        lambda b: " ".join(f"{int(h)}:{r}" for h, r in zip(b.half_sky, b.excluded, strict=True) if r), include_groups=False
-    )
+    agg = mean_rms(rows, by, cols).join(unsolvable_counts(rows, by, "half_sky"))
     return agg.reset_index(), rows
+
+
+def unsolvable_counts(samples: pd.DataFrame, by, sample: str) -> pd.DataFrame:
+    """Per group of ``by``: the samples eqs 32-34 solve and those they exclude, with why.
+
+    The one count of Table 5's unsolvable samples, the flat half skies' and the sphere's skies'.
+
+    Parameters
+    ----------
+    samples : pandas.DataFrame
+        One row per sample: ``alpha`` (NaN where excluded), ``excluded`` (the reason of
+        :func:`psng.theory.powerlaw_from_cumulants`, '' if solved) and the ``sample`` column.
+    by : list of str
+        The group columns.
+    sample : str
+        The column naming a sample (``half_sky``; a sphere's ``sky``, whose kept sky is a half sky).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``by``: ``n_defined``, ``n_excluded`` and ``excluded_half_skies`` ("<sample>:<reason>"
+        separated by spaces).
+    """
+    groups = samples.groupby(by)
+    out = pd.DataFrame({"n_defined": groups.alpha.count()})
+    out["n_excluded"] = groups.excluded.apply(lambda e: int((e != "").sum()))
+    out["excluded_half_skies"] = groups.apply(
+        lambda b: " ".join(f"{int(h)}:{r}" for h, r in zip(b[sample], b.excluded, strict=True) if r), include_groups=False
+    )
+    return out

@@ -49,7 +49,6 @@ __all__ = [
     "judge_pooled_powerlaw",
     "law_offset_errors",
     "with_law_offset_errors",
-    "POOLED_SOURCES",
 ]
 
 #: The purpose of the check's random streams: a sky of its own, apart from the fit set's.
@@ -126,18 +125,12 @@ def judge_powerlaw(rows: pd.DataFrame, fit_inputs, channel, patch, *, amplitude:
     return out
 
 
-#: The sources of the rows of :func:`judge_pooled_powerlaw`: eqs 32-34 of the mean K3, K4 (of
-#: the MHWF estimates, of the source-only maps).
-POOLED_SOURCES = {"": "mhwf_of_means", "_ps": "source_only_of_means"}
-
-
 def _law(k3, k4, flux, g_sr_per_jy, pixel_area_sr):
-    """(alpha, A) of eqs 32-34 as float arrays (NaN where they have no solution)."""
+    """(alpha, A) of eqs 32-34 as float arrays (NaN outside their domain, :func:`psng.theory.powerlaw_from_cumulants`)."""
     from psng.theory import powerlaw_from_cumulants
 
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a, amp = powerlaw_from_cumulants(k3, k4, flux, g_sr_per_jy, pixel_area_sr)
-    return {"alpha": np.asarray(a, dtype=float), "a": np.asarray(amp, dtype=float)}
+    law = powerlaw_from_cumulants(k3, k4, flux, g_sr_per_jy, pixel_area_sr)
+    return {"alpha": np.asarray(law.alpha, dtype=float), "a": np.asarray(law.amplitude, dtype=float)}
 
 
 def law_offset_errors(block: pd.DataFrame, source: str, flux: float, g_sr_per_jy: float, pixel_area_sr: float) -> dict:
@@ -195,6 +188,8 @@ def with_law_offset_errors(per_half: pd.DataFrame, g_sr_per_jy: float, pixel_are
     """``per_half`` with ``alpha_offset_error``, ``a_offset_error`` and their ``_ps`` twins
     (:func:`law_offset_errors` per estimator and flux limit), which :func:`judge_recovery` adds
     to the mean of the half skies' alphas and As in quadrature."""
+    from psng.analysis.verify import POOLED_SOURCES
+
     out = per_half.copy()
     for (_, flux), block in per_half.groupby(["estimator", "flux_limit_jy"]):
         for source in POOLED_SOURCES:
@@ -229,9 +224,11 @@ def judge_pooled_powerlaw(per_half: pd.DataFrame, truth: dict, tolerance: float,
     -------
     pandas.DataFrame
         The columns of :func:`judge_recovery`, one row per estimator, flux limit, quantity
-        (``alpha``, ``a``) and source (:data:`POOLED_SOURCES`); ``rms`` is NaN.
+        (``alpha``, ``a``) and source (:data:`psng.analysis.verify.POOLED_SOURCES`); ``rms`` is NaN.
     """
     import pandas as pd
+
+    from psng.analysis.verify import POOLED_SOURCES, within
 
     out = []
     for (estimator, flux), block in per_half.groupby(["estimator", "flux_limit_jy"]):
@@ -262,7 +259,7 @@ def judge_pooled_powerlaw(per_half: pd.DataFrame, truth: dict, tolerance: float,
                         error_of_mean=error,
                         bias_pct=100 * (mean - true) / true,
                         offset_in_errors=pull,
-                        recovered=bool(abs(mean - true) <= tolerance * error),
+                        recovered=within(mean, true, error, tolerance),
                     )
                 )
     return pd.DataFrame(out)
@@ -335,6 +332,8 @@ def judge_recovery(per_half: pd.DataFrame, truth: dict, tolerance: float, half_s
     (|bias| <= ``tolerance`` errors)."""
     import pandas as pd
 
+    from psng.analysis.verify import within
+
     out = []
     for (estimator, flux), block in per_half.groupby(["estimator", "flux_limit_jy"]):
         for quantity, true in truth[flux].items():
@@ -365,7 +364,7 @@ def judge_recovery(per_half: pd.DataFrame, truth: dict, tolerance: float, half_s
                         error_of_mean=error,
                         bias_pct=100 * (mean - true) / true,
                         offset_in_errors=offset,
-                        recovered=bool(abs(mean - true) <= tolerance * error),
+                        recovered=within(mean, true, error, tolerance),
                     )
                 )
     return pd.DataFrame(out)

@@ -39,11 +39,57 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-__all__ = ["DETECTION_PROBABILITY", "cell_false_failure", "verify_table", "failures", "check_rates", "report_lines"]
+__all__ = [
+    "DETECTION_PROBABILITY",
+    "POOLED_SOURCES",
+    "within",
+    "cell_false_failure",
+    "verify_table",
+    "verify_sphere",
+    "verify_maps",
+    "failures",
+    "check_rates",
+    "report_lines",
+]
 
+#: The sources of the known answer's alpha, A cells (:func:`psng.analysis.recovery.judge_pooled_powerlaw`):
+#: eqs 32-34 of the mean K3, K4 of the MHWF estimates ("") and of the source-only maps ("_ps").
+POOLED_SOURCES = {"": "mhwf_of_means", "_ps": "source_only_of_means"}
 #: the probability with which ``detectable_bias_pct`` is detected
 DETECTION_PROBABILITY = 0.9
 COLUMNS = ["check", "cell", "pull", "n", "tolerance", "passed", "false_failure_rate", "detectable_bias_pct"]
+
+
+def within(mean, truth, error, n_errors: float):
+    """The known-answer judge: |mean - truth| <= n_errors x error, where a NaN (or inf) anywhere fails.
+
+    The one judgement of every check: a cell of :func:`verify_table` (a pull against 0 with error
+    1), the flat known answer (:mod:`psng.analysis.recovery`), the sphere's and a map's
+    (:func:`verify_sphere`, :func:`verify_map`, :mod:`psng.sphere.known_answer`).
+
+    Parameters
+    ----------
+    mean, truth, error : float or array_like
+        The mean of the samples, the known answer and the error of the mean (one unit).
+    n_errors : float
+        k, the tolerance in errors of the mean.
+
+    Returns
+    -------
+    bool or numpy.ndarray of bool
+        Per element; a bool for scalar inputs.
+
+    Examples
+    --------
+    >>> from psng.analysis.verify import within
+    >>> within(1.2, 1.0, 0.1, 2.0), within(1.3, 1.0, 0.1, 2.0), within(float("nan"), 1.0, 0.1, 2.0)
+    (True, False, False)
+    """
+    mean, truth, error = (np.asarray(x, dtype=float) for x in (mean, truth, error))
+    finite = np.isfinite(mean) & np.isfinite(truth) & np.isfinite(error)
+    with np.errstate(invalid="ignore"):
+        ok = finite & (np.abs(np.where(finite, mean - truth, 0.0)) <= n_errors * np.where(finite, error, 0.0))
+    return bool(ok) if ok.ndim == 0 else ok
 
 
 def cell_false_failure(tolerance: float, n) -> float:
@@ -78,7 +124,7 @@ def _cells(check: str, labels, pulls, ns, tolerance: float, detectable=None) -> 
             "pull": pulls,
             "n": [np.nan if n is None else n for n in ns],
             "tolerance": float(tolerance),
-            "passed": np.isfinite(pulls) & (np.abs(np.nan_to_num(pulls, nan=np.inf)) <= tolerance),
+            "passed": within(pulls, 0.0, 1.0, tolerance),
             "false_failure_rate": [cell_false_failure(tolerance, n) for n in ns],
             "detectable_bias_pct": np.nan if detectable is None else np.asarray(detectable, dtype=float),
         }
@@ -87,8 +133,6 @@ def _cells(check: str, labels, pulls, ns, tolerance: float, detectable=None) -> 
 
 
 def _known_answer(recovery: pd.DataFrame, tolerance: float) -> pd.DataFrame:
-    from psng.analysis.recovery import POOLED_SOURCES
-
     cumulants = recovery["quantity"].isin(["k3", "k4"]) & recovery["source"].isin(["mhwf", "source_only"])
     laws = recovery["quantity"].isin(["alpha", "a"]) & recovery["source"].isin(list(POOLED_SOURCES.values()))
     r = recovery[cumulants | laws]
@@ -170,6 +214,61 @@ def verify_table(
     if foregrounds is not None:
         parts.append(_foregrounds(foregrounds, tolerance))
     return pd.concat(parts, ignore_index=True)
+
+
+def verify_sphere(table3: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    """The sphere's known answer (rule sphere_tables): each cell of its Tables 3 against the counts.
+
+    Per channel, estimator, flux limit and m = 3, 4: the mean over skies of K_m against the counts
+    model's (eqs 27, 29), in errors of that mean; n = skies.  alpha and A have no truth there (the
+    counts model is not a power law).
+
+    Parameters
+    ----------
+    table3 : pandas.DataFrame
+        ``results/sphere/tables/table3_cumulant_fit.csv`` (:func:`psng.sphere.tables.powerlaw_table`).
+    tolerance : float
+        k, in errors of the mean (``verify.tolerance_errors``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :func:`verify_table`, check ``sphere_known_answer``.
+    """
+    parts = []
+    for m in (3, 4):
+        labels = [f"{x.channel} {x.estimator} {x.flux_limit_jy:g} Jy k{m}" for x in table3.itertuples()]
+        pull = (table3[f"k{m}_mean"] - table3[f"k{m}_true"]) / table3[f"k{m}_error_of_mean"]
+        parts.append(_cells("sphere_known_answer", labels, pull, table3["skies"].to_numpy(float), tolerance))
+    return pd.concat(parts, ignore_index=True)
+
+
+def verify_maps(cumulants: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    """A map chain's known answer (rule map_cumulants): its training skies' K3, K4 against their counts.
+
+    Per map and m = 3, 4 where the map's counts give a truth (``model_truth``) and two or more
+    training skies (``model_skies``: the null's skies plus sources of the counts, fitted as the
+    map is): their mean against the truth, in errors of that mean (``model_scatter`` /
+    sqrt(``model_skies``)).  alpha and A are not judged: the mean of the skies' alphas is biased
+    by eqs 32-34's nonlinearity.
+
+    Parameters
+    ----------
+    cumulants : pandas.DataFrame
+        The ``results/maps/<map>/cumulants.csv`` of the maps, concatenated
+        (:meth:`psng.sphere.maps.CumulantFit.table`).
+    tolerance : float
+        k, in errors of the mean (``verify.tolerance_errors``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :func:`verify_table`, check ``map_known_answer``.
+    """
+    c = cumulants[cumulants["quantity"].isin(["k3", "k4"]) & np.isfinite(cumulants["model_truth"]) & (cumulants["model_skies"] >= 2)]
+    labels = [f"{x.map} {x.quantity} (training skies, {x.flux_limit_jy:g} Jy)" for x in c.itertuples()]
+    pull = (c["model_mean"] - c["model_truth"]) / (c["model_scatter"] / np.sqrt(c["model_skies"]))
+    return _cells("map_known_answer", labels, pull, c["model_skies"].to_numpy(float), tolerance)
 
 
 def failures(table: pd.DataFrame) -> list[str]:

@@ -10,12 +10,10 @@ import numpy as np
 import pandas as pd
 
 from psng.analysis.power_table import detection_limits
-from psng.labels import MHW_FILTERS, mhw_order
+from psng.labels import MHW_FILTERS
 from psng.outputs.markdown import fmt, markdown_table
-from psng.theory import mhw_cumulant_factor
-from psng.units import arcmin_to_rad
 
-__all__ = ["power_side_by_side", "detection_side_by_side", "errors_side_by_side", "source_response", "comparison_section", "comparison_job"]
+__all__ = ["power_side_by_side", "detection_side_by_side", "errors_side_by_side", "comparison_section", "comparison_job"]
 
 
 def power_side_by_side(flat: pd.DataFrame, sphere: pd.DataFrame) -> pd.DataFrame:
@@ -50,64 +48,6 @@ def errors_side_by_side(flat3: pd.DataFrame, flat5: pd.DataFrame, sphere3: pd.Da
     return flat.merge(s, on=["channel", "flux_limit_jy"], suffixes=("_flat", "_sphere"))
 
 
-def source_response(flat_scales: dict, sphere_scales: dict, fwhm_arcmin: dict, window_l: np.ndarray, pixel_arcmin: float) -> pd.DataFrame:
-    """Per channel and MHW filter at R_opt: the filtered map's K3 and K4 per unit source cumulant
-    K_ps (eq. 14, A_p^(m-1) int K^m) on the flat patches and on the sphere, and their ratios.
-
-    The flat patches' sources see the beam alone (eq. 14 at the flat R_opt,
-    :func:`psng.theory.mhw_cumulant_factor`, as the flat cumulant fit uses it). The sphere's are
-    pixel-averaged over HEALPix pixels as in Planck maps: their kernel is f_l b_l w_l at the
-    sphere's R_opt (:meth:`psng.sphere.filters.SphereKernel.cumulant_factor`, as
-    :func:`psng.sphere.tables.design_matrix` uses it). ``k3_ratio`` = d3_sphere / d3_flat is the
-    fraction of the flat patches' filtered K3 that the same sources give the sphere's filtered
-    map; ``k3_ratio_without_w_l`` the same with the sphere's kernel f_l b_l (the share of the
-    scales alone: the pixel window is the rest).
-
-    Parameters
-    ----------
-    flat_scales, sphere_scales : dict
-        Channel -> the optimal-scale file of rule optimal_scales (flat; ``gamma_arcmin`` and per
-        filter ``scale_arcmin``) and of rule sphere_scales (per filter ``scale_arcmin``).
-    fwhm_arcmin : dict
-        Channel -> beam FWHM (arcmin).
-    window_l : numpy.ndarray
-        The sphere's pixel window w_l, l = 0 ... lmax at least (lmax = 3 nside - 1).
-    pixel_arcmin : float
-        The side of the paper's pixel (arcmin; A_p of eq. 14).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``channel``, ``filter``, ``scale_arcmin_flat``, ``scale_arcmin_sphere`` and per m = 3, 4:
-        ``d{m}_flat``, ``d{m}_sphere`` (dimensionless), ``k{m}_ratio``, ``k{m}_ratio_without_w_l``.
-    """
-    from psng.sphere.filters import SphereKernel, map_window
-    from psng.sphere.tables import design_matrix
-
-    pixel = float(arcmin_to_rad(pixel_arcmin))
-    lmax = int(sphere_scales[next(iter(sphere_scales))]["lmax"])
-    out = []
-    for channel in sorted(sphere_scales):
-        flat, sph = flat_scales[channel], sphere_scales[channel]
-        gamma = float(arcmin_to_rad(flat["gamma_arcmin"]))
-        cols = pd.DataFrame({"filter": list(MHW_FILTERS), "scale_arcmin": [float(sph[f]["scale_arcmin"]) for f in MHW_FILTERS]})
-        designs = {}
-        windows = {"sphere": map_window(fwhm_arcmin[channel], lmax, window_l), "no_w_l": map_window(fwhm_arcmin[channel], lmax, None)}
-        for name, window in windows.items():
-            kernels = {(f, r): SphereKernel.mhw(mhw_order(f), r, window) for f, r in zip(cols["filter"], cols["scale_arcmin"], strict=True)}
-            designs[name] = design_matrix(cols, kernels, pixel_arcmin).set_index("filter")
-        for filt, r_sphere in zip(cols["filter"], cols["scale_arcmin"], strict=True):
-            r_flat = float(flat[filt]["scale_arcmin"])
-            row = {"channel": channel, "filter": filt, "scale_arcmin_flat": r_flat, "scale_arcmin_sphere": r_sphere}
-            for m in (3, 4):
-                d_flat = mhw_cumulant_factor(m, mhw_order(filt), float(arcmin_to_rad(r_flat)), pixel, gamma)
-                d_sphere, d_no_w = designs["sphere"].loc[filt, f"d{m}"], designs["no_w_l"].loc[filt, f"d{m}"]
-                row.update({f"d{m}_flat": d_flat, f"d{m}_sphere": d_sphere})
-                row.update({f"k{m}_ratio": d_sphere / d_flat, f"k{m}_ratio_without_w_l": d_no_w / d_flat})
-            out.append(row)
-    return pd.DataFrame(out)
-
-
 def comparison_section(
     sphere_table1: pd.DataFrame,
     sphere_table3: pd.DataFrame,
@@ -131,7 +71,7 @@ def comparison_section(
     estimator : str
         The cumulant fit's estimator shown (the flat default).
     response : pandas.DataFrame
-        :func:`source_response` of the channels.
+        :func:`psng.sphere.tables.source_response` of the channels.
 
     Returns
     -------
@@ -202,9 +142,10 @@ def comparison_job(files: dict, params: dict) -> str:
     -------
     str
         The Markdown section (:func:`psng.outputs.sphere.comparison_section`), with the source
-        response (:func:`psng.outputs.sphere.source_response`).
+        response (:func:`psng.sphere.tables.source_response`).
     """
     from psng.sphere.jobs import read_window
+    from psng.sphere.tables import source_response
 
     def by_channel(paths):
         return {data["channel"]: data for data in (json.loads(Path(p).read_text()) for p in np.atleast_1d(paths))}

@@ -53,7 +53,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from psng.analysis.cumulant_fit import gls_estimate
+from psng.analysis.cumulant_fit import gls_fit
 from psng.analysis.power import FisherDiscriminant, threshold
 from psng.config.plan import chunks
 from psng.filters.statistics import STATISTICS
@@ -938,7 +938,7 @@ class CumulantFit:
         ValueError
             If the null has too few regions for the covariance of the columns, or fewer than two skies.
         """
-        from psng.sphere.tables import design_matrix
+        from psng.sphere.tables import design_matrix, kept_over_region
 
         gauss = null_rows[(null_rows["case"] == CASE_GAUSSIAN) & null_rows["filter"].isin(MHW_FILTERS)]
         key = sorted(set(zip(gauss["filter"], gauss["scale_arcmin"], strict=True)))
@@ -951,8 +951,7 @@ class CumulantFit:
         p = len(key)
         if x.shape[0] <= 2 * p + 1:
             raise ValueError(f"{x.shape[0]} null regions cannot give the {2 * p}-column covariance of K3 and K4 (raise null_realisations)")
-        region_over_kept = float(regions["n_pixels"].iloc[0]) / float(gauss.loc[gauss["region"] == WHOLE_SKY, "n_pixels"].iloc[0])
-        cov = np.cov(x, rowvar=False) * region_over_kept
+        cov = np.cov(x, rowvar=False) / kept_over_region(gauss)
         null_whole = {m: _whole_sky(gauss, f"k{m}", key) for m in (3, 4)}
         if null_whole[3].shape[0] < 2:
             raise ValueError(f"the null has {null_whole[3].shape[0]} sky: its mean and scatter need two or more")
@@ -985,8 +984,7 @@ class CumulantFit:
         numpy.ndarray
             w, shape (columns,) (K_m per unit filtered K_m: A_p^(1-m) sr^(m-1)).
         """
-        w = np.linalg.solve(self.column_covariance[m], self.design[m])
-        return w / float(self.design[m] @ w)
+        return gls_fit(np.zeros((1, len(self.key))), self.design[m], self.column_covariance[m]).weights
 
     @property
     def estimate_covariance(self) -> np.ndarray:
@@ -1015,7 +1013,7 @@ class CumulantFit:
         -------
         pandas.DataFrame
             Index ``sky``: ``k3``, ``k4`` ((Delta T / T)^3, ^4 of the A_p pixel map), ``alpha``,
-            ``a`` (:meth:`powerlaw`), ``chi2_k3``, ``chi2_k4`` (the GLS residuals', columns - 1
+            ``a``, ``excluded`` (:meth:`powerlaw`), ``chi2_k3``, ``chi2_k4`` (the GLS residuals', columns - 1
             degrees of freedom).
         """
         out = {}
@@ -1026,19 +1024,16 @@ class CumulantFit:
                 offset = (null.sum().to_numpy() - null.loc[values.index].to_numpy()) / (self.null_skies - 1)
             else:
                 offset = null.mean().to_numpy()
-            resid = values.to_numpy() - offset
-            k, _ = gls_estimate(resid, self.design[m], self.column_covariance[m])
-            r = resid - np.outer(k, self.design[m])
-            out[f"k{m}"] = k
-            out[f"chi2_k{m}"] = np.einsum("ij,ji->i", r, np.linalg.solve(self.column_covariance[m], r.T))
-        alpha, amplitude = self.powerlaw(out["k3"], out["k4"])
-        frame = {"k3": out["k3"], "k4": out["k4"], "alpha": alpha, "a": amplitude, "chi2_k3": out["chi2_k3"], "chi2_k4": out["chi2_k4"]}
+            fit = gls_fit(values.to_numpy() - offset, self.design[m], self.column_covariance[m])
+            out[f"k{m}"] = fit.estimate
+            out[f"chi2_k{m}"] = fit.chi2
+        law = self.powerlaw(out["k3"], out["k4"])
+        frame = {"k3": out["k3"], "k4": out["k4"], "alpha": law.alpha, "a": law.amplitude, "excluded": law.reason}
+        frame |= {"chi2_k3": out["chi2_k3"], "chi2_k4": out["chi2_k4"]}
         return pd.DataFrame(frame, index=values.index)
 
-    def powerlaw(self, k3, k4) -> tuple[np.ndarray, np.ndarray]:
-        """alpha and A of eqs 32-34 at the fit's flux limit; NaN where K3 <= 0, K4 <= 0 or alpha >= 4.
-
-        Eq. 30 (the K3 of a power law) needs alpha < 4.
+    def powerlaw(self, k3, k4):
+        """alpha and A of eqs 32-34 at the fit's flux limit, NaN with its reason outside their domain.
 
         Parameters
         ----------
@@ -1047,17 +1042,12 @@ class CumulantFit:
 
         Returns
         -------
-        alpha : numpy.ndarray
-            Dimensionless.
-        amplitude : numpy.ndarray
-            A (Jy^(alpha-1) sr^-1).
+        psng.theory.PowerLaw
+            ``alpha`` (dimensionless), ``amplitude`` (A, Jy^(alpha-1) sr^-1), ``reason``
+            (:func:`psng.theory.powerlaw_from_cumulants`).
         """
-        k3, k4 = np.asarray(k3, dtype=float), np.asarray(k4, dtype=float)
         g = float(flux_to_temperature_factor(self.frequency_ghz))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            alpha, amplitude = powerlaw_from_cumulants(k3, k4, self.flux_limit_jy, g, self.pixel_area_sr)
-            ok = (k3 > 0) & (k4 > 0) & (alpha < 4)
-        return np.where(ok, alpha, np.nan), np.where(ok, amplitude, np.nan)
+        return powerlaw_from_cumulants(k3, k4, self.flux_limit_jy, g, self.pixel_area_sr)
 
     def truth(self, counts) -> dict:
         """The counts' K3, K4 (A_p^(1-m) g^m int_S_min^S_lim S^m dn/dS dS) and the alpha, A that eqs 32-34 give of them.
@@ -1076,8 +1066,8 @@ class CumulantFit:
 
         g = float(flux_to_temperature_factor(self.frequency_ghz))
         k = {m: source_pixel_cumulant(m, counts, self.flux_limit_jy, g, self.pixel_area_sr) for m in (3, 4)}
-        alpha, amplitude = self.powerlaw(k[3], k[4])
-        return {"k3": k[3], "k4": k[4], "alpha": float(alpha), "a": float(amplitude)}
+        law = self.powerlaw(k[3], k[4])
+        return {"k3": k[3], "k4": k[4], "alpha": float(law.alpha), "a": float(law.amplitude)}
 
     def propagate(self, k3: float, k4: float, covariance: np.ndarray) -> tuple[float, float]:
         """The errors of alpha and A at (K3, K4) of a covariance of (K3, K4), to first order.
@@ -1098,8 +1088,8 @@ class CumulantFit:
         """
         jac = np.empty((2, 2))
         for j, (d3, d4) in enumerate(((1e-6 * k3, 0.0), (0.0, 1e-6 * k4))):
-            hi = np.array(self.powerlaw(k3 + d3, k4 + d4), dtype=float)
-            lo = np.array(self.powerlaw(k3 - d3, k4 - d4), dtype=float)
+            hi = np.array(self.powerlaw(k3 + d3, k4 + d4)[:2], dtype=float)
+            lo = np.array(self.powerlaw(k3 - d3, k4 - d4)[:2], dtype=float)
             jac[:, j] = (hi - lo) / (2.0 * (d3 + d4))
         sd = np.sqrt(np.diag(jac @ covariance @ jac.T))
         return float(sd[0]), float(sd[1])
@@ -1121,7 +1111,8 @@ class CumulantFit:
         -------
         pandas.DataFrame
             Rows ``quantity`` k3, k4 ((Delta T / T)^3, ^4 of the paper's A_p pixel map), alpha,
-            a (A, Jy^(alpha-1) sr^-1): ``estimate``; ``gls_error`` (the GLS error of C with the
+            a (A, Jy^(alpha-1) sr^-1): ``estimate`` (NaN outside the domain of eqs 32-34, and
+            ``excluded`` says why: :func:`psng.theory.powerlaw_from_cumulants`); ``gls_error`` (the GLS error of C with the
             null mean's, propagated to alpha and A to first order); ``null_scatter`` (the rms
             over the null's skies of their own estimate, the mean of the others subtracted;
             propagated likewise); ``model_mean``, ``model_scatter``, ``model_truth`` (the
@@ -1145,11 +1136,12 @@ class CumulantFit:
         rows = []
         for i, q in enumerate(("k3", "k4", "alpha", "a")):
             values = model[q].to_numpy() if model is not None else np.array([])
-            values = values[np.isfinite(values)]  # (alpha, A: NaN where a sky's K3 or K4 <= 0)
+            values = values[np.isfinite(values)]  # (alpha, A: NaN where a sky is outside the domain of eqs 32-34)
             rows.append(
                 dict(
                     quantity=q,
                     estimate=float(est[q]),
+                    excluded=str(est["excluded"]) if q in ("alpha", "a") else "",
                     gls_error=float(errors["gls_error"][i]),
                     null_scatter=float(errors["null_scatter"][i]),
                     model_mean=float(np.mean(values)) if values.size else np.nan,

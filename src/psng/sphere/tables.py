@@ -20,7 +20,8 @@
   A_p^(1-m) g^m int_0^S_lim S^m dn/dS dS.
 - **Table 5** (:func:`powerlaw_table`): alpha and A of dn/dS = A S^-alpha from each sky's K3,
   K4 (eqs 32-34, :func:`psng.theory.powerlaw_from_cumulants`), their mean, scatter over skies
-  and error of the mean.
+  and error of the mean; a sky outside the equations' domain is excluded and counted, as on the
+  flat patches.
 """
 
 from __future__ import annotations
@@ -28,14 +29,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from psng.analysis.cumulant_fit import ESTIMATORS, gls_estimate
+from psng.analysis.cumulant_fit import ESTIMATORS, gls_fit, unsolvable_counts
 from psng.analysis.power import binomial_interval, half_sky_critical_count, half_sky_detection, threshold
-from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS
+from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS, mhw_order
 from psng.sphere.regions import WHOLE_SKY
-from psng.theory import powerlaw_from_cumulants
+from psng.theory import mhw_cumulant_factor, powerlaw_from_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
-__all__ = ["power_table", "design_matrix", "cumulant_table", "powerlaw_table"]
+__all__ = ["power_table", "design_matrix", "cumulant_table", "kept_over_region", "powerlaw_table", "source_response"]
 
 STATISTICS = ("skewness", "kurtosis")
 
@@ -176,8 +177,9 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
         Per estimator, flux limit (Jy) and sky: ``k3``, ``k4`` (fitted; (Delta T / T)^3,
         (Delta T / T)^4 of a map of ``pixel_arcmin`` pixels), ``k3_error``, ``k4_error`` (GLS),
         ``k3_true``, ``k4_true``, ``alpha`` (dimensionless), ``amplitude`` (A, Jy^(alpha-1)
-        sr^-1; eqs 32-34) and the fit's ``chi2_k3``, ``chi2_k4`` (dimensionless),
-        ``n_columns``.
+        sr^-1; eqs 32-34, NaN outside their domain), ``excluded`` (why, '' where solved:
+        :func:`psng.theory.powerlaw_from_cumulants`) and the fit's ``chi2_k3``, ``chi2_k4``
+        (dimensionless), ``n_columns``.
     """
     sky = rows[(rows["region"] == WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
     regions = rows[(rows["region"] != WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
@@ -187,7 +189,7 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
     g = float(flux_to_temperature_factor(frequency_ghz))
     area = float(arcmin_to_rad(pixel_arcmin)) ** 2
     null = regions[(regions["case"] == CASE_GAUSSIAN) & (regions["component"] == "total")]
-    n_kept_over_region = _kept_over_region(rows)
+    n_kept_over_region = kept_over_region(rows)
     out = []
     for m in (3, 4):
         wide = null.pivot_table(index=["sky", "patch"], columns=["filter", "scale_arcmin"], values=f"k{m}")[key]
@@ -199,20 +201,17 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
             cases = sky[sky["flux_limit_jy"].notna() & (sky["component"] == "total")]
             for (s_lim, k), cell in cases.groupby(["flux_limit_jy", "sky"]):
                 values = cell.set_index(["filter", "scale_arcmin"])[f"k{m}"].reindex(key).to_numpy() - offset
-                est, err = gls_estimate(values, d, cov)
-                est = float(est[0])
-                resid = values - est * d
-                chi2 = float(resid @ np.linalg.solve(cov, resid))
+                fit = gls_fit(values, d, cov)
                 out.append(
                     {
                         "estimator": estimator,
                         "flux_limit_jy": float(s_lim),
                         "sky": int(k),
                         "m": m,
-                        "k": float(est),
-                        "error": float(err),
+                        "k": float(fit.estimate[0]),
+                        "error": float(fit.error),
                         "true": area ** (1 - m) * g**m * counts.moment(float(m), float(s_lim)),
-                        "chi2": float(chi2),
+                        "chi2": float(fit.chi2[0]),
                         "n_columns": len(key),
                     }
                 )
@@ -220,13 +219,31 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
     wide = long.pivot_table(index=["estimator", "flux_limit_jy", "sky", "n_columns"], columns="m", values=["k", "error", "true", "chi2"])
     wide.columns = [f"{name}{m}" if name == "k" else f"k{m}_{name}" if name != "chi2" else f"chi2_k{m}" for name, m in wide.columns]
     wide = wide.reset_index()
-    alpha, amplitude = powerlaw_from_cumulants(wide["k3"].to_numpy(), wide["k4"].to_numpy(), wide["flux_limit_jy"].to_numpy(), g, area)
-    return wide.assign(alpha=alpha, amplitude=amplitude)
+    law = powerlaw_from_cumulants(wide["k3"].to_numpy(), wide["k4"].to_numpy(), wide["flux_limit_jy"].to_numpy(), g, area)
+    return wide.assign(alpha=law.alpha, amplitude=law.amplitude, excluded=law.reason)
 
 
-def _kept_over_region(rows: pd.DataFrame) -> float:
-    """Pixels of the kept sky over pixels of a region: the covariance of a whole-sky K_m is a
-    region's over this (``n_pixels`` of the rows)."""
+def kept_over_region(rows: pd.DataFrame) -> float:
+    """Pixels of the kept sky over pixels of a region: the covariance of a whole-sky K_m is a region's over this.
+
+    The regions of the filtered maps are nearly independent (their correlation length, a few R,
+    is far below a region's size), so the kept sky's K_m averages kept / region of them.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of one map size with ``region`` and ``n_pixels`` (the whole kept sky's and the regions').
+
+    Returns
+    -------
+    float
+        Kept pixels / region pixels.
+
+    Raises
+    ------
+    ValueError
+        If the kept sky or the regions have more than one size.
+    """
     whole = rows.loc[rows["region"] == WHOLE_SKY, "n_pixels"].unique()
     part = rows.loc[rows["region"] != WHOLE_SKY, "n_pixels"].unique()
     if whole.size != 1 or part.size != 1:
@@ -239,7 +256,9 @@ def powerlaw_table(per_sky: pd.DataFrame) -> pd.DataFrame:
 
     Per channel, estimator and flux limit: the mean over skies of K3, K4 and of the power law's
     alpha and A (eqs 32-34), their scatter (rms over skies) and the error of the mean
-    (rms / sqrt(skies)), beside the truth of K3, K4 and the mean GLS error.
+    (rms / sqrt(skies)), beside the truth of K3, K4 and the mean GLS error.  A sky outside
+    the domain of eqs 32-34 (``excluded`` of :func:`cumulant_table`) is left out of alpha and A
+    and counted (:func:`psng.analysis.cumulant_fit.unsolvable_counts`, as the flat Table 5).
 
     Parameters
     ----------
@@ -250,24 +269,85 @@ def powerlaw_table(per_sky: pd.DataFrame) -> pd.DataFrame:
     -------
     pandas.DataFrame
         One row per channel, estimator and flux limit (``flux_limit_jy``, Jy): ``skies``;
-        ``<q>_mean``, ``<q>_rms`` (NaN for one sky), ``<q>_error_of_mean`` for q = ``k3``,
-        ``k4`` ((Delta T / T)^3, (Delta T / T)^4 of the paper's pixel), ``alpha``
-        (dimensionless), ``amplitude`` (Jy^(alpha-1) sr^-1); ``k3_true``, ``k4_true``,
-        ``k3_gls_error``, ``k4_gls_error`` and ``k3_bias_in_errors``, ``k4_bias_in_errors``
-        ((mean - true) / error of the mean, dimensionless).
+        ``<q>_mean``, ``<q>_rms`` (NaN for one sample), ``<q>_error_of_mean`` for q = ``k3``,
+        ``k4`` ((Delta T / T)^3, (Delta T / T)^4 of the paper's pixel; over every sky),
+        ``alpha`` (dimensionless), ``amplitude`` (Jy^(alpha-1) sr^-1; over the skies eqs 32-34
+        solve); ``k3_true``, ``k4_true``, ``k3_gls_error``, ``k4_gls_error`` and
+        ``k3_bias_in_errors``, ``k4_bias_in_errors`` ((mean - true) / error of the mean,
+        dimensionless); ``n_defined``, ``n_excluded``, ``excluded_half_skies`` ("sky:reason").
     """
+    by = ["channel", "estimator", "flux_limit_jy"]
+    counts = unsolvable_counts(per_sky, by, "sky")
     out = []
-    for (channel, estimator, s_lim), cell in per_sky.groupby(["channel", "estimator", "flux_limit_jy"], sort=True):
-        n = int(cell.shape[0])
-        row = {"channel": channel, "estimator": estimator, "flux_limit_jy": s_lim, "skies": n}
+    for (channel, estimator, s_lim), cell in per_sky.groupby(by, sort=True):
+        row = {"channel": channel, "estimator": estimator, "flux_limit_jy": s_lim, "skies": int(cell.shape[0])}
         for q in ("k3", "k4", "alpha", "amplitude"):
             x = cell[q].to_numpy(dtype=float)
-            row[f"{q}_mean"] = float(np.mean(x))
+            x = x[np.isfinite(x)]
+            n = x.size
+            row[f"{q}_mean"] = float(np.mean(x)) if n else float("nan")
             row[f"{q}_rms"] = float(np.std(x, ddof=1)) if n > 1 else float("nan")
-            row[f"{q}_error_of_mean"] = row[f"{q}_rms"] / np.sqrt(n)
+            row[f"{q}_error_of_mean"] = row[f"{q}_rms"] / np.sqrt(n) if n else float("nan")
         for m in (3, 4):
             row[f"k{m}_true"] = float(cell[f"k{m}_true"].iloc[0])
             row[f"k{m}_gls_error"] = float(cell[f"k{m}_error"].mean())
             row[f"k{m}_bias_in_errors"] = (row[f"k{m}_mean"] - row[f"k{m}_true"]) / row[f"k{m}_error_of_mean"]
-        out.append(row)
+        out.append(row | counts.loc[(channel, estimator, s_lim)].to_dict())
+    return pd.DataFrame(out)
+
+
+def source_response(flat_scales: dict, sphere_scales: dict, fwhm_arcmin: dict, window_l: np.ndarray, pixel_arcmin: float) -> pd.DataFrame:
+    """The eq. 14 factors at R_opt of the flat patches and of the sphere, per channel and MHW filter, and their ratios.
+
+    The filtered map's K3 and K4 per unit source cumulant K_ps (A_p^(m-1) int K^m). The flat
+    patches' sources see the beam alone (eq. 14 at the flat R_opt,
+    :func:`psng.theory.mhw_cumulant_factor`, as the flat cumulant fit uses it). The sphere's are
+    pixel-averaged over HEALPix pixels as in Planck maps: their kernel is f_l b_l w_l at the
+    sphere's R_opt (:meth:`psng.sphere.filters.SphereKernel.cumulant_factor`, as
+    :func:`design_matrix` uses it). ``k3_ratio`` = d3_sphere / d3_flat is the
+    fraction of the flat patches' filtered K3 that the same sources give the sphere's filtered
+    map; ``k3_ratio_without_w_l`` the same with the sphere's kernel f_l b_l (the share of the
+    scales alone: the pixel window is the rest).
+
+    Parameters
+    ----------
+    flat_scales, sphere_scales : dict
+        Channel -> the optimal-scale file of rule optimal_scales (flat; ``gamma_arcmin`` and per
+        filter ``scale_arcmin``) and of rule sphere_scales (per filter ``scale_arcmin``).
+    fwhm_arcmin : dict
+        Channel -> beam FWHM (arcmin).
+    window_l : numpy.ndarray
+        The sphere's pixel window w_l, l = 0 ... lmax at least (lmax = 3 nside - 1).
+    pixel_arcmin : float
+        The side of the paper's pixel (arcmin; A_p of eq. 14).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``channel``, ``filter``, ``scale_arcmin_flat``, ``scale_arcmin_sphere`` and per m = 3, 4:
+        ``d{m}_flat``, ``d{m}_sphere`` (dimensionless), ``k{m}_ratio``, ``k{m}_ratio_without_w_l``.
+    """
+    from psng.sphere.filters import SphereKernel, map_window
+
+    pixel = float(arcmin_to_rad(pixel_arcmin))
+    lmax = int(sphere_scales[next(iter(sphere_scales))]["lmax"])
+    out = []
+    for channel in sorted(sphere_scales):
+        flat, sph = flat_scales[channel], sphere_scales[channel]
+        gamma = float(arcmin_to_rad(flat["gamma_arcmin"]))
+        cols = pd.DataFrame({"filter": list(MHW_FILTERS), "scale_arcmin": [float(sph[f]["scale_arcmin"]) for f in MHW_FILTERS]})
+        designs = {}
+        windows = {"sphere": map_window(fwhm_arcmin[channel], lmax, window_l), "no_w_l": map_window(fwhm_arcmin[channel], lmax, None)}
+        for name, window in windows.items():
+            kernels = {(f, r): SphereKernel.mhw(mhw_order(f), r, window) for f, r in zip(cols["filter"], cols["scale_arcmin"], strict=True)}
+            designs[name] = design_matrix(cols, kernels, pixel_arcmin).set_index("filter")
+        for filt, r_sphere in zip(cols["filter"], cols["scale_arcmin"], strict=True):
+            r_flat = float(flat[filt]["scale_arcmin"])
+            row = {"channel": channel, "filter": filt, "scale_arcmin_flat": r_flat, "scale_arcmin_sphere": r_sphere}
+            for m in (3, 4):
+                d_flat = mhw_cumulant_factor(m, mhw_order(filt), float(arcmin_to_rad(r_flat)), pixel, gamma)
+                d_sphere, d_no_w = designs["sphere"].loc[filt, f"d{m}"], designs["no_w_l"].loc[filt, f"d{m}"]
+                row.update({f"d{m}_flat": d_flat, f"d{m}_sphere": d_sphere})
+                row.update({f"k{m}_ratio": d_sphere / d_flat, f"k{m}_ratio_without_w_l": d_no_w / d_flat})
+            out.append(row)
     return pd.DataFrame(out)
