@@ -10,6 +10,7 @@ import pytest
 from psng.analysis.cumulant_fit import (
     FitInputs,
     design_report,
+    fit_design,
     fit_inputs,
     fit_inputs_report,
     gls_error,
@@ -18,8 +19,10 @@ from psng.analysis.cumulant_fit import (
     powerlaw_half_skies,
 )
 from psng.config.schema import load as load_config
+from psng.labels import MHW_FILTERS
+from psng.sky.instrument import Channel
 from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
-from psng.units import flux_to_temperature_factor
+from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
 from .conftest import simulate
 
@@ -240,3 +243,46 @@ def test_known_power_law_is_recovered(setup100, patch, cl, small_null):
     truth = result[result.estimator == "gaussian_total"].set_index(["quantity", "source"]).truth
     assert truth["alpha", "mhwf"] == 2.3 and truth["a", "mhwf"] == 20.0
     json.dumps(result.to_dict())  # plain types: writable as the check's CSV
+
+
+@pytest.mark.parametrize("geometry", ["flat", "sphere"])
+def test_the_one_gls_recovers_a_known_k_through_each_geometrys_design(geometry):
+    """Eqs 24-25 through the design each geometry gives the one engine (gls_fit): the flat patches'
+    eq. 14 (fit_design: mhw_cumulant_factor at R_opt - 1', R_opt, R_opt + 1' of MHW1-3, 70 GHz,
+    3' pixels) and the sphere's (design_matrix: A_p^(m-1) int K^m dOmega of the l-space kernel,
+    nside-256 window).  Values c = g K + noise of a known covariance C, 4000 draws: the mean
+    estimate is within 4 errors of the mean (psng.analysis.verify.within; at 4, a correct engine
+    fails one time in 16000), its scatter the GLS error within 5 % (4000 draws: 1.1 % sd), and the
+    mean chi^2 p - 1 within 5 %.  The same draws fitted with the design 20 % high fail the judge
+    (K 1/1.2 low: thousands of errors of the mean)."""
+    from psng.analysis.verify import within
+
+    channel, pixel_arcmin = Channel("70GHz", 70.0, 14.0), 3.0
+    r_opt = {"mhw1": 6.0, "mhw2": 9.0, "mhw3": 11.0}
+    columns = [(f, o) for f in MHW_FILTERS for o in (-1.0, 0.0, 1.0)]
+    if geometry == "flat":
+        scales = {f: {"scale_arcmin": r, "fit_scales_arcmin": [r - 1, r, r + 1]} for f, r in r_opt.items()}
+        design = fit_design(3, scales, channel, float(arcmin_to_rad(pixel_arcmin)), columns)
+    else:
+        from psng.labels import mhw_order
+        from psng.sphere.filters import SphereKernel, map_window
+        from psng.sphere.healpix import pixel_window
+        from psng.sphere.tables import design_matrix
+
+        window = map_window(channel.fwhm_arcmin, 767, pixel_window(256, n_sample=2048))
+        cols = pd.DataFrame({"filter": [f for f, _ in columns], "scale_arcmin": [r_opt[f] + o for f, o in columns]})
+        kernels = {(f, r): SphereKernel.mhw(mhw_order(f), r, window) for f, r in zip(cols["filter"], cols["scale_arcmin"], strict=True)}
+        design = design_matrix(cols, kernels, pixel_arcmin)["d3"].to_numpy()
+    rng = np.random.default_rng(3)
+    p, k_true = design.size, 7e-14
+    scale = np.abs(design) * k_true
+    a = rng.standard_normal((p, p))
+    cov = np.outer(scale, scale) * (0.3 * (a @ a.T) / p + 0.2 * np.eye(p))
+    values = k_true * design + rng.multivariate_normal(np.zeros(p), cov, size=4000)
+    fit = gls_fit(values, design, cov)
+    error_of_mean = fit.estimate.std(ddof=1) / np.sqrt(fit.estimate.size)
+    assert within(fit.estimate.mean(), k_true, error_of_mean, 4.0), (fit.estimate.mean(), k_true, error_of_mean)
+    assert fit.estimate.std(ddof=1) == pytest.approx(fit.error, rel=0.05)
+    assert fit.chi2.mean() == pytest.approx(p - 1, rel=0.05)
+    wrong = gls_fit(values, 1.2 * design, cov)
+    assert not within(wrong.estimate.mean(), k_true, wrong.estimate.std(ddof=1) / np.sqrt(wrong.estimate.size), 4.0)

@@ -9,6 +9,7 @@ from math import factorial
 import numpy as np
 import pytest
 
+from psng.analysis.verify import within
 from psng.filters.statistics import cumulants
 from psng.filters.wavelets import beam_sigma_arcmin, mhw_transfer, peak_ratio
 from psng.labels import MHW_ORDERS
@@ -159,9 +160,9 @@ TARGET = 0.02
 
 
 def within_target(ratio: float, error: float, target: float = TARGET) -> bool:
-    """The check: |ratio - 1| <= target, the error of the mean small enough (< target / 3) that
-    the target is resolved; NaN fails."""
-    return bool(np.isfinite(ratio) and np.isfinite(error) and abs(ratio - 1.0) <= target and error < target / 3.0)
+    """The check: |ratio - 1| <= target (psng.analysis.verify.within: NaN fails), the error of the
+    mean small enough (< target / 3) that the target is resolved."""
+    return within(ratio, 1.0, target, 1.0) and bool(error < target / 3.0)
 
 
 @pytest.fixture(scope="module")

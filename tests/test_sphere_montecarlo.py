@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from psng.analysis.verify import within
 from psng.filters.statistics import from_moments
 from psng.sky.counts import power_law
 from psng.sky.instrument import Channel
@@ -183,14 +184,9 @@ def test_sources_component_matches_eq14_on_the_sphere(powerlaw_skies):
             x = cell[f"k{m}"].to_numpy()
             truth = counts.moment(float(m), s_lim) * g**m * kernels[filt].cumulant_factor(m)
             err = x.std(ddof=1) / np.sqrt(x.size)
-            assert _within(x.mean(), truth, err, 3.0), (s_lim, filt, m, x.mean() / truth, err / truth)
-            assert not _within(x.mean(), 1.2 * truth, err, 3.0), (s_lim, filt, m, "a 20 % design error passes")
-    assert not _within(float("nan"), 1.0, 0.1, 3.0)
-
-
-def _within(value, truth, error, n_errors):
-    """|value - truth| <= n_errors x error, False for a NaN anywhere."""
-    return bool(np.isfinite(value) and np.isfinite(error) and abs(value - truth) <= n_errors * error)
+            assert within(x.mean(), truth, err, 3.0), (s_lim, filt, m, x.mean() / truth, err / truth)
+            assert not within(x.mean(), 1.2 * truth, err, 3.0), (s_lim, filt, m, "a 20 % design error passes")
+    assert not within(float("nan"), 1.0, 0.1, 3.0)
 
 
 def test_the_gaussian_case_is_gaussian_and_cases_share_the_sky(powerlaw_skies):
@@ -247,9 +243,34 @@ def test_the_fit_on_the_sphere_recovers_the_power_law_cumulants(powerlaw_skies):
     for _, row in summary.iterrows():
         for m in (3, 4):
             mean, err, truth = row[f"k{m}_mean"], row[f"k{m}_error_of_mean"], row[f"k{m}_true"]
-            assert _within(mean, truth, err, 3.0), (row["estimator"], row["flux_limit_jy"], m, mean / truth, err / truth)
+            assert within(mean, truth, err, 3.0), (row["estimator"], row["flux_limit_jy"], m, mean / truth, err / truth)
     one = summary[(summary["flux_limit_jy"] == 1.0) & (summary["estimator"] == "gaussian_total")].iloc[0]
-    assert not _within(one["k3_mean"], 1.2 * one["k3_true"], one["k3_error_of_mean"], 3.0)
+    assert not within(one["k3_mean"], 1.2 * one["k3_true"], one["k3_error_of_mean"], 3.0)
+
+
+def test_the_spheres_table5_excludes_and_counts_the_skies_eqs_32_34_cannot_solve():
+    """Table 5 on the sphere (psng.sphere.tables.powerlaw_table) as the flat one: a sky whose K3 <= 0
+    (or K4 <= 0, or c >= 1) has NaN alpha and A (psng.theory.powerlaw_from_cumulants), is left out
+    of their mean and counted (n_defined, n_excluded, excluded_half_skies "sky:reason", the columns
+    of the flat Table 5).  Three skies of the exact power law A = 20, alpha = 2.3 at 100 GHz, 1 Jy,
+    and a fourth with K3 = -1e-20 (eqs 32-34 evaluated there give a finite alpha just below 5,
+    which a plain mean would take in): alpha's mean is the three skies' 2.3 (to rounding, 1e-12)."""
+    import pandas as pd
+
+    from psng.sphere.tables import powerlaw_table
+    from psng.theory import powerlaw_from_cumulants, powerlaw_k3, powerlaw_k4
+
+    g, area = float(flux_to_temperature_factor(100.0)), (3.0 / 60 * np.pi / 180) ** 2
+    k3, k4 = powerlaw_k3(20.0, 2.3, 1.0, g, area), powerlaw_k4(20.0, 2.3, 1.0, g, area)
+    k3s = np.array([k3, k3, k3, -1e-20])
+    law = powerlaw_from_cumulants(k3s, np.full(4, k4), 1.0, g, area)
+    per_sky = pd.DataFrame(dict(channel="ch", estimator="gaussian_total", flux_limit_jy=1.0, sky=range(4), k3=k3s, k4=k4))
+    per_sky = per_sky.assign(alpha=law.alpha, amplitude=law.amplitude, excluded=law.reason)
+    per_sky = per_sky.assign(k3_true=k3, k4_true=k4, k3_error=1e-15, k4_error=1e-18)
+    row = powerlaw_table(per_sky).iloc[0]
+    assert row["skies"] == 4 and row["n_defined"] == 3 and row["n_excluded"] == 1 and row["excluded_half_skies"] == "3:k3<=0"
+    assert row["alpha_mean"] == pytest.approx(2.3, rel=1e-12) and row["amplitude_mean"] == pytest.approx(20.0, rel=1e-10)
+    assert row["alpha_rms"] == pytest.approx(0.0, abs=1e-9) and np.isfinite(row["k3_mean"])
 
 
 def test_table1_on_the_sphere_has_the_null_size_and_detects_bright_sources(powerlaw_skies):

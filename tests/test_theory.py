@@ -94,7 +94,7 @@ def test_powerlaw_cumulants_round_trip():
 def test_eqs_32_to_34_outside_their_domain_give_nan_with_the_reason():
     # Eqs 30-31 hold for alpha < 4, i.e. K3 > 0, K4 > 0 and c = A_p K4 / (g K3 S_lim) < 1
     # (eq. 34; alpha = 4 - c / (1 - c)).  Outside, eqs 32-34 still evaluate to numbers (K3 =
-    # -1e-20 gives alpha = 4.0000002, a plausible slope): they must give NaN and say why.  The
+    # -1e-20 gives a finite alpha between 4 and 5): they must give NaN and say why.  The
     # boundary c = 1 is built exactly (A_p = g = S_lim = 1, K4 = K3), and c just below it is
     # still solved (alpha large and negative), so the cut is at c = 1 and not elsewhere.
     g, ap, s_lim = 2.756e-9, 7.6e-7, 1.0

@@ -851,12 +851,6 @@ def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: f
 # --- the fit ----------------------------------------------------------------------------------
 
 
-def _whole_sky(rows: pd.DataFrame, stat: str, key: list) -> pd.DataFrame:
-    """The whole kept sky's ``stat`` per sky (index) and fit column (filter, scale), in ``key``'s order."""
-    whole = rows[(rows["region"] == WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
-    return whole.pivot_table(index="sky", columns=["filter", "scale_arcmin"], values=stat)[key]
-
-
 @dataclass(frozen=True)
 class CumulantFit:
     """K3, K4 of a map's sources from its whole kept sky (eqs 24-25), alpha and A (eqs 32-34).
@@ -938,7 +932,7 @@ class CumulantFit:
         ValueError
             If the null has too few regions for the covariance of the columns, or fewer than two skies.
         """
-        from psng.sphere.tables import design_matrix, kept_over_region
+        from psng.sphere.tables import design_matrix, kept_over_region, whole_sky_values
 
         gauss = null_rows[(null_rows["case"] == CASE_GAUSSIAN) & null_rows["filter"].isin(MHW_FILTERS)]
         key = sorted(set(zip(gauss["filter"], gauss["scale_arcmin"], strict=True)))
@@ -952,7 +946,7 @@ class CumulantFit:
         if x.shape[0] <= 2 * p + 1:
             raise ValueError(f"{x.shape[0]} null regions cannot give the {2 * p}-column covariance of K3 and K4 (raise null_realisations)")
         cov = np.cov(x, rowvar=False) / kept_over_region(gauss)
-        null_whole = {m: _whole_sky(gauss, f"k{m}", key) for m in (3, 4)}
+        null_whole = {m: whole_sky_values(gauss, f"k{m}", key) for m in (3, 4)}
         if null_whole[3].shape[0] < 2:
             raise ValueError(f"the null has {null_whole[3].shape[0]} sky: its mean and scatter need two or more")
         return cls(
@@ -1016,9 +1010,11 @@ class CumulantFit:
             ``a``, ``excluded`` (:meth:`powerlaw`), ``chi2_k3``, ``chi2_k4`` (the GLS residuals', columns - 1
             degrees of freedom).
         """
+        from psng.sphere.tables import whole_sky_values
+
         out = {}
         for m in (3, 4):
-            values = _whole_sky(rows, f"k{m}", self.key)
+            values = whole_sky_values(rows, f"k{m}", self.key)
             null = self.null_whole[m]
             if leave_out:
                 offset = (null.sum().to_numpy() - null.loc[values.index].to_numpy()) / (self.null_skies - 1)

@@ -36,7 +36,7 @@ from psng.sphere.regions import WHOLE_SKY
 from psng.theory import mhw_cumulant_factor, powerlaw_from_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
-__all__ = ["power_table", "design_matrix", "cumulant_table", "kept_over_region", "powerlaw_table", "source_response"]
+__all__ = ["power_table", "design_matrix", "cumulant_table", "kept_over_region", "whole_sky_values", "powerlaw_table", "source_response"]
 
 STATISTICS = ("skewness", "kurtosis")
 
@@ -197,30 +197,53 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
         d = design[f"d{m}"].to_numpy()
         for estimator, component in ESTIMATORS.items():
             base = sky[(sky["case"] == CASE_GAUSSIAN) & (sky["component"] == component)]
-            offset = base.pivot_table(index="sky", columns=["filter", "scale_arcmin"], values=f"k{m}")[key].mean().to_numpy()
+            offset = whole_sky_values(base, f"k{m}", key).mean().to_numpy()
             cases = sky[sky["flux_limit_jy"].notna() & (sky["component"] == "total")]
-            for (s_lim, k), cell in cases.groupby(["flux_limit_jy", "sky"]):
-                values = cell.set_index(["filter", "scale_arcmin"])[f"k{m}"].reindex(key).to_numpy() - offset
-                fit = gls_fit(values, d, cov)
-                out.append(
-                    {
-                        "estimator": estimator,
-                        "flux_limit_jy": float(s_lim),
-                        "sky": int(k),
-                        "m": m,
-                        "k": float(fit.estimate[0]),
-                        "error": float(fit.error),
-                        "true": area ** (1 - m) * g**m * counts.moment(float(m), float(s_lim)),
-                        "chi2": float(fit.chi2[0]),
-                        "n_columns": len(key),
-                    }
-                )
+            for s_lim, cell in cases.groupby("flux_limit_jy"):
+                values = whole_sky_values(cell, f"k{m}", key)
+                fit = gls_fit(values.to_numpy() - offset, d, cov)
+                true = area ** (1 - m) * g**m * counts.moment(float(m), float(s_lim))
+                for k, est, chi2 in zip(values.index, fit.estimate, fit.chi2, strict=True):
+                    out.append(
+                        {
+                            "estimator": estimator,
+                            "flux_limit_jy": float(s_lim),
+                            "sky": int(k),
+                            "m": m,
+                            "k": float(est),
+                            "error": float(fit.error),
+                            "true": true,
+                            "chi2": float(chi2),
+                            "n_columns": len(key),
+                        }
+                    )
     long = pd.DataFrame(out)
     wide = long.pivot_table(index=["estimator", "flux_limit_jy", "sky", "n_columns"], columns="m", values=["k", "error", "true", "chi2"])
     wide.columns = [f"{name}{m}" if name == "k" else f"k{m}_{name}" if name != "chi2" else f"chi2_k{m}" for name, m in wide.columns]
     wide = wide.reset_index()
     law = powerlaw_from_cumulants(wide["k3"].to_numpy(), wide["k4"].to_numpy(), wide["flux_limit_jy"].to_numpy(), g, area)
     return wide.assign(alpha=law.alpha, amplitude=law.amplitude, excluded=law.reason)
+
+
+def whole_sky_values(rows: pd.DataFrame, stat: str, key: list) -> pd.DataFrame:
+    """The whole kept sky's ``stat`` per sky and fit column: what the fit of a sky (or a map) reads.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of one case and component (:data:`psng.sphere.montecarlo.SPHERE_SCHEMA`, or a map's).
+    stat : str
+        The column, e.g. ``k3``.
+    key : list of tuple
+        The fit columns (filter, scale_arcmin), in the fit's order.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``sky``, one column per entry of ``key``.
+    """
+    whole = rows[(rows["region"] == WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
+    return whole.pivot_table(index="sky", columns=["filter", "scale_arcmin"], values=stat)[key]
 
 
 def kept_over_region(rows: pd.DataFrame) -> float:
