@@ -130,7 +130,7 @@ def test_the_common_offsets_enter_the_error_of_the_mean_of_the_half_skies_alphas
         common = 0.03 * rng.standard_normal()
         e = 0.02 * rng.standard_normal((50, 2))
         k3s, k4s = k3 * (1 + common + e[:, 0]), k4 * (1 + e[:, 1])
-        alpha, a = powerlaw_from_cumulants(k3s, k4s, 1.0, g, area)
+        alpha, a, _ = powerlaw_from_cumulants(k3s, k4s, 1.0, g, area)
         per_half = pd.DataFrame(
             dict(
                 estimator="noise_only", flux_limit_jy=1.0, k3=k3s, k4=k4s, alpha=alpha, a=a, k3_offset_error=0.03 * k3, k4_offset_error=0.0

@@ -145,13 +145,22 @@ def _known_answer(recovery: pd.DataFrame, tolerance: float) -> pd.DataFrame:
     return _cells("known_answer", labels, r["offset_in_errors"], n, tolerance, detectable)
 
 
-def _counts(counts: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+def _per_order(check: str, frame: pd.DataFrame, label, columns, ns, tolerance: float) -> pd.DataFrame:
+    """The cells of K3 then K4 of each row: ``label(row, m)``, pull (mean - truth) / error of the
+    ``columns`` (mean, truth, error), each a name with ``{m}``."""
     parts = []
     for m in (3, 4):
-        labels = [f"{x.model} {x.channel} {x.flux_limit_jy:g} Jy K{m}" for x in counts.itertuples()]
-        pull = (counts[f"k{m}_sim_mean"] - counts[f"k{m}_integral"]) / counts[f"k{m}_sim_sem"]
-        parts.append(_cells("counts", labels, pull, counts["n_patches"].to_numpy(float), tolerance))
+        mean, truth, error = (frame[c.format(m=m)] for c in columns)
+        parts.append(_cells(check, [label(x, m) for x in frame.itertuples()], (mean - truth) / error, ns, tolerance))
     return pd.concat(parts, ignore_index=True)
+
+
+def _counts(counts: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    def label(x, m):
+        return f"{x.model} {x.channel} {x.flux_limit_jy:g} Jy K{m}"
+
+    columns = ("k{m}_sim_mean", "k{m}_integral", "k{m}_sim_sem")
+    return _per_order("counts", counts, label, columns, counts["n_patches"].to_numpy(float), tolerance)
 
 
 def _eq14(eq14: pd.DataFrame, tolerance: float) -> pd.DataFrame:
@@ -235,12 +244,12 @@ def verify_sphere(table3: pd.DataFrame, tolerance: float) -> pd.DataFrame:
     pandas.DataFrame
         The columns of :func:`verify_table`, check ``sphere_known_answer``.
     """
-    parts = []
-    for m in (3, 4):
-        labels = [f"{x.channel} {x.estimator} {x.flux_limit_jy:g} Jy k{m}" for x in table3.itertuples()]
-        pull = (table3[f"k{m}_mean"] - table3[f"k{m}_true"]) / table3[f"k{m}_error_of_mean"]
-        parts.append(_cells("sphere_known_answer", labels, pull, table3["skies"].to_numpy(float), tolerance))
-    return pd.concat(parts, ignore_index=True)
+
+    def label(x, m):
+        return f"{x.channel} {x.estimator} {x.flux_limit_jy:g} Jy k{m}"
+
+    columns = ("k{m}_mean", "k{m}_true", "k{m}_error_of_mean")
+    return _per_order("sphere_known_answer", table3, label, columns, table3["skies"].to_numpy(float), tolerance)
 
 
 def verify_maps(cumulants: pd.DataFrame, tolerance: float) -> pd.DataFrame:
