@@ -46,7 +46,7 @@ rule verify_sphere:
 
 rule verify_maps:
     input:
-        lambda w: map_cumulant_files(),
+        lambda w: expand(rules.map_cumulants.output[0], map_name=list(MAPS)),
     output:
         "results/checks/verify_maps.csv",
     log:
@@ -61,30 +61,27 @@ rule verify_maps:
         "../scripts/verify_maps.py"
 
 
-def map_cumulant_files():
-    """Every map entry's cumulants.csv (rule map_cumulants of maps.smk, included after this file)."""
-    return expand(rules.map_cumulants.output[0], map_name=list(MAPS))
-
-
-def verify_reports():
-    """What `verify` judges: the flat run's report, and the sphere's and the maps' where their
-    outputs are in results/ (a run of `snakemake sphere`, `snakemake maps`); a flat results/
-    never makes `verify` run the sphere or the maps."""
-    reports = [rules.verify_report.output[0]]
-    if os.path.exists(rules.sphere_tables.output.table3):
-        reports.append(rules.verify_sphere.output[0])
-    maps = map_cumulant_files()
-    if maps and all(os.path.exists(f) for f in maps):
-        reports.append(rules.verify_maps.output[0])
-    return reports
-
-
+# What `verify` judges: the flat run's report, and the sphere's and the maps' where their outputs
+# are in results/ (a run of `snakemake sphere`, `snakemake maps`): on a flat results/, `verify`
+# runs no sphere or map job.
 # No output: it runs whenever it is asked for, and fails the run where a cell failed.
 
 
 rule verify:
     input:
-        lambda w: verify_reports(),
+        rules.verify_report.output[0],
+        branch(
+            lambda w: os.path.exists(rules.sphere_tables.output.table3),
+            then=rules.verify_sphere.output[0],
+        ),
+        branch(
+            lambda w: bool(MAPS)
+            and all(
+                os.path.exists(f)
+                for f in expand(rules.map_cumulants.output[0], map_name=list(MAPS))
+            ),
+            then=rules.verify_maps.output[0],
+        ),
     log:
         "results/logs/verify.log",
     conda:
