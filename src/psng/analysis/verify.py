@@ -17,8 +17,12 @@ comparison written as ``not |x| > k`` would pass it).  The checks and their cell
 - ``noise`` (rule noise_check): the gaussian set's noise K4 against the rms pool's 3 Var(sigma^2);
 - ``foregrounds`` (rule foreground_check): the half skies' foreground K3, K4 against the pool's
   expectation; n = half skies;
+- ``sphere_known_answer`` (rule verify_sphere, target ``sphere``): the sphere's K3, K4 over skies
+  against the counts model (:func:`verify_sphere`); n = skies;
+- ``map_known_answer`` (rule verify_maps, target ``maps``): a map's training skies' K3, K4 against
+  its counts (:func:`verify_maps`); n = training skies;
 
-the last four with k = ``verify.tolerance_errors``.
+the others with k = ``verify.tolerance_errors``.  Every verdict is :func:`within`.
 
 **False-failure rate.**  A mean of n values over its error of the mean follows Student's t with
 n - 1 degrees of freedom when the values are Gaussian (and a normal law as n grows: the means
