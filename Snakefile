@@ -70,6 +70,7 @@ rule sphere:
         rules.sphere_tables.output,
         rules.sphere_comparison.output,
         rules.sphere_summary.output,
+        rules.verify_sphere.output,
 
 
 # `snakemake --cores 2 maps`: every entry of `maps` (users' HEALPix maps; not part of `all`).
@@ -86,6 +87,7 @@ rule maps:
             ],
             map_name=list(MAPS),
         ),
+        rules.verify_maps.output if MAPS else [],
 
 
 rule all:

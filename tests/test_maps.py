@@ -3,14 +3,13 @@
 The known answers go through the whole chain at nside 1024 (the resolution of the Planck
 70 GHz maps): maps made with the project (CMB, pixel-averaged point sources of an exact power
 law, noise), analysed by the functions the rules call (psng.sphere.maps), their K3, K4, alpha
-and A against the power law's.  That run is the benchmark's (benchmarks/sphere_map_known_answer.py,
-run small here: the closing numbers come from its full run).  The other tests use nside 64-512.
+and A against the power law's.  That run is psng.sphere.known_answer's (benchmarks/sphere_map_known_answer.py
+runs it at full size; here it runs small).  The other tests use nside 64-512.
 """
 
 from __future__ import annotations
 
 import copy
-import importlib.util
 import json
 
 import healpy as hp
@@ -18,12 +17,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from psng.config.schema import ConfigError, check
+from psng.analysis.verify import within
+from psng.config.schema import DEFAULT_CONFIG, ConfigError, check, load, validate
 from psng.labels import COMBINED, MHW_FILTERS, TEST_STATISTICS
 from psng.sky.counts import power_law, to_json_dict
 from psng.sphere.filters import analysis, map_window, synthesis
 from psng.sphere.fitsio import read_map, write_map
-from psng.sphere.healpix import gaussian_alm, pixel_side_arcmin
+from psng.sphere.healpix import gaussian_alm, lmax_of, pixel_side_arcmin
 from psng.sphere.maps import (
     CASE_MAP,
     MAP_SCHEMA,
@@ -41,8 +41,6 @@ from psng.sphere.maps import (
 from psng.sphere.montecarlo import filter_columns
 from psng.sphere.regions import region_statistics
 from psng.sphere.windows import pixel_window
-
-from .conftest import REPO
 
 RMS_3ARCMIN = 3.51e-5  # the 70 GHz high-zone rms per 3' pixel (Delta T / T)
 
@@ -70,11 +68,6 @@ def block_for(path, rms=None, **kw):
 
 def entry_for(path, rms=None, **kw):
     return MapEntry.from_config("test", block_for(path, rms, **kw))
-
-
-def within(mean, truth, error, n_errors):
-    """|mean - truth| <= n_errors x error, False where any is NaN (the known-answer checks' rule)."""
-    return bool(np.isfinite(mean) and np.isfinite(truth) and np.isfinite(error) and abs(mean - truth) <= n_errors * error)
 
 
 # -- the pixel window -------------------------------------------------------------------------
@@ -153,7 +146,7 @@ def test_the_filtered_map_is_the_harmonic_filter_of_the_filled_map_on_kept_pixel
     the masked pixels' values (to 1e3 or NaN) changes no statistic (bit for bit), changing one
     kept pixel does."""
     nside, fwhm = 64, 90.0
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     window = map_window(fwhm, lmax)
     keep = np.ones(12 * nside**2, dtype=bool)
     keep[hp.query_disc(nside, hp.ang2vec(100.0, -50.0, lonlat=True), np.radians(5.0))] = False
@@ -194,7 +187,7 @@ def test_a_kept_monopole_and_dipole_change_no_statistic():
     to the dipole at the mask's edge, which the null has not, and the whole kept sky's kurtosis
     of every filter goes far from 3."""
     nside, fwhm = 64, 90.0
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     window = map_window(fwhm, lmax)
     setup = MapAnalysis(map_regions(nside, 30.0, 4), filter_columns({"mhw1": 60.0, "mhw2": 80.0, "mhw3": 100.0}, [0.0], window), 0)
     rng = np.random.default_rng(5)
@@ -223,7 +216,7 @@ def test_nested_and_delta_t_over_t_maps_give_the_same_statistics(tmp_path):
     Delta T / T file of one map give its statistics to 1e-9; the NESTED pixels read as RING
     (a deliberately wrong read) scramble them."""
     nside, fwhm = 512, 14.0
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     window = map_window(fwhm, lmax, pixel_window(nside, n_sample=1024))
     rng = np.random.default_rng(4)
     sky = synthesis(gaussian_alm(rng, observed_cl(_cl(lmax), window), lmax), nside, lmax) + 3e-5 * rng.standard_normal(12 * nside**2)
@@ -253,7 +246,7 @@ def test_the_null_is_reproducible_and_its_training_skies_are_its_skies_plus_sour
     from psng.sphere.maps import source_sky
 
     nside, fwhm = 64, 90.0
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     window = map_window(fwhm, lmax)
     setup = MapAnalysis(map_regions(nside, 30.0, 4), filter_columns({"mhw1": 60.0, "mhw2": 80.0, "mhw3": 100.0}, [0.0], window), 0)
     entry = entry_for("x.fits", channel="100GHz", null_realisations=3, realisations_per_job=3)
@@ -284,7 +277,7 @@ def test_read_null_refuses_files_that_are_not_the_maps_chunks(tmp_path):
     from psng.io import write_table
 
     nside = 64
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     setup = MapAnalysis(
         map_regions(nside, 30.0, 4), filter_columns({"mhw1": 60.0, "mhw2": 80.0, "mhw3": 100.0}, [0.0], map_window(90.0, lmax)), 0
     )
@@ -453,18 +446,20 @@ KNOWN_ANSWER_ERRORS = 3.0
 
 @pytest.fixture(scope="module")
 def known_answers(cl):
-    """benchmarks/sphere_map_known_answer.py's run at nside 1024, small: 4 Gaussian skies and 4
+    """psng.sphere.known_answer's run (benchmarks/sphere_map_known_answer.py's) at nside 1024, small: 4 Gaussian skies and 4
     maps per power law (A = 20, alpha = 2.3 from 1 mJy and A = 30, alpha = 2.5 from 10 mJy, to
     1 Jy; sources pixel-averaged by psng.sphere.sources), each map's null the other Gaussian
     skies; the optimal scales only and no Jacobi iteration (the pixel-averaged source maps'
     filtered K3, K4 with 0 and 3 iterations agree to 1e-5 at nside 1024, and the null is
     processed the same way); sub-pixel level 1 (0.1 % from level 2).  About 4-5 minutes of one
     core."""
-    spec = importlib.util.spec_from_file_location("sphere_map_known_answer", REPO / "benchmarks" / "sphere_map_known_answer.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    result = bench.run(1024, KNOWN_ANSWER_SKIES, cl=cl, sub_level=1, iterations=0, offsets=(0.0,), seed=25, log=lambda line: None)
-    return bench, result, bench.summary(result, KNOWN_ANSWER_ERRORS)
+    from psng.sphere import known_answer
+
+    config = validate(load(DEFAULT_CONFIG))
+    result = known_answer.run(
+        config, 1024, KNOWN_ANSWER_SKIES, cl=cl, sub_level=1, iterations=0, offsets=(0.0,), seed=25, log=lambda line: None
+    )
+    return known_answer, result, known_answer.summary(result, KNOWN_ANSWER_ERRORS)
 
 
 @pytest.mark.slow

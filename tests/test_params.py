@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 import yaml
 
-from psng.sphere.healpix import MIN_NSIDE, write_map
+from psng.sphere.checks import MIN_NSIDE
+from psng.sphere.fitsio import write_map
 from psng.units import T_CMB_K
 
 from .conftest import REPO, copy_workflow

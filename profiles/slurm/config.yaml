@@ -109,6 +109,12 @@ set-resources:
   verify:                 # no benchmark: reads results/checks/verify.csv
     mem_mb: 1000
     runtime: 10
+  verify_sphere:          # reads the sphere's Table 3 per sky (small)
+    mem_mb: 1000
+    runtime: 10
+  verify_maps:            # reads each map's cumulants.csv (small)
+    mem_mb: 1000
+    runtime: 10
   fig2:                   # 179 / 3.4
     mem_mb: 1000
     runtime: 10
@@ -134,6 +140,9 @@ set-resources:
     mem_mb: 1000
     runtime: 10
   summary:                # no benchmark: reads results/ tables
+    mem_mb: 1000
+    runtime: 10
+  sphere_summary:         # the summary with the sphere's section
     mem_mb: 1000
     runtime: 10
   report_pages:           # no benchmark: renders the tables as HTML

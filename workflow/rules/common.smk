@@ -49,6 +49,8 @@ localrules:
     sphere_summary,
     report_pages,
     verify_report,
+    verify_sphere,
+    verify_maps,
     verify,
 
 

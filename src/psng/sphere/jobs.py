@@ -324,7 +324,7 @@ def sky_job(files: dict, params: dict, sky: int, output: str | Path, nthreads: i
     from psng.sphere.regions import Regions
 
     nside = int(params["nside"])
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     beam = params["beam"]
     channel = Channel(params["channel"], beam["frequency_ghz"], beam["fwhm_arcmin"])
     window = read_window(files["window"], lmax)
@@ -440,7 +440,7 @@ def tables_job(files: dict, params: dict) -> dict:
     rows = read_skies(files["skies"])
     tests = params["tests"]
     nside = int(params["sphere"]["nside"])
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     window = read_window(files["window"][0], lmax)
     table1 = power_table(
         rows, tests["significance"], tests["confidence"], tests["interval"], tests["half_sky_rule"], tests["half_sky_detection_probability"]

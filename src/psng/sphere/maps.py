@@ -53,12 +53,13 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from psng.analysis.cumulant_fit import gls_estimate
+from psng.analysis.cumulant_fit import gls_fit
 from psng.analysis.power import CombinedTest, exceedance_p_value, optimal_mhw, run_tests, wide_statistics
 from psng.config.plan import chunks
 from psng.filters.statistics import STATISTICS
 from psng.labels import CASE_GAUSSIAN, MHW_FILTERS, TEST_STATISTICS, ConfigError, case_label
 from psng.sphere.filters import analysis, healpix_geometry, map_window, synthesis
+from psng.sphere.healpix import lmax_of
 from psng.sphere.montecarlo import SPHERE_SCHEMA, filter_columns
 from psng.sphere.regions import WHOLE_SKY, WHOLE_SKY_ZONE, Regions, region_statistics
 from psng.sphere.sources import point_source_alm, source_map, uniform_directions
@@ -857,12 +858,6 @@ def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: f
 # --- the fit ----------------------------------------------------------------------------------
 
 
-def _whole_sky(rows: pd.DataFrame, stat: str, key: list) -> pd.DataFrame:
-    """The whole kept sky's ``stat`` per sky (index) and fit column (filter, scale), in ``key``'s order."""
-    whole = rows[(rows["region"] == WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
-    return whole.pivot_table(index="sky", columns=["filter", "scale_arcmin"], values=stat)[key]
-
-
 @dataclass(frozen=True)
 class CumulantFit:
     """K3, K4 of a map's sources from its whole kept sky (eqs 24-25), alpha and A (eqs 32-34).
@@ -944,7 +939,7 @@ class CumulantFit:
         ValueError
             If the null has too few regions for the covariance of the columns, or fewer than two skies.
         """
-        from psng.sphere.tables import design_matrix
+        from psng.sphere.tables import design_matrix, kept_over_region, whole_sky_values
 
         gauss = null_rows[(null_rows["case"] == CASE_GAUSSIAN) & null_rows["filter"].isin(MHW_FILTERS)]
         key = sorted(set(zip(gauss["filter"], gauss["scale_arcmin"], strict=True)))
@@ -957,9 +952,8 @@ class CumulantFit:
         p = len(key)
         if x.shape[0] <= 2 * p + 1:
             raise ValueError(f"{x.shape[0]} null regions cannot give the {2 * p}-column covariance of K3 and K4 (raise null_realisations)")
-        region_over_kept = float(regions["n_pixels"].iloc[0]) / float(gauss.loc[gauss["region"] == WHOLE_SKY, "n_pixels"].iloc[0])
-        cov = np.cov(x, rowvar=False) * region_over_kept
-        null_whole = {m: _whole_sky(gauss, f"k{m}", key) for m in (3, 4)}
+        cov = np.cov(x, rowvar=False) / kept_over_region(gauss)
+        null_whole = {m: whole_sky_values(gauss, f"k{m}", key) for m in (3, 4)}
         if null_whole[3].shape[0] < 2:
             raise ValueError(f"the null has {null_whole[3].shape[0]} sky: its mean and scatter need two or more")
         return cls(
@@ -991,8 +985,7 @@ class CumulantFit:
         numpy.ndarray
             w, shape (columns,) (K_m per unit filtered K_m: A_p^(1-m) sr^(m-1)).
         """
-        w = np.linalg.solve(self.column_covariance[m], self.design[m])
-        return w / float(self.design[m] @ w)
+        return gls_fit(np.zeros((1, len(self.key))), self.design[m], self.column_covariance[m]).weights
 
     @property
     def estimate_covariance(self) -> np.ndarray:
@@ -1021,30 +1014,29 @@ class CumulantFit:
         -------
         pandas.DataFrame
             Index ``sky``: ``k3``, ``k4`` ((Delta T / T)^3, ^4 of the A_p pixel map), ``alpha``,
-            ``a`` (:meth:`powerlaw`), ``chi2_k3``, ``chi2_k4`` (the GLS residuals', columns - 1
+            ``a``, ``excluded`` (:meth:`powerlaw`), ``chi2_k3``, ``chi2_k4`` (the GLS residuals', columns - 1
             degrees of freedom).
         """
+        from psng.sphere.tables import whole_sky_values
+
         out = {}
         for m in (3, 4):
-            values = _whole_sky(rows, f"k{m}", self.key)
+            values = whole_sky_values(rows, f"k{m}", self.key)
             null = self.null_whole[m]
             if leave_out:
                 offset = (null.sum().to_numpy() - null.loc[values.index].to_numpy()) / (self.null_skies - 1)
             else:
                 offset = null.mean().to_numpy()
-            resid = values.to_numpy() - offset
-            k, _ = gls_estimate(resid, self.design[m], self.column_covariance[m])
-            r = resid - np.outer(k, self.design[m])
-            out[f"k{m}"] = k
-            out[f"chi2_k{m}"] = np.einsum("ij,ji->i", r, np.linalg.solve(self.column_covariance[m], r.T))
-        alpha, amplitude = self.powerlaw(out["k3"], out["k4"])
-        frame = {"k3": out["k3"], "k4": out["k4"], "alpha": alpha, "a": amplitude, "chi2_k3": out["chi2_k3"], "chi2_k4": out["chi2_k4"]}
+            fit = gls_fit(values.to_numpy() - offset, self.design[m], self.column_covariance[m])
+            out[f"k{m}"] = fit.estimate
+            out[f"chi2_k{m}"] = fit.chi2
+        law = self.powerlaw(out["k3"], out["k4"])
+        frame = {"k3": out["k3"], "k4": out["k4"], "alpha": law.alpha, "a": law.amplitude, "excluded": law.reason}
+        frame |= {"chi2_k3": out["chi2_k3"], "chi2_k4": out["chi2_k4"]}
         return pd.DataFrame(frame, index=values.index)
 
-    def powerlaw(self, k3, k4) -> tuple[np.ndarray, np.ndarray]:
-        """alpha and A of eqs 32-34 at the fit's flux limit; NaN where K3 <= 0, K4 <= 0 or alpha >= 4.
-
-        Eq. 30 (the K3 of a power law) needs alpha < 4.
+    def powerlaw(self, k3, k4):
+        """alpha and A of eqs 32-34 at the fit's flux limit, NaN with its reason outside their domain.
 
         Parameters
         ----------
@@ -1053,17 +1045,12 @@ class CumulantFit:
 
         Returns
         -------
-        alpha : numpy.ndarray
-            Dimensionless.
-        amplitude : numpy.ndarray
-            A (Jy^(alpha-1) sr^-1).
+        psng.theory.PowerLaw
+            ``alpha`` (dimensionless), ``amplitude`` (A, Jy^(alpha-1) sr^-1), ``reason``
+            (:func:`psng.theory.powerlaw_from_cumulants`).
         """
-        k3, k4 = np.asarray(k3, dtype=float), np.asarray(k4, dtype=float)
         g = float(flux_to_temperature_factor(self.frequency_ghz))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            alpha, amplitude = powerlaw_from_cumulants(k3, k4, self.flux_limit_jy, g, self.pixel_area_sr)
-            ok = (k3 > 0) & (k4 > 0) & (alpha < 4)
-        return np.where(ok, alpha, np.nan), np.where(ok, amplitude, np.nan)
+        return powerlaw_from_cumulants(k3, k4, self.flux_limit_jy, g, self.pixel_area_sr)
 
     def truth(self, counts) -> dict:
         """The counts' K3, K4 (A_p^(1-m) g^m int_S_min^S_lim S^m dn/dS dS) and the alpha, A that eqs 32-34 give of them.
@@ -1082,8 +1069,8 @@ class CumulantFit:
 
         g = float(flux_to_temperature_factor(self.frequency_ghz))
         k = {m: source_pixel_cumulant(m, counts, self.flux_limit_jy, g, self.pixel_area_sr) for m in (3, 4)}
-        alpha, amplitude = self.powerlaw(k[3], k[4])
-        return {"k3": k[3], "k4": k[4], "alpha": float(alpha), "a": float(amplitude)}
+        law = self.powerlaw(k[3], k[4])
+        return {"k3": k[3], "k4": k[4], "alpha": float(law.alpha), "a": float(law.amplitude)}
 
     def propagate(self, k3: float, k4: float, covariance: np.ndarray) -> tuple[float, float]:
         """The errors of alpha and A at (K3, K4) of a covariance of (K3, K4), to first order.
@@ -1104,8 +1091,8 @@ class CumulantFit:
         """
         jac = np.empty((2, 2))
         for j, (d3, d4) in enumerate(((1e-6 * k3, 0.0), (0.0, 1e-6 * k4))):
-            hi = np.array(self.powerlaw(k3 + d3, k4 + d4), dtype=float)
-            lo = np.array(self.powerlaw(k3 - d3, k4 - d4), dtype=float)
+            hi = np.array(self.powerlaw(k3 + d3, k4 + d4)[:2], dtype=float)
+            lo = np.array(self.powerlaw(k3 - d3, k4 - d4)[:2], dtype=float)
             jac[:, j] = (hi - lo) / (2.0 * (d3 + d4))
         sd = np.sqrt(np.diag(jac @ covariance @ jac.T))
         return float(sd[0]), float(sd[1])
@@ -1127,7 +1114,8 @@ class CumulantFit:
         -------
         pandas.DataFrame
             Rows ``quantity`` k3, k4 ((Delta T / T)^3, ^4 of the paper's A_p pixel map), alpha,
-            a (A, Jy^(alpha-1) sr^-1): ``estimate``; ``gls_error`` (the GLS error of C with the
+            a (A, Jy^(alpha-1) sr^-1): ``estimate`` (NaN outside the domain of eqs 32-34, and
+            ``excluded`` says why: :func:`psng.theory.powerlaw_from_cumulants`); ``gls_error`` (the GLS error of C with the
             null mean's, propagated to alpha and A to first order); ``null_scatter`` (the rms
             over the null's skies of their own estimate, the mean of the others subtracted;
             propagated likewise); ``model_mean``, ``model_scatter``, ``model_truth`` (the
@@ -1151,11 +1139,12 @@ class CumulantFit:
         rows = []
         for i, q in enumerate(("k3", "k4", "alpha", "a")):
             values = model[q].to_numpy() if model is not None else np.array([])
-            values = values[np.isfinite(values)]  # (alpha, A: NaN where a sky's K3 or K4 <= 0)
+            values = values[np.isfinite(values)]  # (alpha, A: NaN where a sky is outside the domain of eqs 32-34)
             rows.append(
                 dict(
                     quantity=q,
                     estimate=float(est[q]),
+                    excluded=str(est["excluded"]) if q in ("alpha", "a") else "",
                     gls_error=float(errors["gls_error"][i]),
                     null_scatter=float(errors["null_scatter"][i]),
                     model_mean=float(np.mean(values)) if values.size else np.nan,
@@ -1230,7 +1219,7 @@ def synthetic_map(
     from psng.seeds import stream
     from psng.sphere.healpix import null_sky
 
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     key = dict(seed=seed, purpose="synthetic_map", channel="map", zone="map", patch=0)
     window_l = map_window(fwhm_arcmin, lmax, pixel_window)
     sky = null_sky(stream(component="cmb", **key), stream(component="noise", **key), observed_cl(cl, window_l), nside, rms)
@@ -1411,7 +1400,7 @@ def analysis_of(entry: MapEntry, keep_file, scales_file, fwhm_arcmin: float, win
 
     keep = np.load(keep_file)
     nside = int(round(np.sqrt(keep.size / 12)))
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     window_l = map_window(fwhm_arcmin, lmax, read_window(window_file, lmax) if entry.pixel_averaged else None)
     regions = map_regions(nside, entry.b_min_deg, entry.region_nside, keep)
     columns = filter_columns(read_scales(scales_file), entry.fit_offsets_arcmin, window_l)
@@ -1451,7 +1440,7 @@ def scales_job(entry: MapEntry, files: dict, beam: dict, noise: dict, output) ->
     from psng.sphere.jobs import read_window, sphere_scales
 
     nside = read_header(files["map"])["nside"]
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     rms = null_rms(entry, noise["noise_rms"], nside, noise["pixel_arcmin"], files.get("rms"), files.get("hits"), noise["low_zone_fraction"])
     window = read_window(files["window"], lmax) if entry.pixel_averaged else None
     record = sphere_scales(read_cl(files["cl"]), window, rms, entry.channel, beam, nside)
@@ -1629,7 +1618,7 @@ def cumulants_job(entry: MapEntry, files: dict, null_files, beam: dict, pixel_ar
 
     scales = read_scales(files["scales"])
     nside = int(round(np.sqrt(np.load(files["keep"], mmap_mode="r").size / 12)))
-    lmax = 3 * nside - 1
+    lmax = lmax_of(nside)
     window_l = map_window(beam["fwhm_arcmin"], lmax, read_window(files["window"], lmax) if entry.pixel_averaged else None)
     kernels = {(c.filter, c.scale_arcmin): c.kernel for c in filter_columns(scales, entry.fit_offsets_arcmin, window_l)}
     null = read_null(null_files, entry)
