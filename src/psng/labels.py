@@ -1,13 +1,9 @@
 """The shared names: sets, cases (400mJy <-> 0.4 Jy), noise zones, filters and Table 2's rows.
 
-The names the workflow, the Parquet files and the tables share: sets, cases, noise zones
-and filters.  Dependency-free (standard library only), so that every module, rule
-and test can import it.
-
-- A *case* names what a set's patches hold: ``gaussian`` (the gaussian set), ``nosources``
-  (the power set's sky less its sources) or a flux limit in whole mJy, ``400mJy`` <-> 0.4 Jy.
-- A *channel* is named by its instrument block (``70GHz``); its frequency is that block's
-  ``frequency_ghz`` (:class:`psng.sky.instrument.Channel`), never parsed from the name.
+Standard library only, so that every module, rule and test can import it.  A *case* names
+what a set's patches hold: ``gaussian``, ``nosources`` or a flux limit in whole mJy.  A
+*channel* is named by its instrument block (``70GHz``); its frequency is that block's
+``frequency_ghz``, never parsed from the name.
 """
 
 from __future__ import annotations
@@ -77,6 +73,12 @@ def mhw_label(n: int) -> str:
     -------
     str
         ``"mhw<n>"``.
+
+    Examples
+    --------
+    >>> from psng.labels import mhw_label
+    >>> mhw_label(2)
+    'mhw2'
     """
     return f"mhw{n}"
 
@@ -113,6 +115,16 @@ def case_label(flux_limit_jy: float) -> str:
     ------
     ConfigError
         If the flux limit is not a whole number of mJy (to 1e-6 mJy) or is below 1 mJy.
+
+    Examples
+    --------
+    >>> from psng.labels import case_label
+    >>> case_label(0.4), case_label(1.0)
+    ('400mJy', '1000mJy')
+    >>> case_label(0.0004)
+    Traceback (most recent call last):
+    ...
+    psng.labels.ConfigError: config key 'flux_limits_jy': 0.0004: not a whole number of mJy (the case names are whole mJy)
     """
     mjy = flux_limit_jy * 1000.0
     if not math.isclose(mjy, round(mjy), rel_tol=0, abs_tol=1e-6) or round(mjy) < 1:
@@ -137,6 +149,12 @@ def case_flux_limit(case: str) -> float | None:
     ------
     ConfigError
         If ``case`` is none of these.
+
+    Examples
+    --------
+    >>> from psng.labels import case_flux_limit
+    >>> case_flux_limit("400mJy"), case_flux_limit("nosources")
+    (0.4, None)
     """
     if case in (CASE_GAUSSIAN, CASE_NOSOURCES):
         return None
@@ -163,6 +181,12 @@ def mhw_order(filter_name: str) -> int:
     ------
     ValueError
         If ``filter_name`` is not in :data:`MHW_FILTERS`.
+
+    Examples
+    --------
+    >>> from psng.labels import mhw_order
+    >>> mhw_order("mhw2")
+    2
     """
     if filter_name not in MHW_FILTERS:
         raise ValueError(f"not an MHW filter: {filter_name!r} (known: {', '.join(MHW_FILTERS)})")
@@ -193,6 +217,12 @@ def table2_noise_row(zone: str) -> str:
     ------
     ValueError
         If ``zone`` is not in :data:`NOISE_ZONES`.
+
+    Examples
+    --------
+    >>> from psng.labels import table2_noise_row, table2_sources_row
+    >>> table2_noise_row("high"), table2_sources_row(0.5)
+    ('noise_high', 'point_sources_0.5jy')
     """
     if zone not in NOISE_ZONES:
         raise ValueError(f"not a noise zone: {zone!r} (known: {', '.join(NOISE_ZONES)})")

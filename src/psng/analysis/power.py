@@ -1,15 +1,12 @@
-"""The Gaussianity tests of section 3 and the one engine of Table 1 (docs/models.md).
+"""The Gaussianity tests of section 3: the one engine of Table 1.
 
 A *sample* is a wide table of test statistics, one row per test unit (a flat patch or a sphere
-region), one column per test (a filter and a statistic); its index names the units' zone (the
-threshold's grouping) and group (a half sky or a sky).  :func:`run_tests` takes each test's
-threshold from a null sample (:func:`thresholds`), counts a sample's exceedances (:func:`exceeds`),
-and :class:`Exceedances` gives the power, its binomial interval (:func:`binomial_interval`), the
-half-sky verdict (:func:`half_sky_verdict`) and the count per group.  :class:`CombinedTest` is the
-combined statistic: a linear discriminant (:class:`FisherDiscriminant`) trained on half the null
-against an alternative, its threshold from the other half.  The flat Table 1
-(:mod:`psng.analysis.power_table`), the sphere's (:mod:`psng.sphere.tables`) and a map's tests
-(:func:`psng.sphere.maps.gaussianity`) are this engine on their samples.
+region), one column per test (a filter and a statistic), indexed by the units' zone and group.
+:func:`run_tests` takes each test's threshold from a null sample and gives one
+:class:`Exceedances` per test (the power, its interval, the count per group);
+:class:`CombinedTest` is the combined statistic.  The flat Table 1
+(:mod:`psng.analysis.power_table`), the sphere's and a map's tests are this engine on their
+samples; the method: ``docs/models.md``, "The tests of section 3".
 """
 
 from __future__ import annotations
@@ -72,6 +69,13 @@ def threshold(null_values, *, significance: float) -> float:
     ------
     ValueError
         If ``null_values`` is empty or not all finite, or ``significance`` is not in (0, 1).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from psng.analysis.power import threshold
+    >>> threshold(np.arange(101.0), significance=0.05)
+    95.0
     """
     x = np.asarray(null_values, dtype=float)
     if x.size == 0 or not np.all(np.isfinite(x)):
@@ -108,6 +112,13 @@ def thresholds(null_values, zones, *, significance: float, per_zone: bool) -> di
     ------
     ValueError
         As :func:`threshold`, for the pooled values or any zone's.
+
+    Examples
+    --------
+    >>> from psng.analysis.power import thresholds
+    >>> t = thresholds([1.0, 2, 3, 4, 10, 20, 30, 40], ["high"] * 4 + ["low"] * 4, significance=0.25, per_zone=True)
+    >>> {str(zone): float(value) for zone, value in t.items()}
+    {'high': 3.25, 'low': 32.5}
     """
     null_values, zones = np.asarray(null_values, dtype=float), np.asarray(zones)
     if not per_zone:
@@ -137,6 +148,12 @@ def exceeds(values, zones, by_zone: dict) -> np.ndarray:
     ------
     ValueError
         If a zone of ``zones`` has no threshold in ``by_zone``.
+
+    Examples
+    --------
+    >>> from psng.analysis.power import exceeds
+    >>> exceeds([1.0, 5.0, 5.0], ["high", "high", "low"], {"high": 3.0, "low": 6.0})
+    array([False,  True, False])
     """
     values, zones = np.asarray(values, dtype=float), np.asarray(zones)
     missing = set(np.unique(zones)) - set(by_zone)
@@ -173,6 +190,13 @@ def binomial_interval(k, n, *, confidence: float, method: str) -> tuple[np.ndarr
     ------
     ValueError
         If not 0 <= k <= n with n > 0, or ``method`` is unknown.
+
+    Examples
+    --------
+    >>> from psng.analysis.power import binomial_interval
+    >>> low, high = binomial_interval(13, 100, confidence=0.95, method="wilson")
+    >>> round(float(low), 3), round(float(high), 3)
+    (0.078, 0.21)
     """
     k, n = np.asarray(k, dtype=float), np.asarray(n, dtype=float)
     if np.any(n <= 0) or np.any(k < 0) or np.any(k > n):
@@ -219,6 +243,12 @@ def half_sky_critical_count(n_patches: int, *, p_null: float, alpha: float, rule
     ------
     ValueError
         If ``n_patches`` < 1 or ``rule`` is unknown.
+
+    Examples
+    --------
+    >>> from psng.analysis.power import half_sky_critical_count
+    >>> [half_sky_critical_count(126, p_null=0.05, alpha=0.05, rule=rule) for rule in ("nearest", "strict")]
+    [10, 11]
     """
     if n_patches < 1:
         raise ValueError(f"n_patches must be >= 1, got {n_patches!r}")
@@ -257,6 +287,12 @@ def half_sky_detection(power, n_patches: int, *, p_null: float, alpha: float, ru
     ------
     ValueError
         As :func:`half_sky_critical_count`.
+
+    Examples
+    --------
+    >>> from psng.analysis.power import half_sky_detection
+    >>> round(float(half_sky_detection(0.13, 126, p_null=0.05, alpha=0.05, rule="nearest")), 3)
+    0.947
     """
     c = half_sky_critical_count(n_patches, p_null=p_null, alpha=alpha, rule=rule)
     return sps.binom.sf(c, n_patches, np.asarray(power, dtype=float))
@@ -615,6 +651,22 @@ def run_tests(
     ------
     ValueError
         If a statistic of the sample is not finite, or a zone of the sample has no threshold.
+
+    Examples
+    --------
+    A null of 100 units in two zones and a sample shifted by one null standard deviation:
+
+    >>> import numpy as np, pandas as pd
+    >>> from psng.analysis.power import run_tests
+    >>> rng = np.random.default_rng(1)
+    >>> index = pd.MultiIndex.from_arrays([["high"] * 50 + ["low"] * 50, ["a"] * 100], names=["zone", "group"])
+    >>> null = pd.DataFrame({("mhw2", "kurtosis"): rng.standard_normal(100)}, index=index)
+    >>> sample = pd.DataFrame({("mhw2", "kurtosis"): rng.standard_normal(100) + 1.0}, index=index)
+    >>> (test,) = run_tests(null, sample, significance=0.05, per_zone=False, zone="zone")
+    >>> test.test, test.n_exceed, test.n, test.power
+    (('mhw2', 'kurtosis'), 47, 100, 0.47)
+    >>> [round(bound, 3) for bound in test.interval(confidence=0.95, method="wilson")]
+    [0.375, 0.567]
     """
     zones, zones_null = _zones(sample.index, zone), _zones(null.index, zone)
     tests = [(col, sample[col].to_numpy(), null[col].to_numpy(), null.index, None) for col in sample.columns]

@@ -1,16 +1,10 @@
 """Table 1 and Figure 2: the power of the skewness and kurtosis tests (section 3).
 
-Inputs are the per-patch rows of the Monte Carlo (``results/patches``):
-
-- the ``gaussian`` set (CMB + noise) gives the null distribution and the thresholds;
-- the ``power`` set gives, per case (``nosources`` and each flux limit), the statistics whose
-  exceedances measure the power;
-- the ``fit`` set, independent of both, trains the direction of the combined statistic.
-
-A *test* is a filter and a statistic: MHW1-3 at the optimal scale (``mhwN``), a Daubechies
-detail band (``db2`` / ``db4`` with ``dwt_level``, ``dwt_band``), or the combined statistic
-(``combined``, statistic ``linear_discriminant``: a Fisher-type direction with the null
-covariance over the six MHW statistics; see :mod:`psng.analysis.power`).
+From the Monte Carlo's per-patch rows (``results/patches``): the ``gaussian`` set gives the
+null and the thresholds, the ``power`` set each case's statistics, the independent ``fit``
+set trains the combined statistic.  A *test* is a filter and a statistic (MHW1-3 at the
+optimal scale, a Daubechies detail band, or ``combined``); the engine is
+:mod:`psng.analysis.power`, the method ``docs/models.md``, "The tests of section 3".
 """
 
 from __future__ import annotations

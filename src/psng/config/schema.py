@@ -271,6 +271,20 @@ def validate(config: dict, schema_path: str | Path = SCHEMA_PATH, max_errors: in
         most ``max_errors``): ``config key 'a.b': <value>: <what is wrong>`` (a number that YAML
         read as a string says so; a value out of its range quotes the key's description: its
         unit and why the range); or a rule of :func:`check`.
+
+    Examples
+    --------
+    A value out of its range is refused with its key, its value and the key's description:
+
+    >>> from psng.config.schema import DEFAULT_CONFIG, load, validate
+    >>> config = load(DEFAULT_CONFIG)
+    >>> validate(config)["tests"]["significance"]
+    0.05
+    >>> config["tests"]["significance"] = 1.5
+    >>> validate(config)
+    Traceback (most recent call last):
+    ...
+    psng.labels.ConfigError: config key 'tests.significance': 1.5: greater than or equal to the maximum of 1 (...)
     """
     import jsonschema
 

@@ -1,25 +1,12 @@
 """One Monte Carlo job: simulate patches, filter them, measure their statistics.
 
-A patch of a channel and noise zone is (section 3 of the paper)
-
-    observed = beam * (CMB + foregrounds + sources) + noise,
-
-with sources cut at the case's flux limit (none in the ``gaussian`` and ``nosources``
-cases) and Galactic foregrounds from the channel's region pool (:mod:`psng.sky.foregrounds`;
-none in the ``gaussian`` set, the paper's CMB + noise simulations).  Each row of the
-output describes one component under one filter, as the component enters the total map:
-
-- ``pixel``: no instrumental smoothing (the sky at pixel level; the noise as drawn);
-- ``beam``: as in the observed map (sky components convolved with the beam, noise as
-  drawn, so the noise ``beam`` and ``pixel`` rows coincide);
-- ``mhwN`` at scale R: the observed-level map filtered with MHWN (eqs 3, 5), so that the
-  sky components have gone through beam and wavelet, as in eq. 14.
-
-With these definitions the cumulants of the ``total`` rows are, up to sampling
-correlations, the sums of the component rows with the same filter.
-
-What each set records is :mod:`psng.simulation.products`; a job's inputs
-:mod:`psng.simulation.inputs`; the job as a rule runs it :mod:`psng.simulation.jobs`.
+A patch is beam * (CMB + foregrounds + sources) + noise (section 3 of the paper), sources cut
+at the case's flux limit; each output row is one component under one filter (``pixel``,
+``beam`` or ``mhwN`` at a scale) as it enters the total map, so the ``total`` rows' cumulants
+are, up to sampling correlations, the sums of the component rows.  The model:
+``docs/models.md``, "The flat patch".  What each set records is
+:mod:`psng.simulation.products`; a job's inputs :mod:`psng.simulation.inputs`; the job as a
+rule runs it :mod:`psng.simulation.jobs`.
 """
 
 from __future__ import annotations
@@ -59,9 +46,8 @@ __all__ = [
 
 #: The precision of the simulated maps and their transforms; the random draws, the pixel-level
 #: sums and the moments are float64 in either.  float32 changes every statistic by under 1e-3
-#: of its patch scatter (tests/test_simulate.py).  It became the default once the moments were
-#: cheap enough for the transforms to matter (bench_patch.py --dtype, interleaved in one
-#: sitting: the closing note of #12); float64 stays an option for comparison.
+#: of its patch scatter (tests/test_simulate.py) and makes the transforms cheaper
+#: (``benchmarks/bench_patch.py --dtype`` compares the two); float64 stays an option.
 MAP_DTYPE = np.float32
 
 

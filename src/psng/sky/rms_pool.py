@@ -1,10 +1,8 @@
 """The rms-map pools of a channel's noise zones (rule rms_pool).
 
-Patches' hits from the scan (:mod:`psng.sky.scanning`) turned into rms maps, their noise K4, and
-the pool files.
-
-The per-pixel noise rms is proportional to 1 / sqrt(hits); each zone's pool of rms maps is
-normalised so that its mean rms per pixel is the paper's.
+Patches' hits from the scan (:mod:`psng.sky.scanning`) turned into rms maps (1 / sqrt(hits),
+each zone's mean rms per pixel the paper's), their noise K4, and the pool files; see
+``docs/models.md``, "Anisotropic noise from the scanning strategy".
 """
 
 from __future__ import annotations
@@ -87,6 +85,16 @@ def rms_from_hits(hits: np.ndarray, mean_rms: float) -> np.ndarray:
     ------
     ValueError
         If a pixel has no hit.
+
+    Examples
+    --------
+    Four times the hits halve the rms; the mean rms is the one asked for:
+
+    >>> import numpy as np
+    >>> from psng.sky.rms_pool import rms_from_hits
+    >>> rms = rms_from_hits(np.array([1, 4, 4, 4]), mean_rms=1e-5)
+    >>> (rms / 1e-5).round(3).tolist(), round(float(rms.mean() / 1e-5), 12)
+    ([1.6, 0.8, 0.8, 0.8], 1.0)
     """
     n_zero = int((hits <= 0).sum())
     if n_zero:

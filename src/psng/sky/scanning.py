@@ -1,28 +1,11 @@
 """Anisotropic noise from a Planck-like scanning strategy (section 3 and Figure 1 of the paper).
 
-The satellite spins at 1 rpm about an axis that follows the anti-Sun direction (about
-1 deg per day along the ecliptic) with a cycloidal excursion of 7 deg: the spin axis
-circles the anti-Sun point at 7 deg with a period of half a year, so its ecliptic
-colatitude varies by +-7 deg.  The spin axis is repointed once per pointing period (1 h,
-a step of ~2.5'); during a pointing period each horn retraces the same circle on the sky
-once per spin (60 times).  Fourteen months re-observe about a third of the sky once more.
-
-Two products, two samplings of the same scan:
-
-* ``hit_map``: a coarse all-sky map (HEALPix, ecliptic) from a single boresight 85 deg from
-  the spin axis, one spin-axis position per ``step_hours`` and ``samples_per_ring`` points per
-  circle.  It draws Figure 1 and defines the two noise zones (the low-noise zone is the
-  ``low_zone_fraction`` of the sky with most hits, the high-noise zone the rest).
-* ``patch_hits``: the hits of one channel in the 3' pixels of one gnomonic patch, from the
-  channel's own samples.  For every pointing period and horn the scan circle (radius: the
-  horn's angle from the spin axis; along-scan phase: the horn's offset) is intersected
-  analytically with the patch, only the arc of samples near the patch is generated (sample
-  phases on the grid 2 pi (k + delta) / samples_per_spin, delta the sub-sample phase of the
-  pointing period), the samples are projected with the patch's own gnomonic projection and
-  counted in its pixels, each with weight spins_per_pointing x detectors of the horn.  No
-  hit count is interpolated anywhere.
-
-The rms-map pools made from a channel's patch hits are :mod:`psng.sky.rms_pool`.
+The scan (:class:`ScanStrategy`, the horns of :class:`FocalPlane`) and two samplings of it: the
+coarse all-sky :func:`hit_map` that draws Figure 1 and defines the two noise zones, and
+:func:`patch_hits`, a channel's hits in the 3' pixels of one patch from its own samples (no hit
+count is interpolated).  The scan's numbers, their sources and how the hits are counted:
+``docs/models.md``, "Anisotropic noise from the scanning strategy".  The rms-map pools made
+from the hits are :mod:`psng.sky.rms_pool`.
 """
 
 from __future__ import annotations
@@ -467,6 +450,14 @@ def zone_masks(hits: np.ndarray, low_zone_fraction: float) -> dict:
     -------
     dict
         ``"low"`` and ``"high"`` -> bool array of the shape of ``hits``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from psng.sky.scanning import zone_masks
+    >>> zones = zone_masks(np.array([1, 2, 3, 4, 5, 6]), low_zone_fraction=1 / 3)
+    >>> zones["low"].tolist()
+    [False, False, False, False, True, True]
     """
     threshold = np.quantile(hits, 1.0 - low_zone_fraction)
     return {"low": hits >= threshold, "high": hits < threshold}

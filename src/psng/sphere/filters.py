@@ -1,44 +1,11 @@
 """The Mexican Hat Wavelet Family on the sphere: the MHWn in harmonic space on HEALPix maps,
 its optimal scales (eqs 6-7) and the filtered cumulants of point sources (eqs 12-14).
 
-Everything here derives from one l-space kernel, :class:`SphereKernel`: the filter f_l
-applied to the map and the window W_l of everything the map saw (beam b_l x HEALPix pixel
-window w_l, or b_l alone for a map sampled at pixel centres), so that a point source of flux
-S at direction n_0 appears in the filtered map as g S K(n . n_0), with the real-space profile
-
-    K(theta) = sum_l (2l + 1) / (4 pi) k_l P_l(cos theta),   k_l = f_l W_l     (sr^-1).
-
-- The MHWn on the sphere (the "Mexican needlets" of Geller & Mayeli 2009, used on WMAP and
-  Planck maps by Scodeller et al. 2011) is the flat transform of eqs 3 and 5,
-  psi_n^(L R) = (L R)^2n exp(-(L R)^2 / 2) / (2^n n!) (:func:`psng.filters.wavelets.mhw_transfer`,
-  the same normalisation), at the multipole variable L = sqrt(l (l + 1)).  L^2 = l (l + 1) is
-  minus the eigenvalue of the Laplacian on the sphere, so the sphere's MHWn is still
-  (-1)^n / (2^n n!) R^2n Laplacian^n of a Gaussian (eq. 1), and the Gaussian beam of healpy
-  (b_l = exp(-l (l + 1) gamma^2 / 2)) times the MHWn is exp(-l (l + 1) (R^2 + gamma^2) / 2)
-  (L R)^2n: the algebra behind eqs 7 and 14 holds with L in place of the flat wavenumber.  The
-  choice of l or sqrt(l (l + 1)) changes the filter by a relative O(n / l) (< 0.3 % at the
-  l ~ 1000 where it acts).  Scodeller et al. write (l / B^j)^2n exp(-(l / B^j)^2), with l;
-  the ``mtneedlet`` package (javicarron/mtneedlet, needlets.mexicanneedlet) now takes
-  u = l (l + 1) / B^2j, u^n exp(-u), our variable: both are n! times ours at R = sqrt(2) B^-j
-  (and mtneedlet divides its filtered map by sqrt(N_pix), needlet coefficients; ours is the
-  map filtered, in the map's units, like the flat filters).
-- eq. 6 on the sphere: lambda = (I_w / sigma_w) / (I_g / sigma_g), with the source's peak
-  I_w = K(0) = sum_l (2l + 1) / (4 pi) f_l W_l after the filter and I_g = sum_l (2l + 1) / (4 pi) W_l
-  before it (from the kernel, not the flat closed form of eq. 7, which has no pixel window and
-  no largest multipole), and sigma^2 = sum_l (2l + 1) / (4 pi) f_l^2 P_l of the background
-  P_l = C_l b_l^2 w_l^2 + N_l (white noise of per-pixel variance sigma_p^2 on pixels of area
-  A_p: N_l = sigma_p^2 A_p, :func:`white_noise_power`).
-- eqs 12-14 on the sphere: Poisson sources of counts dn/dS (Jy^-1 sr^-1) give the filtered map
-  the cumulants K_m = (int S^m dn/dS dS) g^m int K^m dOmega (g = g(x) of eq. 28 in sr / Jy,
-  :func:`psng.units.flux_to_temperature_factor`), the sphere's form of eq. 12
-  (K^f_m = K_m A_p^(m-1) int phi^m d^2x with the pixel map's K_m = A_p^(1-m) g^m int S^m dn/dS).
-  :meth:`SphereKernel.cumulant_factor` is int K^m dOmega (sr^(1-m)): K^m is a polynomial of
-  degree m l_max in cos theta, so Gauss-Legendre quadrature in cos theta with
-  (m l_max + 1) / 2 nodes integrates it exactly (the profile on the nodes by Bonnet's
-  recursion, :func:`legendre_series`).
-
-Filtering is in harmonic space (ducc0.sht, the transforms of healpy's map2alm / alm2map with
-the same Jacobi iterations; :func:`filter_map`).
+Everything derives from one l-space kernel, :class:`SphereKernel`: the filter f_l times the
+window W_l of everything the map saw, whose real-space profile K(theta) is what a point source
+becomes in the filtered map.  The derivation (the filter's variable L = sqrt(l (l + 1)), eq. 6
+and eqs 12-14 from the kernel, the exact quadrature of int K^m dOmega): ``docs/models.md``,
+"The MHWn on the sphere".
 """
 
 from __future__ import annotations
@@ -180,10 +147,23 @@ class SphereKernel:
 
     Examples
     --------
+    >>> import numpy as np
     >>> from psng.sphere.filters import SphereKernel, map_window
     >>> k = SphereKernel.mhw(2, scale_arcmin=5.0, window_l=map_window(9.5, 3071))
     >>> round(k.scale_arcmin, 2), k.lmax
     (5.0, 3071)
+
+    At a small lmax (fast): the MHW has no mean (int K dOmega = k_0 = 0), and against a red
+    background it amplifies a source's peak over its background (eq. 6):
+
+    >>> window = map_window(30.0, 383)
+    >>> k = SphereKernel.mhw(2, scale_arcmin=20.0, window_l=window)
+    >>> abs(k.cumulant_factor(1)) < 1e-12
+    True
+    >>> ell = np.arange(384.0)
+    >>> background = np.r_[0.0, 1.0 / (ell[1:] * (ell[1:] + 1))] * window**2 + 1e-6
+    >>> round(k.amplification(background), 2)
+    3.06
     """
 
     filter_l: np.ndarray

@@ -132,6 +132,18 @@ def read_map(path: str | Path, units: str | None = None) -> np.ndarray:
         If the file is not a HEALPix FITS map (:func:`read_header`).
     ValueError
         If ``units`` is unknown (:func:`to_delta_t_over_t`).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from psng.sphere.fitsio import read_map, write_map
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = write_map(Path(tmp) / "map.fits", np.full(12 * 16**2, 1e-5), units="dT_T", nest=True)
+    ...     m = read_map(path, units="dT_T")
+    >>> m.size, float(m[0])
+    (3072, 1e-05)
     """
     import healpy as hp
 
@@ -159,6 +171,23 @@ def write_map(path, sky: np.ndarray, *, units: str = "K_CMB", nest: bool = False
     -------
     str or pathlib.Path
         ``path``.
+
+    Examples
+    --------
+    A round trip through a file (nside 16), in K_CMB on disk and Delta T / T in memory:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from psng.sphere.fitsio import read_header, read_map, write_map
+    >>> sky = np.linspace(-1e-5, 1e-5, 12 * 16**2)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = write_map(Path(tmp) / "map.fits", sky, units="K_CMB")
+    ...     header, back = read_header(path), read_map(path, units="K_CMB")
+    >>> header
+    {'nside': 16, 'ordering': 'RING', 'coordsys': 'G', 'explicit': False}
+    >>> bool(np.allclose(back, sky, rtol=1e-12, atol=0))
+    True
     """
     import healpy as hp
 

@@ -34,6 +34,12 @@ def lmax_of(nside: int) -> int:
     -------
     int
         lmax = 3 nside - 1.
+
+    Examples
+    --------
+    >>> from psng.sphere.healpix import lmax_of
+    >>> lmax_of(1024)
+    3071
     """
     return 3 * int(nside) - 1
 
@@ -50,6 +56,13 @@ def nside_of(sky: np.ndarray) -> int:
     -------
     int
         Its nside.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from psng.sphere.healpix import nside_of
+    >>> nside_of(np.zeros(12 * 16**2))
+    16
     """
     import healpy as hp
 
@@ -68,6 +81,12 @@ def pixel_side_arcmin(nside: int) -> float:
     -------
     float
         The pixel side (arcmin).
+
+    Examples
+    --------
+    >>> from psng.sphere.healpix import pixel_side_arcmin
+    >>> round(pixel_side_arcmin(1024), 2)
+    3.44
     """
     return float(np.degrees(np.sqrt(4.0 * np.pi / (12 * nside * nside))) * 60.0)
 

@@ -1,44 +1,13 @@
 """The paper's Monte Carlo on the whole sphere: one full sky of a channel, every case of it.
 
-A job is one channel and one sky (a seed).  Its sky is the paper's, on a HEALPix map of
-``nside`` (Galactic, RING), everything the map saw in its window W_l = b_l w_l (Gaussian beam
-x HEALPix pixel window, :func:`psng.sphere.filters.map_window`), band-limited at
-lmax = 3 nside - 1:
-
-- **CMB**: a Gaussian a_lm of the CAMB C_l (:func:`psng.sphere.healpix.gaussian_alm`), times W_l.
-  Its stream depends on the sky only, so every channel sees the same CMB.
-- **Noise**: white noise per pixel of rms sigma_p, the map of the channel's scan
-  (:mod:`psng.sphere.noise`: hits of the channel's own samples, each zone normalised to the
-  paper's rms); its a_lm by the analysis of the pixel map (3 Jacobi iterations, healpy's
-  ``map2alm``).
-- **Galactic foregrounds** (cases other than ``gaussian``): the project's foreground model on
-  the sphere (:mod:`psng.sphere.foregrounds`), its a_lm by analysis, times W_l.
-- **Point sources** (flux-limit cases): Poisson-placed at uniform random directions over the
-  whole sphere, fluxes from the counts model between S_min and S_max, drawn once per sky and
-  cut at each flux limit.  A source of flux S at n_0 is g S delta(n, n_0) (eq. 28), and its
-  harmonic coefficients g S Y*_lm(n_0) are exact at its position: the faint sources (below
-  the lowest flux limit, ~10^5 over the sky) by ducc0's non-uniform transform
-  (:func:`psng.sphere.sources.point_source_alm`), times W_l.  The bright ones (between the
-  lowest and the highest flux limit, ~10^3) are added where they are: their filtered map is
-  g S K(n . n_0), the real-space profile of the kernel k_l = f_l W_l
-  (:meth:`psng.sphere.filters.SphereKernel.profile`), the same band-limited field that
-  f_l W_l Y*_lm(n_0) synthesised gives, evaluated within :func:`profile_radius` of the source.
-
-The map is the synthesis of these a_lm at the pixel centres plus the noise.  Its filtered maps
-(MHW1-3 at the sphere's optimal scales and at the fit's offsets) are the syntheses of
-a_lm f_l: the signal's a_lm are used as they are (the analysis of a band-limited map gives
-them back up to the error of the HEALPix quadrature, which the map does not need: the
-simulated map *is* its a_lm), the noise's come from its pixels.  So the statistics are those
-of the field whose eq.-14 factors are int K^m dOmega of k_l = f_l W_l, exactly.  A filtered
-map is synthesised on the rings of the kept sky only (:attr:`psng.sphere.regions.Regions.kept_rings`:
-the same values at the kept pixels, to 2e-16, for 56 % of the time of a full-sky synthesis at
-nside 1024).
-
-Memory (what sets a job's peak: 3.6 GiB at nside 2048 with foregrounds, 1.2 GiB at 1024,
-measured by ``benchmarks/sphere_montecarlo.py``): the four a_lm (CMB, noise, foregrounds, faint
-sources: 0.3 GB each at nside 2048), the rms map (float32, 0.2 GB), the bright sources' (pixel,
-angle) pairs (8 bytes each, :class:`SourceProfiles`), and a few kept-sky maps (0.2 GB each);
-each filtered map is made, used and freed one at a time.
+A job is one channel and one sky (a seed): the CMB, noise, foregrounds and point sources of a
+HEALPix map of ``nside`` in its window W_l = b_l w_l, filtered with MHW1-3 at the sphere's
+optimal scales and the fit's offsets, and each case's statistics on the kept sky and its
+regions (:func:`psng.sphere.regions.region_statistics`).  The model and why the signal's a_lm
+are filtered as they are: ``docs/models.md``, "The whole sphere".  A job's peak memory is set
+by its four a_lm, the rms map, the bright sources' (pixel, angle) pairs
+(:class:`SourceProfiles`) and a few kept-sky maps (each filtered map is made, used and freed
+one at a time); ``benchmarks/sphere_montecarlo.py`` measures it.
 """
 
 from __future__ import annotations
@@ -193,8 +162,7 @@ class SourceProfiles:
     :func:`profile_radius` of the filters; the kept pixels within that radius of each source
     by ``healpy.query_disc``, their exact angles from the pixel centres' vectors.  The
     (source, pixel) pairs are found once and serve every filter, stored compactly (the kept
-    pixel's index as int32, the angle as float32: 8 bytes a pair, 0.26 GB for the 3.3e7 pairs of
-    a 100 GHz sky at nside 2048; float32 moves an angle by < 1e-7 of itself, a thousandth of the
+    pixel's index as int32, the angle as float32: 8 bytes a pair; float32 moves an angle by < 1e-7 of itself, a thousandth of the
     profile grid's spacing).  A filter's map of a run of sources is summed by ``numpy.bincount``
     in blocks of whole sources of at most :attr:`BLOCK_PAIRS` pairs (a few tens of MB of
     temporaries, whatever the run): the blocks are fixed by the sources' order alone, so the
@@ -315,8 +283,8 @@ class SphereSky:
         centres).
     rms : numpy.ndarray
         Shape (12 nside^2,): noise rms per RING pixel (Delta T / T); float32 is enough (the
-        jobs hold it so: a rounding of < 6e-8 of itself, and half the memory, 0.2 GB at nside
-        2048), the noise is drawn in float64.
+        jobs hold it so: a rounding of < 6e-8 of itself, and half the memory), the noise is
+        drawn in float64.
     regions : Regions
         The kept sky and its regions.
     columns : list of FilterColumn

@@ -115,6 +115,13 @@ def beam_window(fwhm_arcmin: float, lmax: int) -> np.ndarray:
     -------
     numpy.ndarray
         b_l, l = 0 ... lmax (dimensionless).
+
+    Examples
+    --------
+    >>> from psng.sphere.windows import beam_window
+    >>> b = beam_window(13.0, 2000)
+    >>> b.shape, float(b[0]), round(float(b[1000]), 4)
+    ((2001,), 1.0, 0.2751)
     """
     import healpy as hp
 
