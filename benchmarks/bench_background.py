@@ -9,7 +9,7 @@ each the observed spectrum of the patch's CMB, noise and foregrounds on the half
 patch at a time, as it draws them; a flux limit's job reads them back one patch at a time, into
 its workspace (psng.simulation.background.BackgroundFiles.read).  The formats:
 
-- ``hand``: the layout before #24: a .npy header written by hand
+- ``hand``: a .npy header written by hand
   (``numpy.lib.format.write_array_header_2_0``), the patches streamed after it, read back by
   seek and readinto at a computed offset;
 - ``npy``: what psng writes and reads (psng.simulation.background: ``write_background``,

@@ -1,4 +1,4 @@
-"""The unfiltered noise K4 of Table 2 (issue #26, item 3): the exact K4 / sigma^4 of our scan's
+"""The unfiltered noise K4 of Table 2: the exact K4 / sigma^4 of our scan's
 hits, and two explanations of the paper's noise rows, tested with the scan of a finished run.
 
     python benchmarks/noise_k4_explanations.py --results RESULTS [--config config/config.yaml]

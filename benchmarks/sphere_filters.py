@@ -7,10 +7,10 @@ filtering.
         [--realisations 4 2] [--sources 200000] [--sub-level 2 1] [--threads 1] [--cl FILE]
         [--kinds pixel_averaged pixel_centres binned] [--scales-only | --timing-only | --no-timing]
 
-The figures of the report (issue #25, item 1) came from
+A full run at both resolutions:
     python benchmarks/sphere_filters.py --nside 1024 --realisations 4 --sub-level 2
     python benchmarks/sphere_filters.py --nside 2048 --realisations 2 --sub-level 1 --kinds pixel_averaged pixel_centres
-(about 45 and 80 minutes on a shared 2-core machine; the transforms dominate).
+(each takes tens of minutes on one core: the transforms dominate; the run prints its own timings).
 
 For each nside and channel of config/config.yaml:
 

@@ -1,4 +1,4 @@
-"""Known answers through the whole spherical map chain (issue #25, item 4): maps made with the
+"""Known answers through the whole spherical map chain: maps made with the
 project at nside 1024 or 2048 from an exact power law, analysed by psng.sphere.maps (not Snakemake).
 
     OMP_NUM_THREADS=1 python benchmarks/sphere_map_known_answer.py [--nside 1024 2048] [--skies 10]
@@ -6,7 +6,7 @@ project at nside 1024 or 2048 from an exact power law, analysed by psng.sphere.m
 
 With ``--cache DIR`` each sky's statistics rows are written to DIR as it finishes (one Parquet
 file and one JSON file per sky, named by every argument that changes them) and read back on a
-rerun, so a run at nside 2048 (about 20 minutes per sky on one core) can be stopped and resumed;
+rerun, so a run at nside 2048 (long: each sky is several full-sky syntheses) can be stopped and resumed;
 with ``--reverse`` a second process on the same cache makes the skies from the last one down, and
 the two share the work.  The cache does not know the code: empty it after changing psng.
 

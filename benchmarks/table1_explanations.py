@@ -1,4 +1,4 @@
-"""What else could make our Table 1 differ from the paper's (issue #26, item 1): each candidate
+"""What else could make our Table 1 differ from the paper's: each candidate
 recomputed from a finished run's per-patch rows, scored against the paper's Table 1.
 
     PYTHONPATH=src python benchmarks/table1_explanations.py --results RESULTS

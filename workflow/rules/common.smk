@@ -32,7 +32,7 @@ except pcfg.ConfigError as err:
     raise WorkflowError(f"invalid configuration:\n{err}") from None
 
 
-# Small aggregation rules (under 3 s at paper scale, not growing with the Monte Carlo) run on the
+# Small aggregation rules (seconds at paper scale, not growing with the Monte Carlo) run on the
 # launching node under a cluster executor; the rules that read the patch sets go to the cluster.
 localrules:
     counts_model,

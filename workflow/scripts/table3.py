@@ -1,5 +1,5 @@
 """Table 3: the MHWF estimates of K3, K4 next to the source-only K3_ps, K4_ps and the paper
-(psng.analysis.cumulant_fit.fit_bias, psng.outputs.tables)."""
+(psng.analysis.cumulant_fit.fit_bias, psng.outputs.table3)."""
 
 import pandas as pd
 

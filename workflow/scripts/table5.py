@@ -1,6 +1,6 @@
 """Table 5: slope and amplitude of dn/dS = A S^-alpha per half sky (eqs 32-34), from the MHWF
 estimates and from the source-only cumulants (psng.analysis.cumulant_fit.powerlaw_half_skies,
-psng.outputs.tables)."""
+psng.outputs.table5)."""
 
 from psng.flatsky import FlatPatch
 from psng.io import log_to
