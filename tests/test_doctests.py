@@ -102,6 +102,9 @@ WITH_EXAMPLES = (
     "psng.config.schema.validate",
     "psng.sky.rms_pool.rms_from_hits",
     "psng.sky.scanning.zone_masks",
+    "psng.config.schema.merge",
+    "psng.simulation.products.dwt_levels",
+    "psng.outputs.common.zone_mix",
 )
 
 

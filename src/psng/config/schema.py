@@ -127,6 +127,12 @@ def merge(base: dict, override: dict) -> dict:
     -------
     dict
         ``base``, itself, with ``override`` merged in.
+
+    Examples
+    --------
+    >>> from psng.config.schema import merge
+    >>> merge({"sets": {"fit": 252, "power": 1000}, "seed": 1}, {"sets": {"fit": 10}})
+    {'sets': {'fit': 10, 'power': 1000}, 'seed': 1}
     """
     for key, value in override.items():
         if isinstance(value, dict) and isinstance(base.get(key), dict):

@@ -148,6 +148,12 @@ def zone_mix(patches_per_zone: dict) -> str:
     -------
     str
         The counts over the smallest, to one decimal (``"2:1"``, ``"2.5:1"``).
+
+    Examples
+    --------
+    >>> from psng.outputs.common import zone_mix
+    >>> zone_mix({"high": 667, "low": 333}), zone_mix({"high": 5, "low": 2})
+    ('2:1', '2.5:1')
     """
     counts = list(patches_per_zone.values())
     smallest = min(counts)

@@ -55,6 +55,12 @@ def dwt_levels(npix: int, wavelet: str) -> int:
     ------
     ValueError
         If PyWavelets knows no such wavelet.
+
+    Examples
+    --------
+    >>> from psng.simulation.products import dwt_levels
+    >>> dwt_levels(256, "db2"), dwt_levels(256, "db4")
+    (6, 5)
     """
     import pywt
 

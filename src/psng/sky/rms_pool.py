@@ -157,19 +157,10 @@ def hit_histogram(hits: np.ndarray) -> np.ndarray:
 def histogram_k4(histogram: np.ndarray, mean_rms: float) -> dict:
     """The unfiltered noise K4 of each map of a pool, exactly, from its hit histogram.
 
-    The noise of a pixel with N hits is Gaussian with variance v = c^2 / N (:func:`rms_from_hits`:
-    rms = c / sqrt(N), c fixed by the pool's mean rms ``mean_rms``).  Over the n pixels of a map
-    the noise n_p = sqrt(v_p) g_p has <n^2> = E(v) and <n^4> = 3 E(v^2), so
-
-        K4 = 3 Var(v),   K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2
-
-    (E and Var over the map's pixels, i.e. weighted by the histogram; exact for any distribution
-    of N, with no large-N or Poisson approximation).  A patch's k4 is the sample cumulant
-    m4 - 3 m2^2 of its n pixels (:func:`psng.filters.statistics.moments`): its mean is K4 to
-    O(1/n) and its variance, to leading order in 1/n (delta method; Var(g^4) = 96,
-    Var(g^2) = 2, Cov(g^4, g^2) = 12),
-
-        Var(k4) = [96 E(v^4) + 72 E(v)^2 E(v^2) - 144 E(v) E(v^3)] / n   (24 v^4 / n if uniform).
+    The noise of a pixel with N hits has variance v = c^2 / N (:func:`rms_from_hits`), so over a
+    map's pixels K4 = 3 Var(v) and K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2, exactly for any
+    distribution of N; ``k4_variance`` is the variance of one patch's sample k4 to leading order
+    in 1/n.  The derivation: ``docs/models.md``, "Anisotropic noise from the scanning strategy".
 
     Parameters
     ----------
