@@ -1,10 +1,8 @@
 """The rms-map pools of a channel's noise zones (rule rms_pool).
 
-Patches' hits from the scan (:mod:`psng.sky.scanning`) turned into rms maps, their noise K4, and
-the pool files.
-
-The per-pixel noise rms is proportional to 1 / sqrt(hits); each zone's pool of rms maps is
-normalised so that its mean rms per pixel is the paper's.
+Patches' hits from the scan (:mod:`psng.sky.scanning`) turned into rms maps (1 / sqrt(hits),
+each zone's mean rms per pixel the paper's), their noise K4, and the pool files; see
+``docs/models.md``, "Anisotropic noise from the scanning strategy".
 """
 
 from __future__ import annotations
@@ -87,6 +85,16 @@ def rms_from_hits(hits: np.ndarray, mean_rms: float) -> np.ndarray:
     ------
     ValueError
         If a pixel has no hit.
+
+    Examples
+    --------
+    Four times the hits halve the rms; the mean rms is the one asked for:
+
+    >>> import numpy as np
+    >>> from psng.sky.rms_pool import rms_from_hits
+    >>> rms = rms_from_hits(np.array([1, 4, 4, 4]), mean_rms=1e-5)
+    >>> (rms / 1e-5).round(3).tolist(), round(float(rms.mean() / 1e-5), 12)
+    ([1.6, 0.8, 0.8, 0.8], 1.0)
     """
     n_zero = int((hits <= 0).sum())
     if n_zero:
@@ -149,19 +157,10 @@ def hit_histogram(hits: np.ndarray) -> np.ndarray:
 def histogram_k4(histogram: np.ndarray, mean_rms: float) -> dict:
     """The unfiltered noise K4 of each map of a pool, exactly, from its hit histogram.
 
-    The noise of a pixel with N hits is Gaussian with variance v = c^2 / N (:func:`rms_from_hits`:
-    rms = c / sqrt(N), c fixed by the pool's mean rms ``mean_rms``).  Over the n pixels of a map
-    the noise n_p = sqrt(v_p) g_p has <n^2> = E(v) and <n^4> = 3 E(v^2), so
-
-        K4 = 3 Var(v),   K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2
-
-    (E and Var over the map's pixels, i.e. weighted by the histogram; exact for any distribution
-    of N, with no large-N or Poisson approximation).  A patch's k4 is the sample cumulant
-    m4 - 3 m2^2 of its n pixels (:func:`psng.filters.statistics.moments`): its mean is K4 to
-    O(1/n) and its variance, to leading order in 1/n (delta method; Var(g^4) = 96,
-    Var(g^2) = 2, Cov(g^4, g^2) = 12),
-
-        Var(k4) = [96 E(v^4) + 72 E(v)^2 E(v^2) - 144 E(v) E(v^3)] / n   (24 v^4 / n if uniform).
+    The noise of a pixel with N hits has variance v = c^2 / N (:func:`rms_from_hits`), so over a
+    map's pixels K4 = 3 Var(v) and K4 / sigma^4 = 3 Var(1/N) / E(1/N)^2, exactly for any
+    distribution of N; ``k4_variance`` is the variance of one patch's sample k4 to leading order
+    in 1/n.  The derivation: ``docs/models.md``, "Anisotropic noise from the scanning strategy".
 
     Parameters
     ----------
