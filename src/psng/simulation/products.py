@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from psng.filters.statistics import moments_of_each
-from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, mhw_order
+from psng.labels import DWT_SETS, MHW_ORDERS, SIM_SETS, mhw_label, mhw_order
 
 __all__ = ["OUTPUTS", "DWT_BANDS", "Product", "products_for", "fft_count", "dwt_levels", "dwt_moments"]
 
@@ -173,10 +173,10 @@ def products_for(
         if which is None:
             continue
         for n in MHW_ORDERS:
-            entry = scales[f"mhw{n}"]
+            entry = scales[mhw_label(n)]
             r_opt = float(entry["scale_arcmin"])
             chosen = [r_opt] if which == "optimal" else [float(r) for r in entry["fit_scales_arcmin"]]
-            out += [Product(component, f"mhw{n}", r, round(r - r_opt, 9)) for r in chosen]
+            out += [Product(component, mhw_label(n), r, round(r - r_opt, 9)) for r in chosen]
     if sim_set in DWT_SETS:
         for wavelet in daubechies:
             for level in range(1, dwt_levels(npix, wavelet) + 1):
