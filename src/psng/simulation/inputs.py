@@ -116,12 +116,8 @@ class SkyInputs:
         files : snakemake.io.InputFiles or object
             ``snakemake.input``: ``cl``, ``scales`` and, each a file or a list of zero or one
             file (or absent), ``counts``, ``noise`` (the rms-map pool), ``foregrounds``.
-        channel : psng.sky.instrument.Channel
-            The channel.
-        noise_model : str
-            ``"uniform"`` or ``"scanning"``.
-        patch : psng.flatsky.FlatPatch
-            The patch geometry.
+        channel, noise_model, patch
+            As :meth:`from_files`.
 
         Returns
         -------

@@ -66,26 +66,11 @@ def chunk_job(
 
     Parameters
     ----------
-    job : SimJob
-        The set, case, zone and patches.
-    channel : psng.sky.instrument.Channel
-        The channel.
-    patch : psng.flatsky.FlatPatch
-        The patch geometry.
-    sky : SkyInputs
-        What the patches are drawn from.
-    seed : int
-        The workflow's seed.
-    daubechies : sequence of str, optional
-        The DWT wavelets of the :data:`DWT_SETS` (default none).
-    border : int, optional
-        Pixels left out at each edge of the statistics (default 0).
+    job, channel, patch, sky, seed, daubechies, border, background_config
+        As :func:`simulate_chunk`.
     background_files : sequence of str or pathlib.Path, optional
         The set's background job's files, ``[spectra, rows]`` as
         :data:`psng.config.plan.BACKGROUND_FILES` names them (default empty: drawn here).
-    background_config : dict, optional
-        The configuration slice of that background job (:func:`background_config`), which its
-        files must record (default None: not checked).
 
     Returns
     -------
@@ -118,23 +103,8 @@ def background_job(
 
     Parameters
     ----------
-    job : SimJob
-        The set, zone and patches.
-    channel : psng.sky.instrument.Channel
-        The channel.
-    patch : psng.flatsky.FlatPatch
-        The patch geometry.
-    sky : SkyInputs
-        What the patches are drawn from.
-    seed : int
-        The workflow's seed.
-    spectra_path, rows_path : str or pathlib.Path
-        The two files written.
-    border : int, optional
-        Pixels left out at each edge of the statistics (default 0).
-    config : dict, optional
-        The job's configuration slice (:func:`background_config`), recorded in the files
-        (default None).
+    job, channel, patch, sky, seed, spectra_path, rows_path, border, config
+        As :func:`simulate_background`.
     """
     t0 = time.perf_counter()
     simulate_background(job, channel, patch, sky, seed, spectra_path, rows_path, border=border, config=config)

@@ -582,20 +582,10 @@ def region_maps(
 
     Parameters
     ----------
-    components : list of ForegroundComponent
-        The components.
-    regions : list of Region
-        The regions.
+    components, regions, patch, seed, realisations, box_factor
+        As :meth:`RegionFields.draw`.
     frequency_ghz : float
         The channel's frequency (GHz).
-    patch : psng.flatsky.FlatPatch
-        The patch the maps cover.
-    seed : int
-        The run's master seed.
-    realisations : int
-        Maps per region.
-    box_factor : int
-        Side of the periodic box the fields are drawn on, in patch sides, >= 1.
 
     Returns
     -------

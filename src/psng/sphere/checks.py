@@ -192,14 +192,8 @@ def map_values(config: dict, name: str, entry: dict | None = None, root: str | P
 
     Parameters
     ----------
-    config : dict
-        The configuration (as :func:`map_header`).
-    name : str
-        The map's name, a key of ``maps``.
-    entry : dict, optional
-        The entry (default ``config["maps"][name]``).
-    root : str or pathlib.Path, optional
-        The directory the entry's paths are relative to (default the working directory).
+    config, name, entry, root
+        As :func:`map_header`.
 
     Returns
     -------
