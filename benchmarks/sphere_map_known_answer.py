@@ -25,7 +25,7 @@ Every sky is processed as a user's map is (psng.sphere.maps.MapAnalysis: the kep
 |b| >= 30 deg, the masked pixels filled with the kept mean, analysis with ``--iterations``
 Jacobi steps, MHW1-3 at the sphere's optimal scales R_opt + ``--offsets``, statistics per
 nside-4 region and over the kept sky).  The null of map k is the Gaussian skies other than G_k
-(leave one out: skies - 1 null skies for each map), its fit psng.sphere.maps.CumulantFit with
+(leave one out: skies - 1 null skies for each map), its fit psng.sphere.tables.CumulantFit with
 the design of the map's own window b_l w_l.  Printed:
 
 1. per law, K3, K4 (the paper's pixel K_ps, A_p = (3')^2), alpha and A: the mean over skies,

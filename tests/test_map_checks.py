@@ -20,7 +20,7 @@ from psng.config.schema import ConfigError, check
 from psng.sphere.filters import map_window
 from psng.sphere.fitsio import write_map
 from psng.sphere.healpix import gaussian_alm, lmax_of, pixel_side_arcmin
-from psng.sphere.maps import observed_cl
+from psng.sphere.null import observed_cl
 from psng.sphere.windows import pixel_window
 from psng.units import T_CMB_K
 

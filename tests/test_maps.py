@@ -1,8 +1,8 @@
-"""The analysis of a user's HEALPix map on the sphere (psng.sphere.maps; config ``maps``).
+"""The analysis of a user's HEALPix map on the sphere (psng.sphere.maps, null, tables, map_jobs; config ``maps``).
 
 The known answers go through the whole chain at nside 1024 (the resolution of the Planck
 70 GHz maps): maps made with the project (CMB, pixel-averaged point sources of an exact power
-law, noise), analysed by the functions the rules call (psng.sphere.maps), their K3, K4, alpha
+law, noise), analysed by the functions the rules call (psng.sphere.map_jobs), their K3, K4, alpha
 and A against the power law's.  That run is psng.sphere.known_answer's (benchmarks/sphere_map_known_answer.py
 runs it at full size; here it runs small).  The other tests use nside 64-512.
 """
@@ -24,21 +24,10 @@ from psng.sky.counts import power_law, to_json_dict
 from psng.sphere.filters import analysis, map_window, synthesis
 from psng.sphere.fitsio import read_map, write_map
 from psng.sphere.healpix import gaussian_alm, lmax_of, pixel_side_arcmin
-from psng.sphere.maps import (
-    CASE_MAP,
-    MAP_SCHEMA,
-    MAP_SET,
-    NULL_SET,
-    MapAnalysis,
-    MapEntry,
-    _removed_dipole_line,
-    map_regions,
-    observed_cl,
-    read_null,
-    simulate_null,
-    statistics_rows,
-)
+from psng.sphere.map_jobs import _removed_dipole_line
+from psng.sphere.maps import CASE_MAP, MAP_SCHEMA, MAP_SET, NULL_SET, MapAnalysis, MapEntry, map_regions, statistics_rows
 from psng.sphere.montecarlo import filter_columns
+from psng.sphere.null import observed_cl, read_null, simulate_null
 from psng.sphere.regions import region_statistics
 from psng.sphere.windows import pixel_window
 
@@ -243,7 +232,7 @@ def test_the_null_is_reproducible_and_its_training_skies_are_its_skies_plus_sour
     sigma); the rows are MAP_SCHEMA's."""
     from psng.seeds import stream
     from psng.sphere.healpix import null_sky
-    from psng.sphere.maps import source_sky
+    from psng.sphere.null import source_sky
 
     nside, fwhm = 64, 90.0
     lmax = lmax_of(nside)
@@ -307,7 +296,9 @@ def jobs_run(tmp_path_factory, cl, setup70):
     """The rules' functions on a Gaussian nside-512 map and a power-law one (A = 2000, alpha = 2.3
     below 1 Jy: far brighter than the sky's, so one map detects them), 4 null skies in 2 chunks,
     iterations 1 and the optimal scales only (so it runs in a minute)."""
-    from psng.sphere.maps import cumulants_job, gaussianity_job, map_figure, map_job, mask_job, null_job, scales_job, synthetic_map
+    from psng.outputs.map_figure import map_figure
+    from psng.sphere.map_jobs import cumulants_job, gaussianity_job, map_job, mask_job, null_job, scales_job
+    from psng.sphere.synthetic import synthetic_map
 
     channel, _ = setup70
     where = tmp_path_factory.mktemp("jobs")
@@ -406,7 +397,8 @@ def test_a_maps_jobs_refuse_a_mask_without_regions_and_read_the_noise_as_their_r
     realisations."""
     from psng.config.plan import chunks
     from psng.sphere.healpix import zone_rms_map
-    from psng.sphere.maps import map_provenance, mask_job, null_rms
+    from psng.sphere.map_jobs import map_provenance, mask_job
+    from psng.sphere.null import null_rms
 
     null_chunks = entry_for("x.fits", null_realisations=7, realisations_per_job=3).null_chunks
     assert null_chunks == chunks(7, 3) == [range(3), range(3, 6), range(6, 7)]

@@ -185,7 +185,8 @@ def test_the_maps_target_analyses_a_healpix_map_end_to_end(test_config_run, tmp_
     from psng.sky.spectra import camb_lensed_tt
     from psng.sphere.fitsio import write_map
     from psng.sphere.healpix import pixel_side_arcmin
-    from psng.sphere.maps import MAP_SCHEMA, synthetic_map
+    from psng.sphere.maps import MAP_SCHEMA
+    from psng.sphere.synthetic import synthetic_map
     from psng.sphere.windows import pixel_window
 
     work = tmp_path / "maps"  # a copy: the test adds a map and configurations, and writes results/maps

@@ -1,11 +1,11 @@
 # Beyond the paper: the section 3 tests and the section 4 fit on users' HEALPix maps (config
 # `maps`), on the sphere, against Gaussian full skies processed like each map.
-# `snakemake --cores 2 maps` (psng.sphere.maps).
+# `snakemake --cores 2 maps` (psng.sphere.map_jobs).
 wildcard_constraints:
     map_name="|".join(MAPS) if MAPS else "^$",
 
 
-# The entry's keys that psng.sphere.maps.analysis_of reads (the kept sky, its regions, the
+# The entry's keys that psng.sphere.map_jobs.analysis_of reads (the kept sky, its regions, the
 # filters) and read_null (the null's chunks; the flux limit of its training skies).
 MAP_ANALYSIS = (
     "b_min_deg",

@@ -1,9 +1,10 @@
 """The source cumulants K3, K4 of a map from its whole kept sky (eqs 24-25) and its counts'
-alpha, A (eqs 32-34) (cumulants.csv; rule map_cumulants; psng.sphere.maps.cumulants_job)."""
+alpha, A (eqs 32-34) (cumulants.csv; rule map_cumulants; psng.sphere.map_jobs.cumulants_job)."""
 
 from psng.io import log_to
 from psng.sphere.jobs import named_files
-from psng.sphere.maps import MapEntry, cumulants_job
+from psng.sphere.map_jobs import cumulants_job
+from psng.sphere.maps import MapEntry
 
 
 def main(snakemake):

@@ -1,10 +1,10 @@
 """A map's regions on a Mollweide view, coloured by MHW2 kurtosis, those above the null's
-threshold marked (rule map_figure; psng.sphere.maps.map_figure)."""
+threshold marked (rule map_figure; psng.outputs.map_figure.map_figure)."""
 
 import matplotlib
 
 from psng.io import log_to
-from psng.sphere.maps import map_figure
+from psng.outputs.map_figure import map_figure
 
 
 def main(snakemake):

@@ -1,8 +1,9 @@
 """The section 3 tests on a map's regions, thresholds from its null, the combined statistic
-trained on its training skies (gaussianity.csv; rule map_gaussianity; psng.sphere.maps.gaussianity_job)."""
+trained on its training skies (gaussianity.csv; rule map_gaussianity; psng.sphere.map_jobs.gaussianity_job)."""
 
 from psng.io import log_to
-from psng.sphere.maps import MapEntry, gaussianity_job
+from psng.sphere.map_jobs import gaussianity_job
+from psng.sphere.maps import MapEntry
 
 
 def main(snakemake):

@@ -1,9 +1,10 @@
 """The kept pixels of a map: |b| >= b_min, the mask > 1/2, observed; its regions logged (rule
-map_mask; psng.sphere.maps.mask_job)."""
+map_mask; psng.sphere.map_jobs.mask_job)."""
 
 from psng.io import log_to
 from psng.sphere.jobs import named_files
-from psng.sphere.maps import MapEntry, mask_job
+from psng.sphere.map_jobs import mask_job
+from psng.sphere.maps import MapEntry
 
 
 def main(snakemake):

@@ -1,9 +1,10 @@
 """Gaussian full skies processed like a map (its null), each with its training sky (+ sources of
-the channel's counts model below the map's flux limit) (rule map_null; psng.sphere.maps.null_job)."""
+the channel's counts model below the map's flux limit) (rule map_null; psng.sphere.map_jobs.null_job)."""
 
 from psng.io import log_to
 from psng.sphere.jobs import named_files
-from psng.sphere.maps import MapEntry, null_job
+from psng.sphere.map_jobs import null_job
+from psng.sphere.maps import MapEntry
 
 
 def main(snakemake):

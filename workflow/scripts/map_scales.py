@@ -1,9 +1,10 @@
 """The optimal scales of MHW1-3 on the sphere for a map: its beam, window and noise (eqs 6-7;
-rule map_scales; psng.sphere.maps.scales_job)."""
+rule map_scales; psng.sphere.map_jobs.scales_job)."""
 
 from psng.io import log_to
 from psng.sphere.jobs import named_files
-from psng.sphere.maps import MapEntry, scales_job
+from psng.sphere.map_jobs import scales_job
+from psng.sphere.maps import MapEntry
 
 
 def main(snakemake):

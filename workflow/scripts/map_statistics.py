@@ -1,9 +1,10 @@
 """The statistics of a map on the sphere: per filter column, its regions and its whole kept sky
-(rule map_statistics; psng.sphere.maps.map_job)."""
+(rule map_statistics; psng.sphere.map_jobs.map_job)."""
 
 from psng.io import log_to
 from psng.sphere.jobs import named_files
-from psng.sphere.maps import MapEntry, map_job
+from psng.sphere.map_jobs import map_job
+from psng.sphere.maps import MapEntry
 
 
 def main(snakemake):

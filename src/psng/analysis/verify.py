@@ -269,7 +269,7 @@ def verify_maps(cumulants: pd.DataFrame, tolerance: float) -> pd.DataFrame:
     ----------
     cumulants : pandas.DataFrame
         The ``results/maps/<map>/cumulants.csv`` of the maps, concatenated
-        (:meth:`psng.sphere.maps.CumulantFit.table`).
+        (:meth:`psng.sphere.tables.CumulantFit.table`).
     tolerance : float
         k, in errors of the mean (``verify.tolerance_errors``).
 

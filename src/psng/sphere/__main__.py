@@ -5,7 +5,7 @@ from psng.sky.counts import power_law
 from psng.sky.spectra import camb_lensed_tt
 from psng.sphere.fitsio import write_map
 from psng.sphere.healpix import lmax_of, pixel_side_arcmin
-from psng.sphere.maps import synthetic_map
+from psng.sphere.synthetic import synthetic_map
 from psng.sphere.windows import pixel_window
 
 #: The faintest source of ``--powerlaw`` (Jy): those below add under 1e-5 of K3 for alpha = 2.3.
@@ -14,7 +14,7 @@ S_MIN_JY = 1e-3
 
 def main(argv=None) -> int:
     """``python -m psng.sphere OUT.fits``: a synthetic map of a configured channel to try
-    ``snakemake maps`` on, made as a Planck map sees the sky (psng.sphere.maps.synthetic_map):
+    ``snakemake maps`` on, made as a Planck map sees the sky (psng.sphere.synthetic.synthetic_map):
     CMB from CAMB with the configuration's cosmology through the channel's beam and the pixel
     window, white noise of the channel's high-zone rms, optionally point sources of a power law
     averaged over each pixel."""

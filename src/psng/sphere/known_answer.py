@@ -1,7 +1,7 @@
 """Known answers through the whole spherical map chain: maps from exact power laws, analysed as a user's map.
 
 :func:`run` makes Gaussian skies and, per power law of :data:`LAWS`, maps of those skies plus
-pixel-averaged Poisson sources, and fits each with :class:`psng.sphere.maps.CumulantFit` against
+pixel-averaged Poisson sources, and fits each with :class:`psng.sphere.tables.CumulantFit` against
 the other Gaussian skies as its null; :func:`summary` judges the means over maps against eqs
 30-34 with :func:`psng.analysis.verify.within`.  benchmarks/sphere_map_known_answer.py runs it
 from the command line; docs/models.md derives the checks.
@@ -90,18 +90,10 @@ def run(
     from psng.sky.spectra import camb_lensed_tt
     from psng.sphere.filters import channel_optimal_scales, map_window, white_noise_power
     from psng.sphere.healpix import lmax_of, null_sky, pixel_side_arcmin
-    from psng.sphere.maps import (
-        MAP_SET,
-        NULL_SET,
-        CumulantFit,
-        MapAnalysis,
-        gaussianity,
-        map_regions,
-        observed_cl,
-        source_sky,
-        statistics_rows,
-    )
+    from psng.sphere.maps import MAP_SET, NULL_SET, MapAnalysis, map_regions, statistics_rows
     from psng.sphere.montecarlo import filter_columns
+    from psng.sphere.null import observed_cl, source_sky
+    from psng.sphere.tables import CumulantFit, gaussianity
     from psng.sphere.windows import pixel_window
     from psng.theory import source_pixel_cumulant
     from psng.units import arcmin_to_rad, flux_to_temperature_factor

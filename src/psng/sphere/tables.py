@@ -1,42 +1,36 @@
-"""Tables 1, 3 and 5 of the paper on the sphere, from the rows of the full-sky Monte Carlo.
+"""Tables 1, 3 and 5 on the sphere, for the full-sky Monte Carlo and for a user's map.
 
-- **Table 1** (:func:`power_table`): the power of the one-sided skewness and kurtosis tests of
-  MHW1-3 at the optimal scale on the regions (:mod:`psng.sphere.regions`), the threshold the
-  (1 - significance) quantile of the ``gaussian`` case's regions pooled over skies and zones
-  (as the flat default, ``per_zone_thresholds: false``); ``nosources`` is the false alarm with
-  foregrounds.  The half-sky detection probability is the paper's: a sky's kept sky (|b| >= 30
-  deg, half the sphere) is declared non-Gaussian when more of its regions than the critical
-  count exceed the threshold (:func:`psng.analysis.power.half_sky_detection`, n = the regions
-  of a sky), computed from the power, and beside it the share of simulated skies that did.
-- **Table 3** (:func:`cumulant_table`): K3 and K4 of the point sources per sky from the whole
-  kept sky, the GLS fit of section 4.1 (eqs 24-25) over MHW1-3 at R_opt + the offsets: the
-  filtered K_m of each column less what the Gaussian sky gives it (``gaussian_total``: the
-  mean over skies of the ``gaussian`` case's total; ``noise_only``: of its noise component,
-  the paper's), against the design d = A_p^(m-1) int K^m dOmega (the sphere's eq. 14 in the
-  paper's units: the K_ps of a map of 3' pixels, A_p = (3')^2, so that the numbers compare
-  with the paper's Table 3), with the covariance of the columns from the ``gaussian`` regions
-  scaled to the kept sky (regions of the filtered maps are independent: their correlation
-  length, a few R, is far below a region's 14.7 deg).  The truth is the counts model's
-  A_p^(1-m) g^m int_0^S_lim S^m dn/dS dS.
-- **Table 5** (:func:`powerlaw_table`): alpha and A of dn/dS = A S^-alpha from each sky's K3,
-  K4 (eqs 32-34, :func:`psng.theory.powerlaw_from_cumulants`), their mean, scatter over skies
-  and error of the mean; a sky outside the equations' domain is excluded and counted, as on the
-  flat patches.
+Table 1 (:func:`power_table`; a map's :func:`gaussianity`) runs the flat path's tests on the regions;
+Tables 3 and 5 (:func:`cumulant_table`, :func:`powerlaw_table`; a map's :class:`CumulantFit`) fit
+eqs 24-25 on the whole kept sky and solve eqs 32-34.  The models: ``docs/models.md``, "The whole
+sphere" (Tables on the sphere) and "A user's HEALPix map" (the tests, the fit).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from psng.analysis.cumulant_fit import ESTIMATORS, gls_fit, unsolvable_counts
-from psng.analysis.power import half_sky_verdict, optimal_mhw, run_tests, wide_statistics
-from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS, case_flux_limit, mhw_order
+from psng.analysis.power import CombinedTest, exceedance_p_value, half_sky_verdict, optimal_mhw, run_tests, wide_statistics
+from psng.labels import CASE_GAUSSIAN, CASE_NOSOURCES, MHW_FILTERS, TEST_STATISTICS, case_flux_limit, case_label, mhw_order
 from psng.sphere.regions import WHOLE_SKY
 from psng.theory import mhw_cumulant_factor, powerlaw_from_cumulants
 from psng.units import arcmin_to_rad, flux_to_temperature_factor
 
-__all__ = ["power_table", "design_matrix", "cumulant_table", "kept_over_region", "whole_sky_values", "powerlaw_table", "source_response"]
+__all__ = [
+    "power_table",
+    "gaussianity",
+    "design_matrix",
+    "cumulant_table",
+    "kept_over_region",
+    "whole_sky_values",
+    "powerlaw_table",
+    "CumulantFit",
+    "source_response",
+]
 
 
 def power_table(
@@ -118,6 +112,82 @@ def power_table(
     order = {CASE_NOSOURCES: -1.0}
     table["_order"] = [order.get(c, f) for c, f in zip(table["case"], table["flux_limit_jy"].fillna(-1.0), strict=True)]
     return table.sort_values(["channel", "_order", "filter", "statistic"]).drop(columns="_order").reset_index(drop=True)
+
+
+def _test_table(rows: pd.DataFrame) -> pd.DataFrame:
+    """The regions' sample of MHW1-3 at R_opt: index (sky, region), columns (filter, statistic)."""
+    tested = rows[(rows["region"] != WHOLE_SKY) & optimal_mhw(rows)]
+    wide = wide_statistics(tested, ["sky", "region"], ["filter"])
+    return wide[[(f, s) for f in MHW_FILTERS for s in TEST_STATISTICS]]
+
+
+def gaussianity(map_rows: pd.DataFrame, null_rows: pd.DataFrame, significance: float, flux_limit_jy: float | None = None) -> pd.DataFrame:
+    """The tests on a map's regions: per test, the regions above the null's threshold and their p-value.
+
+    Table 1's engine (:func:`psng.analysis.power.run_tests`) with the map as the sample: per
+    filter (MHW1-3 at R_opt) and statistic (skewness, kurtosis), the map's regions above the
+    null's 1 - significance quantile over all its regions, the binomial probability of at least
+    that many (``p_value``, the regions taken as independent,
+    :func:`psng.analysis.power.exceedance_p_value`) and ``detected`` (p_value < significance).
+    ``null_count_sd``: the spread over the null's skies of their count above the threshold,
+    beside the binomial one (``binomial_sd``).  The combined row (filter ``combined``) is Table
+    1's (:class:`psng.analysis.power.CombinedTest`): trained on the null's regions of even
+    position in their sky against the regions of the training skies at ``flux_limit_jy``, its
+    threshold from the null's regions of odd position.
+
+    Parameters
+    ----------
+    map_rows : pandas.DataFrame
+        The map's rows (:data:`psng.sphere.maps.MAP_SCHEMA`).
+    null_rows : pandas.DataFrame
+        The null's rows (``case`` gaussian and, for the combined row, the training case).
+    significance : float
+        The tests' size, in (0, 1).
+    flux_limit_jy : float, optional
+        The training skies' flux limit (Jy); None: no combined row.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per test, MHW1-3 then ``combined``: ``filter``, ``statistic``, ``n_regions``,
+        ``n_above``, ``expected_above``, ``threshold`` (dimensionless), ``n_null``,
+        ``null_count_sd``, ``binomial_sd``, ``p_value``, ``detected``, ``trained_at_jy`` (Jy;
+        NaN but for the combined row).
+
+    Raises
+    ------
+    ValueError
+        If the training skies are asked for but the null has none.
+    """
+    on_map = _test_table(map_rows)
+    null = _test_table(null_rows[null_rows["case"] == CASE_GAUSSIAN])
+    combined = None
+    if flux_limit_jy is not None:
+        train = null_rows[null_rows["case"] == case_label(flux_limit_jy)]
+        if train.empty:
+            raise ValueError(f"no training skies at {flux_limit_jy} Jy in the null rows (case {case_label(flux_limit_jy)})")
+        combined = CombinedTest.train(null, _test_table(train), group="sky", trained_at_jy=flux_limit_jy)
+    out = []
+    for result in run_tests(null, on_map, significance=significance, per_zone=False, zone=None, combined=combined):
+        n, above = result.n, result.n_exceed
+        counts = result.counts("sky", null=True)
+        out.append(
+            dict(
+                filter=result.test[0],
+                statistic=result.test[-1],
+                n_regions=n,
+                n_above=above,
+                expected_above=significance * n,
+                threshold=result.thresholds["all"],
+                n_null=result.n_null,
+                null_count_sd=float(counts.std(ddof=1)) if counts.size > 1 else np.nan,
+                binomial_sd=float(np.sqrt(n * significance * (1 - significance))),
+                p_value=exceedance_p_value(above, n, significance),
+                detected=exceedance_p_value(above, n, significance) < significance,
+                trained_at_jy=np.nan if result.trained_at_jy is None else result.trained_at_jy,
+            )
+        )
+    return pd.DataFrame(out)
 
 
 def design_matrix(columns: pd.DataFrame, kernels: dict, pixel_arcmin: float) -> pd.DataFrame:
@@ -307,6 +377,304 @@ def powerlaw_table(per_sky: pd.DataFrame) -> pd.DataFrame:
             row[f"k{m}_bias_in_errors"] = (row[f"k{m}_mean"] - row[f"k{m}_true"]) / row[f"k{m}_error_of_mean"]
         out.append(row | counts.loc[(channel, estimator, s_lim)].to_dict())
     return pd.DataFrame(out)
+
+
+@dataclass(frozen=True)
+class CumulantFit:
+    """K3, K4 of a map's sources from its whole kept sky (eqs 24-25), alpha and A (eqs 32-34).
+
+    Built from the ``gaussian`` rows of the map's null (:meth:`from_null`): per m = 3, 4, the
+    fit columns' whole-sky K_m of each null sky (their mean is subtracted from the map's: the
+    ``gaussian_total`` estimator, so the sample cumulants' own bias cancels), their covariance
+    C (the null's regions', times region pixels / kept pixels: the regions of the filtered maps
+    are nearly independent, their correlation length a few R far below a region's 14.7 deg)
+    and the design d = A_p^(m-1) int K^m dOmega of each column
+    (:func:`design_matrix`, the kernel with the map's own window).  The
+    estimate is K_m = w . (x - mean), w = C^-1 d / (d^T C^-1 d).
+
+    Parameters
+    ----------
+    key : list of tuple
+        The fit columns (filter, scale in arcmin), in order.
+    design : dict
+        m -> d, shape (columns,) (dimensionless: A_p^(m-1) sr^(1-m)).
+    null_whole : dict
+        m -> pandas.DataFrame, index ``sky``, one column per fit column: each null sky's
+        whole-sky K_m ((Delta T / T)^m).
+    column_covariance : dict
+        m -> C, (columns, columns): of the whole-sky K_m of a Gaussian sky.
+    cross_covariance : numpy.ndarray
+        (columns, columns): between the whole-sky K3 and K4 of a Gaussian sky.
+    frequency_ghz : float
+        The channel's frequency (g of eq. 28).
+    pixel_area_sr : float
+        A_p (sr), the paper's pixel.
+    flux_limit_jy : float
+        S_lim of eqs 32-34 (Jy).
+    """
+
+    key: list
+    design: dict
+    null_whole: dict
+    column_covariance: dict
+    cross_covariance: np.ndarray
+    frequency_ghz: float
+    pixel_area_sr: float
+    flux_limit_jy: float
+
+    @classmethod
+    def from_null(
+        cls,
+        null_rows: pd.DataFrame,
+        kernels: dict,
+        frequency_ghz: float,
+        pixel_arcmin: float,
+        flux_limit_jy: float,
+        design: dict | None = None,
+    ) -> CumulantFit:
+        """The fit of a map from the ``gaussian`` rows of its null.
+
+        Parameters
+        ----------
+        null_rows : pandas.DataFrame
+            The null's rows (:data:`psng.sphere.maps.MAP_SCHEMA`; the ``gaussian`` case is used).
+        kernels : dict
+            (filter, scale_arcmin) -> :class:`psng.sphere.filters.SphereKernel` of each column
+            (with the map's window).
+        frequency_ghz : float
+            The channel's frequency (GHz).
+        pixel_arcmin : float
+            The side of the paper's pixel the K_ps are given for (arcmin; A_p its square).
+        flux_limit_jy : float
+            S_lim of eqs 32-34 (Jy).
+        design : dict, optional
+            m -> d in place of the kernels' (e.g. a deliberately wrong design, in the tests).
+
+        Returns
+        -------
+        CumulantFit
+            The fit.
+
+        Raises
+        ------
+        ValueError
+            If the null has too few regions for the covariance of the columns, or fewer than two skies.
+        """
+        gauss = null_rows[(null_rows["case"] == CASE_GAUSSIAN) & null_rows["filter"].isin(MHW_FILTERS)]
+        key = sorted(set(zip(gauss["filter"], gauss["scale_arcmin"], strict=True)))
+        if design is None:
+            frame = design_matrix(pd.DataFrame(key, columns=["filter", "scale_arcmin"]), kernels, pixel_arcmin)
+            design = {m: frame[f"d{m}"].to_numpy() for m in (3, 4)}
+        regions = gauss[gauss["region"] != WHOLE_SKY]
+        wide = regions.pivot_table(index=["sky", "region"], columns=["filter", "scale_arcmin"], values=["k3", "k4"])
+        x = np.hstack([wide["k3"][key].to_numpy(), wide["k4"][key].to_numpy()])
+        p = len(key)
+        if x.shape[0] <= 2 * p + 1:
+            raise ValueError(f"{x.shape[0]} null regions cannot give the {2 * p}-column covariance of K3 and K4 (raise null_realisations)")
+        cov = np.cov(x, rowvar=False) / kept_over_region(gauss)
+        null_whole = {m: whole_sky_values(gauss, f"k{m}", key) for m in (3, 4)}
+        if null_whole[3].shape[0] < 2:
+            raise ValueError(f"the null has {null_whole[3].shape[0]} sky: its mean and scatter need two or more")
+        return cls(
+            key,
+            {m: np.asarray(design[m], dtype=float) for m in (3, 4)},
+            null_whole,
+            {3: cov[:p, :p], 4: cov[p:, p:]},
+            cov[:p, p:],
+            float(frequency_ghz),
+            float(arcmin_to_rad(pixel_arcmin)) ** 2,
+            float(flux_limit_jy),
+        )
+
+    @property
+    def null_skies(self) -> int:
+        """The null's skies."""
+        return int(self.null_whole[3].shape[0])
+
+    def weights(self, m: int) -> np.ndarray:
+        """The GLS weights of K_m: w = C^-1 d / (d^T C^-1 d), so that K_m = w . (x - mean).
+
+        Parameters
+        ----------
+        m : int
+            3 or 4.
+
+        Returns
+        -------
+        numpy.ndarray
+            w, shape (columns,) (K_m per unit filtered K_m: A_p^(1-m) sr^(m-1)).
+        """
+        return gls_fit(np.zeros((1, len(self.key))), self.design[m], self.column_covariance[m]).weights
+
+    @property
+    def estimate_covariance(self) -> np.ndarray:
+        """The (2, 2) covariance of the (K3, K4) estimates of a Gaussian sky.
+
+        From C and the cross covariance, times (1 + 1 / null skies) for the error of the
+        subtracted mean ((Delta T / T)^6, ^7, ^8).
+        """
+        w3, w4 = self.weights(3), self.weights(4)
+        c34 = float(w3 @ self.cross_covariance @ w4)
+        cov = np.array([[w3 @ self.column_covariance[3] @ w3, c34], [c34, w4 @ self.column_covariance[4] @ w4]])
+        return cov * (1.0 + 1.0 / self.null_skies)
+
+    def estimate(self, rows: pd.DataFrame, leave_out: bool = False) -> pd.DataFrame:
+        """K3, K4, alpha and A of each sky of ``rows`` (the map's; skies of the null, or with sources).
+
+        Parameters
+        ----------
+        rows : pandas.DataFrame
+            Rows of one case (:data:`psng.sphere.maps.MAP_SCHEMA`): their whole kept sky per fit column.
+        leave_out : bool, optional
+            Subtract from sky j's values the null's mean without null sky j (for the null's own
+            skies, and for training skies, which are null sky j plus sources; default False).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Index ``sky``: ``k3``, ``k4`` ((Delta T / T)^3, ^4 of the A_p pixel map), ``alpha``,
+            ``a``, ``excluded`` (:meth:`powerlaw`), ``chi2_k3``, ``chi2_k4`` (the GLS residuals', columns - 1
+            degrees of freedom).
+        """
+        out = {}
+        for m in (3, 4):
+            values = whole_sky_values(rows, f"k{m}", self.key)
+            null = self.null_whole[m]
+            if leave_out:
+                offset = (null.sum().to_numpy() - null.loc[values.index].to_numpy()) / (self.null_skies - 1)
+            else:
+                offset = null.mean().to_numpy()
+            fit = gls_fit(values.to_numpy() - offset, self.design[m], self.column_covariance[m])
+            out[f"k{m}"] = fit.estimate
+            out[f"chi2_k{m}"] = fit.chi2
+        law = self.powerlaw(out["k3"], out["k4"])
+        frame = {"k3": out["k3"], "k4": out["k4"], "alpha": law.alpha, "a": law.amplitude, "excluded": law.reason}
+        frame |= {"chi2_k3": out["chi2_k3"], "chi2_k4": out["chi2_k4"]}
+        return pd.DataFrame(frame, index=values.index)
+
+    def powerlaw(self, k3, k4):
+        """alpha and A of eqs 32-34 at the fit's flux limit, NaN with its reason outside their domain.
+
+        Parameters
+        ----------
+        k3, k4 : array_like
+            The pixel K3, K4 ((Delta T / T)^3, ^4, per A_p pixel).
+
+        Returns
+        -------
+        psng.theory.PowerLaw
+            ``alpha`` (dimensionless), ``amplitude`` (A, Jy^(alpha-1) sr^-1), ``reason``
+            (:func:`psng.theory.powerlaw_from_cumulants`).
+        """
+        g = float(flux_to_temperature_factor(self.frequency_ghz))
+        return powerlaw_from_cumulants(k3, k4, self.flux_limit_jy, g, self.pixel_area_sr)
+
+    def truth(self, counts) -> dict:
+        """The counts' K3, K4 (A_p^(1-m) g^m int_S_min^S_lim S^m dn/dS dS) and the alpha, A that eqs 32-34 give of them.
+
+        Parameters
+        ----------
+        counts : psng.sky.counts.SourceCounts
+            The counts (a power law: its own alpha and A).
+
+        Returns
+        -------
+        dict
+            ``k3``, ``k4``, ``alpha``, ``a``.
+        """
+        from psng.theory import source_pixel_cumulant
+
+        g = float(flux_to_temperature_factor(self.frequency_ghz))
+        k = {m: source_pixel_cumulant(m, counts, self.flux_limit_jy, g, self.pixel_area_sr) for m in (3, 4)}
+        law = self.powerlaw(k[3], k[4])
+        return {"k3": k[3], "k4": k[4], "alpha": float(law.alpha), "a": float(law.amplitude)}
+
+    def propagate(self, k3: float, k4: float, covariance: np.ndarray) -> tuple[float, float]:
+        """The errors of alpha and A at (K3, K4) of a covariance of (K3, K4), to first order.
+
+        Central differences of :meth:`powerlaw`, steps 1e-6 of K3, K4; NaN where alpha is.
+
+        Parameters
+        ----------
+        k3, k4 : float
+            The estimate.
+        covariance : numpy.ndarray
+            (2, 2) of (K3, K4).
+
+        Returns
+        -------
+        tuple of float
+            The standard errors of alpha and A.
+        """
+        jac = np.empty((2, 2))
+        for j, (d3, d4) in enumerate(((1e-6 * k3, 0.0), (0.0, 1e-6 * k4))):
+            hi = np.array(self.powerlaw(k3 + d3, k4 + d4)[:2], dtype=float)
+            lo = np.array(self.powerlaw(k3 - d3, k4 - d4)[:2], dtype=float)
+            jac[:, j] = (hi - lo) / (2.0 * (d3 + d4))
+        sd = np.sqrt(np.diag(jac @ covariance @ jac.T))
+        return float(sd[0]), float(sd[1])
+
+    def table(self, map_rows: pd.DataFrame, null_rows: pd.DataFrame, counts=None) -> pd.DataFrame:
+        """The map's K3, K4, alpha and A with their errors (cumulants.csv).
+
+        Parameters
+        ----------
+        map_rows : pandas.DataFrame
+            The map's rows.
+        null_rows : pandas.DataFrame
+            Its null's rows: the ``gaussian`` skies and (for the ``model_*`` columns) the
+            training skies at the fit's flux limit.
+        counts : psng.sky.counts.SourceCounts, optional
+            The counts the training skies were drawn from (``model_truth``).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Rows ``quantity`` k3, k4 ((Delta T / T)^3, ^4 of the paper's A_p pixel map), alpha,
+            a (A, Jy^(alpha-1) sr^-1): ``estimate`` (NaN outside the domain of eqs 32-34, and
+            ``excluded`` says why: :func:`psng.theory.powerlaw_from_cumulants`); ``gls_error`` (the GLS error of C with the
+            null mean's, propagated to alpha and A to first order); ``null_scatter`` (the rms
+            over the null's skies of their own estimate, the mean of the others subtracted;
+            propagated likewise); ``model_mean``, ``model_scatter``, ``model_truth`` (the
+            estimates over the training skies, their rms, and the counts model's value:
+            what the chain recovers on skies like the map); ``chi2`` (of K3, K4: the map's fit,
+            ``n_columns`` - 1 degrees of freedom), ``n_columns``, ``null_skies``,
+            ``model_skies``, ``flux_limit_jy``.
+        """
+        est = self.estimate(map_rows).iloc[0]
+        null = self.estimate(null_rows[null_rows["case"] == CASE_GAUSSIAN], leave_out=True)
+        null_cov = np.cov(null[["k3", "k4"]].to_numpy(), rowvar=False)
+        gls = self.propagate(est["k3"], est["k4"], self.estimate_covariance)
+        scatter = self.propagate(est["k3"], est["k4"], null_cov)
+        errors = {
+            "gls_error": [*np.sqrt(np.diag(self.estimate_covariance)), *gls],
+            "null_scatter": [*np.sqrt(np.diag(null_cov)), *scatter],
+        }
+        training = null_rows[null_rows["case"] == case_label(self.flux_limit_jy)]
+        model = self.estimate(training, leave_out=True) if not training.empty else None
+        truth = self.truth(counts) if counts is not None else {}
+        rows = []
+        for i, q in enumerate(("k3", "k4", "alpha", "a")):
+            values = model[q].to_numpy() if model is not None else np.array([])
+            values = values[np.isfinite(values)]  # (alpha, A: NaN where a sky is outside the domain of eqs 32-34)
+            rows.append(
+                dict(
+                    quantity=q,
+                    estimate=float(est[q]),
+                    excluded=str(est["excluded"]) if q in ("alpha", "a") else "",
+                    gls_error=float(errors["gls_error"][i]),
+                    null_scatter=float(errors["null_scatter"][i]),
+                    model_mean=float(np.mean(values)) if values.size else np.nan,
+                    model_scatter=float(np.std(values, ddof=1)) if values.size > 1 else np.nan,
+                    model_truth=float(truth.get(q, np.nan)),
+                    chi2=float(est[f"chi2_{q}"]) if q in ("k3", "k4") else np.nan,
+                    n_columns=len(self.key),
+                    null_skies=self.null_skies,
+                    model_skies=int(values.size),
+                    flux_limit_jy=self.flux_limit_jy,
+                )
+            )
+        return pd.DataFrame(rows)
 
 
 def source_response(flat_scales: dict, sphere_scales: dict, fwhm_arcmin: dict, window_l: np.ndarray, pixel_arcmin: float) -> pd.DataFrame:
