@@ -8,7 +8,7 @@ sphere" (Tables on the sphere) and "A user's HEALPix map" (the tests, the fit).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -216,7 +216,10 @@ def design_matrix(columns: pd.DataFrame, kernels: dict, pixel_arcmin: float) -> 
 
 
 def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: float, pixel_arcmin: float) -> pd.DataFrame:
-    """Table 3 on the sphere for one channel: K3, K4 of the sources per sky (module docstring).
+    """Table 3 on the sphere for one channel: K3, K4 of the sources per sky.
+
+    :class:`CumulantFit` of the ``gaussian`` case's ``total`` rows, its GLS (:meth:`CumulantFit.gls`)
+    of each sky less the mean of the estimator's Gaussian component.
 
     Parameters
     ----------
@@ -241,29 +244,22 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
         :func:`psng.theory.powerlaw_from_cumulants`) and the fit's ``chi2_k3``, ``chi2_k4``
         (dimensionless), ``n_columns``.
     """
+    gaussian = rows[rows["case"] == CASE_GAUSSIAN]
+    # the flux limit is each case's (replace below)
+    fit = CumulantFit.from_null(gaussian[gaussian["component"] == "total"], kernels, frequency_ghz, pixel_arcmin, np.nan)
     sky = rows[(rows["region"] == WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
-    regions = rows[(rows["region"] != WHOLE_SKY) & rows["filter"].isin(MHW_FILTERS)]
-    cols = sky[["filter", "scale_arcmin"]].drop_duplicates().sort_values(["filter", "scale_arcmin"]).reset_index(drop=True)
-    design = design_matrix(cols, kernels, pixel_arcmin)
-    key = list(zip(cols["filter"], cols["scale_arcmin"], strict=True))
+    cases = sky[sky["flux_limit_jy"].notna() & (sky["component"] == "total")]
     g = float(flux_to_temperature_factor(frequency_ghz))
-    area = float(arcmin_to_rad(pixel_arcmin)) ** 2
-    null = regions[(regions["case"] == CASE_GAUSSIAN) & (regions["component"] == "total")]
-    n_kept_over_region = kept_over_region(rows)
+    area = fit.pixel_area_sr
     out = []
     for m in (3, 4):
-        wide = null.pivot_table(index=["sky", "patch"], columns=["filter", "scale_arcmin"], values=f"k{m}")[key]
-        cov = np.cov(wide.to_numpy(), rowvar=False) / n_kept_over_region
-        d = design[f"d{m}"].to_numpy()
         for estimator, component in ESTIMATORS.items():
-            base = sky[(sky["case"] == CASE_GAUSSIAN) & (sky["component"] == component)]
-            offset = whole_sky_values(base, f"k{m}", key).mean().to_numpy()
-            cases = sky[sky["flux_limit_jy"].notna() & (sky["component"] == "total")]
+            offset = whole_sky_values(gaussian[gaussian["component"] == component], f"k{m}", fit.key).mean().to_numpy()
             for s_lim, cell in cases.groupby("flux_limit_jy"):
-                values = whole_sky_values(cell, f"k{m}", key)
-                fit = gls_fit(values.to_numpy() - offset, d, cov)
-                true = area ** (1 - m) * g**m * counts.moment(float(m), float(s_lim))
-                for k, est, chi2 in zip(values.index, fit.estimate, fit.chi2, strict=True):
+                values = whole_sky_values(cell, f"k{m}", fit.key)
+                gls = fit.gls(m, values, offset)
+                true = replace(fit, flux_limit_jy=float(s_lim)).truth(counts)[f"k{m}"]
+                for k, est, chi2 in zip(values.index, gls.estimate, gls.chi2, strict=True):
                     out.append(
                         {
                             "estimator": estimator,
@@ -271,10 +267,10 @@ def cumulant_table(rows: pd.DataFrame, kernels: dict, counts, frequency_ghz: flo
                             "sky": int(k),
                             "m": m,
                             "k": float(est),
-                            "error": float(fit.error),
+                            "error": float(gls.error),
                             "true": true,
                             "chi2": float(chi2),
-                            "n_columns": len(key),
+                            "n_columns": len(fit.key),
                         }
                     )
     long = pd.DataFrame(out)
@@ -381,9 +377,10 @@ def powerlaw_table(per_sky: pd.DataFrame) -> pd.DataFrame:
 
 @dataclass(frozen=True)
 class CumulantFit:
-    """K3, K4 of a map's sources from its whole kept sky (eqs 24-25), alpha and A (eqs 32-34).
+    """K3, K4 of the sources from the whole kept sky (eqs 24-25), alpha and A (eqs 32-34).
 
-    Built from the ``gaussian`` rows of the map's null (:meth:`from_null`): per m = 3, 4, the
+    The fit of a user's map (:meth:`table`) and of each sky of the full-sky Monte Carlo
+    (:func:`cumulant_table`).  Built from the ``gaussian`` rows of the null (:meth:`from_null`): per m = 3, 4, the
     fit columns' whole-sky K_m of each null sky (their mean is subtracted from the map's: the
     ``gaussian_total`` estimator, so the sample cumulants' own bias cancels), their covariance
     C (the null's regions', times region pixels / kept pixels: the regions of the filtered maps
@@ -437,7 +434,8 @@ class CumulantFit:
         Parameters
         ----------
         null_rows : pandas.DataFrame
-            The null's rows (:data:`psng.sphere.maps.MAP_SCHEMA`; the ``gaussian`` case is used).
+            The null's rows (:data:`psng.sphere.maps.MAP_SCHEMA` or :data:`psng.sphere.montecarlo.SPHERE_SCHEMA`
+            of one component; the ``gaussian`` case is used).
         kernels : dict
             (filter, scale_arcmin) -> :class:`psng.sphere.filters.SphereKernel` of each column
             (with the map's window).
@@ -518,6 +516,25 @@ class CumulantFit:
         cov = np.array([[w3 @ self.column_covariance[3] @ w3, c34], [c34, w4 @ self.column_covariance[4] @ w4]])
         return cov * (1.0 + 1.0 / self.null_skies)
 
+    def gls(self, m: int, values: pd.DataFrame, offset: np.ndarray):
+        """The GLS fit of eqs 24-25 of K_m to each sky's whole-sky values less ``offset``.
+
+        Parameters
+        ----------
+        m : int
+            3 or 4.
+        values : pandas.DataFrame
+            Index ``sky``, the fit columns (:func:`whole_sky_values`; (Delta T / T)^m).
+        offset : numpy.ndarray
+            What the Gaussian sky gives each column, shape (columns,) ((Delta T / T)^m).
+
+        Returns
+        -------
+        psng.analysis.cumulant_fit.GLSFit
+            Per sky the pixel K_m ((Delta T / T)^m of the A_p pixel map), its error and chi^2.
+        """
+        return gls_fit(values.to_numpy() - offset, self.design[m], self.column_covariance[m])
+
     def estimate(self, rows: pd.DataFrame, leave_out: bool = False) -> pd.DataFrame:
         """K3, K4, alpha and A of each sky of ``rows`` (the map's; skies of the null, or with sources).
 
@@ -544,7 +561,7 @@ class CumulantFit:
                 offset = (null.sum().to_numpy() - null.loc[values.index].to_numpy()) / (self.null_skies - 1)
             else:
                 offset = null.mean().to_numpy()
-            fit = gls_fit(values.to_numpy() - offset, self.design[m], self.column_covariance[m])
+            fit = self.gls(m, values, offset)
             out[f"k{m}"] = fit.estimate
             out[f"chi2_k{m}"] = fit.chi2
         law = self.powerlaw(out["k3"], out["k4"])
