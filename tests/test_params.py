@@ -204,6 +204,8 @@ MAPS = {name: {**ENTRY, "null_realisations": 4, "realisations_per_job": 2} for n
 BEYOND = ("sphere", "maps")
 #: The rules of the sphere's Monte Carlo before its tables (each sky, its noise, scales, C_l, window).
 SPHERE_JOBS = {"pixel_window", "sphere_spectrum", "sphere_noise", "sphere_scales", "sphere_sky"}
+#: The maps' known-answer report: one file over every map, so a change to any map reruns it.
+VERIFY_MAPS = "results/checks/verify_maps.csv"
 MAP_RULES = {"map_mask", "map_scales", "map_statistics", "map_null", "map_gaussianity", "map_cumulants", "map_figure"}
 
 
@@ -225,7 +227,7 @@ def test_one_more_sphere_sky_runs_only_its_jobs_and_the_aggregates(touched_beyon
     files = rerun(touched_beyond, {"sphere": {"skies": 3}}, BEYOND)
     skies = {f for f, rule in files.items() if rule == "sphere_sky"}
     assert skies == {f"results/sphere/patches/{ch}/nside1024/sky0002.parquet" for ch in ("70GHz", "100GHz")}
-    assert rules(files) == {"sphere_sky", "sphere_tables", "sphere_comparison", "sphere_summary"}
+    assert rules(files) == {"sphere_sky", "sphere_tables", "sphere_comparison", "verify_sphere", "sphere_summary"}
 
 
 def test_a_flat_only_key_reruns_no_sphere_or_map_job(touched_beyond):
@@ -238,7 +240,9 @@ def test_a_flat_only_key_reruns_no_sphere_or_map_job(touched_beyond):
 
 def test_one_map_entrys_key_reruns_only_that_map_and_what_reads_the_key(touched_beyond):
     # b_min_deg: the kept sky and what is filtered on it; not the scales (from the whole sky's noise)
+    # (and the maps' known-answer report, one file over every map)
     files = rerun(touched_beyond, {"maps": {"a": {"b_min_deg": 25.0}}}, BEYOND)
+    assert files.pop(VERIFY_MAPS) == "verify_maps"
     assert files and all(f.startswith("results/maps/a/") for f in files)
     assert rules(files) == MAP_RULES - {"map_scales"}
 
@@ -247,10 +251,12 @@ def test_a_key_of_the_null_only_reruns_no_mask_or_map_statistics(touched_beyond)
     # two more null skies: one more null job (realisations 4, 5); the two there are stay
     null = {"map_null", "map_gaussianity", "map_cumulants", "map_figure"}
     files = rerun(touched_beyond, {"maps": {"a": {"null_realisations": 6}}}, BEYOND)
+    assert files.pop(VERIFY_MAPS) == "verify_maps"
     assert rules(files) == null
     assert {f for f, rule in files.items() if rule == "map_null"} == {"results/maps/a/null/chunk002.parquet"}
     # the null cut into other jobs: every null job, not the map's own
     files = rerun(touched_beyond, {"maps": {"a": {"realisations_per_job": 1}}}, BEYOND)
+    assert files.pop(VERIFY_MAPS) == "verify_maps"
     assert rules(files) == null
     assert {f for f, rule in files.items() if rule == "map_null"} == {f"results/maps/a/null/chunk{c:03d}.parquet" for c in range(4)}
 
