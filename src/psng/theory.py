@@ -1,21 +1,8 @@
 """Analytic relations of the paper, section 2 and section 4.2.
 
-Equation numbers count the equations of the paper in the order they appear (they match
-the paper's own cross-references, e.g. "eqs. (32), (33) and (34)" for alpha, A and c).
-
-Filtered cumulants of a map of uncorrelated (Poisson) sources with pixel cumulants K_m:
-
-- eq. 12: K^f_m = K_m A_p^(m-1) int phi^m d^2x for any filter kernel phi;
-- eq. 13: the Gaussian beam, K^g_m = K_m (l/gamma)^(2m-2) / (m (2 pi)^(m-1));
-- eq. 14: beam then MHWn at scale R, K^w_m = K_m 2 pi R^(2-2m) C_mn / (l^(2-2m) (1+beta^-2)^((n+1)m-1));
-- eq. 15: C_mn = int_0^inf psi_n(x)^m x dx.
-
-Contributions of sources to skewness and kurtosis (eqs 16-23): s_w = F3_n (1+beta^2) lambda^3 s_g
-and (k_w - 3) = F4_n (1+beta^2) lambda^4 (k_g - 3); F3_n, F4_n are derived here from eqs
-6, 7, 13 and 14 and come out as 4/9, 22/81, 1240/6561 and 15/32, 2547/8192, 61731/262144.
-
-Source counts (Poisson sources, section 4.2): eqs 27 and 29 give K3 and K4 of the pixel map
-from dn/dS, eqs 30-31 for a power law (eq. 26), eqs 32-34 invert them.
+Filtered cumulants of Poisson sources (eqs 12-15), their skewness and kurtosis factors (eqs 16-23) and the
+counts' cumulants (eqs 26-34); equation numbers count the paper's equations in order.  The equations:
+``docs/models.md``, "The analytic relations".
 """
 
 from __future__ import annotations

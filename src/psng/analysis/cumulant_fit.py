@@ -1,24 +1,7 @@
 """Section 4.1: the point-source cumulants K3, K4 from wavelet-filtered maps (Tables 2-4).
 
-For each patch, the nine cumulants c^i (K3) or d^i (K4) of the total map filtered with
-MHW1-3 at R_opt - 1', R_opt, R_opt + 1', less the mean contribution of the Gaussian part of
-the sky (per zone and filter, from the gaussian set; see :data:`ESTIMATORS`), are fitted by
-generalised least squares to g^i K3 (h^i K4), g^i and h^i the eq. 14 factors relating the
-filtered cumulants of a Poisson source map to its pixel cumulants:
-
-    chi^2 = sum_ij C^-1_ij (c^i - g^i K3)(c^j - g^j K3)          (eq. 24)
-    K3 = g^T C^-1 c / g^T C^-1 g,  sigma^2(K3) = 1 / g^T C^-1 g  (minimising eq. 24)
-
-and likewise with D, d, h for K4 (eq. 25).  C and D are the covariance matrices of c and d
-over the CMB + noise (gaussian) simulations, per noise zone.  A half sky's estimate is the
-mean of its 126 patches; Tables 3 and 5 give the mean and rms over ten half skies.
-
-Two estimators differ in what they subtract (:data:`ESTIMATORS`).  The paper subtracts the
-mean *noise* cumulants only (``noise_only``).  But the sample K4 = m4 - 3 m2^2 of a Gaussian
-field on a finite patch is biased low, E[k4] = -3 Var(m2), most of all for the CMB, whose
-large scales make m2 vary from patch to patch; ``gaussian_total`` (the default) subtracts
-the gaussian set's mean *total* (CMB + noise) filtered K3, K4, which carries that bias, so the
-estimate of K4 is unbiased for the Gaussian part of the sky.
+The GLS fit of eqs 24-25 of the nine MHW1-3 cumulants of a patch to the eq. 14 factors, and its two estimators
+(:data:`ESTIMATORS`).  The derivation: ``docs/models.md``, "Point-source cumulants and the power law", Table 3.
 """
 
 from __future__ import annotations

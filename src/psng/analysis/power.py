@@ -1,12 +1,8 @@
 """The Gaussianity tests of section 3: the one engine of Table 1.
 
-A *sample* is a wide table of test statistics, one row per test unit (a flat patch or a sphere
-region), one column per test (a filter and a statistic), indexed by the units' zone and group.
-:func:`run_tests` takes each test's threshold from a null sample and gives one
-:class:`Exceedances` per test (the power, its interval, the count per group);
-:class:`CombinedTest` is the combined statistic.  The flat Table 1
-(:mod:`psng.analysis.power_table`), the sphere's and a map's tests are this engine on their
-samples; the method: ``docs/models.md``, "The tests of section 3".
+A sample is a wide table of test statistics, one row per unit (patch or region), one column per test;
+:func:`run_tests` gives one :class:`Exceedances` per test, :class:`CombinedTest` the combined statistic.
+The method: ``docs/models.md``, "The tests of section 3".
 """
 
 from __future__ import annotations

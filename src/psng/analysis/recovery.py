@@ -1,25 +1,8 @@
-"""The known-answer check of section 4 (Tables 3 and 5): a Monte Carlo whose sources follow
-an exact power law dn/dS = A S^-alpha, run through the same GLS fit and eqs 32-34.
+"""The known-answer check of section 4 (Tables 3 and 5): an exact power law dn/dS = A S^-alpha through the GLS fit and eqs 32-34.
 
-The truth is analytic: K3 and K4 of the pixel map from eqs 30-31 (the simulated counts
-start at s_min, whose missing faint end changes K3 and K4 by (s_min / S_lim)^(4 - alpha),
-below 1e-5 here), and (alpha, A) themselves.  A bias is judged against the error of the
-*mean* over the n half skies, rms / sqrt(n) (for K3 and K4 the half-sky rms is floored at
-the patch scatter over sqrt(patches per half sky), robust where a few half skies give a
-poor rms): the check passes when every mean lies within ``tolerance`` of those errors of
-the truth (:func:`judge_recovery`).  The subtracted gaussian-set means are common to every
-half sky: their errors (``k3_offset_error``, ``k4_offset_error``) enter every error of the
-mean in quadrature, for alpha and A through eqs 32-34 at the mean K3, K4
-(:func:`law_offset_errors`).  Eqs 32-34 are nonlinear, so the mean of the half skies' alphas is
-biased by about its own error where K4 / K3 is noisy; :func:`judge_pooled_powerlaw` applies
-them to the mean K3, K4 instead, and those rows are the ones ``snakemake verify`` judges.
-
-The workflow runs it in two steps: rule simulate_powerlaw, one job per channel, flux limit
-and noise zone (:func:`powerlaw_job`, :func:`simulate_powerlaw`), and rule powerlaw_check,
-which fits and judges a channel's jobs together (:func:`judge_powerlaw`);
-:func:`powerlaw_recovery` does both in memory.  Like psng.simulation.simulate, the simulating half
-imports neither pandas nor scipy (each would add about 0.3 s to a simulation job's start-up);
-the judging half imports them in the functions that use them.
+Rule simulate_powerlaw runs :func:`powerlaw_job`, rule powerlaw_check :func:`judge_powerlaw`;
+:func:`powerlaw_recovery` does both in memory.  The simulating half imports neither pandas nor scipy (job
+start-up).  The method and its errors: ``docs/models.md``, "Point-source cumulants and the power law", Known answer.
 """
 
 from __future__ import annotations

@@ -1,40 +1,8 @@
 """Checks that can fail the run: each check's cells against their tolerance (``snakemake verify``).
 
-Every check of the workflow compares a simulated mean with a prediction, in errors of that mean
-(a *pull*).  A cell passes when its pull is finite and |pull| <= its tolerance k; NaN fails (a
-comparison written as ``not |x| > k`` would pass it).  The checks and their cells:
-
-- ``known_answer`` (rule powerlaw_check): an exact power law through the whole chain, per
-  channel, estimator, flux limit and source (the MHWF fit, the source-only maps): the mean K3,
-  K4 over the half skies, and alpha, A from eqs 32-34 of those means (``mhwf_of_means``,
-  ``source_only_of_means``: the mean of the half skies' alphas is biased by the equations'
-  nonlinearity, :func:`psng.analysis.recovery.judge_pooled_powerlaw`); pull
-  ``offset_in_errors``, n = the half skies; k = ``powerlaw_check.tolerance_errors``;
-- ``counts`` (rule counts_check): the source-only maps' K3, K4 against eqs 27, 29 of each
-  counts model, per channel and flux limit; n = patches;
-- ``eq14`` (rule eq14_check): the filtered source maps' K3, K4 (and the pixel N) against eqs
-  13, 14, 27, 29; n = patches;
-- ``noise`` (rule noise_check): the gaussian set's noise K4 against the rms pool's 3 Var(sigma^2);
-- ``foregrounds`` (rule foreground_check): the half skies' foreground K3, K4 against the pool's
-  expectation; n = half skies;
-- ``sphere_known_answer`` (rule verify_sphere, target ``sphere``): the sphere's K3, K4 over skies
-  against the counts model (:func:`verify_sphere`); n = skies;
-- ``map_known_answer`` (rule verify_maps, target ``maps``): a map's training skies' K3, K4 against
-  its counts (:func:`verify_maps`); n = training skies;
-
-the others with k = ``verify.tolerance_errors``.  Every verdict is :func:`within`.
-
-**False-failure rate.**  A mean of n values over its error of the mean follows Student's t with
-n - 1 degrees of freedom when the values are Gaussian (and a normal law as n grows: the means
-here are of >= 100 values at paper scale), so a cell of a correct run fails with probability
-p = 2 (1 - T_{n-1}(k)); a check of N cells fails with probability at most the sum of its cells'
-p (Bonferroni: the cells of one flux limit share their sources, so the bound is loose).  Both
-are in the table (:func:`verify_table`) and the summary.  At the test configuration's sizes
-(n = 2 half skies) p is large: there ``verify`` measures little, and says so.
-
-**Detectable bias.**  For the known answer, ``detectable_bias_pct`` is the smallest bias that
-fails the cell with probability 0.9: (k + z_0.9) errors of the mean (z_0.9 = 1.2816), in
-percent of the truth.
+A cell's pull is a simulated mean minus its prediction in errors of that mean; every verdict is
+:func:`within`.  The checks, their false-failure rates and detectable biases: ``docs/models.md``,
+"The checks that can fail the run".
 """
 
 from __future__ import annotations

@@ -1,11 +1,8 @@
 """The workflow configuration file: its schema, its defaults and the rules across keys.
 
-The JSON schema (``workflow/schemas/config.schema.yaml``) checks types, ranges and unknown keys
-and fills in every default; :func:`check` adds the rules that span several keys and the memory
-of the largest jobs against the machine's.  Before the schema, :func:`validate` refuses NaN and
-inf anywhere (they pass every range test); :func:`load` refuses a key given twice in a file.
-Every error names the offending key and value: ``config key 'a.b': <value>: <what is wrong>``.
-``python -m psng.config FILE`` checks a file as the workflow would (:mod:`psng.config.__main__`).
+The JSON schema (``workflow/schemas/config.schema.yaml``) checks types, ranges and keys and fills in defaults;
+:func:`validate` refuses NaN and inf, :func:`load` a key given twice, :func:`check` adds the cross-key rules and
+memory.  Errors read ``config key 'a.b': <value>: <what is wrong>``; ``python -m psng.config FILE`` checks a file.
 """
 
 from __future__ import annotations

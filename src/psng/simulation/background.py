@@ -1,11 +1,8 @@
 """The files of a background job (rule simulate_background): the case-independent part of a chunk.
 
-Written once for the jobs of every flux limit of the set: ``chunkNNN.spectra.npy``, the patches'
-observed spectra of CMB + noise + foregrounds (written and read a patch at a time, memory-mapped),
-and ``chunkNNN.rows.npz``, per patch the background's rows, the foreground map and the uncut
-sources, with the file's identity and the digests of its arrays and of each spectrum
-(:mod:`psng.integrity`).  What a reader checks: ``docs/architecture.md``, "Checked files"; the
-choice of format: ``benchmarks/bench_background.py``.
+``chunkNNN.spectra.npy`` (the patches' observed spectra, memory-mapped) and ``chunkNNN.rows.npz`` (rows,
+foreground maps, uncut sources, digests: :mod:`psng.integrity`).  What a reader checks: ``docs/architecture.md``,
+"Checked files"; the format's choice: ``benchmarks/bench_background.py``.
 """
 
 from __future__ import annotations

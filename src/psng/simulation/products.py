@@ -1,13 +1,7 @@
 """The rows a patch records: one :class:`Product` per component, filter and scale.
 
-What each set records (:data:`OUTPUTS`): the total map always gets every filter; the
-wavelet scales are the optimal scale R_n (``optimal``) or R_n - 1', R_n, R_n + 1' (``fit``,
-for the cumulant fit of section 4.1).  In the sets of the Gaussianity tests
-(:data:`DWT_SETS`) the observed total map also goes through a periodic 2-D discrete wavelet
-transform for each Daubechies wavelet asked for (PyWavelets names: ``db2`` has 4 taps,
-``db4`` 8), with one row per level and detail band (``h``, ``v``, ``d``): filter ``db2``,
-``dwt_level`` 1 (finest) ... L, ``dwt_band``; the statistics are those of the band's
-coefficients (section 3, last paragraphs).
+:data:`OUTPUTS`: what each set records (the ``optimal`` or ``fit`` wavelet scales); :data:`DWT_SETS`: the sets
+whose total map also gets the Daubechies transform.  The filters: ``docs/models.md``, "Beam, wavelets and optimal scales".
 """
 
 from __future__ import annotations

@@ -1,12 +1,8 @@
 """One Monte Carlo job: simulate patches, filter them, measure their statistics.
 
-A patch is beam * (CMB + foregrounds + sources) + noise (section 3 of the paper), sources cut
-at the case's flux limit; each output row is one component under one filter (``pixel``,
-``beam`` or ``mhwN`` at a scale) as it enters the total map, so the ``total`` rows' cumulants
-are, up to sampling correlations, the sums of the component rows.  The model:
-``docs/models.md``, "The flat patch".  What each set records is
-:mod:`psng.simulation.products`; a job's inputs :mod:`psng.simulation.inputs`; the job as a
-rule runs it :mod:`psng.simulation.jobs`.
+Each row is one component under one filter as it enters the total map.  The model: ``docs/models.md``, "The
+flat patch"; what each set records :mod:`psng.simulation.products`, a job's inputs :mod:`psng.simulation.inputs`,
+the rule's job :mod:`psng.simulation.jobs`.
 """
 
 from __future__ import annotations

@@ -1,11 +1,8 @@
 """Anisotropic noise from a Planck-like scanning strategy (section 3 and Figure 1 of the paper).
 
-The scan (:class:`ScanStrategy`, the horns of :class:`FocalPlane`) and two samplings of it: the
-coarse all-sky :func:`hit_map` that draws Figure 1 and defines the two noise zones, and
-:func:`patch_hits`, a channel's hits in the 3' pixels of one patch from its own samples (no hit
-count is interpolated).  The scan's numbers, their sources and how the hits are counted:
-``docs/models.md``, "Anisotropic noise from the scanning strategy".  The rms-map pools made
-from the hits are :mod:`psng.sky.rms_pool`.
+The scan (:class:`ScanStrategy`, :class:`FocalPlane`), the all-sky :func:`hit_map` (Figure 1, the noise zones)
+and a patch's hits :func:`patch_hits`.  The scan's numbers and how hits are counted: ``docs/models.md``,
+"Anisotropic noise from the scanning strategy"; the rms-map pools: :mod:`psng.sky.rms_pool`.
 """
 
 from __future__ import annotations

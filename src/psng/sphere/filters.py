@@ -1,11 +1,8 @@
 """The Mexican Hat Wavelet Family on the sphere: the MHWn in harmonic space on HEALPix maps,
 its optimal scales (eqs 6-7) and the filtered cumulants of point sources (eqs 12-14).
 
-Everything derives from one l-space kernel, :class:`SphereKernel`: the filter f_l times the
-window W_l of everything the map saw, whose real-space profile K(theta) is what a point source
-becomes in the filtered map.  The derivation (the filter's variable L = sqrt(l (l + 1)), eq. 6
-and eqs 12-14 from the kernel, the exact quadrature of int K^m dOmega): ``docs/models.md``,
-"The MHWn on the sphere".
+Everything derives from one l-space kernel, :class:`SphereKernel` (filter times window W_l).  The derivation:
+``docs/models.md``, "The MHWn on the sphere".
 """
 
 from __future__ import annotations

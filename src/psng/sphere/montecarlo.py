@@ -1,13 +1,8 @@
 """The paper's Monte Carlo on the whole sphere: one full sky of a channel, every case of it.
 
-A job is one channel and one sky (a seed): the CMB, noise, foregrounds and point sources of a
-HEALPix map of ``nside`` in its window W_l = b_l w_l, filtered with MHW1-3 at the sphere's
-optimal scales and the fit's offsets, and each case's statistics on the kept sky and its
-regions (:func:`psng.sphere.regions.region_statistics`).  The model and why the signal's a_lm
-are filtered as they are: ``docs/models.md``, "The whole sphere".  A job's peak memory is set
-by its four a_lm, the rms map, the bright sources' (pixel, angle) pairs
-(:class:`SourceProfiles`) and a few kept-sky maps (each filtered map is made, used and freed
-one at a time); ``benchmarks/sphere_montecarlo.py`` measures it.
+A job is one channel and one sky (a seed), its statistics on the kept sky and its regions
+(:func:`psng.sphere.regions.region_statistics`).  The model: ``docs/models.md``, "The whole sphere";
+a job's peak memory: ``benchmarks/sphere_montecarlo.py``.
 """
 
 from __future__ import annotations
