@@ -88,4 +88,4 @@ def test_a_nan_response_fails_the_check(window1024):
     flat, sphere = _scale_files()
     response = source_response(flat, sphere, FWHM, window1024, PIXEL_ARCMIN)
     response.loc[0, "k3_ratio"] = np.nan
-    assert not _worst_deviation_from_gaussian_pixel(response) < 0.02
+    assert np.isnan(_worst_deviation_from_gaussian_pixel(response))  # NaN, so no tolerance passes it
