@@ -572,3 +572,26 @@ def test_more_run_time_failures_are_caught_up_front(good, change, start):
     with pytest.raises(ConfigError) as err:
         validate(bad)
     assert str(err.value).startswith(start), err.value
+
+
+def test_a_sphere_b_min_that_leaves_no_region_is_refused_up_front(paper_config):
+    # at |b| >= 70 deg no nside-4 superpixel is wholly kept: the sphere's jobs would fail one by one at
+    # run time; check() names the key before any job starts, and the default 30 deg passes
+    from psng.config.schema import check
+    from psng.sphere.regions import Regions
+
+    config = copy.deepcopy(paper_config)
+    config["sphere"]["b_min_deg"] = 70.0
+    with pytest.raises(ConfigError, match=r"^config key 'sphere\.b_min_deg': 70\.0: leaves no region"):
+        check(config)
+    config["sphere"]["b_min_deg"] = 30.0
+    check(config)
+    # the check runs at a coarse nside; where it refuses near the edge, the map's own nside refuses too
+    # (a finer grid's pixel centres come closer to each superpixel's edge: never more whole regions)
+    coarse, fine = 64 * 4, paper_config["sphere"]["nside"]
+    for b_min in (62.0, 64.0, 66.0, 68.0):
+        try:
+            Regions.build(coarse, b_min, 4)
+        except ValueError:
+            with pytest.raises(ValueError, match="no superpixel"):
+                Regions.build(fine, b_min, 4)

@@ -280,3 +280,17 @@ def test_ring_pixels_under_a_nested_header_and_the_reverse_are_refused(paper_con
         "path",
         "ORDERING = NESTED, but the pixels are in RING order",
     )
+
+
+# -- keys the run would trip on, refused before anything runs ----------------------------------
+
+
+def test_fit_offsets_without_zero_and_a_flux_limit_below_s_min_are_refused_up_front(paper_config, files, sky):
+    # the tests run at R_opt (offset 0) and the training skies draw sources from s_min_jy to the flux
+    # limit: without 0 the map_cumulants job fails late, below s_min the null jobs fail inside ducc0
+    good = files("good", sky["map"])
+    refused(paper_config, good, "fit_offsets_arcmin", r"\[-1\.0, 1\.0\]: must include 0", fit_offsets_arcmin=[-1.0, 1.0])
+    s_min = paper_config["source_counts"]["s_min_jy"]
+    says = refused(paper_config, good, "flux_limit_jy", "must be above source_counts.s_min_jy", flux_limit_jy=s_min / 2)
+    assert f"{s_min / 2}" in says
+    check(config_with(paper_config, good, flux_limit_jy=1.0, fit_offsets_arcmin=[0.0, 1.0]))  # the boundary cases pass

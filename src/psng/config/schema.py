@@ -318,7 +318,8 @@ def check(config: dict) -> None:
     at least :data:`psng.config.models.MIN_BEAM_PIXELS` pixels, positive MHW1 fit scales (flat and
     on the sphere, whose offsets include 0), noise-zone weights not all zero, known Daubechies
     wavelets with at least one DWT level on the patch, at most :data:`psng.config.plan.MAX_CHUNKS`
-    jobs per set and zone, each map entry's header and a sample of its pixels (:func:`psng.sphere.checks.map_values`), and
+    jobs per set and zone, each map entry's fit offsets (0 among them), flux limit (above S_min),
+    header and a sample of its pixels (:func:`psng.sphere.checks.map_values`), and
     the largest arrays of every kind of job (:func:`psng.config.memory.job_memory`) within the
     machine's memory (:func:`machine_memory`).
 
@@ -449,13 +450,43 @@ def check(config: dict) -> None:
                 f"config key 'sphere.fit_offsets_arcmin': {sphere_offsets}: offset {min(sphere_offsets)}' makes the MHW1 fit scale "
                 f"of {ch} <= 0 on the sphere (its R_opt is below sqrt(3) gamma = {r_max:.2f}')"
             )
+    _check_regions(config["sphere"])
     weights = config["scales"]["noise_zone_weights"]
     if sum(weights.values()) <= 0:
         raise ConfigError(f"config key 'scales.noise_zone_weights': {weights}: must not all be zero")
     _check_chunks(config)
     _check_memory(config)
+    s_min = config["source_counts"]["s_min_jy"]
     for name, entry in config["maps"].items():
+        if 0 not in entry["fit_offsets_arcmin"]:
+            raise ConfigError(
+                f"config key 'maps.{name}.fit_offsets_arcmin': {entry['fit_offsets_arcmin']}: "
+                "must include 0 (the optimal scale of the tests)"
+            )
+        if entry["flux_limit_jy"] <= s_min:
+            raise ConfigError(
+                f"config key 'maps.{name}.flux_limit_jy': {entry['flux_limit_jy']}: must be above source_counts.s_min_jy={s_min} "
+                "(the training skies draw their sources from s_min_jy up to it)"
+            )
         map_values(config, name, entry)
+
+
+def _check_regions(sphere: dict) -> None:
+    """Refuse a ``sphere.b_min_deg`` that leaves no superpixel of ``sphere.region_nside`` wholly kept.
+
+    Checked at a coarse nside (64 x region_nside, at most the sphere's): a superpixel's pixel centres
+    come closer to its edges at a finer nside, so one that is not wholly kept there is not at the
+    map's nside either; the run's own :meth:`psng.sphere.regions.Regions.build` is the exact check.
+    """
+    from psng.sphere.regions import Regions
+
+    nside = min(sphere["nside"], 64 * sphere["region_nside"])
+    try:
+        Regions.build(nside, sphere["b_min_deg"], sphere["region_nside"])
+    except ValueError as err:
+        raise ConfigError(
+            f"config key 'sphere.b_min_deg': {sphere['b_min_deg']}: leaves no region ({err}); lower it or raise sphere.region_nside"
+        ) from None
 
 
 def _check_cosmology(cosmology: dict) -> None:
